@@ -1,0 +1,3 @@
+from haulcli.cli import main
+
+main()

@@ -1,0 +1,40 @@
+"""The ``haulcli`` command line: thin typer commands over the library."""
+
+from __future__ import annotations
+
+import typer
+
+from haulcli import __version__
+from haulcli.cli import profiles, validate
+
+app = typer.Typer(
+    name="haulcli",
+    help="What a haul truck's struts, tires and the ground under them went through.",
+    no_args_is_help=True,
+    add_completion=False,
+    rich_markup_mode="rich",
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"haulcli {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
+    """What a haul truck's struts, tires and the ground under them went through."""
+
+
+app.add_typer(profiles.app, name="profiles")
+app.command("validate-model")(validate.validate_model)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()

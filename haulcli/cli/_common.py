@@ -1,0 +1,30 @@
+"""What every command shares: the consoles and turning a HaulError into one clear line."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import sys
+
+import typer
+from rich.console import Console
+
+from haulcli.errors import HaulError
+
+console = Console()
+err_console = Console(stderr=True)
+
+
+@contextlib.contextmanager
+def user_errors(code: int = 1):
+    """Print a :class:`HaulError` as ``Error: ...`` on stderr and exit with ``code``."""
+    try:
+        yield
+    except HaulError as exc:
+        err_console.print(f"[bold red]Error:[/] {exc}", highlight=False, markup=True)
+        raise typer.Exit(code=code) from None
+
+
+def print_json(data) -> None:
+    """JSON to stdout, stable key order as given, for machines."""
+    sys.stdout.write(json.dumps(data, indent=2, allow_nan=False, default=str) + "\n")

@@ -1,0 +1,282 @@
+"""Truck and tire profiles: TOML files in the package (or the user's) as frozen dataclasses.
+
+A profile is refused with one line per bad field (missing, not a number, impossible),
+never a traceback: :class:`haulcli.errors.HaulError` carries the lines.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import MISSING, dataclass, fields
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+
+from haulcli.errors import HaulError
+from haulcli.models import suspension, tire
+
+#: Strut positions in output order: left and right front, left and right rear.
+POSITIONS = ("LF", "RF", "LR", "RR")
+
+_DATA = resources.files("haulcli.profiles") / "data"
+
+
+@dataclass(frozen=True)
+class Tire:
+    """One tire model.
+
+    Attributes
+    ----------
+    name : str
+        Short name, as passed on the command line.
+    description : str
+        What it is and where its numbers come from.
+    diameter_m : float
+        Overall diameter ``φ_t``. [m]
+    width_m : float
+        Section width ``w_t``. [m]
+    inflation_kpa : float
+        Cold inflation pressure ``p_i``. [kPa]
+    rated_load_kn : float or None
+        Tire load at 1 g ``F_1g``; None for a laboratory tire without one. [kN]
+    """
+
+    name: str
+    diameter_m: float
+    width_m: float
+    inflation_kpa: float
+    rated_load_kn: float | None = None
+    description: str = ""
+
+    @cached_property
+    def radial_stiffness(self) -> float:
+        """Rhyne radial stiffness at the profile's inflation, [3.4]. [kN/m]"""
+        return float(tire.radial_stiffness(self.inflation_kpa, self.width_m, self.diameter_m))
+
+    @cached_property
+    def modulus(self) -> float:
+        """Equivalent Young's modulus at the rated load, [4.2]–[4.4]; NaN without one. [kPa]"""
+        if self.rated_load_kn is None:
+            return math.nan
+        return float(
+            tire.equivalent_modulus(self.rated_load_kn, self.diameter_m, self.radial_stiffness)
+        )
+
+
+@dataclass(frozen=True)
+class Strut:
+    """The suspension strut at one position and what it carries.
+
+    Attributes
+    ----------
+    position : str
+        LF, RF, LR or RR.
+    tires : int
+        Tires carried: 1 front, 2 on rear duals.
+    reference_pressure_kpa : float
+        Reference gas pressure ``P_u`` (the thesis's "unloaded" state). [kPa]
+    reference_stroke_m : float
+        Available stroke at ``P_u``, ``S_u``. [m]
+    cylinder_area_m2 : float
+        Cylinder area ``A_c``. [m²]
+    gamma : float
+        Isentropic exponent of the gas. [-]
+    force_1g_kn : float
+        Strut force of the loaded truck at rest (1 g). [kN]
+    unsprung_mass_kg : float
+        Wheel(s), tire(s) and axle share below the strut, for the dynamics. [kg]
+    full_extension_stroke_m : float or None
+        Stroke at full extension; above it the strut tops out. None: not checked. [m]
+    """
+
+    position: str
+    tires: int
+    reference_pressure_kpa: float
+    reference_stroke_m: float
+    cylinder_area_m2: float
+    gamma: float
+    force_1g_kn: float
+    unsprung_mass_kg: float
+    full_extension_stroke_m: float | None = None
+
+
+@dataclass(frozen=True)
+class Truck:
+    """A truck: four struts, one tire model, and the thresholds used on it.
+
+    Attributes
+    ----------
+    name : str
+        Short name, as passed with ``--truck``.
+    description : str
+        What it is and where its numbers come from.
+    tire : Tire
+        The tire on every position.
+    struts : dict
+        Position name to :class:`Strut`, in the order LF, RF, LR, RR.
+    bottoming_threshold_m : float
+        Smallest safe available stroke ``S_min``. [m]
+    damping_frequency_hz : float
+        Damped frequency assumed for the damping ratio [5.21]. [Hz]
+    source : str
+        Where the profile was read from.
+    """
+
+    name: str
+    tire: Tire
+    struts: dict
+    bottoming_threshold_m: float = suspension.BOTTOMING_THRESHOLD
+    damping_frequency_hz: float = 1.0
+    description: str = ""
+    source: str = ""
+
+    def strut(self, position: str) -> Strut:
+        """The strut at ``position`` (LF, RF, LR, RR)."""
+        return self.struts[position]
+
+
+# What each field must satisfy, as (test, words for the message).
+_POSITIVE = (lambda v: v > 0, "must be > 0")
+_CHECKS = {
+    "diameter_m": _POSITIVE,
+    "width_m": _POSITIVE,
+    "inflation_kpa": _POSITIVE,
+    "rated_load_kn": _POSITIVE,
+    "reference_pressure_kpa": _POSITIVE,
+    "reference_stroke_m": _POSITIVE,
+    "cylinder_area_m2": _POSITIVE,
+    "gamma": (lambda v: v > 1, "must be > 1 (an isentropic exponent)"),
+    "force_1g_kn": _POSITIVE,
+    "unsprung_mass_kg": _POSITIVE,
+    "full_extension_stroke_m": _POSITIVE,
+    "bottoming_threshold_m": _POSITIVE,
+    "damping_frequency_hz": _POSITIVE,
+    "tires": (lambda v: v >= 1 and float(v).is_integer(), "must be a whole number >= 1"),
+}
+_TEXT_FIELDS = {"name", "description", "position", "source"}
+
+
+def _build(cls, table, where: str, problems: list[str], **given):
+    """Fill dataclass ``cls`` from a TOML table, adding one line per bad field to ``problems``.
+
+    ``given`` are fields filled by the caller. Returns None when any field is bad.
+    """
+    if not isinstance(table, dict):
+        problems.append(f"{where}: missing (a table of values is needed)")
+        return None
+    values = dict(given)
+    count = len(problems)
+    settable = [f for f in fields(cls) if f.name not in given and f.name != "source"]
+    for key in table:
+        if key not in {f.name for f in settable}:
+            problems.append(f"{where}.{key}: unknown field")
+    for f in settable:
+        if f.name not in table:
+            if f.default is MISSING:
+                problems.append(f"{where}.{f.name}: missing")
+            continue
+        value = table[f.name]
+        if f.name in _TEXT_FIELDS:
+            values[f.name] = str(value)
+        elif isinstance(value, bool) or not isinstance(value, int | float):
+            problems.append(f"{where}.{f.name}: {value!r} is not a number")
+        elif not math.isfinite(value) or not _CHECKS[f.name][0](value):
+            problems.append(f"{where}.{f.name}: {value!r} {_CHECKS[f.name][1]}")
+        else:
+            values[f.name] = int(value) if f.name == "tires" else float(value)
+    if len(problems) > count:
+        return None
+    return cls(**values)
+
+
+def _read_toml(path: Path, text: str) -> dict:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise HaulError(f"{path}: not a valid TOML profile: {exc}") from None
+
+
+def _resolve(name_or_path: str, kind: str, folder: str, listing) -> tuple[str, str]:
+    """Find a profile by packaged name or file path; return (source, text)."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise HaulError(f"{kind} profile file not found: {path}")
+        return str(path), path.read_text(encoding="utf-8")
+    packaged = _DATA / folder / f"{name_or_path}.toml"
+    if not packaged.is_file():
+        known = ", ".join(listing())
+        raise HaulError(f"unknown {kind} profile {name_or_path!r}; known {kind}s: {known}")
+    return f"builtin:{name_or_path}", packaged.read_text(encoding="utf-8")
+
+
+def _names(folder: str) -> list[str]:
+    return sorted(
+        p.name.removesuffix(".toml") for p in (_DATA / folder).iterdir() if p.name.endswith(".toml")
+    )
+
+
+def available_trucks() -> list[str]:
+    """Names of the truck profiles shipped with haulcli."""
+    return _names("trucks")
+
+
+def available_tires() -> list[str]:
+    """Names of the tire profiles shipped with haulcli."""
+    return _names("tires")
+
+
+def _refuse(source: str, problems: list[str]) -> None:
+    if problems:
+        raise HaulError(f"profile {source} is not usable:", problems)
+
+
+def load_tire(name_or_path: str) -> Tire:
+    """Load a tire profile by packaged name or TOML path.
+
+    Raises
+    ------
+    HaulError
+        Unknown name (the message lists the known ones) or bad fields, one line each.
+    """
+    source, text = _resolve(name_or_path, "tire", "tires", available_tires)
+    problems: list[str] = []
+    result = _build(Tire, _read_toml(Path(source), text), "tire", problems)
+    _refuse(source, problems)
+    return result
+
+
+def load_truck(name_or_path: str = "cat-797b") -> Truck:
+    """Load a truck profile by packaged name (default ``cat-797b``) or TOML path.
+
+    Raises
+    ------
+    HaulError
+        Unknown name (the message lists the known ones) or bad fields, one line each
+        (area ≤ 0, γ ≤ 1, stroke ≤ 0, a position missing, ...).
+    """
+    source, text = _resolve(name_or_path, "truck", "trucks", available_trucks)
+    data = _read_toml(Path(source), text)
+    problems: list[str] = []
+    tire_profile = _build(Tire, data.get("tire"), "tire", problems)
+    positions = data.get("positions")
+    struts = {}
+    if not isinstance(positions, dict):
+        problems.append("positions: missing (tables [positions.LF] ... [positions.RR])")
+        positions = {}
+    for extra in sorted(set(positions) - set(POSITIONS)):
+        problems.append(f"positions.{extra}: unknown position (expected {', '.join(POSITIONS)})")
+    for position in POSITIONS:
+        if position not in positions:
+            problems.append(f"positions.{position}: missing")
+            continue
+        strut = _build(
+            Strut, positions[position], f"positions.{position}", problems, position=position
+        )
+        if strut is not None:
+            struts[position] = strut
+    top = {k: v for k, v in data.items() if k not in ("tire", "positions")}
+    truck = _build(Truck, top, "truck", problems, tire=tire_profile, struts=struts, source=source)
+    _refuse(source, problems)
+    return truck

@@ -1,0 +1,61 @@
+import json
+
+from haulcli import __version__
+
+
+def test_version(run):
+    result = run("--version")
+    assert result.exit_code == 0 and result.stdout.strip() == f"haulcli {__version__}"
+
+
+def test_profiles_list_and_show(run):
+    result = run("profiles")
+    assert result.exit_code == 0, result.output
+    assert "cat-797b" in result.stdout and "lab-0368m" in result.stdout
+    result = run("profiles", "show", "cat-797b")
+    assert result.exit_code == 0, result.output
+    assert "LR.cylinder_area_m2" in result.stdout and "m²" in result.stdout
+    assert "3757.4" in result.stdout  # k_r [3.4] in kN/m
+    result = run("profiles", "show", "30-00r51")
+    assert result.exit_code == 0 and "0.762" in result.stdout
+
+
+def test_profiles_show_unknown_is_one_line_and_exit_1(run):
+    result = run("profiles", "show", "komatsu-930")
+    assert result.exit_code == 1
+    assert "unknown truck profile 'komatsu-930'; known trucks: cat-797b" in result.stderr
+    assert "Traceback" not in result.output
+
+
+def test_profiles_show_bad_file(run, tmp_path):
+    path = tmp_path / "t.toml"
+    path.write_text('name = "x"\n')
+    result = run("profiles", "show", path)
+    assert result.exit_code == 1
+    assert "positions: missing" in result.stderr and "tire: missing" in result.stderr
+
+
+def test_validate_model_table(run):
+    result = run("validate-model")
+    assert result.exit_code == 0, result.output
+    assert "all within tolerance" in result.stdout
+
+
+def test_validate_model_json(run):
+    result = run("validate-model", "--json")
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    assert data["failed"] == 0
+    tables = {c["table"] for c in data["checks"]}
+    assert {"3.1", "3.2", "3.3"} <= tables
+    field = [c for c in data["checks"] if c["table"] == "3.3" and c["quantity"] == "deflection"]
+    assert abs(field[0]["model"] - 0.277) < 0.0005 and field[0]["measured"] == 0.270
+
+
+def test_validate_model_fails_when_a_row_is_out(run, monkeypatch):
+    from haulcli.reference import Check
+
+    bad = Check("x", "case", "q", "m", 1.0, 2.0, None, 0.1, False)
+    monkeypatch.setattr("haulcli.cli.validate.validation_checks", lambda: [bad])
+    result = run("validate-model")
+    assert result.exit_code == 1 and "1 out of tolerance" in result.stdout

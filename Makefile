@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 DEMO_OUT := demo_output
 
-.PHONY: demo test lint format golden bench docs clean
+.PHONY: demo test lint format samples golden bench docs clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -14,7 +14,9 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/haulcli validate-model
+	$(BIN)/haulcli analyze sample_logs/cycle.csv --out $(DEMO_OUT) --plot
+	$(BIN)/haulcli analyze sample_logs/cycle.csv --out $(DEMO_OUT)/oilsand --ground oilsand --plot --quiet
+	@echo "Outputs are in $(DEMO_OUT)/ (oil-sand run in $(DEMO_OUT)/oilsand/)"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
@@ -26,6 +28,12 @@ lint: $(STAMP)
 format: $(STAMP)
 	$(BIN)/ruff format haulcli tests benchmarks
 	$(BIN)/ruff check --fix haulcli tests benchmarks
+
+samples: $(STAMP)
+	$(BIN)/haulcli sample --cycles 1 --seed 7 --out sample_logs/cycle.csv
+	$(BIN)/haulcli sample --cycles 1 --seed 7 --out sample_logs/cycle_parquet.parquet
+	$(BIN)/haulcli sample --cycles 1 --seed 7 --layout long --out sample_logs/cycle_long.csv
+	$(BIN)/haulcli sample --cycles 1 --seed 7 --fault all --out sample_logs/cycle_faulty.csv
 
 golden: $(STAMP)
 	$(BIN)/python tests/make_golden.py

@@ -17,3 +17,7 @@ class HaulError(Exception):
         if not self.details:
             return head
         return head + "\n" + "\n".join(f"  - {d}" for d in self.details)
+
+
+class UsageError(HaulError):
+    """A wrong option or option combination (exit code 2), as opposed to bad data."""

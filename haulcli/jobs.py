@@ -12,7 +12,7 @@ import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from haulcli.errors import HaulError
+from haulcli.errors import HaulError, UsageError
 from haulcli.io.readers import LogReader
 from haulcli.io.validation import Problems, Screen
 from haulcli.io.writers import TableWriter, write_json, write_text
@@ -151,7 +151,9 @@ def analyze_log(
         screen = Screen(problems, options.max_gap, reader.columns)
         try:
             analysis = _run(reader, screen, truck, options, seconds_path, fmt, problems)
-        except (_Stop, HaulError):
+        except UsageError:
+            raise
+        except (_Stop, HaulError):  # the data stopped it; the problems say why
             analysis = None
         finally:
             reader.close()

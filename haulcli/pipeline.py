@@ -15,7 +15,7 @@ import numpy as np
 import pyarrow as pa
 
 from haulcli import __version__
-from haulcli.errors import HaulError
+from haulcli.errors import UsageError
 from haulcli.io.readers import TIME_TYPE, Chunk
 from haulcli.io.validation import Screened
 from haulcli.models import oilsand, suspension, tire
@@ -80,13 +80,13 @@ class Options:
 
     def __post_init__(self):
         if self.ground not in ("rigid", "oilsand"):
-            raise HaulError(f"--ground {self.ground!r}: expected rigid or oilsand")
+            raise UsageError(f"--ground {self.ground!r}: expected rigid or oilsand")
         if self.ground_mode not in (None, "standing", "moving"):
-            raise HaulError(f"--ground-mode {self.ground_mode!r}: expected standing or moving")
+            raise UsageError(f"--ground-mode {self.ground_mode!r}: expected standing or moving")
         if self.passes < 1:
-            raise HaulError(f"--pass {self.passes}: the first pass over fresh ground is 1")
+            raise UsageError(f"--pass {self.passes}: the first pass over fresh ground is 1")
         if not self.max_gap > 0:
-            raise HaulError(f"--max-gap {self.max_gap}: must be > 0 seconds")
+            raise UsageError(f"--max-gap {self.max_gap}: must be > 0 seconds")
 
 
 def columns(ground: str) -> list[str]:
@@ -230,7 +230,7 @@ class Analysis:
         self.time_kind = time_kind
         self.oilsand = options.ground == "oilsand"
         if self.oilsand and not has_speed and options.ground_mode is None:
-            raise HaulError(
+            raise UsageError(
                 "the log has no ground-speed channel, so standing and moving seconds cannot "
                 "be told apart: pass --ground-mode standing or --ground-mode moving"
             )

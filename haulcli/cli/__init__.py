@@ -5,7 +5,7 @@ from __future__ import annotations
 import typer
 
 from haulcli import __version__
-from haulcli.cli import profiles, validate
+from haulcli.cli import analyze, compare, profiles, sample, validate
 
 app = typer.Typer(
     name="haulcli",
@@ -32,6 +32,10 @@ def _root(
 
 
 app.add_typer(profiles.app, name="profiles")
+app.command("analyze")(analyze.analyze)
+app.command("check")(analyze.check)
+app.command("compare")(compare.compare)
+app.command("sample")(sample.sample)
 app.command("validate-model")(validate.validate_model)
 
 

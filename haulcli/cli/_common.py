@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import contextlib
-import json
 import sys
 
 import typer
 from rich.console import Console
 
 from haulcli.errors import HaulError
+from haulcli.io.writers import dumps_json
 
 console = Console()
 err_console = Console(stderr=True)
@@ -26,5 +26,5 @@ def user_errors(code: int = 1):
 
 
 def print_json(data) -> None:
-    """JSON to stdout, stable key order as given, for machines."""
-    sys.stdout.write(json.dumps(data, indent=2, allow_nan=False, default=str) + "\n")
+    """JSON to stdout, stable key order as given, NaN as null, for machines."""
+    sys.stdout.write(dumps_json(data))

@@ -222,7 +222,7 @@ class Screen:
                 "seconds missing before this row",
                 rows[keep][where],
                 self.time_column,
-                [f"{s:g} s" for s in step_kept[where]],
+                [f"{s - 1:g} s missing" for s in step_kept[where]],
             )
             self.gaps += int(gap.sum())
             self.missing_seconds += float((step_kept[gap] - 1).sum())

@@ -17,6 +17,16 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
 
+def _file_mode() -> int:
+    """Permissions a new file gets under the process umask (mkstemp would give 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+_MODE = _file_mode()
+
+
 @contextlib.contextmanager
 def atomic_path(target):
     """Yield a temporary path beside ``target``; rename it onto ``target`` on success.
@@ -30,6 +40,7 @@ def atomic_path(target):
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, _MODE)
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):

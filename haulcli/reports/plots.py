@@ -1,0 +1,63 @@
+"""Figures from a per-second table: strut stroke and pressure per position over time."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pyarrow.csv as pacsv  # noqa: E402
+import pyarrow.parquet as pq  # noqa: E402
+
+from haulcli.io.writers import atomic_path  # noqa: E402
+from haulcli.profiles import POSITIONS  # noqa: E402
+
+#: Beyond this many seconds a position's series is drawn as per-bin extremes.
+MAX_POINTS = 20000
+
+
+def _load(path: Path):
+    columns = ["time", "position", "stroke_m", "pressure_kpa"]
+    if path.suffix == ".parquet":
+        return pq.read_table(path, columns=columns).to_pandas()
+    return pacsv.read_csv(
+        path, convert_options=pacsv.ConvertOptions(include_columns=columns)
+    ).to_pandas()
+
+
+def plot_seconds(seconds_path, target, threshold: float = 0.025) -> Path:
+    """Draw available stroke (with the bottoming threshold) and pressure for each position.
+
+    Long logs are reduced to the minimum stroke and maximum pressure per bin, so a
+    bottoming second is never averaged away. Written atomically as PNG.
+    """
+    frame = _load(Path(seconds_path))
+    fig, (ax_stroke, ax_pressure) = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True)
+    for position in POSITIONS:
+        part = frame[frame["position"] == position]
+        time = part["time"].to_numpy()
+        stroke, pressure = part["stroke_m"].to_numpy(), part["pressure_kpa"].to_numpy()
+        if len(part) > MAX_POINTS:
+            bins = np.array_split(np.arange(len(part)), MAX_POINTS // 2)
+            time = np.array([time[b[0]] for b in bins])
+            stroke = np.array([stroke[b].min() for b in bins])
+            pressure = np.array([pressure[b].max() for b in bins])
+        ax_stroke.plot(time, stroke, lw=0.8, label=position)
+        ax_pressure.plot(time, pressure / 1000.0, lw=0.8, label=position)
+    ax_stroke.axhline(threshold, color="red", ls="--", lw=1, label=f"bottoming {threshold:g} m")
+    ax_stroke.set_ylabel("available stroke [m]")
+    ax_pressure.set_ylabel("strut pressure [MPa]")
+    ax_pressure.set_xlabel("time")
+    ax_stroke.legend(ncol=5, fontsize=8, loc="upper right")
+    ax_stroke.set_title(Path(seconds_path).name)
+    for ax in (ax_stroke, ax_pressure):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    target = Path(target)
+    with atomic_path(target) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+    return target

@@ -1,0 +1,29 @@
+"""Small log files for tests, written on the fly."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+SAMPLES = Path(__file__).resolve().parents[1] / "sample_logs"
+
+
+def wide_log(
+    path: Path,
+    pressures=None,
+    n=20,
+    headers=("time", "LF", "RF", "LR", "RR"),
+    time=None,
+    extra=None,
+) -> Path:
+    """A wide CSV with seconds-from-start times and constant or given pressures [kPa]."""
+    pressures = pressures if pressures is not None else [9000.0, 9100.0, 15000.0, 14800.0]
+    frame = pd.DataFrame({headers[0]: np.arange(n, dtype=float) if time is None else time})
+    for header, value in zip(headers[1:], pressures, strict=True):
+        frame[header] = value if np.ndim(value) else np.full(n, value)
+    for name, values in (extra or {}).items():
+        frame[name] = values
+    frame.to_csv(path, index=False)
+    return path

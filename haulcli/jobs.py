@@ -67,6 +67,8 @@ def stem(path: str) -> str:
 def _open(path: str, read: ReadOptions, problems: Problems) -> LogReader | None:
     try:
         return LogReader(path, problems, read.units, read.column_map, read.machine)
+    except UsageError:
+        raise
     except HaulError as exc:
         if not problems.counts:
             problems.add("unreadable", str(exc).removeprefix(f"{path}: "))

@@ -178,6 +178,7 @@ def to_long(frame: pd.DataFrame) -> pd.DataFrame:
     fields = {
         **{VIMS_HEADERS[p]: f"{VIMS_HEADERS[p]} Value kPa" for p in POSITIONS},
         "Payload": "Payload Value t",
+        "Cycle": "Cycle Value",
         "Ground Speed": "Ground Speed Value km/h",
     }
     long = frame.melt(

@@ -1,3 +1,8 @@
+import os
+
+# Wide terminal for rich, so messages are not wrapped mid-phrase in assertions.
+os.environ["COLUMNS"] = "250"
+
 import pytest
 from typer.testing import CliRunner
 

@@ -9,6 +9,7 @@ import typer
 from haulcli.cli._common import console, err_console, print_json, user_errors
 from haulcli.cli._report import positions_table, problems_table, quality_line
 from haulcli.errors import HaulError, UsageError
+from haulcli.io.columns import PRESSURE_UNITS
 from haulcli.io.readers import parse_column_map
 from haulcli.jobs import ReadOptions, Result, analyze_log, check_log, stem
 from haulcli.pipeline import Options
@@ -62,6 +63,8 @@ def expand(logs: list[str]) -> list[str]:
 
 
 def _read_options(units, column_map, machine, strict) -> ReadOptions:
+    if units is not None and units.lower() not in PRESSURE_UNITS:
+        raise HaulError(f"--units {units!r}: expected one of {', '.join(PRESSURE_UNITS)}")
     return ReadOptions(units, parse_column_map(column_map), machine, strict)
 
 

@@ -25,7 +25,7 @@ import pyarrow.compute as pc
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
-from haulcli.errors import HaulError
+from haulcli.errors import HaulError, UsageError
 from haulcli.io.columns import OPTIONAL_CHANNELS, PRESSURE_CHANNELS, PRESSURE_UNITS, fold
 from haulcli.io.validation import Problems
 
@@ -112,7 +112,7 @@ class LogReader:
         self.problems = problems
         self.option_units = units.lower() if units else None
         if self.option_units and self.option_units not in PRESSURE_UNITS:
-            raise HaulError(f"--units {units!r}: expected one of {', '.join(PRESSURE_UNITS)}")
+            raise UsageError(f"--units {units!r}: expected one of {', '.join(PRESSURE_UNITS)}")
         self.column_map = dict(column_map or {})
         self.machine = machine
         self._spool = None

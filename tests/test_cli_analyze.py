@@ -1,0 +1,198 @@
+"""analyze, check and sample through the CLI: exit codes, messages, outputs."""
+
+import json
+
+import numpy as np
+import pandas as pd
+from helpers import SAMPLES, wide_log
+
+FAULTS = [
+    (102, "missing-sample"),
+    (103, "missing-sample"),
+    (216, "non-positive"),
+    (218, "non-positive"),
+    (330, "implausible"),
+    (444, "text-in-number"),
+    (560, "duplicate-time"),
+    (674, "time-backwards"),
+    (787, "gap"),
+    (973, "truncated-line"),
+]
+
+
+def test_analyze_sample_writes_three_outputs(run, tmp_path):
+    result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path)
+    assert result.exit_code == 0, result.output
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["cycle.events.csv", "cycle.seconds.parquet", "cycle.summary.json"]
+    for text in ("min stroke", "bottoming", "RR", "1000 seconds, 0 gaps"):
+        assert text in result.stdout
+    summary = json.loads((tmp_path / "cycle.summary.json").read_text())
+    assert summary["positions"]["RR"]["bottoming_events"] == 1
+    assert summary["parameters"]["truck"] == "cat-797b"
+    events = pd.read_csv(tmp_path / "cycle.events.csv")
+    assert events.position.tolist() == ["RR"] and events.min_stroke_m[0] < 0.025
+
+
+def test_analyze_every_sample_in_both_grounds(run, tmp_path):
+    for ground in ("rigid", "oilsand"):
+        for sample in ("cycle.csv", "cycle_parquet.parquet", "cycle_long.csv"):
+            result = run(
+                "analyze",
+                SAMPLES / sample,
+                "--out",
+                tmp_path / ground,
+                "--ground",
+                ground,
+                "--quiet",
+            )
+            assert result.exit_code == 0, result.output
+            assert result.output == ""
+
+
+def test_json_prints_the_summary(run, tmp_path):
+    result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path, "--json")
+    assert result.exit_code == 0
+    data = json.loads(result.stdout)
+    assert list(data) == ["input", "parameters", "quality", "positions", "events", "problems"]
+
+
+def test_csv_format_and_plot(run, tmp_path):
+    result = run(
+        "analyze", SAMPLES / "cycle.csv", "--out", tmp_path, "--format", "csv", "--plot", "-q"
+    )
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "cycle.seconds.csv").exists()
+    assert (tmp_path / "cycle.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_check_lists_every_injected_fault_and_nothing_else(run):
+    result = run("check", SAMPLES / "cycle_faulty.csv", "--json")
+    assert result.exit_code == 1
+    data = json.loads(result.stdout)
+    found = [(p["row"], p["kind"]) for p in data["problems"]]
+    assert sorted(found) == FAULTS
+    assert data["quality"]["errors"] == 2 and data["quality"]["warnings"] == 8
+
+
+def test_check_table_and_clean_logs(run):
+    result = run("check", SAMPLES / "cycle_faulty.csv")
+    assert result.exit_code == 1
+    assert "text-in-number" in result.stderr and "ERR" in result.stderr
+    result = run("check", SAMPLES / "cycle.csv", SAMPLES / "cycle_long.csv")
+    assert result.exit_code == 0 and "0 errors, 0 warnings" in result.stdout
+
+
+def test_analyze_faulty_stops_with_the_report(run, tmp_path):
+    result = run("analyze", SAMPLES / "cycle_faulty.csv", "--out", tmp_path)
+    assert result.exit_code == 1
+    assert "the data stopped the analysis (2 errors)" in result.stderr
+    assert "Traceback" not in result.output
+    assert [p.name for p in tmp_path.iterdir()] == ["cycle_faulty.summary.json"]
+
+
+def test_one_bad_file_does_not_stop_the_batch(run, tmp_path):
+    (tmp_path / "broken.csv").write_text("")
+    result = run(
+        "analyze", tmp_path / "broken.csv", SAMPLES / "cycle.csv", "--out", tmp_path / "o", "-q"
+    )
+    assert result.exit_code == 1
+    assert "the file is empty" in result.stderr
+    assert (tmp_path / "o" / "cycle.seconds.parquet").exists()
+    assert not [p for p in (tmp_path / "o").iterdir() if p.name.startswith(".")]
+
+
+def test_folder_of_logs_and_stem_collisions(run, tmp_path):
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    for i in range(2):
+        wide_log(logs / f"truck{i}.csv")
+    result = run("analyze", logs, "--out", tmp_path / "o", "-q")
+    assert result.exit_code == 0, result.output
+    assert len(list((tmp_path / "o").glob("*.summary.json"))) == 2
+    result = run(
+        "analyze",
+        SAMPLES / "cycle.csv",
+        tmp_path / "logs" / "truck0.csv",
+        SAMPLES / "cycle.csv",
+        "--out",
+        tmp_path / "p",
+    )
+    assert result.exit_code == 2 and "would write the same outputs (cycle.*)" in result.stderr
+
+
+def test_strict_turns_warnings_into_errors(run, tmp_path):
+    log = wide_log(tmp_path / "gap.csv", n=8, time=[0, 1, 2, 3, 10, 11, 12, 13])
+    assert run("analyze", log, "--out", tmp_path / "a", "-q").exit_code == 0
+    result = run("analyze", log, "--out", tmp_path / "b", "--strict")
+    assert result.exit_code == 1 and "gap" in result.stderr
+
+
+def test_stdin(run, tmp_path):
+    text = (SAMPLES / "cycle.csv").read_text()
+    result = run("analyze", "-", "--out", tmp_path, "-q", input=text)
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "stdin.seconds.parquet").exists()
+
+
+def test_bad_inputs_each_get_one_clear_message(run, tmp_path):
+    psi = np.r_[np.full(60, 420.0), np.full(40, 2500.0)]
+    wide_log(tmp_path / "psi.csv", [psi] * 4, n=100)
+    pd.DataFrame({"time": [0, 1], "LF": [1, 2], "RF": [1, 2], "LR": [1, 2]}).to_csv(
+        tmp_path / "missing.csv", index=False
+    )
+    wide_log(tmp_path / "text.csv", [9000.0, 9000.0, ["15000", "ERR", "15000"], 15000.0], n=3)
+    data = (SAMPLES / "cycle_parquet.parquet").read_bytes()
+    (tmp_path / "cut.parquet").write_bytes(data[:-200])
+    (tmp_path / "empty.csv").write_text("")
+    expected = {
+        "psi.csv": "it looks like psi: pass --units psi",
+        "missing.csv": "no RR column",
+        "text.csv": "text in a numeric column",
+        "cut.parquet": "not a readable Parquet file (truncated or corrupt?)",
+        "empty.csv": "the file is empty",
+    }
+    for name, message in expected.items():
+        result = run("analyze", tmp_path / name, "--out", tmp_path / "out")
+        assert result.exit_code == 1, (name, result.output)
+        assert message in result.stderr, (name, result.stderr)
+        assert "Traceback" not in result.output
+
+
+def test_usage_errors_exit_2(run, tmp_path):
+    cases = [
+        (["--format", "xlsx"], "--format 'xlsx': expected parquet or csv"),
+        (["--truck", "cat-999"], "unknown truck profile 'cat-999'"),
+        (["--ground", "clay"], "expected rigid or oilsand"),
+        (["--units", "atm"], "--units 'atm': expected one of kpa, psi, bar, mpa"),
+        (["--map", "LR"], "expected CHANNEL=COLUMN"),
+    ]
+    for args, message in cases:
+        result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path, *args)
+        assert result.exit_code == 2, (args, result.output)
+        assert message in result.stderr, (args, result.stderr)
+    log = wide_log(tmp_path / "nospeed.csv")
+    result = run("analyze", log, "--out", tmp_path, "--ground", "oilsand")
+    assert result.exit_code == 2 and "--ground-mode" in result.stderr
+
+
+def test_sample_is_reproducible_and_checks_clean(run, tmp_path):
+    for name in ("a.csv", "b.csv"):
+        assert (
+            run("sample", "--cycles", "2", "--seed", "3", "--out", tmp_path / name).exit_code == 0
+        )
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+    frame = pd.read_csv(tmp_path / "a.csv")
+    assert frame.Cycle.max() == 2 and (frame["Ground Speed"] >= 0).all()
+    loaded = frame["Left Rear Suspension Cylinder"][frame.Payload > 300]
+    assert 15000 < loaded.median() < 19000  # MODEL.md §7: rear 16-18 MPa loaded
+    assert run("check", tmp_path / "a.csv").exit_code == 0
+
+
+def test_sample_options(run, tmp_path):
+    result = run("sample", "--out", tmp_path / "x.parquet", "--fault", "gap")
+    assert result.exit_code == 2 and "CSV logs only" in result.stderr
+    result = run("sample", "--out", tmp_path / "x.csv", "--fault", "meteor")
+    assert result.exit_code == 2 and "--fault meteor: expected one of" in result.stderr
+    result = run("sample", "--out", tmp_path / "s.parquet", "--seconds", "5000")
+    assert result.exit_code == 0 and "5000 rows" in result.stdout

@@ -1,0 +1,50 @@
+import json
+
+import pandas as pd
+
+from haulcli.compare import compare
+
+
+def _table(path, values, positions=("LF", "RF")):
+    pd.DataFrame({"time": [0.0, 0.0], "position": list(positions), "stroke_m": values}).to_csv(
+        path, index=False
+    )
+    return path
+
+
+def test_within_and_beyond_tolerance(tmp_path, run):
+    a = _table(tmp_path / "a.seconds.csv", [0.1, 0.2])
+    b = _table(tmp_path / "b.seconds.csv", [0.1, 0.2000001])
+    assert compare(a, b, rtol=1e-5).same
+    result = compare(a, b, rtol=1e-9)
+    [d] = result.differences
+    assert d.what == "column stroke_m"
+    assert "1 of 2 rows differ; largest 1e-07 at row 2 (time=0.0, position=RF)" in d.detail
+    cli = run("compare", a, b)
+    assert cli.exit_code == 1 and "column stroke_m" in cli.stdout
+    assert run("compare", a, b, "--rtol", "1e-5").exit_code == 0
+
+
+def test_text_columns_rows_and_missing_columns(tmp_path):
+    a = _table(tmp_path / "a.seconds.csv", [0.1, 0.2])
+    b = _table(tmp_path / "b.seconds.csv", [0.1, 0.2], positions=("LF", "LR"))
+    [d] = compare(a, b).differences
+    assert d.what == "column position" and "expected 'RF', actual 'LR'" in d.detail
+    pd.DataFrame({"time": [0.0], "stroke_m": [0.1]}).to_csv(tmp_path / "c.seconds.csv", index=False)
+    whats = [d.what for d in compare(a, tmp_path / "c.seconds.csv").differences]
+    assert whats == ["columns missing", "rows"]
+
+
+def test_nan_equals_nan_and_summaries(tmp_path):
+    a = _table(tmp_path / "a.seconds.csv", [float("nan"), 0.2])
+    assert compare(a, a).same
+    s1, s2 = tmp_path / "x.summary.json", tmp_path / "y.summary.json"
+    s1.write_text(json.dumps({"input": {"file": "a.csv"}, "positions": {"LR": {"min": 0.03}}}))
+    s2.write_text(json.dumps({"input": {"file": "b.csv"}, "positions": {"LR": {"min": 0.031}}}))
+    [d] = compare(s1, s2).differences
+    assert d.what == "positions.LR.min" and "expected 0.03, actual 0.031" in d.detail
+
+
+def test_usage(tmp_path, run):
+    result = run("compare", tmp_path / "none", tmp_path)
+    assert result.exit_code == 2 and "no such file or folder" in result.stderr

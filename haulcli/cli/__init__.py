@@ -5,7 +5,7 @@ from __future__ import annotations
 import typer
 
 from haulcli import __version__
-from haulcli.cli import analyze, compare, profiles, sample, validate
+from haulcli.cli import analyze, compare, profiles, sample, simulate, validate
 
 app = typer.Typer(
     name="haulcli",
@@ -36,6 +36,7 @@ app.command("analyze")(analyze.analyze)
 app.command("check")(analyze.check)
 app.command("compare")(compare.compare)
 app.command("sample")(sample.sample)
+app.command("simulate")(simulate.simulate)
 app.command("validate-model")(validate.validate_model)
 
 

@@ -61,3 +61,27 @@ def plot_seconds(seconds_path, target, threshold: float = 0.025) -> Path:
         fig.savefig(tmp, format="png", dpi=110)
     plt.close(fig)
     return target
+
+
+def plot_response(table, target, threshold: float, title: str) -> Path:
+    """Figure of a two-mass run: road, available stroke (with threshold), tire force."""
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    t = table["time_s"]
+    axes[0].plot(t, table["road_m"], color="0.3")
+    axes[0].set_ylabel("road [m]")
+    axes[1].plot(t, table["stroke_m"], label="available stroke")
+    axes[1].axhline(threshold, color="red", ls="--", lw=1, label=f"bottoming {threshold:g} m")
+    axes[1].set_ylabel("stroke [m]")
+    axes[1].legend(fontsize=8)
+    axes[2].plot(t, table["tire_force_kn"], color="tab:green")
+    axes[2].set_ylabel("tire force [kN]")
+    axes[2].set_xlabel("time [s]")
+    axes[0].set_title(title)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    target = Path(target)
+    with atomic_path(target) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+    return target

@@ -28,6 +28,8 @@ EVENT_COLUMNS = (
     "min_stroke_m",
     "peak_pressure_kpa",
     "cycle",
+    "payload_t",
+    "speed_kmh",
 )
 
 
@@ -86,6 +88,7 @@ def _input(reader: LogReader | None, path: str) -> dict:
         "units": {p: reader.units.get(p) for p in POSITIONS},
         "ignored_columns": reader.ignored,
         "time": reader.time_kind,
+        "channels": reader.channels,
         "rows_read": reader.rows_read,
     }
 

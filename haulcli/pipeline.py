@@ -170,7 +170,8 @@ class _Event:
     samples: int
     min_stroke: float
     peak_pressure: float
-    cycle: float = np.nan
+    context: dict = field(default_factory=dict)
+    """The log's optional channels (cycle, payload t, speed km/h) at the first second."""
 
 
 @dataclass
@@ -372,17 +373,16 @@ class Analysis:
             ext.update(name, np.asarray(values[column], dtype=float), seconds, largest)
         bottoming = np.asarray(values["bottoming_out"]) & valid
         ext.bottoming_seconds += int(bottoming.sum())
-        cycle = chunk.optional.get("cycle")
         self._events(
             position,
             bottoming[valid],
             seconds[valid],
             values["stroke_m"][valid],
             values["pressure_kpa"][valid],
-            None if cycle is None else cycle[valid],
+            {name: channel[valid] for name, channel in chunk.optional.items()},
         )
 
-    def _events(self, position, bottoming, seconds, stroke, pressure, cycle):
+    def _events(self, position, bottoming, seconds, stroke, pressure, channels):
         """Runs of consecutive bottoming seconds, continued across chunks."""
         open_event = self._open[position]
         if not bottoming.size:
@@ -406,7 +406,7 @@ class Analysis:
                 int(last - first + 1),
                 float(np.min(stroke[part])),
                 float(np.max(pressure[part])),
-                np.nan if cycle is None else float(cycle[first]),
+                {name: float(channel[first]) for name, channel in channels.items()},
             )
             if first == 0 and open_event is not None:
                 event = _Event(
@@ -416,7 +416,7 @@ class Analysis:
                     open_event.samples + event.samples,
                     min(open_event.min_stroke, event.min_stroke),
                     max(open_event.peak_pressure, event.peak_pressure),
-                    open_event.cycle,
+                    open_event.context,
                 )
                 open_event = None
             if last == len(bottoming) - 1:
@@ -459,7 +459,9 @@ class Analysis:
                 "seconds": e.samples,
                 "min_stroke_m": e.min_stroke,
                 "peak_pressure_kpa": e.peak_pressure,
-                "cycle": None if e.cycle != e.cycle else int(e.cycle),
+                "cycle": _whole(e.context.get("cycle")),
+                "payload_t": _finite(e.context.get("payload")),
+                "speed_kmh": _finite(e.context.get("speed")),
             }
             for e in self.events
         ]
@@ -494,6 +496,15 @@ class Analysis:
             "damping_frequency_hz": t.damping_frequency_hz,
             "standing_speed_kmh": STANDING_SPEED if o.ground == "oilsand" else None,
         }
+
+
+def _finite(value):
+    return None if value is None or value != value else value
+
+
+def _whole(value):
+    value = _finite(value)
+    return None if value is None else int(value)
 
 
 def _ffill(values: np.ndarray, initial: float) -> np.ndarray:

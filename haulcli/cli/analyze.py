@@ -30,7 +30,7 @@ STRICT = typer.Option(
     False, "--strict", help="Treat warnings (gaps, dropped samples, repeated seconds) as errors."
 )
 MAX_GAP = typer.Option(
-    5.0, "--max-gap", help="Models with memory restart after a gap longer than this [s]."
+    5.0, "--max-gap", help="Models with memory restart after a gap longer than this (s)."
 )
 MACHINE = typer.Option(
     None, "--machine", help="In a long export of several machines, the one to read."

@@ -50,18 +50,18 @@ def simulate(
         None, "--log", help="Take the static load from this log's pressure..."
     ),
     at: str = typer.Option(None, "--at", help="...at this time (ISO 8601 or seconds)."),
-    bump: float = typer.Option(None, "--bump", help="Bump height [m] (thesis [7.4])."),
-    pothole: float = typer.Option(None, "--pothole", help="Pothole depth [m]."),
-    step: float = typer.Option(None, "--step", help="Step height [m]."),
+    bump: float = typer.Option(None, "--bump", help="Bump height (m) (thesis [7.4])."),
+    pothole: float = typer.Option(None, "--pothole", help="Pothole depth (m)."),
+    step: float = typer.Option(None, "--step", help="Step height (m)."),
     road: Path = typer.Option(None, "--road", help="Road profile CSV: distance m, elevation m."),
-    speed: float = typer.Option(20.0, "--speed", help="Speed over --road [km/h]."),
-    start: float = typer.Option(0.5, "--start", help="Time the wheel meets the bump or step [s]."),
-    length: float = typer.Option(0.25, "--length", help="Time the wheel takes over the bump [s]."),
+    speed: float = typer.Option(20.0, "--speed", help="Speed over --road (km/h)."),
+    start: float = typer.Option(0.5, "--start", help="Time the wheel meets the bump or step (s)."),
+    length: float = typer.Option(0.25, "--length", help="Time the wheel takes over the bump (s)."),
     duration: float = typer.Option(
-        None, "--duration", help="Simulated time [s] (default 3, or the road's length)."
+        None, "--duration", help="Simulated time (s) (default 3, or the road's length)."
     ),
     sweep: str = typer.Option(
-        None, "--sweep", help="bump=START:STOP:STEP [m] or load=START:STOP:STEP [g]."
+        None, "--sweep", help="bump=START:STOP:STEP (m) or load=START:STOP:STEP (g)."
     ),
     thesis_config: bool = typer.Option(
         False, "--thesis-config", help="The thesis's setup: m2 = m1, one tire's k2."

@@ -520,6 +520,12 @@ class LogReader:
         }
         return Chunk(time, seconds, first, pressure, text, optional)
 
+    @property
+    def channels(self) -> list[str]:
+        """The optional channels (speed, payload, cycle) this log has."""
+        seen = self._optional_seen if self.layout == "long" else set(self.columns)
+        return [c for c in OPTIONAL_CHANNELS if c in seen]
+
     # -- line numbers ----------------------------------------------------------------
 
     def _locate_invalid_lines(self) -> None:

@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/haulcli analyze sample_logs/cycle.csv --out $(DEMO_OUT) --plot
-	$(BIN)/haulcli analyze sample_logs/cycle.csv --out $(DEMO_OUT)/oilsand --ground oilsand --plot --quiet
+	$(BIN)/haulcli analyze sample_logs/cycle.csv --out $(DEMO_OUT)/oilsand --ground oilsand --plot
 	@echo "Outputs are in $(DEMO_OUT)/ (oil-sand run in $(DEMO_OUT)/oilsand/)"
 
 test: $(STAMP)

@@ -8,19 +8,20 @@ from haulcli.io.validation import Problems
 
 #: (summary key, header, format) of the per-position table analyze prints.
 _POSITION_COLUMNS = (
-    ("min_stroke_m", "min stroke m", "{:.4f}"),
-    ("max_pressure_kpa", "max pressure kPa", "{:.0f}"),
-    ("max_g_level", "max g", "{:.2f}"),
-    ("bottoming_events", "bottoming events", "{}"),
-    ("bottoming_seconds", "bottoming s", "{}"),
-    ("max_suspension_strain", "max susp. strain", "{:.3f}"),
-    ("max_tire_strain", "max tire strain", "{:.3f}"),
-    ("max_total_strain", "max total strain", "{:.3f}"),
+    ("min_stroke_m", "min stroke\nm", "{:.4f}"),
+    ("max_pressure_kpa", "max press.\nkPa", "{:.0f}"),
+    ("max_g_level", "max\ng", "{:.2f}"),
+    ("bottoming_events", "bottoming\nevents", "{}"),
+    ("bottoming_seconds", "bottoming\nseconds", "{}"),
+    ("max_suspension_strain", "max strain\nstrut", "{:.3f}"),
+    ("max_tire_strain", "max strain\ntire", "{:.3f}"),
+    ("max_total_strain", "max strain\ntotal", "{:.3f}"),
 )
 _OILSAND_COLUMNS = (
-    ("max_sinkage_m", "max sinkage m", "{:.3f}"),
-    ("max_ground_stress_kpa", "max ground stress kPa", "{:.0f}"),
-    ("max_rut_depth_m", "max rut depth m", "{:.4f}"),
+    ("max_sinkage_m", "max sinkage\nm", "{:.3f}"),
+    ("max_ground_stress_kpa", "max ground\nstress kPa", "{:.0f}"),
+    ("max_ground_strain_permanent", "max permanent\nground strain", "{:.5f}"),
+    ("max_rut_depth_m", "max rut\ndepth m", "{:.4f}"),
 )
 
 
@@ -28,15 +29,18 @@ def _fmt(template: str, value) -> str:
     return "-" if value is None else template.format(value)
 
 
-def positions_table(summary: dict) -> Table:
-    """Per-position extremes and bottoming counts of one analyzed log."""
-    columns = _POSITION_COLUMNS
+def positions_tables(summary: dict) -> list[Table]:
+    """Per-position extremes and bottoming counts of one analyzed log (and the ground's)."""
+    groups = [(_POSITION_COLUMNS, summary["input"]["file"])]
     if summary["parameters"]["ground"] == "oilsand":
-        columns += _OILSAND_COLUMNS
-    table = Table("position", *(c[1] for c in columns), title=summary["input"]["file"])
-    for position, entry in summary["positions"].items():
-        table.add_row(position, *(_fmt(fmt, entry.get(key)) for key, _, fmt in columns))
-    return table
+        groups.append((_OILSAND_COLUMNS, "oil sand"))
+    tables = []
+    for columns, title in groups:
+        table = Table("pos", *(c[1] for c in columns), title=title)
+        for position, entry in summary["positions"].items():
+            table.add_row(position, *(_fmt(fmt, entry.get(key)) for key, _, fmt in columns))
+        tables.append(table)
+    return tables
 
 
 def quality_line(summary: dict) -> str:

@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from haulcli.cli._common import console, err_console, print_json, user_errors
-from haulcli.cli._report import positions_table, problems_table, quality_line
+from haulcli.cli._report import positions_tables, problems_table, quality_line
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.columns import PRESSURE_UNITS
 from haulcli.io.readers import parse_column_map
@@ -127,7 +127,8 @@ def analyze(
         results.append(result)
         _report(result, quiet)
         if not quiet and not as_json and not result.failed:
-            console.print(positions_table(result.summary))
+            for table in positions_tables(result.summary):
+                console.print(table)
             console.print(quality_line(result.summary), highlight=False)
             console.print("wrote " + ", ".join(str(p) for p in result.outputs), highlight=False)
     if as_json:

@@ -22,6 +22,7 @@ from haulcli.errors import HaulError, UsageError
 from haulcli.io.readers import LogReader
 from haulcli.io.validation import Problems
 from haulcli.models import dynamics, suspension
+from haulcli.pipeline import rigid_ground
 from haulcli.profiles import Truck
 
 _FORCE_UNITS = {"n": 1e-3, "kn": 1.0, "mn": 1e3, "": 1.0}
@@ -139,16 +140,9 @@ def setup(truck: Truck, position: str, force: float, thesis_config: bool = False
         raise UsageError(f"--position {position!r}: expected one of {', '.join(truck.struts)}")
     strut = truck.strut(position)
     pressure = force / strut.cylinder_area_m2
-    stroke = suspension.available_stroke(
-        pressure, strut.reference_pressure_kpa, strut.reference_stroke_m, strut.gamma
-    )
-    travel = suspension.strut_travel(stroke, strut.reference_stroke_m)
-    k1 = suspension.secant_stiffness(force, travel)
+    at_rest = rigid_ground(pressure, strut, truck)
+    k1, b1 = at_rest["spring_stiffness_kn_per_m"], at_rest["damping_kn_s_per_m"]
     mass = suspension.sprung_mass(force)
-    zeta = suspension.damping_ratio(
-        suspension.natural_frequency(k1, mass), truck.damping_frequency_hz
-    )
-    b1 = suspension.damping_coefficient(zeta, mass, k1)
     if not (np.isfinite(k1) and np.isfinite(b1)):
         raise HaulError(
             f"{position} at {force:g} kN ({pressure:.0f} kPa): the strut is at or above its "

@@ -4,16 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pyarrow.csv as pacsv
+import pyarrow.parquet as pq
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pyarrow.csv as pacsv  # noqa: E402
-import pyarrow.parquet as pq  # noqa: E402
-
-from haulcli.io.writers import atomic_path  # noqa: E402
-from haulcli.profiles import POSITIONS  # noqa: E402
+from haulcli.io.writers import atomic_path
+from haulcli.profiles import POSITIONS
 
 #: Beyond this many seconds a position's series is drawn as per-bin extremes.
 MAX_POINTS = 20000
@@ -35,7 +32,8 @@ def plot_seconds(seconds_path, target, threshold: float = 0.025) -> Path:
     bottoming second is never averaged away. Written atomically as PNG.
     """
     frame = _load(Path(seconds_path))
-    fig, (ax_stroke, ax_pressure) = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True)
+    fig = Figure(figsize=(11, 6.5))
+    ax_stroke, ax_pressure = fig.subplots(2, 1, sharex=True)
     for position in POSITIONS:
         part = frame[frame["position"] == position]
         time = part["time"].to_numpy()
@@ -55,17 +53,13 @@ def plot_seconds(seconds_path, target, threshold: float = 0.025) -> Path:
     ax_stroke.set_title(Path(seconds_path).name)
     for ax in (ax_stroke, ax_pressure):
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    target = Path(target)
-    with atomic_path(target) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
-    return target
+    return _save(fig, target)
 
 
 def plot_response(table, target, threshold: float, title: str) -> Path:
     """Figure of a two-mass run: road, available stroke (with threshold), tire force."""
-    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    fig = Figure(figsize=(9, 7))
+    axes = fig.subplots(3, 1, sharex=True)
     t = table["time_s"]
     axes[0].plot(t, table["road_m"], color="0.3")
     axes[0].set_ylabel("road [m]")
@@ -79,9 +73,13 @@ def plot_response(table, target, threshold: float, title: str) -> Path:
     axes[0].set_title(title)
     for ax in axes:
         ax.grid(alpha=0.3)
+    return _save(fig, target)
+
+
+def _save(fig, target) -> Path:
+    """Write a figure as PNG atomically (no pyplot, no display needed)."""
     fig.tight_layout()
     target = Path(target)
     with atomic_path(target) as tmp:
         fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
     return target

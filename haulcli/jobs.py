@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -136,10 +137,18 @@ def check_log(path: str, read: ReadOptions, max_gap: float = 5.0) -> Result:
 
 
 def analyze_log(
-    path: str, out: Path, truck: Truck, options: Options, read: ReadOptions, fmt: str = "parquet"
+    path: str,
+    out: Path,
+    truck: Truck,
+    options: Options,
+    read: ReadOptions,
+    fmt: str = "parquet",
+    progress: Callable[[int], None] | None = None,
 ) -> Result:
     """Analyze one log into ``<stem>.seconds.<fmt>``, ``<stem>.events.csv`` and
     ``<stem>.summary.json`` in ``out``, each written atomically.
+
+    ``progress``, if given, is called with the number of rows of each chunk done.
 
     When the data stops the analysis (an error-level problem), only the summary is
     written, with every problem in it.
@@ -155,7 +164,7 @@ def analyze_log(
     if reader is not None:
         screen = Screen(problems, options.max_gap, reader.columns)
         try:
-            analysis = _run(reader, screen, truck, options, seconds_path, fmt, problems)
+            analysis = _run(reader, screen, truck, options, seconds_path, fmt, problems, progress)
         except UsageError:
             raise
         except (_Stop, HaulError):  # the data stopped it; the problems say why
@@ -186,7 +195,7 @@ def analyze_log(
     return result
 
 
-def _run(reader, screen, truck, options, seconds_path, fmt, problems) -> Analysis:
+def _run(reader, screen, truck, options, seconds_path, fmt, problems, progress) -> Analysis:
     chunks = reader.chunks()
     first = next(chunks, None)
     if first is None:
@@ -198,6 +207,8 @@ def _run(reader, screen, truck, options, seconds_path, fmt, problems) -> Analysi
             if problems.errors:
                 continue  # keep finding problems; nothing more is computed
             writer.write(analysis.process(chunk, screened))
+            if progress is not None:
+                progress(len(chunk))
         screen.finish(reader.units)
         if problems.errors:
             raise _Stop

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import typer
+from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
 from haulcli.cli._common import console, err_console, print_json, user_errors
 from haulcli.cli._report import positions_tables, problems_table, quality_line
@@ -62,6 +64,23 @@ def expand(logs: list[str]) -> list[str]:
     return files
 
 
+@contextlib.contextmanager
+def _progress(path: str, silent: bool):
+    """A rows-done counter on stderr while a log is analyzed, only on a terminal."""
+    if silent or not err_console.is_terminal:
+        yield None
+        return
+    columns = (
+        SpinnerColumn(),
+        TextColumn("{task.description}"),
+        TextColumn("{task.completed:,} s"),
+        TimeElapsedColumn(),
+    )
+    with Progress(*columns, console=err_console, transient=True) as bar:
+        task = bar.add_task(f"analyzing {path}", total=None)
+        yield lambda rows: bar.advance(task, rows)
+
+
 def _read_options(units, column_map, machine, strict) -> ReadOptions:
     if units is not None and units.lower() not in PRESSURE_UNITS:
         raise HaulError(f"--units {units!r}: expected one of {', '.join(PRESSURE_UNITS)}")
@@ -116,7 +135,8 @@ def analyze(
     results = []
     for path in files:
         try:
-            result = analyze_log(path, out, profile, options, read, fmt)
+            with _progress(path, quiet or as_json) as advance:
+                result = analyze_log(path, out, profile, options, read, fmt, advance)
         except UsageError as exc:  # an option that does not fit this log (no speed channel)
             err_console.print(f"[bold red]Error:[/] {path}: {exc}", highlight=False)
             raise typer.Exit(code=2) from None

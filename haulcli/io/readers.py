@@ -119,6 +119,7 @@ class LogReader:
         self.path = self._local_path(path)
         self.format = "parquet" if _is_parquet(self.path) else "csv"
         self._invalid_rows: list[str] = []
+        self._encoding = "utf8"
         self._invalid_lines: list[int] | None = None
         self.headers = self._headers()
         self.layout = "long" if self._looks_long() else "wide"
@@ -170,11 +171,9 @@ class LogReader:
             self._fail("unreadable", "not a text CSV file (binary content)")
         try:
             first = head.decode("utf-8-sig").splitlines()[0]
-        except UnicodeDecodeError:
-            try:
-                first = head.decode("latin-1").splitlines()[0]
-            except UnicodeDecodeError:  # pragma: no cover - latin-1 decodes any byte
-                self._fail("unreadable", "not a text CSV file")
+        except UnicodeDecodeError:  # an export from an older Windows tool
+            self._encoding = "latin1"
+            first = head.decode("latin-1").splitlines()[0]
         headers = next(csv.reader([first]))
         if len(headers) < 2:
             self._fail(
@@ -264,7 +263,7 @@ class LogReader:
         try:
             reader = pacsv.open_csv(
                 self.path,
-                read_options=pacsv.ReadOptions(block_size=CSV_BLOCK_BYTES, encoding="utf8"),
+                read_options=pacsv.ReadOptions(block_size=CSV_BLOCK_BYTES, encoding=self._encoding),
                 parse_options=pacsv.ParseOptions(invalid_row_handler=invalid),
                 convert_options=pacsv.ConvertOptions(
                     column_types={h: pa.string() for h in self.headers},
@@ -534,7 +533,7 @@ class LogReader:
         if not self._invalid_rows:
             return
         wanted = set(self._invalid_rows)
-        with open(self.path, encoding="utf-8", errors="replace", newline="") as fh:
+        with open(self.path, encoding=self._encoding, errors="replace", newline="") as fh:
             for number, line in enumerate(fh, start=1):
                 if number > 1 and line.rstrip("\r\n") in wanted:
                     self._invalid_lines.append(number)

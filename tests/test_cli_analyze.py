@@ -1,10 +1,13 @@
 """analyze, check and sample through the CLI: exit codes, messages, outputs."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from helpers import SAMPLES, wide_log
+
+import haulcli.profiles
 
 FAULTS = [
     (102, "missing-sample"),
@@ -196,3 +199,23 @@ def test_sample_options(run, tmp_path):
     assert result.exit_code == 2 and "--fault meteor: expected one of" in result.stderr
     result = run("sample", "--out", tmp_path / "s.parquet", "--seconds", "5000")
     assert result.exit_code == 0 and "5000 rows" in result.stdout
+
+
+def test_own_truck_profile(run, tmp_path):
+    text = (
+        Path(haulcli.profiles.__file__).parent / "data" / "trucks" / "cat-797b.toml"
+    ).read_text()
+    profile = tmp_path / "mine.toml"
+    profile.write_text(
+        text.replace('name = "cat-797b"', 'name = "pit-7"').replace(
+            "bottoming_threshold_m = 0.025", "bottoming_threshold_m = 0.032"
+        )
+    )
+    result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path, "--truck", profile, "--json")
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    assert (
+        data["parameters"]["truck"] == "pit-7"
+        and data["parameters"]["bottoming_threshold_m"] == 0.032
+    )
+    assert data["positions"]["LR"]["bottoming_seconds"] > 0  # LR dips under 0.032 m

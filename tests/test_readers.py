@@ -209,7 +209,11 @@ def test_parquet_with_string_pressures(tmp_path):
 
 def test_latin1_export(tmp_path):
     path = tmp_path / "latin.csv"
-    path.write_bytes("time,LF,RF,LR,RR,Température\n0,9000,9000,15000,15000,21\n1,9000,9000,15000,15000,22\n".encode("latin-1"))
+    path.write_bytes(
+        "time,LF,RF,LR,RR,Température\n0,9000,9000,15000,15000,21\n1,9000,9000,15000,15000,22\n".encode(
+            "latin-1"
+        )
+    )
     reader, problems, pressure, seconds, _ = read(path)
     assert not problems.counts and reader.ignored == ["Température"]
     assert_allclose(pressure["LR"], 15000.0)

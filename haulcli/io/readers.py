@@ -35,6 +35,8 @@ CSV_BLOCK_BYTES = 1 << 22
 #: Numbers above this are epoch seconds (after 1973), below it seconds from the start.
 EPOCH_THRESHOLD = 1e8
 TIME_TYPE = pa.timestamp("ms", tz="UTC")
+#: Lines with a wrong field count whose line numbers are looked up; the rest are counted.
+INVALID_LINES_KEPT = 10_000
 
 _NUMBER = r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$"
 _BLANKS = ["", "nan", "NaN", "NAN", "NA", "N/A", "n/a", "null", "NULL", "None", "-"]
@@ -119,6 +121,7 @@ class LogReader:
         self.path = self._local_path(path)
         self.format = "parquet" if _is_parquet(self.path) else "csv"
         self._invalid_rows: list[str] = []
+        self._invalid_count = 0
         self._encoding = "utf8"
         self._invalid_lines: list[int] | None = None
         self.headers = self._headers()
@@ -257,7 +260,9 @@ class LogReader:
             return
 
         def invalid(row):
-            self._invalid_rows.append(row.text)
+            self._invalid_count += 1
+            if len(self._invalid_rows) < INVALID_LINES_KEPT:
+                self._invalid_rows.append(row.text)
             return "skip"
 
         try:
@@ -547,6 +552,13 @@ class LogReader:
                 f"{fields} fields where the header has {len(self.headers)}",
                 row=line,
                 value=text[:80],
+            )
+        unlisted = self._invalid_count - len(self._invalid_rows)
+        if unlisted:
+            self.problems.add(
+                "truncated-line",
+                f"{unlisted} more lines with the wrong number of fields",
+                count=unlisted,
             )
 
     def line(self, row: int) -> int:

@@ -22,12 +22,12 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check haulcli tests benchmarks
-	$(BIN)/ruff format --check haulcli tests benchmarks
+	$(BIN)/ruff check haulcli tests benchmarks docs
+	$(BIN)/ruff format --check haulcli tests benchmarks docs
 
 format: $(STAMP)
-	$(BIN)/ruff format haulcli tests benchmarks
-	$(BIN)/ruff check --fix haulcli tests benchmarks
+	$(BIN)/ruff format haulcli tests benchmarks docs
+	$(BIN)/ruff check --fix haulcli tests benchmarks docs
 
 samples: $(STAMP)
 	$(BIN)/haulcli sample --cycles 1 --seed 7 --out sample_logs/cycle.csv

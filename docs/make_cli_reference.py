@@ -10,8 +10,15 @@ from typer.testing import CliRunner
 from haulcli.cli import app
 
 COMMANDS = [
-    [], ["analyze"], ["check"], ["compare"], ["sample"], ["simulate"], ["profiles"],
-    ["profiles", "show"], ["validate-model"],
+    [],
+    ["analyze"],
+    ["check"],
+    ["compare"],
+    ["sample"],
+    ["simulate"],
+    ["profiles"],
+    ["profiles", "show"],
+    ["validate-model"],
 ]
 
 

@@ -19,7 +19,13 @@ import pyarrow.parquet as pq
 
 from haulcli.errors import HaulError
 
-OUTPUT_SUFFIXES = (".seconds.parquet", ".seconds.csv", ".events.csv", ".summary.json")
+OUTPUT_SUFFIXES = (
+    ".seconds.parquet",
+    ".seconds.csv",
+    ".events.csv",
+    ".cycles.csv",
+    ".summary.json",
+)
 #: Summary keys that say how an output was made, not what it holds; not compared.
 PROVENANCE_KEYS = {"haulcli_version", "truck_source", "file"}
 

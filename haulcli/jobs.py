@@ -186,8 +186,14 @@ def analyze_log(
             summary["quality"]["standing_seconds"] = analysis.standing_seconds
         summary["positions"] = analysis.position_summary()
         summary["events"] = analysis.event_rows()
-        write_text(events_path, _events_csv(summary["events"]))
+        write_text(events_path, _rows_csv(summary["events"], EVENT_COLUMNS))
         result.outputs += [seconds_path, events_path]
+        cycles = analysis.cycles.rows(analysis.format_time)
+        if cycles:
+            summary["quality"]["cycles"] = len(cycles)
+            cycles_path = out / f"{name}.cycles.csv"
+            write_text(cycles_path, _rows_csv(cycles, analysis.cycles.columns))
+            result.outputs.append(cycles_path)
     summary["problems"] = [p.as_dict() for p in problems.listed]
     write_json(summary_path, summary)
     result.outputs.append(summary_path)
@@ -221,10 +227,10 @@ def _chain(first, rest):
     yield from rest
 
 
-def _events_csv(events: list[dict]) -> str:
+def _rows_csv(rows: list[dict], columns) -> str:
     buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=EVENT_COLUMNS, lineterminator="\n")
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
     writer.writeheader()
-    for event in events:
-        writer.writerow({k: "" if v is None else v for k, v in event.items()})
+    for row in rows:
+        writer.writerow({k: "" if v is None else v for k, v in row.items()})
     return buffer.getvalue()

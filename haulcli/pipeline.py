@@ -15,6 +15,7 @@ import numpy as np
 import pyarrow as pa
 
 from haulcli import __version__
+from haulcli.cycles import CycleStats
 from haulcli.errors import UsageError
 from haulcli.io.readers import TIME_TYPE, Chunk
 from haulcli.io.validation import Screened
@@ -242,6 +243,7 @@ class Analysis:
         self.columns = columns(options.ground)
         self.extremes = {p: _Extremes() for p in POSITIONS}
         self.events: list[_Event] = []
+        self.cycles = CycleStats()
         self._open: dict[str, _Event | None] = dict.fromkeys(POSITIONS)
         self._stand = {p: _Stand() for p in POSITIONS}
         self._standing_before = False
@@ -286,6 +288,7 @@ class Analysis:
             values["total_strain"] = composite
             per_position[position] = values
             self._summarise(position, values, valid, seconds, chunk)
+        self.cycles.update(chunk, kept, per_position, screened.valid)
         return self._table(chunk, screened, per_position, n)
 
     def _table(self, chunk, screened, per_position, n) -> pa.Table:

@@ -23,11 +23,17 @@ FAULTS = [
 ]
 
 
-def test_analyze_sample_writes_three_outputs(run, tmp_path):
+def test_analyze_sample_writes_its_outputs(run, tmp_path):
     result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path)
     assert result.exit_code == 0, result.output
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == ["cycle.events.csv", "cycle.seconds.parquet", "cycle.summary.json"]
+    # The three outputs, and per-cycle statistics because the log has a cycle counter.
+    assert names == [
+        "cycle.cycles.csv",
+        "cycle.events.csv",
+        "cycle.seconds.parquet",
+        "cycle.summary.json",
+    ]
     for text in ("min stroke", "bottoming", "RR", "1000 seconds, 0 gaps"):
         assert text in result.stdout
     summary = json.loads((tmp_path / "cycle.summary.json").read_text())

@@ -32,7 +32,7 @@ def test_cycle_matches_golden(run, tmp_path, ground):
         "--quiet",
     )
     assert result.exit_code == 0, result.output
-    for name in ("cycle.seconds.csv", "cycle.events.csv", "cycle.summary.json"):
+    for name in ("cycle.seconds.csv", "cycle.events.csv", "cycle.cycles.csv", "cycle.summary.json"):
         comparison = compare(GOLDEN / ground / name, tmp_path / name, RTOL, ATOL)
         assert comparison.same, comparison.differences
 
@@ -42,7 +42,7 @@ def test_other_layouts_give_the_golden_cycle(run, tmp_path, sample):
     result = run("analyze", SAMPLES / sample, "--out", tmp_path, "--format", "csv", "--quiet")
     assert result.exit_code == 0, result.output
     stem = Path(sample).stem
-    for kind in ("seconds.csv", "events.csv"):
+    for kind in ("seconds.csv", "events.csv", "cycles.csv"):
         comparison = compare(
             GOLDEN / "rigid" / f"cycle.{kind}", tmp_path / f"{stem}.{kind}", RTOL, ATOL
         )
@@ -89,4 +89,4 @@ def test_compare_folders_against_golden(run, tmp_path):
     run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path / "actual", "--format", "csv", "-q")
     result = run("compare", tmp_path / "expected", tmp_path / "actual")
     assert result.exit_code == 0, result.output
-    assert "same: 3 files" in result.stdout
+    assert "same: 4 files" in result.stdout

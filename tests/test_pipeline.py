@@ -118,8 +118,8 @@ def test_small_chunks_give_the_same_outputs(tmp_path, monkeypatch):
     )
     pd.testing.assert_frame_equal(frame, frame2, check_exact=False, rtol=1e-12)
     # Sums cut at other places differ in the last bits only.
-    summary = "cycle_parquet.summary.json"
-    assert compare(tmp_path / "a" / summary, tmp_path / "b" / summary, rtol=1e-12).same
+    for name in ("cycle_parquet.summary.json", "cycle_parquet.cycles.csv"):
+        assert compare(tmp_path / "a" / name, tmp_path / "b" / name, rtol=1e-12).same
     assert whole.summary["events"] == cut.summary["events"]
 
 
@@ -201,3 +201,22 @@ def test_errors_stop_the_analysis_and_only_the_summary_is_written(tmp_path):
     assert [p.name for p in result.outputs] == ["cycle_faulty.summary.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cycle_faulty.summary.json"]
     assert result.summary["quality"]["status"] == "failed"
+
+
+def test_per_cycle_statistics(tmp_path):
+    cycle = np.repeat([7, 8], 10)
+    lr = np.full(20, 15000.0)
+    lr[[2, 15, 16]] = 26000.0
+    log = wide_log(
+        tmp_path / "log.csv",
+        [9000.0, 9000.0, lr, 15000.0],
+        n=20,
+        extra={"Cycle": cycle, "Payload": np.r_[np.zeros(10), np.full(10, 350.0)]},
+    )
+    result, _ = run(log, tmp_path / "out")
+    cycles = pd.read_csv(tmp_path / "out" / "log.cycles.csv")
+    assert cycles.cycle.tolist() == [7, 8] and cycles.seconds.tolist() == [10, 10]
+    assert cycles.LR_bottoming_s.tolist() == [1, 2] and cycles.max_payload_t.tolist() == [0, 350]
+    assert cycles.start.tolist() == [0.0, 10.0] and cycles.end.tolist() == [9.0, 19.0]
+    assert_allclose(cycles.LR_max_pressure_kpa, 26000.0)
+    assert result.summary["quality"]["cycles"] == 2

@@ -109,6 +109,8 @@ def test_one_bad_file_does_not_stop_the_batch(run, tmp_path):
     assert "the file is empty" in result.stderr
     assert (tmp_path / "o" / "cycle.seconds.parquet").exists()
     assert not [p for p in (tmp_path / "o").iterdir() if p.name.startswith(".")]
+    result = run("analyze", tmp_path / "broken.csv", SAMPLES / "cycle.csv", "--out", tmp_path / "o")
+    assert "2 logs" in result.stdout and "failed" in result.stdout
 
 
 def test_folder_of_logs_and_stem_collisions(run, tmp_path):

@@ -80,3 +80,28 @@ def problems_table(problems: Problems) -> Table:
     if total > listed:
         table.caption = f"{listed} of {total} problems listed; the summary counts them all by kind"
     return table
+
+
+def batch_table(results) -> Table:
+    """One line per log of a batch: status, seconds, problems, bottoming, smallest stroke."""
+    table = Table(title=f"{len(results)} logs")
+    table.add_column("log", overflow="fold", ratio=3)
+    for header in ("status", "seconds", "errors", "warnings", "bottoming\nevents", "min stroke\nm"):
+        table.add_column(header)
+    for result in results:
+        summary = result.summary
+        quality = summary["quality"]
+        positions = summary.get("positions", {})
+        events = sum(p["bottoming_events"] for p in positions.values())
+        strokes = [p["min_stroke_m"] for p in positions.values() if p["min_stroke_m"] is not None]
+        status = "[red]failed[/]" if result.failed else "ok"
+        table.add_row(
+            result.file,
+            status,
+            str(quality.get("seconds", "-")),
+            str(quality["errors"]),
+            str(quality["warnings"]),
+            str(events) if positions else "-",
+            f"{min(strokes):.4f}" if strokes else "-",
+        )
+    return table

@@ -9,7 +9,7 @@ import typer
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
 from haulcli.cli._common import console, err_console, print_json, user_errors
-from haulcli.cli._report import positions_tables, problems_table, quality_line
+from haulcli.cli._report import batch_table, positions_tables, problems_table, quality_line
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.columns import PRESSURE_UNITS
 from haulcli.io.readers import parse_column_map
@@ -151,6 +151,8 @@ def analyze(
                 console.print(table)
             console.print(quality_line(result.summary), highlight=False)
             console.print("wrote " + ", ".join(str(p) for p in result.outputs), highlight=False)
+    if len(results) > 1 and not quiet and not as_json:
+        console.print(batch_table(results))
     if as_json:
         summaries = [r.summary for r in results]
         print_json(summaries[0] if len(summaries) == 1 else summaries)

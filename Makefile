@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/haulcli analyze sample_logs/cycle.csv --out $(DEMO_OUT) --plot
+	$(BIN)/haulcli analyze sample_logs/cycle.csv --out $(DEMO_OUT) --plot --report
 	$(BIN)/haulcli analyze sample_logs/cycle.csv --out $(DEMO_OUT)/oilsand --ground oilsand --plot
 	@echo "Outputs are in $(DEMO_OUT)/ (oil-sand run in $(DEMO_OUT)/oilsand/)"
 

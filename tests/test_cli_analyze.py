@@ -66,6 +66,17 @@ def test_json_prints_the_summary(run, tmp_path):
     assert list(data) == ["input", "parameters", "quality", "positions", "events", "problems"]
 
 
+def test_report_embeds_the_figure(run, tmp_path):
+    log = tmp_path / "truck.0412.csv"
+    log.write_text((SAMPLES / "cycle.csv").read_text())
+    result = run("analyze", log, "--out", tmp_path / "o", "--plot", "--report", "-q")
+    assert result.exit_code == 0, result.output
+    text = (tmp_path / "o" / "truck.0412.report.md").read_text()
+    assert "![stroke and pressure over time](truck.0412.png)" in text
+    assert "| RR | 0.0244 |" in text and "## Bottoming-out events" in text
+    assert (tmp_path / "o" / "truck.0412.png").exists()
+
+
 def test_csv_format_and_plot(run, tmp_path):
     result = run(
         "analyze", SAMPLES / "cycle.csv", "--out", tmp_path, "--format", "csv", "--plot", "-q"

@@ -13,6 +13,7 @@ from haulcli.cli._report import batch_table, positions_tables, problems_table, q
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.columns import PRESSURE_UNITS
 from haulcli.io.readers import parse_column_map
+from haulcli.io.writers import write_text
 from haulcli.jobs import ReadOptions, Result, analyze_log, check_log, stem
 from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
@@ -87,6 +88,22 @@ def _read_options(units, column_map, machine, strict) -> ReadOptions:
     return ReadOptions(units, parse_column_map(column_map), machine, strict)
 
 
+def _extras(result: Result, base: Path, plot: bool, report: bool) -> None:
+    """The figure and the Markdown report of an analyzed log, beside its outputs."""
+    figure = None
+    if plot:
+        from haulcli.reports.plots import plot_seconds
+
+        figure = plot_seconds(result.outputs[0], base.with_name(base.name + ".png"))
+        result.outputs.append(figure)
+    if report:
+        from haulcli.reports.markdown import render
+
+        target = base.with_name(base.name + ".report.md")
+        write_text(target, render(result.summary, figure.name if figure else None))
+        result.outputs.append(target)
+
+
 def _report(result: Result, quiet: bool) -> None:
     if result.problems.listed and (not quiet or result.failed):
         err_console.print(problems_table(result.problems))
@@ -110,6 +127,11 @@ def analyze(
     passes: int = typer.Option(1, "--pass", help="Which pass over this road (1 = fresh ground)."),
     plot: bool = typer.Option(
         False, "--plot", help="Also write <stem>.png: stroke and pressure over time."
+    ),
+    report: bool = typer.Option(
+        False,
+        "--report",
+        help="Also write <stem>.report.md, a Markdown report (with --plot, embedding the figure).",
     ),
     units: str = UNITS,
     column_map: list[str] = MAP,
@@ -140,10 +162,8 @@ def analyze(
         except UsageError as exc:  # an option that does not fit this log (no speed channel)
             err_console.print(f"[bold red]Error:[/] {path}: {exc}", highlight=False)
             raise typer.Exit(code=2) from None
-        if plot and not result.failed:
-            from haulcli.reports.plots import plot_seconds
-
-            result.outputs.append(plot_seconds(result.outputs[0], out / f"{stem(path)}.png"))
+        if not result.failed:
+            _extras(result, out / stem(path), plot, report)
         results.append(result)
         _report(result, quiet)
         if not quiet and not as_json and not result.failed:

@@ -183,6 +183,7 @@ class _Extremes:
     values: dict = field(default_factory=dict)
     at: dict = field(default_factory=dict)
     bottoming_seconds: int = 0
+    topping_seconds: int = 0
 
     def update(self, name: str, values: np.ndarray, seconds: np.ndarray, largest: bool):
         finite = np.isfinite(values)
@@ -376,6 +377,11 @@ class Analysis:
             ext.update(name, np.asarray(values[column], dtype=float), seconds, largest)
         bottoming = np.asarray(values["bottoming_out"]) & valid
         ext.bottoming_seconds += int(bottoming.sum())
+        limit = self.truck.strut(position).full_extension_stroke_m
+        if limit is not None:
+            ext.topping_seconds += int(
+                (suspension.topping_out(values["stroke_m"], limit) & valid).sum()
+            )
         self._events(
             position,
             bottoming[valid],
@@ -481,6 +487,8 @@ class Analysis:
                 entry[f"{name}_at"] = self.format_time(ext.at.get(name, np.nan))
             entry["bottoming_events"] = sum(e.position == position for e in self.events)
             entry["bottoming_seconds"] = ext.bottoming_seconds
+            if self.truck.strut(position).full_extension_stroke_m is not None:
+                entry["topping_out_seconds"] = ext.topping_seconds
             out[position] = entry
         return out
 

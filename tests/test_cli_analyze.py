@@ -238,3 +238,24 @@ def test_own_truck_profile(run, tmp_path):
         and data["parameters"]["bottoming_threshold_m"] == 0.032
     )
     assert data["positions"]["LR"]["bottoming_seconds"] > 0  # LR dips under 0.032 m
+    assert "topping_out_seconds" not in data["positions"]["LR"]  # no full extension given
+
+
+def test_topping_out_with_a_full_extension_stroke(run, tmp_path):
+    text = (
+        Path(haulcli.profiles.__file__).parent / "data" / "trucks" / "cat-797b.toml"
+    ).read_text()
+    profile = tmp_path / "ext.toml"
+    profile.write_text(
+        text.replace(
+            "reference_stroke_m = 0.152\n",
+            "reference_stroke_m = 0.152\nfull_extension_stroke_m = 0.118\n",
+        )
+    )
+    result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path, "--truck", profile, "--json")
+    assert result.exit_code == 0, result.output
+    positions = json.loads(result.stdout)["positions"]
+    # Empty, the rear struts stand near 2800-3000 kPa: 0.115-0.12 m of stroke.
+    assert (
+        positions["LR"]["topping_out_seconds"] > 0 and "topping_out_seconds" not in positions["LF"]
+    )

@@ -217,3 +217,15 @@ def test_latin1_export(tmp_path):
     reader, problems, pressure, seconds, _ = read(path)
     assert not problems.counts and reader.ignored == ["Température"]
     assert_allclose(pressure["LR"], 15000.0)
+
+
+def test_separate_date_and_time_columns(tmp_path):
+    path = tmp_path / "vims.csv"
+    path.write_text(
+        "Date,Time,LF,RF,LR,RR\n"
+        "2024-03-04,06:00:00,9000,9000,15000,15000\n"
+        "2024-03-04,06:00:01,9000,9000,15000,15000\n"
+    )
+    reader, problems, _, seconds, _ = read(path)
+    assert not problems.counts and reader.columns["date"] == "Date"
+    assert_allclose(seconds, [1709532000.0, 1709532001.0])

@@ -29,6 +29,8 @@ _NAMED = {
     frozenset({"read", "time"}): "time",
     frozenset({"timestamp"}): "time",
     frozenset({"datetime"}): "time",
+    frozenset({"date"}): "date",
+    frozenset({"read", "date"}): "date",
     frozenset({"date", "time"}): "time",
     frozenset({"elapsed"}): "time",
     frozenset({"elapsed", "time"}): "time",
@@ -59,8 +61,9 @@ def fold(header: str) -> tuple[str | None, str | None]:
     Returns
     -------
     (channel, unit)
-        ``channel`` is LF, RF, LR, RR, time, speed, payload, cycle, name, field, value or
-        None (not recognised); ``unit`` is kpa, psi, bar, mpa or None.
+        ``channel`` is LF, RF, LR, RR, time, date (a date column beside a time-of-day
+        column), speed, payload, cycle, name, field, value or None (not recognised);
+        ``unit`` is kpa, psi, bar, mpa or None.
     """
     tokens = words(header)
     units = [t for t in tokens if t in PRESSURE_UNITS]

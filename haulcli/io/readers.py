@@ -65,7 +65,7 @@ class Chunk:
 
 def parse_column_map(pairs: list[str] | None) -> dict[str, str]:
     """``["LR=Press 3", ...]`` to ``{"LR": "Press 3"}``; channels as in the output."""
-    known = {c.lower(): c for c in (*PRESSURE_CHANNELS, "time", *OPTIONAL_CHANNELS)}
+    known = {c.lower(): c for c in (*PRESSURE_CHANNELS, "time", "date", *OPTIONAL_CHANNELS)}
     mapping = {}
     for pair in pairs or []:
         key, sep, column = pair.partition("=")
@@ -192,7 +192,6 @@ class LogReader:
         """Map headers to channels (aliases, then --map); record units; refuse what's missing."""
         found: dict[str, list[str]] = {}
         header_units: dict[str, str] = {}
-        by_name = {h: h for h in self.headers}
         for header in self.headers:
             channel, unit = fold(header)
             if channel in self.column_map:
@@ -204,7 +203,7 @@ class LogReader:
             if unit:
                 header_units[header] = unit
         for channel, column in self.column_map.items():
-            if column not in by_name:
+            if column not in self.headers:
                 self._fail(
                     "missing-column",
                     f"--map {channel}={column}: no column {column!r} "
@@ -233,9 +232,7 @@ class LogReader:
                 f"no {', '.join(missing)} column "
                 f"(columns: {', '.join(self.headers)}); name them with --map CHANNEL=COLUMN",
             )
-        self.columns = {
-            c: found[c][0] for c in found if c not in ("name",) or self.layout == "long"
-        }
+        self.columns = {c: found[c][0] for c in found if c != "name" or self.layout == "long"}
         if self.layout == "wide":
             for channel in PRESSURE_CHANNELS:
                 self.units[channel] = self._unit(channel, header_units.get(self.columns[channel]))
@@ -390,11 +387,19 @@ class LogReader:
         self.problems.shift_rows(self.line)
         self._report_invalid_lines()
 
+    def _time_text(self, batch: pa.RecordBatch) -> pa.Array:
+        """The time column; with separate Date and Time columns, the two joined."""
+        time = batch.column(self.columns["time"])
+        if "date" not in self.columns:
+            return time
+        date = pc.cast(batch.column(self.columns["date"]), pa.string())
+        return pc.binary_join_element_wise(date, pc.cast(time, pa.string()), " ")
+
     def _wide_chunks(self) -> Iterator[Chunk]:
         for batch in self._raw_batches():
             rows = np.arange(self.rows_read, self.rows_read + batch.num_rows)
             self.rows_read += batch.num_rows
-            time, seconds, good = self._times(batch.column(self.columns["time"]), rows)
+            time, seconds, good = self._times(self._time_text(batch), rows)
             pressure, text = {}, {}
             for channel in PRESSURE_CHANNELS:
                 column = self.columns[channel]

@@ -220,42 +220,44 @@ def test_sample_options(run, tmp_path):
     assert result.exit_code == 0 and "5000 rows" in result.stdout
 
 
-def test_own_truck_profile(run, tmp_path):
+def _analyze_with_profile(run, tmp_path, *replacements) -> dict:
+    """Analyze the sample cycle with the default profile edited by text replacements."""
     text = (
         Path(haulcli.profiles.__file__).parent / "data" / "trucks" / "cat-797b.toml"
     ).read_text()
+    for old, new in replacements:
+        assert old in text
+        text = text.replace(old, new)
     profile = tmp_path / "mine.toml"
-    profile.write_text(
-        text.replace('name = "cat-797b"', 'name = "pit-7"').replace(
-            "bottoming_threshold_m = 0.025", "bottoming_threshold_m = 0.032"
-        )
-    )
+    profile.write_text(text)
     result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path, "--truck", profile, "--json")
     assert result.exit_code == 0, result.output
-    data = json.loads(result.stdout)
-    assert (
-        data["parameters"]["truck"] == "pit-7"
-        and data["parameters"]["bottoming_threshold_m"] == 0.032
+    return json.loads(result.stdout)
+
+
+def test_own_truck_profile(run, tmp_path):
+    data = _analyze_with_profile(
+        run,
+        tmp_path,
+        ('name = "cat-797b"', 'name = "pit-7"'),
+        ("bottoming_threshold_m = 0.025", "bottoming_threshold_m = 0.032"),
     )
+    assert data["parameters"]["truck"] == "pit-7"
+    assert data["parameters"]["bottoming_threshold_m"] == 0.032
     assert data["positions"]["LR"]["bottoming_seconds"] > 0  # LR dips under 0.032 m
     assert "topping_out_seconds" not in data["positions"]["LR"]  # no full extension given
 
 
 def test_topping_out_with_a_full_extension_stroke(run, tmp_path):
-    text = (
-        Path(haulcli.profiles.__file__).parent / "data" / "trucks" / "cat-797b.toml"
-    ).read_text()
-    profile = tmp_path / "ext.toml"
-    profile.write_text(
-        text.replace(
+    data = _analyze_with_profile(
+        run,
+        tmp_path,
+        (
             "reference_stroke_m = 0.152\n",
             "reference_stroke_m = 0.152\nfull_extension_stroke_m = 0.118\n",
-        )
+        ),
     )
-    result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path, "--truck", profile, "--json")
-    assert result.exit_code == 0, result.output
-    positions = json.loads(result.stdout)["positions"]
+    positions = data["positions"]
     # Empty, the rear struts stand near 2800-3000 kPa: 0.115-0.12 m of stroke.
-    assert (
-        positions["LR"]["topping_out_seconds"] > 0 and "topping_out_seconds" not in positions["LF"]
-    )
+    assert positions["LR"]["topping_out_seconds"] > 0
+    assert "topping_out_seconds" not in positions["LF"]

@@ -5,40 +5,17 @@ from __future__ import annotations
 from rich.table import Table
 
 from haulcli.io.validation import Problems
-
-#: (summary key, header, format) of the per-position table analyze prints.
-_POSITION_COLUMNS = (
-    ("min_stroke_m", "min stroke\nm", "{:.4f}"),
-    ("max_pressure_kpa", "max press.\nkPa", "{:.0f}"),
-    ("max_g_level", "max\ng", "{:.2f}"),
-    ("bottoming_events", "bottoming\nevents", "{}"),
-    ("bottoming_seconds", "bottoming\nseconds", "{}"),
-    ("max_suspension_strain", "max strain\nstrut", "{:.3f}"),
-    ("max_tire_strain", "max strain\ntire", "{:.3f}"),
-    ("max_total_strain", "max strain\ntotal", "{:.3f}"),
-)
-_OILSAND_COLUMNS = (
-    ("max_sinkage_m", "max sinkage\nm", "{:.3f}"),
-    ("max_ground_stress_kpa", "max ground\nstress kPa", "{:.0f}"),
-    ("max_ground_strain_permanent", "max permanent\nground strain", "{:.5f}"),
-    ("max_rut_depth_m", "max rut\ndepth m", "{:.4f}"),
-)
-
-
-def _fmt(template: str, value) -> str:
-    return "-" if value is None else template.format(value)
+from haulcli.reports.fields import field_groups
 
 
 def positions_tables(summary: dict) -> list[Table]:
     """Per-position extremes and bottoming counts of one analyzed log (and the ground's)."""
-    groups = [(_POSITION_COLUMNS, summary["input"]["file"])]
-    if summary["parameters"]["ground"] == "oilsand":
-        groups.append((_OILSAND_COLUMNS, "oil sand"))
     tables = []
-    for columns, title in groups:
-        table = Table("pos", *(c[1] for c in columns), title=title)
+    for title, fields in field_groups(summary):
+        label = summary["input"]["file"] if not tables else title
+        table = Table("pos", *(f"{f.label}\n{f.detail}" for f in fields), title=label)
         for position, entry in summary["positions"].items():
-            table.add_row(position, *(_fmt(fmt, entry.get(key)) for key, _, fmt in columns))
+            table.add_row(position, *(f.show(entry.get(f.key)) for f in fields))
         tables.append(table)
     return tables
 

@@ -2,29 +2,10 @@
 
 from __future__ import annotations
 
-#: (summary key, header, format) for the per-position table.
-_POSITIONS = (
-    ("min_stroke_m", "min stroke (m)", "{:.4f}"),
-    ("min_stroke_m_at", "at", "{}"),
-    ("max_pressure_kpa", "max pressure (kPa)", "{:.0f}"),
-    ("max_g_level", "max g", "{:.2f}"),
-    ("bottoming_events", "bottoming events", "{}"),
-    ("bottoming_seconds", "bottoming s", "{}"),
-    ("max_suspension_strain", "max strut strain", "{:.3f}"),
-    ("max_tire_strain", "max tire strain", "{:.3f}"),
-)
-_GROUND = (
-    ("max_sinkage_m", "max sinkage (m)", "{:.3f}"),
-    ("max_ground_stress_kpa", "max ground stress (kPa)", "{:.0f}"),
-    ("max_ground_strain_permanent", "max permanent strain", "{:.5f}"),
-    ("max_rut_depth_m", "max rut depth (m)", "{:.4f}"),
-)
+from haulcli.reports.fields import field_groups
+
 #: Events listed in the report; the events file has them all.
 EVENTS_LISTED = 50
-
-
-def _cell(template: str, value) -> str:
-    return "–" if value is None else template.format(value)
 
 
 def _table(headers: list[str], rows: list[list[str]]) -> list[str]:
@@ -46,13 +27,13 @@ def render(summary: dict, figure: str | None = None) -> str:
         "## Struts and tires",
         "",
     ]
-    groups = [_POSITIONS] + ([_GROUND] if params["ground"] == "oilsand" else [])
-    for columns in groups:
+    for _, fields in field_groups(summary):
+        headers = ["position"] + [f"{f.label} ({f.detail})" for f in fields]
         rows = [
-            [position] + [_cell(fmt, entry.get(key)) for key, _, fmt in columns]
+            [position] + [f.show(entry.get(f.key)) for f in fields]
             for position, entry in summary["positions"].items()
         ]
-        lines += _table(["position"] + [c[1] for c in columns], rows) + [""]
+        lines += _table(headers, rows) + [""]
     if figure:
         lines += [f"![stroke and pressure over time]({figure})", ""]
     events = summary["events"]
@@ -67,7 +48,7 @@ def render(summary: dict, figure: str | None = None) -> str:
                 f"{e['duration_s']:g}",
                 f"{e['min_stroke_m']:.4f}",
                 f"{e['peak_pressure_kpa']:.0f}",
-                _cell("{}", e.get("cycle")),
+                "-" if e.get("cycle") is None else str(e["cycle"]),
             ]
             for e in events[:EVENTS_LISTED]
         ]

@@ -1,0 +1,45 @@
+"""The per-position summary fields that reports show: one list for every renderer."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+
+class Field(NamedTuple):
+    """A summary key shown in a table: its two-part label and number format."""
+
+    key: str
+    label: str
+    detail: str
+    fmt: str
+
+    def show(self, value) -> str:
+        return "-" if value is None else self.fmt.format(value)
+
+
+#: Struts and tires, on any ground.
+POSITION_FIELDS = (
+    Field("min_stroke_m", "min stroke", "m", "{:.4f}"),
+    Field("max_pressure_kpa", "max press.", "kPa", "{:.0f}"),
+    Field("max_g_level", "max", "g", "{:.2f}"),
+    Field("bottoming_events", "bottoming", "events", "{}"),
+    Field("bottoming_seconds", "bottoming", "seconds", "{}"),
+    Field("max_suspension_strain", "max strain", "strut", "{:.3f}"),
+    Field("max_tire_strain", "max strain", "tire", "{:.3f}"),
+    Field("max_total_strain", "max strain", "total", "{:.3f}"),
+)
+#: The ground under the tires, on oil sand.
+OILSAND_FIELDS = (
+    Field("max_sinkage_m", "max sinkage", "m", "{:.3f}"),
+    Field("max_ground_stress_kpa", "max ground", "stress kPa", "{:.0f}"),
+    Field("max_ground_strain_permanent", "max permanent", "ground strain", "{:.5f}"),
+    Field("max_rut_depth_m", "max rut", "depth m", "{:.4f}"),
+)
+
+
+def field_groups(summary: dict) -> list[tuple[str, tuple[Field, ...]]]:
+    """(title, fields) groups for a summary: struts and tires, and oil sand if analysed."""
+    groups = [("struts and tires", POSITION_FIELDS)]
+    if summary["parameters"]["ground"] == "oilsand":
+        groups.append(("oil sand", OILSAND_FIELDS))
+    return groups

@@ -125,7 +125,7 @@ def check_log(path: str, read: ReadOptions, max_gap: float = 5.0) -> Result:
                 screen(chunk)
             screen.finish(reader.units)
         except HaulError:
-            pass
+            pass  # the reader recorded the problem before it stopped
         finally:
             reader.close()
     summary = {

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -208,7 +209,7 @@ def _run(reader, screen, truck, options, seconds_path, fmt, problems, progress) 
         raise _Stop
     analysis = Analysis(truck, options, reader.time_kind, "speed" in first.optional)
     with TableWriter(seconds_path, analysis.schema, fmt) as writer:
-        for chunk in _chain(first, chunks):
+        for chunk in itertools.chain([first], chunks):
             screened = screen(chunk)
             if problems.errors:
                 continue  # keep finding problems; nothing more is computed
@@ -220,11 +221,6 @@ def _run(reader, screen, truck, options, seconds_path, fmt, problems, progress) 
             raise _Stop
     analysis.finish()
     return analysis
-
-
-def _chain(first, rest):
-    yield first
-    yield from rest
 
 
 def _rows_csv(rows: list[dict], columns) -> str:

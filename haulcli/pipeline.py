@@ -252,7 +252,6 @@ class Analysis:
         self._stops = 0
         self.standing_seconds = 0
         self.restarts = 0
-        self.seconds = 0
         self.first_seconds = np.nan
         self.last_seconds = np.nan
 
@@ -267,7 +266,6 @@ class Analysis:
             first = seconds[kept][0]
             self.first_seconds = first if np.isnan(self.first_seconds) else self.first_seconds
             self.last_seconds = seconds[kept][-1]
-        self.seconds += int(kept.sum())
         self.restarts += int(screened.restart.sum())
         per_position = {}
         standing = self._standing(chunk, screened) if self.oilsand else None

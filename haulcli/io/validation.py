@@ -146,8 +146,6 @@ class Screened:
     """Per position: the sample is usable (kept row, positive, plausible)."""
     restart: object
     """Models with memory restart at this row (first row, or after a long gap)."""
-    step: object
-    """Seconds since the previous kept row; NaN at the first row. [s]"""
 
 
 class Screen:
@@ -175,10 +173,8 @@ class Screen:
 
     def __call__(self, chunk) -> Screened:
         seconds = chunk.seconds
-        previous = np.concatenate(
-            ([np.nan if self.last_seconds is None else self.last_seconds], seconds[:-1])
-        )
-        raw_step = seconds - previous
+        last = np.nan if self.last_seconds is None else self.last_seconds
+        raw_step = np.diff(np.concatenate(([last], seconds)))
         repeat = raw_step == 0
         backwards = raw_step < 0
         rows = chunk.row
@@ -201,8 +197,7 @@ class Screen:
             )
         keep = ~(repeat | backwards)
         kept_seconds = seconds[keep]
-        start = np.nan if self.last_seconds is None else self.last_seconds
-        step_kept = np.diff(np.concatenate(([start], kept_seconds)))
+        step_kept = np.diff(np.concatenate(([last], kept_seconds)))
         if not self.rate_checked and np.isfinite(step_kept).sum() >= 3:
             self.rate_checked = True
             typical = float(np.median(step_kept[np.isfinite(step_kept)]))
@@ -226,16 +221,13 @@ class Screen:
             )
             self.gaps += int(gap.sum())
             self.missing_seconds += float((step_kept[gap] - 1).sum())
-        restart_kept = ~(step_kept <= self.max_gap)  # NaN (first row) restarts too
-        step = np.full(len(seconds), np.nan)
-        step[keep] = step_kept
         restart = np.zeros(len(seconds), bool)
-        restart[keep] = restart_kept
+        restart[keep] = ~(step_kept <= self.max_gap)  # NaN (first row) restarts too
         if kept_seconds.size:
             self.last_seconds = float(kept_seconds[-1])
         self.rows += int(keep.sum())
         valid = {p: self._pressures(p, chunk, keep) for p in chunk.pressure}
-        return Screened(keep, valid, restart, step)
+        return Screened(keep, valid, restart)
 
     def _pressures(self, position, chunk, keep):
         values, rows = chunk.pressure[position], chunk.row

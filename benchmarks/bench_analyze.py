@@ -1,15 +1,21 @@
-"""Benchmark: haulcli analyze end to end against the I/O floor, in the same run.
+"""Benchmark: haulcli analyze end to end against the true floors, in the same run.
 
 Generates a log of one truck (default 10 million seconds, about four months) as Parquet,
-then times, each in its own process:
+then times, each in its own process and best of ``--repeat`` runs:
 
-- the floor: pyarrow reading that input in record batches and writing a Parquet table
-  of the same shape as analyze's per-second output (rows x columns, same types);
-- analyze: ``haulcli analyze LOG --out DIR --quiet`` (rigid ground), and with
-  ``--ground oilsand``.
+- floor, per-second table: pyarrow reading the input in record batches, building a
+  table of the output's shape (rows x columns, same types) and writing it with the
+  fastest Parquet settings measured (``FLOOR_PARQUET``: no dictionary on the floats,
+  no statistics, snappy; see the table ``--settings`` prints);
+- floor, summaries only: pyarrow reading the input plus the rigid-ground formulas for
+  four positions written out in numpy, with their reductions (minimum stroke, maximum
+  force, bottoming seconds);
+- ``haulcli analyze LOG --out DIR --quiet`` with the per-second table and with
+  ``--seconds none``, on rigid ground and on oil sand;
+- ``haulcli --version`` beside ``python -c "import typer"``.
 
-Prints input seconds per wall-clock second for each, the ratio to the floor, and each
-process's peak resident memory. Usage: ``python benchmarks/bench_analyze.py [--seconds N]``.
+Prints log-seconds per wall-clock second, the ratio to each floor and each process's
+peak resident memory. Usage: ``python benchmarks/bench_analyze.py [--seconds N]``.
 """
 
 from __future__ import annotations
@@ -25,19 +31,23 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / "bench_output"
 
-FLOOR = r"""
-import json, resource, sys
+PEAK = (
+    "import json, resource\n"
+    "print(json.dumps({'maxrss_kb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))"
+)
+
+FLOOR_TABLE = r"""
+import sys
 import numpy as np, pyarrow as pa, pyarrow.parquet as pq
-from haulcli.pipeline import schema
-from haulcli.io.readers import TIME_TYPE
-source, target, ground = sys.argv[1:4]
-out_schema = schema(ground, TIME_TYPE)
-writer = pq.ParquetWriter(target, out_schema, compression="snappy")
+from haulcli import contract
+source, target, ground, settings = sys.argv[1:5]
+out_schema = contract.schema(ground, "timestamp")
+writer = pq.ParquetWriter(target, out_schema, **eval(settings))
 positions = pa.array(np.tile(np.array(["LF", "RF", "LR", "RR"]), 1 << 16))
 for batch in pq.ParquetFile(source).iter_batches(batch_size=1 << 16):
     n = batch.num_rows
     rows = pa.array(np.repeat(np.arange(n), 4))
-    time = batch.column("ReadTime").cast(TIME_TYPE).take(rows)
+    time = batch.column("ReadTime").cast(contract.TIME_TYPE).take(rows)
     pressure = np.stack([batch.column(i).to_numpy() for i in range(2, 6)], axis=1).ravel()
     arrays = [time, positions[: 4 * n]]
     for k, field in enumerate(list(out_schema)[2:]):
@@ -47,33 +57,89 @@ for batch in pq.ParquetFile(source).iter_batches(batch_size=1 << 16):
             arrays.append(pa.array(pressure * (1.0 + k * 1e-3)))
     writer.write_table(pa.Table.from_arrays(arrays, schema=out_schema))
 writer.close()
-print(json.dumps({"maxrss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
+"""
+
+FLOOR_REDUCE = r"""
+import sys
+import numpy as np, pyarrow.parquet as pq
+source = sys.argv[1]
+area = 0.1029
+front, rear = (2020.0, 0.343, 1), (2020.0, 0.152, 2)
+ref = {"LF": front, "RF": front, "LR": rear, "RR": rear}
+names = ["LF", "RF", "LR", "RR"]
+low = dict.fromkeys(names, np.inf)
+high = dict.fromkeys(names, -np.inf)
+bottom = dict.fromkeys(names, 0)
+for batch in pq.ParquetFile(source).iter_batches(batch_size=1 << 16):
+    for i, p in enumerate(names):
+        pressure = batch.column(i + 2).to_numpy()
+        pu, su, tires = ref[p]
+        force = pressure * area
+        stroke = su * np.power(pu / pressure, 1 / 1.39)
+        tire = force / tires
+        deflection = tire / 7508.0
+        strain = (su - stroke) / su + deflection / 3.84
+        low[p] = min(low[p], float(np.nanmin(stroke)))
+        high[p] = max(high[p], float(np.nanmax(force)), float(np.nanmax(strain)))
+        bottom[p] += int((stroke < 0.025).sum())
 """
 
 ANALYZE = r"""
-import json, resource, sys
+import sys
 from haulcli.cli import app
-try:
-    app(sys.argv[1:], standalone_mode=False)
-finally:
-    print(json.dumps({"maxrss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
+app(sys.argv[1:], standalone_mode=False)
 """
 
+#: Parquet settings tried for the floor (best of them is the floor).
+SETTINGS = {
+    "pyarrow defaults": "{}",
+    "dictionary on position, snappy": "{'use_dictionary': ['position'], 'compression': 'snappy'}",
+    "no dictionary, no statistics, snappy": (
+        "{'use_dictionary': False, 'write_statistics': False, 'compression': 'snappy'}"
+    ),
+    "no dictionary, no statistics, none": (
+        "{'use_dictionary': False, 'write_statistics': False, 'compression': 'none'}"
+    ),
+}
 
-def timed(code: str, *args: str) -> tuple[float, float]:
-    start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True)
-    wall = time.perf_counter() - start
-    if done.returncode != 0:
-        sys.exit(f"failed:\n{done.stdout}\n{done.stderr}")
-    rss = json.loads(done.stdout.strip().splitlines()[-1])["maxrss_kb"]
-    return wall, rss / 1024.0
+
+def timed(code: str, *args: str, repeat: int = 1) -> tuple[float, float]:
+    """Best wall time of ``repeat`` runs in a fresh process, and its peak RSS (MB)."""
+    best = (float("inf"), 0.0)
+    for _ in range(repeat):
+        start = time.perf_counter()
+        done = subprocess.run(
+            [sys.executable, "-c", code + "\n" + PEAK, *args], capture_output=True, text=True
+        )
+        wall = time.perf_counter() - start
+        if done.returncode != 0:
+            sys.exit(f"failed:\n{done.stdout}\n{done.stderr}")
+        rss = json.loads(done.stdout.strip().splitlines()[-1])["maxrss_kb"] / 1024.0
+        best = min(best, (wall, rss))
+    return best
+
+
+def startup(repeat: int) -> tuple[float, float]:
+    """Best wall time of ``haulcli --version`` and of a bare ``import typer``."""
+    exe = Path(sys.executable).with_name("haulcli")
+
+    def best(cmd):
+        times = []
+        for _ in range(repeat):
+            start = time.perf_counter()
+            subprocess.run(cmd, capture_output=True, check=True)
+            times.append(time.perf_counter() - start)
+        return min(times)
+
+    return best([str(exe), "--version"]), best([sys.executable, "-c", "import typer"])
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=int, default=10_000_000)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--repeat", type=int, default=1, help="best of N runs each")
+    parser.add_argument("--settings", action="store_true", help="time each floor setting")
     args = parser.parse_args()
     WORK.mkdir(exist_ok=True)
     log = WORK / f"truck_{args.seconds}s_seed{args.seed}.parquet"
@@ -86,30 +152,51 @@ def main() -> None:
             f"generated {log.name} ({log.stat().st_size / 1e6:.0f} MB) "
             f"in {time.perf_counter() - start:.1f} s"
         )
-    rows = args.seconds
-    print(f"input: {rows:,} seconds (x4 positions = {4 * rows:,} output rows)")
-    results = {}
+    n = args.seconds
+    print(f"input: {n:,} seconds (x4 positions = {4 * n:,} per-second rows)\n")
+    out = WORK / "out"
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir()
+    target = str(out / "floor.parquet")
+    floors = {}
+    names = SETTINGS if args.settings else {k: SETTINGS[k] for k in list(SETTINGS)[2:]}
+    for name, settings in names.items():
+        floors[name] = timed(FLOOR_TABLE, str(log), target, "rigid", settings, repeat=args.repeat)
+        size = Path(target).stat().st_size / 1e9
+        print(f"floor write with {name:40} {floors[name][0]:6.1f} s  {size:.2f} GB")
+    floor_name = min(floors, key=lambda k: floors[k][0])
+    table_floor = {"rigid": floors[floor_name]}
+    table_floor["oilsand"] = timed(
+        FLOOR_TABLE, str(log), target, "oilsand", SETTINGS[floor_name], repeat=args.repeat
+    )
+    reduce_floor = timed(FLOOR_REDUCE, str(log), repeat=args.repeat)
+    print(f"\nper-second floor: {floor_name}\n")
+    header = f"{'':34}{'log-s/s':>12}{'wall s':>8}{'peak MB':>9}{'x floor':>9}"
+    print(header)
+    line = "{:34}{:>12,.0f}{:>8.1f}{:>9.0f}{}"
+    print(line.format("floor: read + reductions", n / reduce_floor[0], *reduce_floor, ""))
     for ground in ("rigid", "oilsand"):
-        out = WORK / f"out_{ground}"
-        shutil.rmtree(out, ignore_errors=True)
-        out.mkdir()
-        floor = timed(FLOOR, str(log), str(out / "floor.parquet"), ground)
-        (out / "floor.parquet").unlink()
-        analyze = timed(
-            ANALYZE, "analyze", str(log), "--out", str(out), "--quiet", "--ground", ground
-        )
-        size = (out / f"{log.stem}.seconds.parquet").stat().st_size / 1e9
-        shutil.rmtree(out)
-        results[ground] = (floor, analyze, size)
-    print(f"{'':24}{'seconds/s':>14}{'wall s':>9}{'peak MB':>9}{'ratio':>8}")
-    for ground, (floor, analyze, size) in results.items():
-        label = f"floor ({ground})"
-        print(f"{label:24}{rows / floor[0]:>14,.0f}{floor[0]:>9.1f}{floor[1]:>9.0f}")
+        floor = table_floor[ground]
+        print(line.format(f"floor: read + write ({ground})", n / floor[0], *floor, ""))
+        common = ["analyze", str(log), "--out", str(out), "--quiet", "--ground", ground]
+        full = timed(ANALYZE, *common, repeat=args.repeat)
+        print(line.format(f"analyze {ground}", n / full[0], *full, f"{full[0] / floor[0]:>9.2f}"))
+        fast = timed(ANALYZE, *common, "--seconds", "none", repeat=args.repeat)
         print(
-            f"{'analyze --ground ' + ground:24}{rows / analyze[0]:>14,.0f}{analyze[0]:>9.1f}"
-            f"{analyze[1]:>9.0f}{analyze[0] / floor[0]:>8.2f}"
+            line.format(
+                f"analyze {ground} --seconds none",
+                n / fast[0],
+                *fast,
+                f"{fast[0] / reduce_floor[0]:>9.2f}",
+            )
+            + f"   {full[0] / fast[0]:.1f}x faster than with the table"
         )
-        print(f"{'':24}output {size:.2f} GB")
+    version, typer_import = startup(max(args.repeat, 3))
+    print(
+        f"\nhaulcli --version {version:.2f} s; python -c 'import typer' {typer_import:.2f} s "
+        f"(+{version - typer_import:.2f} s)"
+    )
+    shutil.rmtree(out)
 
 
 if __name__ == "__main__":

@@ -17,17 +17,12 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 
+from haulcli.contract import LogOutputs
 from haulcli.errors import HaulError
 
-OUTPUT_SUFFIXES = (
-    ".seconds.parquet",
-    ".seconds.csv",
-    ".events.csv",
-    ".cycles.csv",
-    ".summary.json",
-)
+OUTPUT_SUFFIXES = tuple(s for s in LogOutputs.SUFFIXES if s.endswith((".csv", ".parquet", ".json")))
 #: Summary keys that say how an output was made, not what it holds; not compared.
-PROVENANCE_KEYS = {"haulcli_version", "truck_source", "file"}
+PROVENANCE_KEYS = {"haulcli_version", "truck_source", "truck_hash", "file", "content_hash"}
 
 
 @dataclass

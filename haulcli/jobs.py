@@ -1,38 +1,27 @@
-"""Whole jobs on one log file: check it, or analyze it into its three outputs.
+"""Whole jobs on one log file: check it, or analyze it into its outputs.
 
 This is where readers, the screen, the pipeline and the writers meet. A job never raises
-for bad data: it returns a :class:`Result` whose problems say what was wrong, and writes
-nothing but the summary when the data stopped the analysis.
+for bad data: it returns a :class:`Result` whose problems say what was wrong. The outputs
+of a log are one set: they appear together when the analysis finished, and when the data
+stopped it only the summary is written (every earlier output of that log removed), so a
+folder never mixes two runs.
 """
 
 from __future__ import annotations
 
-import csv
-import io
-import itertools
+import contextlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from haulcli import contract
+from haulcli.contract import EVENT_COLUMNS, LogOutputs
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.readers import LogReader
 from haulcli.io.validation import Problems, Screen
-from haulcli.io.writers import TableWriter, write_json, write_text
+from haulcli.io.writers import OutputSet, TableWriter, remove_stale, rows_csv
 from haulcli.pipeline import Analysis, Options
 from haulcli.profiles import POSITIONS, Truck
-
-EVENT_COLUMNS = (
-    "position",
-    "start",
-    "end",
-    "duration_s",
-    "seconds",
-    "min_stroke_m",
-    "peak_pressure_kpa",
-    "cycle",
-    "payload_t",
-    "speed_kmh",
-)
 
 
 @dataclass(frozen=True)
@@ -51,7 +40,7 @@ class Result:
 
     file: str
     problems: Problems
-    summary: dict = field(default_factory=dict)
+    summary: contract.Summary = field(default_factory=dict)
     outputs: list[Path] = field(default_factory=list)
 
     @property
@@ -61,11 +50,6 @@ class Result:
 
 class _Stop(Exception):
     """The data stopped the analysis: abandon the outputs being written."""
-
-
-def stem(path: str) -> str:
-    """Output name stem of a log: its file name without the extension (``stdin`` for -)."""
-    return "stdin" if path == "-" else Path(path).stem
 
 
 def _open(path: str, read: ReadOptions, problems: Problems) -> LogReader | None:
@@ -79,24 +63,27 @@ def _open(path: str, read: ReadOptions, problems: Problems) -> LogReader | None:
         return None
 
 
-def _input(reader: LogReader | None, path: str) -> dict:
+def _input(reader: LogReader | None, path: str) -> contract.InputInfo:
+    info: contract.InputInfo = {"file": path}
     if reader is None:
-        return {"file": path}
-    return {
-        "file": path,
-        "format": reader.format,
-        "layout": reader.layout,
-        "columns": reader.columns,
-        "units": {p: reader.units.get(p) for p in POSITIONS},
-        "ignored_columns": reader.ignored,
-        "time": reader.time_kind,
-        "channels": reader.channels,
-        "rows_read": reader.rows_read,
-    }
+        return info
+    info.update(
+        {
+            "format": reader.format,
+            "layout": reader.layout,
+            "columns": reader.columns,
+            "units": {p: reader.units.get(p) for p in POSITIONS},
+            "ignored_columns": reader.ignored,
+            "time": reader.time_kind,
+            "channels": reader.channels,
+            "rows_read": reader.rows_read,
+        }
+    )
+    return info
 
 
-def _quality(problems: Problems, screen: Screen | None) -> dict:
-    quality = {
+def _quality(problems: Problems, screen: Screen | None) -> contract.Quality:
+    quality: contract.Quality = {
         "status": "failed" if problems.errors else "ok",
         "errors": problems.errors,
         "warnings": problems.warnings,
@@ -107,11 +94,15 @@ def _quality(problems: Problems, screen: Screen | None) -> dict:
             {
                 "seconds": screen.rows,
                 "gaps": screen.gaps,
-                "missing_seconds": screen.missing_seconds,
+                "missing_seconds": int(round(screen.missing_seconds)),
                 "dropped_samples": dict(screen.dropped),
             }
         )
     return quality
+
+
+def _problems(problems: Problems) -> list[dict]:
+    return [p.as_dict() for p in problems.listed]
 
 
 def check_log(path: str, read: ReadOptions, max_gap: float = 5.0) -> Result:
@@ -129,11 +120,9 @@ def check_log(path: str, read: ReadOptions, max_gap: float = 5.0) -> Result:
             pass  # the reader recorded the problem before it stopped
         finally:
             reader.close()
-    summary = {
-        "input": _input(reader, path),
-        "quality": _quality(problems, screen),
-        "problems": [p.as_dict() for p in problems.listed],
-    }
+    summary = contract.summary(
+        _input(reader, path), _quality(problems, screen), _problems(problems)
+    )
     return Result(path, problems, summary)
 
 
@@ -146,87 +135,155 @@ def analyze_log(
     fmt: str = "parquet",
     progress: Callable[[int], None] | None = None,
 ) -> Result:
-    """Analyze one log into ``<stem>.seconds.<fmt>``, ``<stem>.events.csv`` and
-    ``<stem>.summary.json`` in ``out``, each written atomically.
+    """Analyze one log into the outputs :class:`~haulcli.contract.LogOutputs` names.
 
-    ``progress``, if given, is called with the number of rows of each chunk done.
+    ``fmt`` is the per-second table's format: ``parquet``, ``csv`` or ``none`` (no
+    per-second table; events, cycles and summary as usual). ``progress``, if given, is
+    called with the number of rows of each chunk done.
 
     When the data stops the analysis (an error-level problem), only the summary is
-    written, with every problem in it.
+    written, with every problem in it, and earlier outputs of this log are removed.
     """
     problems = Problems(path, strict=read.strict)
-    name = stem(path)
-    out = Path(out)
-    seconds_path = out / f"{name}.seconds.{fmt}"
-    events_path = out / f"{name}.events.csv"
-    summary_path = out / f"{name}.summary.json"
-    reader = _open(path, read, problems)
-    screen = analysis = None
-    if reader is not None:
-        screen = Screen(problems, options.max_gap, reader.columns)
-        try:
-            analysis = _run(reader, screen, truck, options, seconds_path, fmt, problems, progress)
-        except UsageError:
-            raise
-        except (_Stop, HaulError):  # the data stopped it; the problems say why
-            analysis = None
-        finally:
-            reader.close()
+    paths = LogOutputs.of(path, out, fmt, read.machine)
     result = Result(path, problems)
-    summary = {
-        "input": _input(reader, path),
-        "parameters": None,
-        "quality": _quality(problems, screen),
-    }
-    if analysis is not None:
-        summary["parameters"] = analysis.parameters()
-        summary["input"]["first"] = analysis.format_time(analysis.first_seconds)
-        summary["input"]["last"] = analysis.format_time(analysis.last_seconds)
-        summary["quality"]["restarts"] = analysis.restarts
-        if analysis.oilsand:
-            summary["quality"]["standing_seconds"] = analysis.standing_seconds
-        summary["positions"] = analysis.position_summary()
-        summary["events"] = analysis.event_rows()
-        write_text(events_path, _rows_csv(summary["events"], EVENT_COLUMNS))
-        result.outputs += [seconds_path, events_path]
-        cycles = analysis.cycles.rows(analysis.format_time)
-        if cycles:
-            summary["quality"]["cycles"] = len(cycles)
-            cycles_path = out / f"{name}.cycles.csv"
-            write_text(cycles_path, _rows_csv(cycles, analysis.cycles.columns))
-            result.outputs.append(cycles_path)
-    summary["problems"] = [p.as_dict() for p in problems.listed]
-    write_json(summary_path, summary)
-    result.outputs.append(summary_path)
+    reader = _open(path, read, problems)
+    info = _input(reader, path)
+    screen = analysis = None
+    with OutputSet() as outputs:
+        if reader is not None:
+            info["content_hash"] = None if path == "-" else contract.file_hash(path)
+            screen = Screen(problems, options.max_gap, reader.columns)
+            try:
+                analysis = _run(reader, screen, truck, options, paths, info, outputs, progress)
+            except UsageError:
+                raise
+            except (_Stop, HaulError):  # the data stopped it; the problems say why
+                analysis = None
+            finally:
+                reader.close()
+            info["rows_read"] = reader.rows_read
+        quality = _quality(problems, screen)
+        if analysis is None:
+            summary = contract.summary(info, quality, _problems(problems))
+            outputs.discard()
+            remove_stale(paths.data_files())
+        else:
+            summary = _analyzed(analysis, info, quality, problems, paths, outputs)
+        outputs.json(paths.summary, summary)
+        result.outputs = outputs.targets
+        outputs.commit()
     result.summary = summary
     return result
 
 
-def _run(reader, screen, truck, options, seconds_path, fmt, problems, progress) -> Analysis:
-    chunks = reader.chunks()
-    first = next(chunks, None)
-    if first is None:
-        raise _Stop
-    analysis = Analysis(truck, options, reader.time_kind, "speed" in first.optional)
-    with TableWriter(seconds_path, analysis.schema, fmt) as writer:
-        for chunk in itertools.chain([first], chunks):
+def _analyzed(analysis, info, quality, problems, paths, outputs) -> contract.Summary:
+    """The summary of an analyzed log; events and cycles into the set of outputs."""
+    info["first"] = contract.format_time(analysis.first_seconds, analysis.time_kind)
+    info["last"] = contract.format_time(analysis.last_seconds, analysis.time_kind)
+    quality["restarts"] = analysis.restarts
+    if analysis.oilsand:
+        quality["standing_seconds"] = analysis.standing_seconds
+    events = analysis.event_rows()
+    outputs.text(paths.events, rows_csv(events, EVENT_COLUMNS))
+    cycles = analysis.cycles.rows(analysis.time_kind)
+    if cycles:
+        quality["cycles"] = len(cycles)
+        outputs.text(paths.cycles, rows_csv(cycles, analysis.cycles.columns))
+    else:
+        remove_stale([paths.cycles])
+    return contract.summary(
+        info,
+        quality,
+        _problems(problems),
+        analysis.parameters(),
+        analysis.position_summary(),
+        events,
+    )
+
+
+def _metadata(analysis: Analysis, info: contract.InputInfo) -> dict[str, str]:
+    """The per-second table's provenance, for its Parquet key-value metadata."""
+    params = analysis.parameters()
+    return {
+        "haulcli.schema_version": str(contract.SCHEMA_VERSION),
+        "haulcli.parameters": contract.dumps_compact(params),
+        "haulcli.input": contract.dumps_compact(
+            {"file": info["file"], "content_hash": info.get("content_hash")}
+        ),
+    }
+
+
+def _run(reader, screen, truck, options, paths, info, outputs, progress) -> Analysis:
+    analysis = Analysis(truck, options, reader.time_kind, "speed" in reader.channels)
+    fmt = paths.seconds_format
+    with contextlib.ExitStack() as stack:
+        writer = None
+        if fmt != "none":
+            meta = _metadata(analysis, info) if fmt == "parquet" else None
+            table = TableWriter(outputs.path(paths.seconds), analysis.schema, fmt, meta)
+            writer = stack.enter_context(table)
+        for chunk in reader.chunks():
             screened = screen(chunk)
-            if problems.errors:
+            if screen.problems.errors:
                 continue  # keep finding problems; nothing more is computed
-            writer.write(analysis.process(chunk, screened))
+            rows = analysis.process(chunk, screened, table=writer is not None)
+            if writer is not None:
+                writer.write(rows)
             if progress is not None:
                 progress(len(chunk))
-        screen.finish(reader.units)
-        if problems.errors:
-            raise _Stop
+    screen.finish(reader.units)
+    if screen.problems.errors:
+        raise _Stop
     analysis.finish()
     return analysis
 
 
-def _rows_csv(rows: list[dict], columns) -> str:
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: "" if v is None else v for k, v in row.items()})
-    return buffer.getvalue()
+#: File endings read as logs when a folder is expanded.
+LOG_SUFFIXES = (".csv", ".parquet", ".pq")
+
+
+def find_logs(logs: list[str], machine: str | None = None) -> list[str]:
+    """Files as given; folders become the logs inside them, sorted (never an output of
+    haulcli's own). Refuses two logs that would write the same outputs.
+    """
+    files: list[str] = []
+    for log in logs:
+        path = Path(log)
+        if log != "-" and path.is_dir():
+            found = sorted(
+                str(p)
+                for p in path.iterdir()
+                if p.suffix.lower() in LOG_SUFFIXES and not contract.is_output(p.name)
+            )
+            if not found:
+                raise HaulError(f"{log}: no .csv or .parquet logs in this folder")
+            files += found
+        else:
+            files.append(log)
+    stems: dict[str, str] = {}
+    for f in files:
+        name = LogOutputs.of(f, ".", machine=machine).stem
+        if name in stems:
+            raise HaulError(
+                f"{stems[name]} and {f} would write the same outputs "
+                f"({name}.*): analyze them into different --out folders"
+            )
+        stems[name] = f
+    return files
+
+
+def add_extras(result: Result, paths: LogOutputs, plot: bool, report: bool) -> None:
+    """The figure and the Markdown report of an analyzed log, beside its outputs."""
+    figure = None
+    if plot:
+        from haulcli.reports.plots import plot_seconds
+
+        figure = plot_seconds(paths.seconds, paths.figure)
+        result.outputs.append(figure)
+    if report:
+        from haulcli.io.writers import write_text
+        from haulcli.reports.markdown import render
+
+        write_text(paths.markdown, render(result.summary, figure.name if figure else None))
+        result.outputs.append(paths.markdown)

@@ -10,53 +10,20 @@ height or a load to find where the strut bottoms out.
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.optimize import brentq
 
+from haulcli.chain import rigid_ground
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.readers import LogReader
 from haulcli.io.validation import Problems
 from haulcli.models import dynamics, suspension
-from haulcli.pipeline import rigid_ground
 from haulcli.profiles import Truck
-
-_FORCE_UNITS = {"n": 1e-3, "kn": 1.0, "mn": 1e3, "": 1.0}
-
-
-def parse_force(text: str) -> float:
-    """``2080kN``, ``2.08MN``, ``2080000N`` or ``2080`` (kN) to kN."""
-    match = re.fullmatch(r"\s*([0-9.]+(?:[eE][-+]?\d+)?)\s*([a-zA-Z]*)\s*", text)
-    if not match or match.group(2).lower() not in _FORCE_UNITS:
-        raise UsageError(f"--force {text!r}: expected a force such as 2080kN or 2.08MN")
-    value = float(match.group(1)) * _FORCE_UNITS[match.group(2).lower()]
-    if not value > 0:
-        raise UsageError(f"--force {text!r}: must be > 0")
-    return value
-
-
-def parse_load(text: str) -> float:
-    """``1.2g`` or ``1.2`` to a g-level."""
-    match = re.fullmatch(r"\s*([0-9.]+)\s*[gG]?\s*", text)
-    if not match or not float(match.group(1)) > 0:
-        raise UsageError(f"--load {text!r}: expected a g-level such as 1g or 1.2g")
-    return float(match.group(1))
-
-
-def parse_sweep(text: str) -> tuple[str, np.ndarray]:
-    """``bump=0.02:0.30:0.02`` or ``load=0.8:1.6:0.1`` to (name, values)."""
-    match = re.fullmatch(r"(bump|load)=([0-9.eE+-]+):([0-9.eE+-]+):([0-9.eE+-]+)", text.strip())
-    if not match:
-        raise UsageError(f"--sweep {text!r}: expected bump=START:STOP:STEP or load=START:STOP:STEP")
-    start, stop, step = (float(g) for g in match.groups()[1:])
-    if not (step > 0 and stop >= start):
-        raise UsageError(f"--sweep {text!r}: STEP must be > 0 and STOP >= START")
-    count = int(math.floor((stop - start) / step + 1e-9)) + 1
-    return match.group(1), np.round(start + step * np.arange(count), 12)
 
 
 @dataclass(frozen=True)
@@ -143,12 +110,7 @@ def setup(truck: Truck, position: str, force: float, thesis_config: bool = False
     at_rest = rigid_ground(pressure, strut, truck)
     k1, b1 = at_rest["spring_stiffness_kn_per_m"], at_rest["damping_kn_s_per_m"]
     mass = suspension.sprung_mass(force)
-    if not (np.isfinite(k1) and np.isfinite(b1)):
-        raise HaulError(
-            f"{position} at {force:g} kN ({pressure:.0f} kPa): the strut is at or above its "
-            "reference stroke or its damping ratio is undefined at the 1 Hz assumption; "
-            "no two-mass model for this load"
-        )
+    _refuse_unmodelled(truck, strut, force, at_rest, mass)
     tires = 1 if thesis_config else strut.tires
     model = dynamics.QuarterTruck(
         force=float(force),
@@ -166,6 +128,25 @@ def setup(truck: Truck, position: str, force: float, thesis_config: bool = False
         truck.bottoming_threshold_m,
         thesis_config,
     )
+
+
+def _refuse_unmodelled(truck: Truck, strut, force: float, at_rest: dict, mass: float) -> None:
+    """Refuse a load the two-mass model has no k1 or no b1 for, saying which and why."""
+    where = f"{strut.position} at {force:g} kN ({at_rest['pressure_kpa']:.0f} kPa)"
+    if not np.isfinite(at_rest["spring_stiffness_kn_per_m"]):
+        raise HaulError(
+            f"{where}: the stroke {at_rest['stroke_m']:.4f} m is at or above the reference "
+            f"stroke {strut.reference_stroke_m:g} m (the pressure is at or below "
+            f"{strut.reference_pressure_kpa:g} kPa), so the strut has no secant stiffness; "
+            "no two-mass model for this load"
+        )
+    if not np.isfinite(at_rest["damping_kn_s_per_m"]):
+        omega = suspension.natural_frequency(at_rest["spring_stiffness_kn_per_m"], mass)
+        raise HaulError(
+            f"{where}: no damping ratio under the {truck.damping_frequency_hz:g} Hz assumption "
+            f"(the natural frequency, {omega / (2 * math.pi):.2f} Hz, is not above it); "
+            "no two-mass model for this load"
+        )
 
 
 @dataclass(frozen=True)
@@ -280,17 +261,111 @@ def _target_seconds(at: str, time_kind: str) -> float:
 
 
 def threshold(
-    predicate: Callable[[float], bool], low: float, high: float, tolerance: float
+    margin: Callable[[float], float],
+    low: float,
+    high: float,
+    tolerance: float,
+    known: dict[float, float] | None = None,
 ) -> float:
-    """Smallest value in (low, high] where ``predicate`` holds, by bisection.
+    """Smallest value in (low, high] where ``margin`` is negative, to within ``tolerance``.
 
-    ``predicate(low)`` is false and ``predicate(high)`` true; the result is within
-    ``tolerance`` above the true threshold.
+    ``margin(low) >= 0 > margin(high)``; the margin is the smallest stroke of a run less
+    the bottoming threshold, so a negative margin is a run that bottoms out. Brent's
+    method on the margin needs fewer runs than bisecting on bottoms-or-not; ``known``
+    holds margins already computed (the sweep's rows), which are not run again. The
+    result is a value whose margin was negative, at most ``tolerance`` above a value
+    whose margin was not.
     """
-    while high - low > tolerance:
-        middle = 0.5 * (low + high)
-        if predicate(middle):
-            high = middle
-        else:
-            low = middle
-    return high
+    seen = dict(known or {})
+
+    def recorded(value: float) -> float:
+        if value not in seen:
+            seen[value] = margin(value)
+        return seen[value]
+
+    if not recorded(low) >= 0 > recorded(high):
+        raise ValueError(f"no threshold between {low:g} and {high:g}: the margin must fall below 0")
+    if high - low > tolerance:
+        brentq(recorded, low, high, xtol=0.5 * tolerance)
+    while True:
+        high = min(v for v, m in seen.items() if m < 0 and v > low)
+        low = max(v for v, m in seen.items() if m >= 0 and v < high)
+        if high - low <= tolerance:
+            return high
+        recorded(0.5 * (low + high))  # the margin is not monotonic here: bisect
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """Peaks per swept value and the smallest value that bottoms the strut."""
+
+    name: str
+    unit: str
+    rows: list[dict]
+    threshold: dict | None
+
+    def as_dict(self) -> dict:
+        return {
+            "sweep": self.name,
+            "unit": self.unit,
+            "rows": self.rows,
+            "threshold": self.threshold,
+        }
+
+
+#: What a sweep varies: its unit, and how close the bottoming threshold is found.
+SWEEPS = {"bump": ("m", 1e-4), "load": ("g", 1e-3)}
+
+
+def sweep(
+    truck: Truck,
+    position: str,
+    name: str,
+    values,
+    road: Road,
+    force: float | None = None,
+    thesis_config: bool = False,
+    start: float = 0.5,
+    length: float = 0.25,
+) -> Sweep:
+    """Run ``position`` over each value of a sweep and find where it starts to bottom out.
+
+    ``name`` ``bump``: bump heights [m], over the thesis bump at ``start`` taking
+    ``length`` s, for ``road.duration`` s, carrying ``force`` [kN]. ``load``: static
+    loads [g] of the strut's 1 g force, over ``road``. Between the last value that does
+    not bottom out and the first that does, the smallest that does is searched for
+    (:func:`threshold`); if the first value already bottoms out, that is all it says.
+    """
+    if name not in SWEEPS:
+        raise UsageError(f"--sweep {name}: expected one of {', '.join(SWEEPS)}")
+    unit, tolerance = SWEEPS[name]
+    one_g = truck.strut(position).force_1g_kn
+    loaded = setup(truck, position, force, thesis_config) if name == "bump" else None
+
+    def case(value: float) -> Outcome:
+        if loaded is not None:
+            return run(loaded, bump_road(value, start, length, road.duration))
+        return run(setup(truck, position, value * one_g, thesis_config), road)
+
+    rows = [{name: float(v), **case(float(v)).peaks} for v in values]
+    limit = truck.bottoming_threshold_m
+    flags = [r["bottoms_out"] for r in rows]
+    found = None
+    if flags and flags[0]:
+        found = {
+            "value": rows[0][name],
+            "exact": False,
+            "note": "already bottoms at the first value of the sweep",
+        }
+    elif any(flags):
+        below, above = rows[flags.index(True) - 1], rows[flags.index(True)]
+        known = {r[name]: r["min_stroke_m"] - limit for r in (below, above)}
+        value = threshold(
+            lambda v: case(v).peaks["min_stroke_m"] - limit,
+            below[name],
+            above[name],
+            tolerance,
+            known,
+        )
+        found = {"value": value, "exact": True, "tolerance": tolerance}
+    return Sweep(name, unit, rows, found)

@@ -1,4 +1,4 @@
-"""Synthetic CAT 797B haul cycles as 1 Hz strut-pressure logs (MODEL.md §7).
+"""Synthetic CAT 797B haul cycles as 1 Hz strut-pressure logs (docs/model.md, haul cycles).
 
 A cycle: the empty truck spotting and waiting at the shovel; 3–5 shovel passes, each a
 step up in all four pressures with a spike as the bucket lands; loaded travel with
@@ -7,6 +7,14 @@ spike; the dump, a fast fall back to near empty; the empty return. The rear stru
 to 16–18 MPa with the left rear highest (the field truck was loaded to the left), the
 front to about 12–13 MPa. Everything is drawn from one seeded generator, so the same
 seed gives the same log.
+
+That cycle (scenario ``field``) keeps the field log's pressures, which the profile's
+cylinder area turns into more load than its payload channel says. The other scenarios
+(:data:`SCENARIOS`) build each cycle from a payload and a load placement through the
+profile's strut areas, so the struts carry exactly the payload, and write what each
+cycle held (its truth) beside the log: well-placed loads about the nominal payload,
+off-centre loads, overloads for the 10/10/20 policy, a strut losing gas charge cycle by
+cycle. Any scenario can leave out the ground-speed channel.
 """
 
 from __future__ import annotations
@@ -16,6 +24,7 @@ import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -23,6 +32,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from haulcli.io.writers import atomic_path
+from haulcli.models import suspension
+from haulcli.profiles import load_truck
 
 START = pd.Timestamp("2024-03-04T06:00:00Z")
 POSITIONS = ("LF", "RF", "LR", "RR")
@@ -44,7 +55,7 @@ FAULTS = (
     "truncated-line",
 )
 
-# Pressures of the empty and the loaded truck, kPa (MODEL.md §7).
+# Pressures of the empty and the loaded truck, kPa (thesis field log).
 _EMPTY = np.array([3300.0, 3200.0, 2900.0, 2800.0])
 _LOADED = np.array([12300.0, 11800.0, 17400.0, 16500.0])
 
@@ -56,6 +67,8 @@ class Cycle:
     pressure: np.ndarray  # (n, 4) kPa
     speed: np.ndarray  # km/h
     payload: np.ndarray  # t
+    loading_at: int | None = None  # first pass, where the cycle counter steps
+    truth: dict[str, Any] | None = None  # what the cycle held (scenarios other than field)
 
 
 def _road(rng, n, amplitude):
@@ -138,39 +151,342 @@ def cycle(rng: np.random.Generator) -> Cycle:
     return Cycle(np.vstack(parts), np.concatenate(speeds), np.concatenate(payloads))
 
 
-def frames(cycles: int, seed: int, seconds: int | None = None) -> Iterator[pd.DataFrame]:
+# -- payload-true scenarios -------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What the payload-true cycles of a sample log hold.
+
+    Attributes
+    ----------
+    name : str
+        The scenario's name, as ``haulcli sample --scenario`` takes it.
+    off_centre : bool
+        Every third load off centre to one side, every third after it to the front or rear.
+    overload : bool
+        Every fifth load at 112–117 % of the nominal payload, and every fifth at 121–125 %.
+    leak : str or None
+        A strut (LF, RF, LR, RR) that loses 7 % of its gas charge each cycle (to 35 %).
+    """
+
+    name: str
+    off_centre: bool = False
+    overload: bool = False
+    leak: str | None = None
+
+
+#: The scenarios ``haulcli sample --scenario`` knows; ``field`` is the thesis-field cycle.
+SCENARIOS = {
+    "field": None,
+    "haul": Scenario("haul"),
+    "off-centre": Scenario("off-centre", off_centre=True),
+    "overload": Scenario("overload", overload=True),
+    "leak": Scenario("leak", leak="LR"),
+    "mixed": Scenario("mixed", off_centre=True, overload=True, leak="LR"),
+}
+#: Columns of the truth file, one row per loading.
+TRUTH_COLUMNS = (
+    "cycle",
+    "loading_start",
+    "passes",
+    "pass_seconds",
+    "payload_t",
+    "onboard_payload_t",
+    "front_share",
+    "left_share",
+    "placement",
+    "loading_s",
+    "travel_loaded_s",
+    *(f"charge_{p}" for p in POSITIONS),
+)
+_TRUCK = load_truck("cat-797b")
+_AREA = np.array([_TRUCK.strut(p).cylinder_area_m2 for p in POSITIONS])
+# Road-induced fluctuation, kPa, of a fully charged strut at an anchor pressure, kPa:
+# the fluctuation follows the gas spring's stiffness γPA/S, S the gas column (below).
+_ROAD_ANCHOR = {
+    "loaded": (np.array([600.0, 600, 900, 900]), np.array([7500.0, 7500, 15000, 15000])),
+    "empty": (np.array([300.0, 300, 300, 300]), _EMPTY),
+}
+# Share of the rear strut force that a strut with no gas left moves across the diagonals.
+_WARP = 0.1
+_DIAGONAL = {"LF": "RR", "RR": "LF", "RF": "LR", "LR": "RF"}
+
+
+def gas_column(pressure, charge) -> np.ndarray:
+    """Gas column (available stroke) of each strut at ``pressure`` with a charge fraction.
+
+    Parameters
+    ----------
+    pressure : ndarray
+        Strut pressures LF, RF, LR, RR. [kPa]
+    charge : ndarray
+        Gas charge as a fraction of the profile's (1: as charged). [-]
+
+    Returns
+    -------
+    ndarray
+        ``c S_u (P_u/P)^(1/γ)``. [m]
+    """
+    out = []
+    for i, p in enumerate(POSITIONS):
+        s = _TRUCK.strut(p)
+        out.append(s.reference_stroke_m * (s.reference_pressure_kpa / pressure[i]) ** (1 / s.gamma))
+    return np.asarray(charge) * np.array(out)
+
+
+def _road_amplitude(pressure, charge, state: str) -> np.ndarray:
+    """Per-strut road fluctuation scale: the anchor scaled by the stiffness ``P/S``. [kPa]"""
+    amplitude, anchor = _ROAD_ANCHOR[state]
+    stiff = pressure / gas_column(pressure, charge)
+    return amplitude * stiff / (anchor / gas_column(anchor, np.ones(4)))
+
+
+def _warp(forces, charge) -> np.ndarray:
+    """The frame's warp from struts short of gas: each one's diagonal pair carries less. [kN]"""
+    out = np.array(forces, dtype=float)
+    rear = forces[2:].mean()
+    for i, p in enumerate(POSITIONS):
+        d = _WARP * (1 - charge[i]) * rear
+        low = {i, POSITIONS.index(_DIAGONAL[p])}
+        out += np.array([-d if j in low else d for j in range(4)])
+    return out
+
+
+def split(total, front, left) -> np.ndarray:
+    """Strut forces LF, RF, LR, RR of a total with front and left shares. [kN]"""
+    return total * np.array(
+        [front * left, front * (1 - left), (1 - front) * left, (1 - front) * (1 - left)]
+    )
+
+
+def _spec(rng, scenario: Scenario, k: int) -> dict:
+    """The k-th (0-based) cycle's payload, placement and charge."""
+    target = _TRUCK.target_payload_t
+    payload = target * float(np.clip(rng.normal(0.97, 0.025), 0.88, 1.06))
+    front = _TRUCK.ideal_front_share + rng.normal(0, 0.006)
+    left = _TRUCK.ideal_left_share + rng.normal(0, 0.006)
+    placement = "ok"
+    if scenario.overload and k % 5 in (2, 4):
+        payload = target * rng.uniform(*((1.12, 1.17) if k % 5 == 2 else (1.21, 1.25)))
+    if scenario.off_centre and k % 3 == 1:
+        side = rng.choice((-1, 1))
+        left += side * rng.uniform(0.07, 0.1)
+        placement = "left" if side > 0 else "right"
+    elif scenario.off_centre and k % 3 == 2:
+        side = rng.choice((-1, 1))
+        front += side * rng.uniform(0.07, 0.09)
+        placement = "front" if side > 0 else "rear"
+    charge = np.ones(4)
+    if scenario.leak:
+        charge[POSITIONS.index(scenario.leak)] = max(0.35, 1 - 0.07 * k)
+    return {
+        "payload": payload,
+        "front": front,
+        "left": left,
+        "placement": placement,
+        "charge": charge,
+    }
+
+
+def haul_cycle(rng: np.random.Generator, scenario: Scenario, k: int) -> Cycle:
+    """The k-th payload-true haul cycle: wait, spot, passes, haul, dump, return.
+
+    The loaded strut forces are the empty ones plus the payload's weight, split by the
+    load's placement and moved across the diagonals by a strut short of gas; pressures
+    are those forces over the profile's cylinder areas.
+    """
+    spec = _spec(rng, scenario, k)
+    charge = spec["charge"]
+    empty_f = _warp(_EMPTY * _AREA, charge)
+    total = (_EMPTY * _AREA).sum() + spec["payload"] * suspension.G
+    loaded_f = _warp(split(total, spec["front"], spec["left"]), charge)
+    empty, loaded = empty_f / _AREA, loaded_f / _AREA
+    onboard = spec["payload"] * (1 + rng.normal(0, 0.015))
+    wait, spot = int(rng.integers(40, 90)), int(rng.integers(10, 20))
+    parts: list[tuple] = []
+    n = wait + spot
+    parts.append(
+        (empty + _road(rng, n, 60.0), np.r_[np.zeros(wait), np.full(spot, 3.0)], np.zeros(n))
+    )
+    passes, seconds = _passes(rng, empty, loaded, onboard, parts)
+    haul = int(rng.integers(240, 420))
+    block = loaded + _road(rng, haul, _road_amplitude(loaded, charge, "loaded"))
+    for _ in range(int(rng.integers(1, 3))):
+        at, side = int(rng.integers(5, haul - 5)), int(rng.integers(0, 2))
+        block[at, 2 + side] *= rng.uniform(1.4, 1.6)
+        block[at, side] *= rng.uniform(1.15, 1.3)
+    parts.append((block, _travel(rng, haul, rng.uniform(18, 30)), np.full(haul, onboard)))
+    parts.append(_dump(rng, int(rng.integers(30, 50)), empty, loaded, onboard))
+    back = int(rng.integers(200, 360))
+    parts.append(
+        (
+            empty + _road(rng, back, _road_amplitude(empty, charge, "empty")),
+            _travel(rng, back, rng.uniform(35, 48)),
+            np.zeros(back),
+        )
+    )
+    truth = {
+        "passes": len(passes),
+        "pass_offsets": [n + p for p in passes],
+        "payload_t": round(float(spec["payload"]), 3),
+        "onboard_payload_t": round(float(onboard), 3),
+        "front_share": round(float(loaded_f[:2].sum() / loaded_f.sum()), 5),
+        "left_share": round(float(loaded_f[[0, 2]].sum() / loaded_f.sum()), 5),
+        "placement": spec["placement"],
+        "loading_s": seconds,
+        "travel_loaded_s": haul,
+        **{f"charge_{p}": round(float(c), 3) for p, c in zip(POSITIONS, charge, strict=True)},
+    }
+    pressure, speed, payload = (np.concatenate(x) for x in zip(*parts, strict=True))
+    return Cycle(pressure, speed, payload, loading_at=n, truth=truth)
+
+
+def _passes(rng, empty, loaded, onboard, parts) -> tuple[list[int], int]:
+    """Shovel passes into ``parts``: each a step up with a spike as the bucket lands.
+
+    Returns the passes' offsets from the first and the seconds of loading.
+    """
+    count = int(rng.integers(3, 6))
+    sizes = rng.uniform(0.8, 1.2, count)
+    done = np.cumsum(sizes) / sizes.sum()
+    level, offsets, elapsed = empty.copy(), [], 0
+    for k in range(count):
+        n = int(rng.integers(22, 32))
+        target = empty + (loaded - empty) * done[k]
+        block = np.repeat(target[None, :], n, axis=0) + _road(rng, n, 80.0)
+        block[0] = level + (target - level) * 1.6
+        block[1] = target + (target - level) * 0.3
+        parts.append((block, np.zeros(n), np.full(n, onboard * done[k])))
+        offsets.append(elapsed)
+        level, elapsed = target, elapsed + n
+    return offsets, elapsed
+
+
+def _dump(rng, n, empty, loaded, onboard) -> tuple:
+    """Standing at the dump: 8 s loaded, a 6 s fall to empty, the rest empty."""
+    fall = np.linspace(1, 0, 6)[:, None]
+    block = np.r_[
+        np.repeat(loaded[None, :], 8, axis=0),
+        empty + (loaded - empty) * fall,
+        np.repeat(empty[None, :], n - 14, axis=0),
+    ]
+    block = block + _road(rng, n, 60.0)
+    pay = np.r_[np.full(8, onboard), onboard * np.linspace(1, 0, 6), np.zeros(n - 14)]
+    return block, np.zeros(n), pay
+
+
+def _maker(scenario: str):
+    """The function making the k-th cycle of a scenario (``field``: :func:`cycle`)."""
+    if scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}: expected {', '.join(SCENARIOS)}")
+    spec = SCENARIOS[scenario]
+    if spec is None:
+        return lambda rng, k: cycle(rng)
+    return lambda rng, k: haul_cycle(rng, spec, k)
+
+
+def frames(
+    cycles: int,
+    seed: int,
+    seconds: int | None = None,
+    scenario: str = "field",
+    speed: bool = True,
+    truth: list | None = None,
+) -> Iterator[pd.DataFrame]:
     """Cycles as wide frames (time, cycle, LF..RR kPa, payload t, speed km/h).
 
     With ``seconds``, as many cycles as it takes to fill that many seconds, in frames of
-    about a day each, so a log of any length is generated in bounded memory.
+    about a day each, so a log of any length is generated in bounded memory. ``scenario``
+    is a name of :data:`SCENARIOS`; without ``speed`` the ground-speed column is left
+    out. ``truth``, a list, receives one dict per loading (columns :data:`TRUTH_COLUMNS`).
+    In the ``field`` scenario the cycle counter steps where each cycle's wait begins, in
+    the others at its first pass.
     """
     rng = np.random.default_rng(seed)
+    make = _maker(scenario)
     done, number, elapsed = 0, 0, 0
     while (seconds is None and done < cycles) or (seconds is not None and elapsed < seconds):
         block = []
         while len(block) < 100 and (
             (seconds is None and done < cycles) or (seconds is not None and elapsed < seconds)
         ):
-            block.append(cycle(rng))
+            block.append(make(rng, done))
             done += 1
             elapsed += len(block[-1].speed)
         pressure = np.vstack([c.pressure for c in block])
-        lengths = [len(c.speed) for c in block]
         t = np.arange(len(pressure)) + (elapsed - len(pressure))
         frame = pd.DataFrame(
             {
                 "ReadTime": START + pd.to_timedelta(t, unit="s"),
-                "Cycle": np.repeat(np.arange(number + 1, number + 1 + len(block)), lengths),
+                "Cycle": _counter(block, number),
             }
         )
         for i, p in enumerate(POSITIONS):
             frame[VIMS_HEADERS[p]] = np.round(pressure[:, i], 1)
         frame["Payload"] = np.round(np.concatenate([c.payload for c in block]), 1)
-        frame["Ground Speed"] = np.round(np.concatenate([c.speed for c in block]), 1)
+        if speed:
+            frame["Ground Speed"] = np.round(np.concatenate([c.speed for c in block]), 1)
+        if truth is not None:
+            truth += _truth_rows(block, number, int(t[0]), seconds)
         number += len(block)
         if seconds is not None and elapsed > seconds:
             frame = frame.iloc[: len(frame) - (elapsed - seconds)]
         yield frame
+
+
+def _counter(block: list[Cycle], number: int) -> np.ndarray:
+    """The cycle counter of a block of cycles, the first numbered ``number + 1``."""
+    lengths = [len(c.speed) for c in block]
+    if block[0].loading_at is None:
+        return np.repeat(np.arange(number + 1, number + 1 + len(block)), lengths)
+    steps = [(np.arange(len(c.speed)) >= c.loading_at).astype(int) for c in block]
+    return np.concatenate([number + k + s for k, s in enumerate(steps)])
+
+
+def _truth_rows(block: list[Cycle], number: int, first: int, seconds: int | None) -> list[dict]:
+    """One truth row per loading of a block of cycles starting at second ``first``."""
+    rows, at = [], first
+    for k, c in enumerate(block):
+        info = dict(c.truth) if c.truth is not None else _field_truth(c)
+        begin, at = at, at + len(c.speed)
+        start = begin + info["pass_offsets"][0]
+        if seconds is not None and start >= seconds:
+            break
+        row = {"cycle": number + k + 1, "loading_start": _iso(start)}
+        row |= {key: info[key] for key in TRUTH_COLUMNS if key in info}
+        row["pass_seconds"] = ";".join(_iso(begin + o) for o in info["pass_offsets"])
+        rows.append(row)
+    return rows
+
+
+def _field_truth(c: Cycle) -> dict:
+    """What a ``field`` cycle held, read back from its payload channel and speed."""
+    at = int(np.argmax(c.payload > 0))
+    moving = at + int(np.argmax(c.speed[at:] > 0))
+    steps = np.flatnonzero(np.diff(c.payload[at:moving], prepend=0) > 0) + at
+    loaded = c.pressure[moving : moving + 60].mean(axis=0)
+    return {
+        "passes": len(steps),
+        "pass_offsets": list(steps),
+        "payload_t": float(c.payload[moving]),
+        "front_share": round(float(loaded[:2].sum() / loaded.sum()), 5),
+        "left_share": round(float(loaded[[0, 2]].sum() / loaded.sum()), 5),
+        "loading_s": moving - at,
+    }
+
+
+def _iso(second: int) -> str:
+    return (START + pd.Timedelta(seconds=second)).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def write_truth(path: Path, rows: list[dict]) -> None:
+    """The truth rows as a CSV file (columns :data:`TRUTH_COLUMNS`), written atomically."""
+    with atomic_path(Path(path)) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, TRUTH_COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: _cell(v) if v is not None else "" for k, v in row.items()})
 
 
 def to_long(frame: pd.DataFrame) -> pd.DataFrame:
@@ -181,8 +497,9 @@ def to_long(frame: pd.DataFrame) -> pd.DataFrame:
         "Cycle": "Cycle Value",
         "Ground Speed": "Ground Speed Value km/h",
     }
+    present = [f for f in fields if f in frame.columns]
     long = frame.melt(
-        id_vars=["ReadTime"], value_vars=list(fields), var_name="Field", value_name="Value"
+        id_vars=["ReadTime"], value_vars=present, var_name="Field", value_name="Value"
     )
     long["Field"] = long["Field"].map(fields)
     long = long.sort_values(["ReadTime", "Field"], kind="stable")
@@ -222,14 +539,33 @@ def inject(rows: list[list[str]], header: list[str], faults) -> list[list[str]]:
 
 
 def write(
-    path: Path, cycles: int, seed: int, layout: str = "wide", faults=(), seconds: int | None = None
+    path: Path,
+    cycles: int,
+    seed: int,
+    layout: str = "wide",
+    faults=(),
+    seconds: int | None = None,
+    scenario: str = "field",
+    speed: bool = True,
+    truth: Path | None = None,
 ) -> int:
     """Write a sample log (CSV or Parquet by suffix); return its number of rows.
 
     Parquet is written frame by frame, so ``seconds`` may ask for a log of any length.
-    Faults are injected into CSV logs only (they are text-level faults).
+    Faults are injected into CSV logs only (they are text-level faults). ``scenario`` and
+    ``speed`` are as in :func:`frames`; ``truth``, a path, receives what each cycle held.
     """
     path = Path(path)
+    rows_of_truth: list | None = [] if truth is not None else None
+    made = frames(cycles, seed, seconds, scenario, speed, rows_of_truth)
+    count = _write_log(path, layout, faults, made)
+    if truth is not None:
+        write_truth(truth, rows_of_truth)
+    return count
+
+
+def _write_log(path: Path, layout: str, faults, made) -> int:
+    """Write the frames ``made`` as a log at ``path``; return its number of rows."""
     parquet = path.suffix.lower() in (".parquet", ".pq")
     if parquet and faults:
         raise ValueError("faults are injected into CSV logs only")
@@ -238,14 +574,14 @@ def write(
         rows = 0
         with atomic_path(path) as tmp:
             writer = None
-            for frame in frames(cycles, seed, seconds):
+            for frame in made:
                 table = pa.Table.from_pandas(shape(frame), preserve_index=False)
                 writer = writer or pq.ParquetWriter(tmp, table.schema)
                 writer.write_table(table)
                 rows += table.num_rows
             writer.close()
         return rows
-    frame = shape(pd.concat(list(frames(cycles, seed, seconds)), ignore_index=True))
+    frame = shape(pd.concat(list(made), ignore_index=True))
     with atomic_path(path) as tmp:
         header = list(frame.columns)
         text = frame.astype(object).where(frame.notna(), "")

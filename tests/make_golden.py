@@ -45,7 +45,7 @@ def main() -> None:
             str(SAMPLES / sample),
             "--out",
             str(GOLDEN / ground),
-            "--format",
+            "--seconds",
             "csv",
             "--ground",
             ground,

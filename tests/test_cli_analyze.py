@@ -63,7 +63,15 @@ def test_json_prints_the_summary(run, tmp_path):
     result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path, "--json")
     assert result.exit_code == 0
     data = json.loads(result.stdout)
-    assert list(data) == ["input", "parameters", "quality", "positions", "events", "problems"]
+    assert list(data) == [
+        "schema_version",
+        "input",
+        "parameters",
+        "quality",
+        "positions",
+        "events",
+        "problems",
+    ]
 
 
 def test_report_embeds_the_figure(run, tmp_path):
@@ -183,11 +191,12 @@ def test_bad_inputs_each_get_one_clear_message(run, tmp_path):
 
 def test_usage_errors_exit_2(run, tmp_path):
     cases = [
-        (["--format", "xlsx"], "--format 'xlsx': expected parquet or csv"),
+        (["--format", "xlsx"], "'xlsx' is not one of 'parquet', 'csv', 'none'"),
         (["--truck", "cat-999"], "unknown truck profile 'cat-999'"),
-        (["--ground", "clay"], "expected rigid or oilsand"),
-        (["--units", "atm"], "--units 'atm': expected one of kpa, psi, bar, mpa"),
+        (["--ground", "clay"], "'clay' is not one of 'rigid', 'oilsand'"),
         (["--map", "LR"], "expected CHANNEL=COLUMN"),
+        (["--seconds", "none", "--plot"], "drop --seconds none to plot"),
+        (["--seconds", "csv", "--format", "parquet"], "give one (--format is the older name"),
     ]
     for args, message in cases:
         result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path, *args)
@@ -207,7 +216,7 @@ def test_sample_is_reproducible_and_checks_clean(run, tmp_path):
     frame = pd.read_csv(tmp_path / "a.csv")
     assert frame.Cycle.max() == 2 and (frame["Ground Speed"] >= 0).all()
     loaded = frame["Left Rear Suspension Cylinder"][frame.Payload > 300]
-    assert 15000 < loaded.median() < 19000  # MODEL.md §7: rear 16-18 MPa loaded
+    assert 15000 < loaded.median() < 19000  # rear struts 16-18 MPa loaded (thesis field log)
     assert run("check", tmp_path / "a.csv").exit_code == 0
 
 
@@ -215,7 +224,7 @@ def test_sample_options(run, tmp_path):
     result = run("sample", "--out", tmp_path / "x.parquet", "--fault", "gap")
     assert result.exit_code == 2 and "CSV logs only" in result.stderr
     result = run("sample", "--out", tmp_path / "x.csv", "--fault", "meteor")
-    assert result.exit_code == 2 and "--fault meteor: expected one of" in result.stderr
+    assert result.exit_code == 2 and "'meteor' is not one of" in result.stderr
     result = run("sample", "--out", tmp_path / "s.parquet", "--seconds", "5000")
     assert result.exit_code == 0 and "5000 rows" in result.stdout
 

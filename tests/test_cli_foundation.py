@@ -31,14 +31,17 @@ def test_profiles_show_bad_file(run, tmp_path):
     path = tmp_path / "t.toml"
     path.write_text('name = "x"\n')
     result = run("profiles", "show", path)
-    assert result.exit_code == 1
+    assert result.exit_code == 1 and result.stdout == ""
     assert "positions: missing" in result.stderr and "tire: missing" in result.stderr
 
 
 def test_validate_model_table(run):
+    from haulcli.reference import validation_checks
+
     result = run("validate-model")
     assert result.exit_code == 0, result.output
-    assert "all within tolerance" in result.stdout
+    assert f"{len(validation_checks())} figures, all within tolerance." in result.stdout
+    assert "OUT" not in result.stdout
 
 
 def test_validate_model_json(run):
@@ -58,4 +61,8 @@ def test_validate_model_fails_when_a_row_is_out(run, monkeypatch):
     bad = Check("x", "case", "q", "m", 1.0, 2.0, None, 0.1, False)
     monkeypatch.setattr("haulcli.cli.validate.validation_checks", lambda: [bad])
     result = run("validate-model")
-    assert result.exit_code == 1 and "1 out of tolerance" in result.stdout
+    assert result.exit_code == 1 and "1 figures, 1 out of tolerance." in result.stdout
+    row = next(line for line in result.stdout.splitlines() if "case" in line and "│ x" in line)
+    assert [cell.strip() for cell in row.split("│")[1:-1]] == [
+        "x", "case", "q", "m", "1", "2.0000", "+1.0000", "0.1", "", "OUT",
+    ]  # fmt: skip

@@ -1,6 +1,7 @@
 """The two-mass model [7.2]-[7.3] and the simulate what-if tool (thesis Chapter 7)."""
 
 import json
+import math
 
 import numpy as np
 import pandas as pd
@@ -9,7 +10,7 @@ from helpers import SAMPLES
 from numpy.testing import assert_allclose
 
 from haulcli import simulation as sim
-from haulcli.errors import UsageError
+from haulcli.errors import HaulError, UsageError
 from haulcli.models import dynamics, suspension
 from haulcli.profiles import load_truck
 
@@ -68,16 +69,104 @@ def test_thesis_config():
     assert_allclose(outcome.table.tire_force_kn, 1040.0, rtol=1e-9)
 
 
+def _margin(position, force):
+    """Smallest stroke over a bump of a given height, less the bottoming threshold."""
+    model = sim.setup(TRUCK, position, force)
+    limit = TRUCK.bottoming_threshold_m
+    return lambda height: sim.run(model, sim.bump_road(height)).peaks["min_stroke_m"] - limit
+
+
 def test_sweep_threshold_is_confirmed_by_runs_just_above_and_below():
-    road = sim.bump_road(0.0)
+    margin = _margin("RR", 1900.0)
+    found = sim.threshold(margin, 0.02, 0.3, 1e-4)
+    assert margin(found) < 0 <= margin(found - 1e-4)
+    assert 0.02 < found < 0.3
 
-    def bottoms(height):
-        return sim.run(
-            sim.setup(TRUCK, "RR", 1900.0), sim.bump_road(height, duration=road.duration)
-        ).peaks["bottoms_out"]
 
-    found = sim.threshold(bottoms, 0.02, 0.3, 1e-4)
-    assert bottoms(found) and not bottoms(found - 1e-4)
+@pytest.mark.parametrize(
+    "margin",
+    [
+        lambda v: 0.3 - v,
+        lambda v: 1.0 if v <= 0.3 else -1.0,  # a step: Brent's method still closes in
+        lambda v: (0.3 - v) * (1.5 + np.sin(400 * v)),
+    ],
+)
+def test_threshold_is_the_first_negative_margin_within_tolerance(margin):
+    found = sim.threshold(margin, 0.0, 1.0, 1e-3)
+    assert 0.3 < found <= 0.3 + 1e-3
+    assert margin(found) < 0 <= margin(found - 1e-3)
+
+
+def test_threshold_bisects_where_the_margin_is_not_monotonic():
+    # Negative on (0.2, 0.21) and from 0.5 on: any crossing will do, within tolerance.
+    def margin(v):
+        return -1.0 if 0.2 < v < 0.21 or v > 0.5 else 1.0
+
+    found = sim.threshold(margin, 0.0, 1.0, 1e-3)
+    assert margin(found) < 0 <= margin(found - 1e-3)
+    with pytest.raises(ValueError, match="no threshold between 0 and 0.1"):
+        sim.threshold(margin, 0.0, 0.1, 1e-3)
+
+
+def test_sweep_of_bumps_needs_fewer_runs_than_bisection(monkeypatch):
+    runs = []
+    solve = dynamics.simulate
+    monkeypatch.setattr(dynamics, "simulate", lambda *a, **k: runs.append(a) or solve(*a, **k))
+    result = sim.sweep(TRUCK, "LR", "bump", [0.01, 0.02, 0.03], sim.bump_road(0.0), 2080.0)
+    assert [r["bump"] for r in result.rows] == [0.01, 0.02, 0.03]
+    assert [r["bottoms_out"] for r in result.rows] == [False, False, True]
+    found = result.threshold
+    assert found["exact"] is True and found["tolerance"] == 1e-4
+    assert 0.02 < found["value"] <= 0.03
+    margin = _margin("LR", 2080.0)
+    assert margin(found["value"]) < 0 <= margin(found["value"] - 1e-4)
+    bisection = math.ceil(math.log2((0.03 - 0.02) / 1e-4))  # 7 runs
+    assert len(runs) - len(result.rows) < bisection
+    assert result.as_dict() == {
+        "sweep": "bump",
+        "unit": "m",
+        "rows": result.rows,
+        "threshold": found,
+    }
+
+
+def test_sweep_says_where_it_does_not_search():
+    road = sim.bump_road(0.02)
+    low = sim.sweep(TRUCK, "LR", "load", [0.5, 0.6], road)
+    assert low.unit == "g" and low.threshold is None
+    assert [r["load"] for r in low.rows] == [0.5, 0.6]
+    high = sim.sweep(TRUCK, "LR", "load", [1.5, 1.6], road)
+    assert high.threshold == {
+        "value": 1.5,
+        "exact": False,
+        "note": "already bottoms at the first value of the sweep",
+    }
+    with pytest.raises(UsageError, match="--sweep speed"):
+        sim.sweep(TRUCK, "LR", "speed", [1.0], road)
+
+
+@pytest.mark.parametrize(
+    ("position", "pressure", "message"),
+    [
+        (
+            "LR",
+            1500.0,
+            "LR at 154.35 kN (1500 kPa): the stroke 0.1883 m is at or above the reference "
+            "stroke 0.152 m (the pressure is at or below 2020 kPa), so the strut has no "
+            "secant stiffness; no two-mass model for this load",
+        ),
+        (
+            "LF",
+            13000.0,
+            "LF at 1337.7 kN (13000 kPa): no damping ratio under the 1 Hz assumption (the "
+            "natural frequency, 0.99 Hz, is not above it); no two-mass model for this load",
+        ),
+    ],
+)
+def test_setup_says_why_it_refuses_a_load(position, pressure, message):
+    with pytest.raises(HaulError) as refused:
+        sim.setup(TRUCK, position, pressure * TRUCK.strut(position).cylinder_area_m2)
+    assert str(refused.value) == message
 
 
 def test_road_profile_driven_at_speed(tmp_path):
@@ -92,21 +181,19 @@ def test_road_profile_driven_at_speed(tmp_path):
     assert outcome.peaks["peak_tire_force_kn"] > 900.0
 
 
-def test_parsers():
-    assert sim.parse_force("2080kN") == 2080.0 and sim.parse_force("2.08MN") == 2080.0
-    assert sim.parse_load("1.2g") == 1.2
-    name, values = sim.parse_sweep("bump=0.02:0.30:0.02")
-    assert name == "bump" and len(values) == 15 and values[-1] == pytest.approx(0.30)
-    for bad in (lambda: sim.parse_force("lots"), lambda: sim.parse_sweep("speed=1:2:1")):
-        with pytest.raises(UsageError):
-            bad()
-
-
 def test_cli_simulate_prints_peaks_and_writes_table_and_figure(run, tmp_path):
     result = run("simulate", "--load", "1g", "--bump", "0.1", "--position", "LR", "--out", tmp_path)
     assert result.exit_code == 0, result.output
-    assert "min_stroke_m" in result.stdout and "bottoms_out" in result.stdout
+    summary = json.loads((tmp_path / "simulate.summary.json").read_text())
+    assert summary["parameters"]["position"] == "LR"
+    assert summary["parameters"]["force_kn"] == TRUCK.strut("LR").force_1g_kn
+    assert summary["parameters"]["road"] == "bump 0.1 m at 0.5 s over 0.25 s"
+    assert f"min_stroke_m                  │ {summary['min_stroke_m']:.4g}" in result.stdout
+    assert summary["bottoms_out"] is True and "bottoms_out                   │ True" in (
+        result.stdout
+    )
     table = pd.read_csv(tmp_path / "simulate.timeseries.csv")
+    assert table.stroke_m.min() == pytest.approx(summary["min_stroke_m"], rel=1e-12)
     assert list(table.columns) == [
         "time_s",
         "road_m",
@@ -156,7 +243,23 @@ def test_cli_sweep_bump(run, tmp_path):
 def test_cli_sweep_load(run, tmp_path):
     result = run("simulate", "--bump", "0.02", "--sweep", "load=0.6:1.2:0.2", "--out", tmp_path)
     assert result.exit_code == 0, result.output
-    assert "smallest load that bottoms the strut" in result.stdout
+    data = json.loads((tmp_path / "sweep_load.json").read_text())
+    assert [r["load"] for r in data["rows"]] == [0.6, 0.8, 1.0, 1.2]
+    assert [r["bottoms_out"] for r in data["rows"]] == [False, False, False, True]
+    found = data["threshold"]
+    assert found["exact"] is True and 1.0 < found["value"] <= 1.2
+    one_g = TRUCK.strut("LR").force_1g_kn
+    just = [
+        sim.run(sim.setup(TRUCK, "LR", g * one_g), sim.bump_road(0.02)).peaks["bottoms_out"]
+        for g in (found["value"] - 1e-3, found["value"])
+    ]
+    assert just == [False, True]
+    assert f"smallest load that bottoms the strut: {found['value']:.4f} g (to 0.001 g)" in (
+        result.stdout
+    )
+    table = pd.read_csv(tmp_path / "sweep_load.csv")
+    assert table.load.tolist() == [0.6, 0.8, 1.0, 1.2]
+    assert_allclose(table.min_stroke_m, [r["min_stroke_m"] for r in data["rows"]], rtol=1e-12)
 
 
 def test_cli_load_from_a_log(run, tmp_path):
@@ -188,12 +291,12 @@ def test_cli_load_from_a_log(run, tmp_path):
         (["--bump", "0.1"], "give the static load one way"),
         (["--load", "1g", "--force", "2000kN"], "give the static load one way"),
         (["--load", "1g", "--bump", "0.1", "--step", "0.1"], "give one road input"),
-        (["--load", "1g", "--position", "XX"], "--position 'XX'"),
-        (["--log", "x.csv", "--bump", "0.1"], "--log needs --at"),
-        (["--load", "heavy"], "expected a g-level"),
+        (["--log", "x.csv", "--bump", "0.1"], "--log needs --at TIME"),
+        (["--load", "heavy"], "--load 'heavy': expected a g-level such as 1g or 1.2g"),
     ],
 )
 def test_cli_simulate_usage_errors(run, tmp_path, args, message):
-    result = run("simulate", *args, "--out", tmp_path)
+    result = run("simulate", *args, "--out", tmp_path / "out")
     assert result.exit_code == 2, result.output
-    assert message in result.stderr
+    assert result.stderr.startswith(f"Error: {message}")
+    assert result.stdout == "" and not (tmp_path / "out").exists()

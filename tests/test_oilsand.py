@@ -1,4 +1,4 @@
-"""Oil-sand sinkage (thesis Ch. 4) and Burgers body (Ch. 6), via MODEL.md §3–§4."""
+"""Oil-sand sinkage (thesis Ch. 4) and Burgers body (Ch. 6), as docs/model.md states them."""
 
 import numpy as np
 import pandas as pd
@@ -21,13 +21,13 @@ def _sand(force, cycle=1):
 
 def test_c_schedule():
     assert_allclose(o.oilsand_constant(np.array([0, 1, 80, 200])), [1.66, 1.66, 1.11, 1.11])
-    assert_allclose(o.oilsand_constant(40.5), 1.66 - 0.55 * 39.5 / 79)
+    assert_allclose(o.oilsand_constant(40.5), 1.385)
 
 
 @pytest.mark.parametrize("cycle", [1, 10, 80, 500])
 @pytest.mark.parametrize("force", [200.0, 1040.0, 1500.0])
 def test_closure_stress_over_sinkage_is_pressure_stiffness(force, cycle):
-    # MODEL.md §3: F_t / (A_os δ_os) = k_p to rounding.
+    # [4.12] with [4.8]: F_t / (A_os δ_os) = k_p to rounding.
     _, sink, _, area = _sand(force, cycle)
     assert_allclose(force / (area * sink), 5500.0, rtol=1e-10)
     assert_allclose(o.ground_stress(force, area), 5500.0 * sink, rtol=1e-10)
@@ -38,6 +38,14 @@ def test_deflection_on_sand_solves_its_quadratic():
     c, sink, defl, _ = _sand(1040.0)
     assert_allclose(defl**2 + sink * defl, 1040.0 / (c * E_T), rtol=1e-12)
     assert 0 < defl < t.deflection(1040.0, K_R)
+
+
+def test_cat_797b_tire_at_1g_on_fresh_and_settled_sand():
+    # This model's figures for the 55/80R63 at 1040 kN (E_t = 10.06 MPa), C = 1.66 and 1.11.
+    for cycle, want in ((1, (0.0978, 0.2054, 1.9331)), (80, (0.1196, 0.2512, 1.5807))):
+        _, sink, defl, area = _sand(1040.0, cycle)
+        assert_allclose((sink, defl, area), want, atol=1e-4)
+        assert defl < t.deflection(1040.0, K_R)
 
 
 def test_depth_of_influence():

@@ -1,5 +1,7 @@
 """The per-second pipeline: the contract, events, oil sand standing and moving, memory."""
 
+import csv
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -7,11 +9,12 @@ from helpers import SAMPLES, wide_log
 from numpy.testing import assert_allclose
 
 from haulcli.compare import compare
+from haulcli.contract import OILSAND_COLUMNS, RIGID_COLUMNS, columns
 from haulcli.errors import HaulError
 from haulcli.io import readers
 from haulcli.jobs import ReadOptions, analyze_log
 from haulcli.models import oilsand, suspension
-from haulcli.pipeline import OILSAND_COLUMNS, RIGID_COLUMNS, Options, columns
+from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
 
 TRUCK = load_truck()
@@ -56,7 +59,7 @@ def run(path, tmp_path, fmt="csv", **options):
 
 
 def test_contract_columns_exactly():
-    # FORMATS.md "Per-second output": names, order, total_strain last.
+    # The per-second contract (docs/outputs.md): names, order, total_strain last.
     assert columns("rigid") == [*CONTRACT, "total_strain"]
     assert columns("oilsand") == [*CONTRACT, *GROUND, "total_strain"]
     assert list(RIGID_COLUMNS) == CONTRACT[2:] and list(OILSAND_COLUMNS) == GROUND
@@ -95,7 +98,15 @@ def test_bottoming_events(tmp_path):
     lr[[3, 4, 5, 12]] = [26000.0, 28000.0, 25500.0, 30000.0]
     log = wide_log(tmp_path / "log.csv", [9000.0, 9000.0, lr, 15000.0], n=20)
     result, frame = run(log, tmp_path / "out")
-    events = result.summary["events"]
+    assert result.summary["events"]["count"] == 2
+    events = list(csv.DictReader(open(tmp_path / "out" / "log.events.csv")))
+    events = [
+        {
+            k: float(v) if k not in ("position", "cycle", "payload_t", "speed_kmh") else v
+            for k, v in e.items()
+        }
+        for e in events
+    ]
     assert [(e["position"], e["start"], e["end"], e["duration_s"]) for e in events] == [
         ("LR", 3.0, 5.0, 3.0),
         ("LR", 12.0, 12.0, 1.0),

@@ -1,4 +1,4 @@
-"""Readers: every layout real exports use, and every bad input FORMATS.md lists."""
+"""Readers: every layout real exports use, and every bad input real exports carry."""
 
 import numpy as np
 import pandas as pd
@@ -10,13 +10,15 @@ from numpy.testing import assert_allclose
 
 from haulcli.errors import HaulError
 from haulcli.io import readers
+from haulcli.io.columns import PRESSURE_UNITS
 from haulcli.io.readers import LogReader, parse_column_map
 from haulcli.io.validation import Problems, Screen
+from haulcli.profiles import POSITIONS
 
 
-def read(path, **kwargs):
+def read(path, problems=None, **kwargs):
     """All chunks of a log joined, its reader and its problems (after the screen)."""
-    problems = Problems(str(path))
+    problems = problems if problems is not None else Problems(str(path))
     reader = LogReader(str(path), problems, **kwargs)
     screen = Screen(problems, columns=reader.columns)
     chunks = []
@@ -24,9 +26,7 @@ def read(path, **kwargs):
         screen(chunk)
         chunks.append(chunk)
     screen.finish(reader.units)
-    pressure = {
-        p: np.concatenate([c.pressure[p] for c in chunks]) for p in ("LF", "RF", "LR", "RR")
-    }
+    pressure = {p: np.concatenate([c.pressure[p] for c in chunks]) for p in POSITIONS}
     seconds = np.concatenate([c.seconds for c in chunks])
     return reader, problems, pressure, seconds, chunks
 
@@ -39,24 +39,74 @@ def test_vims_wide_csv():
     assert len(seconds) == 1000 and not problems.counts
     assert_allclose(np.diff(seconds), 1.0)
     assert str(chunks[0].time[0]) == "2024-03-04 06:00:00+00:00"
+    first = pd.read_csv(SAMPLES / "cycle.csv", nrows=1)
+    assert pressure["LR"][0] == first["Left Rear Suspension Cylinder"][0]
+    assert reader.rows_read == 1000 and reader.line(0) == 2
+
+
+def test_time_kind_and_channels_are_known_at_open():
+    for sample in ("cycle.csv", "cycle_parquet.parquet", "cycle_long.csv"):
+        problems = Problems(sample)
+        reader = LogReader(str(SAMPLES / sample), problems)
+        try:
+            assert reader.time_kind == "timestamp", sample
+            assert reader.channels == ["speed", "payload", "cycle"], sample
+            assert reader.has_speed
+            chunk = next(reader.chunks())
+            assert set(chunk.optional) == set(reader.channels)
+        finally:
+            reader.close()
+
+
+def test_time_kind_at_open_in_seconds(tmp_path):
+    path = wide_log(tmp_path / "s.csv", n=5, extra={"Payload (t)": np.full(5, 250.0)})
+    reader = LogReader(str(path), Problems(str(path)))
+    assert reader.time_kind == "seconds" and reader.channels == ["payload"]
+    assert not reader.has_speed and reader.rows_read == 5
+    reader.close()
+
+
+def test_a_stop_in_the_first_batch_is_raised_by_chunks(tmp_path):
+    table = pa.table({"time": [True, False], **{p: [9000.0, 9000.0] for p in POSITIONS}})
+    pq.write_table(table, tmp_path / "b.parquet")
+    problems = Problems("b")
+    reader = LogReader(str(tmp_path / "b.parquet"), problems)
+    assert reader.time_kind is None and problems.counts == {"bad-time": 1}
+    with pytest.raises(HaulError, match="time column 'time' has type bool, not a time"):
+        list(reader.chunks())
+    assert problems.counts == {"bad-time": 1}
 
 
 def test_parquet_and_long_layout_read_the_same_cycle():
-    _, _, wide, t_wide, _ = read(SAMPLES / "cycle.csv")
+    _, _, wide, t_wide, wide_chunks = read(SAMPLES / "cycle.csv")
     for sample in ("cycle_parquet.parquet", "cycle_long.csv"):
         reader, problems, pressure, seconds, chunks = read(SAMPLES / sample)
         assert not problems.counts, problems.listed
         assert_allclose(seconds, t_wide)
         for p in wide:
             assert_allclose(pressure[p], wide[p])
-        assert_allclose(chunks[0].optional["speed"][:3], [0, 0, 0])
-    assert reader.layout == "long"
+        for channel in ("speed", "payload", "cycle"):
+            joined = np.concatenate([c.optional[channel] for c in chunks])
+            assert_allclose(joined, wide_chunks[0].optional[channel])
+    assert reader.layout == "long" and reader.rows_read == 7000
+    assert reader.units == dict.fromkeys(POSITIONS, "kpa")
 
 
 def test_parquet_is_read_in_record_batches(monkeypatch):
     monkeypatch.setattr(readers, "BATCH_ROWS", 64)
     *_, chunks = read(SAMPLES / "cycle_parquet.parquet")
     assert len(chunks) == 16 and max(len(c) for c in chunks) == 64
+    assert_allclose(np.concatenate([c.row for c in chunks]), np.arange(1000))
+
+
+def test_long_layout_in_small_blocks_keeps_each_second_whole(monkeypatch):
+    _, _, whole, t_whole, _ = read(SAMPLES / "cycle_long.csv")
+    monkeypatch.setattr(readers, "CSV_BLOCK_BYTES", 1000)
+    _, problems, pressure, seconds, chunks = read(SAMPLES / "cycle_long.csv")
+    assert len(chunks) > 100 and not problems.counts, problems.listed
+    assert_allclose(seconds, t_whole)
+    for p in POSITIONS:
+        assert_allclose(pressure[p], whole[p])
 
 
 def test_short_headers_seconds_and_units_from_header(tmp_path):
@@ -67,7 +117,8 @@ def test_short_headers_seconds_and_units_from_header(tmp_path):
     )
     reader, problems, pressure, seconds, chunks = read(path)
     assert reader.time_kind == "seconds" and reader.units["LR"] == "psi"
-    assert_allclose(pressure["LR"], 2000 * 6.894757293168361)
+    assert_allclose(pressure["LR"], 2000 * PRESSURE_UNITS["psi"])
+    assert_allclose(seconds, np.arange(20.0))
     assert chunks[0].time.type == pa.float64()
 
 
@@ -78,39 +129,53 @@ def test_units_option_and_column_map(tmp_path):
         headers=("t", "Press 1", "Press 2", "Press 3", "Press 4"),
     )
     mapping = parse_column_map(["time=t", "LF=Press 1", "RF=Press 2", "LR=Press 3", "rr=Press 4"])
+    assert mapping["RR"] == "Press 4"
     reader, problems, pressure, *_ = read(path, units="bar", column_map=mapping)
-    assert_allclose(pressure["LR"], 15000.0) and not problems.counts
+    assert_allclose(pressure["LR"], 15000.0)
+    assert_allclose(pressure["LF"], 9000.0)
+    assert not problems.counts, problems.listed
+    assert reader.units == dict.fromkeys(POSITIONS, "bar") and reader.ignored == []
 
 
 def test_bad_column_map():
-    with pytest.raises(HaulError, match="expected CHANNEL=COLUMN"):
+    with pytest.raises(HaulError, match="expected CHANNEL=COLUMN") as info:
         parse_column_map(["XX=foo"])
+    assert "LF, RF, LR, RR, time, date, speed, payload, cycle" in str(info.value)
 
 
 def test_epoch_seconds_and_iso_offsets(tmp_path):
     epoch = 1709532000 + np.arange(5.0)
-    reader, _, _, seconds, chunks = read(wide_log(tmp_path / "e.csv", n=5, time=epoch))
+    reader, problems, _, seconds, chunks = read(wide_log(tmp_path / "e.csv", n=5, time=epoch))
     assert reader.time_kind == "timestamp" and str(chunks[0].time[0]) == "2024-03-04 06:00:00+00:00"
+    assert_allclose(seconds, epoch)
+    assert not problems.counts
     iso = [f"2024-03-04T08:00:0{i}+02:00" for i in range(5)]
-    _, _, _, seconds2, chunks2 = read(wide_log(tmp_path / "i.csv", n=5, time=iso))
+    reader, problems, _, seconds2, chunks2 = read(wide_log(tmp_path / "i.csv", n=5, time=iso))
     assert_allclose(seconds2, epoch)
+    assert reader.time_kind == "timestamp" and chunks2[0].time.type == readers.TIME_TYPE
+    assert not problems.counts
 
 
 def test_long_layout_with_several_machines(tmp_path):
     long = pd.read_csv(SAMPLES / "cycle_long.csv")
     other = long.copy()
     other["Name"] = "797B-0999"
+    other["Value"] = other["Value"] * 2
     pd.concat([long, other]).to_csv(tmp_path / "fleet.csv", index=False)
     with pytest.raises(HaulError, match="several machines .*pick one with --machine"):
         read(tmp_path / "fleet.csv")
+    _, _, one, _, _ = read(SAMPLES / "cycle_long.csv")
     reader, problems, pressure, seconds, _ = read(tmp_path / "fleet.csv", machine="797B-0999")
-    assert len(seconds) == 1000
+    assert len(seconds) == 1000 and not problems.counts, problems.listed
+    for p in POSITIONS:
+        assert_allclose(pressure[p], 2 * one[p])
 
 
 def _message(path, **kwargs):
+    """The message a log that cannot be read stops with, and the problems recorded."""
     problems = Problems(str(path))
     with pytest.raises(HaulError) as info:
-        read(path, **kwargs)
+        read(path, problems, **kwargs)
     return str(info.value), problems
 
 
@@ -119,34 +184,47 @@ def test_missing_column(tmp_path):
     pd.DataFrame({"time": [0, 1], "LF": [1, 2], "RF": [1, 2], "LR": [1, 2]}).to_csv(
         path, index=False
     )
-    message, _ = _message(path)
+    message, problems = _message(path)
     assert "no RR column (columns: time, LF, RF, LR)" in message and "--map" in message
+    assert problems.counts == {"missing-column": 1} and problems.errors == 1
 
 
 def test_two_columns_for_one_channel(tmp_path):
     path = wide_log(tmp_path / "d.csv", headers=("time", "LF", "RF", "LR", "Left Rear"))
-    message, _ = _message(path)
+    message, problems = _message(path)
     assert "2 columns read as LR: LR, Left Rear" in message
+    [p] = problems.listed
+    assert (p.kind, p.row, p.severity) == ("missing-column", None, "error")
 
 
-def test_empty_header_only_and_not_a_log(tmp_path):
-    (tmp_path / "empty.csv").write_text("")
-    assert "the file is empty" in _message(tmp_path / "empty.csv")[0]
-    (tmp_path / "header.csv").write_text("time,LF,RF,LR,RR\n")
-    assert "a header but no data rows" in _message(tmp_path / "header.csv")[0]
-    (tmp_path / "notes.csv").write_text("Dear shift supervisor\nplease find attached\n")
-    assert "not a CSV log" in _message(tmp_path / "notes.csv")[0]
-    (tmp_path / "image.csv").write_bytes(b"\x89PNG\r\n\x1a\n\x00\x00\x00")
-    assert "binary" in _message(tmp_path / "image.csv")[0]
+@pytest.mark.parametrize(
+    ("content", "phrase", "kind"),
+    [
+        (b"", "the file is empty", "empty"),
+        (b"time,LF,RF,LR,RR\n", "a header but no data rows", "empty"),
+        (b"Dear shift supervisor\nplease find attached\n", "not a CSV log", "unreadable"),
+        (b"\x89PNG\r\n\x1a\n\x00\x00\x00", "binary", "unreadable"),
+    ],
+)
+def test_empty_header_only_and_not_a_log(tmp_path, content, phrase, kind):
+    (tmp_path / "log.csv").write_bytes(content)
+    message, problems = _message(tmp_path / "log.csv")
+    assert phrase in message and message.startswith(str(tmp_path / "log.csv"))
+    assert problems.counts == {kind: 1}
 
 
 def test_truncated_parquet(tmp_path):
     data = (SAMPLES / "cycle_parquet.parquet").read_bytes()
     (tmp_path / "cut.parquet").write_bytes(data[: len(data) // 2])
-    assert (
-        "not a readable Parquet file (truncated or corrupt?)"
-        in _message(tmp_path / "cut.parquet")[0]
-    )
+    message, problems = _message(tmp_path / "cut.parquet")
+    assert "not a readable Parquet file (truncated or corrupt?)" in message
+    assert problems.counts == {"unreadable": 1}
+
+
+def test_missing_file_and_folder_are_not_data_problems(tmp_path):
+    for path, phrase in ((tmp_path / "nope.csv", "no such file"), (tmp_path, "is a folder")):
+        message, problems = _message(path)
+        assert phrase in message and not problems.counts
 
 
 def test_wrong_unit_is_refused_with_a_hint(tmp_path):
@@ -157,13 +235,17 @@ def test_wrong_unit_is_refused_with_a_hint(tmp_path):
     units = [p for p in problems.listed if p.kind == "unit"]
     assert len(units) == 4 and problems.errors >= 4
     assert "it looks like psi: pass --units psi" in units[0].message
-    _, problems, *_ = read(path, units="psi")
+    assert {p.column for p in units} == set(POSITIONS) and units[0].value == "420.0"
+    _, problems, pressure, *_ = read(path, units="psi")
     assert problems.counts["unit"] == 0
+    assert_allclose(pressure["LR"][:2], 420.0 * PRESSURE_UNITS["psi"])
 
 
 def test_header_unit_contradicting_the_option(tmp_path):
     path = wide_log(tmp_path / "u.csv", headers=("time", "LF psi", "RF psi", "LR psi", "RR psi"))
-    assert "LF: the header says psi but --units says kpa" in _message(path, units="kpa")[0]
+    message, problems = _message(path, units="kpa")
+    assert "LF: the header says psi but --units says kpa" in message
+    assert problems.counts == {"unit": 1}
 
 
 def test_text_in_number_column_reports_every_cell(tmp_path):
@@ -174,6 +256,7 @@ def test_text_in_number_column_reports_every_cell(tmp_path):
     found = [(p.row, p.column, p.value) for p in problems.listed if p.kind == "text-in-number"]
     assert found == [(5, "LR", "ERR"), (9, "LR", "#VALUE!")]  # CSV lines, header is line 1
     assert np.isnan(pressure["LR"][[3, 7]]).all() and problems.errors == 2
+    assert_allclose(np.delete(pressure["LR"], [3, 7]), 15000.0)
 
 
 def test_sample_rate_other_than_1hz(tmp_path):
@@ -181,14 +264,35 @@ def test_sample_rate_other_than_1hz(tmp_path):
     _, problems, *_ = read(path)
     [p] = [p for p in problems.listed if p.kind == "sample-rate"]
     assert "samples are 0.2 s apart" in p.message and p.severity == "error"
+    assert p.value == "0.2" and p.column == "time"
 
 
 def test_truncated_last_line(tmp_path):
     path = wide_log(tmp_path / "cut.csv", n=10)
     path.write_text(path.read_text()[:-12])
-    _, problems, _, seconds, _ = read(path)
+    _, problems, pressure, seconds, _ = read(path)
     [p] = [p for p in problems.listed if p.kind == "truncated-line"]
     assert p.row == 11 and p.severity == "warning" and len(seconds) == 9
+    assert p.message == "4 fields where the header has 5" and p.value == "9.0,9000.0,9100.0,1500"
+    assert_allclose(pressure["LR"], 15000.0)
+
+
+def test_wrong_field_counts_map_rows_to_lines(tmp_path):
+    lines = ["time,LF,RF,LR,RR"] + [f"{i},9000,9100,1{i:04d},14800" for i in range(8)]
+    lines[3] += ",1"  # data row 2: one field too many
+    lines[6] = "5,9000"  # data row 5: too few
+    lines[8] = "7,9000,9100,ERR,14800"
+    (tmp_path / "f.csv").write_text("\n".join(lines) + "\n")
+    reader, problems, pressure, seconds, _ = read(tmp_path / "f.csv")
+    skipped = [(p.row, p.message) for p in problems.listed if p.kind == "truncated-line"]
+    assert skipped == [
+        (4, "6 fields where the header has 5"),
+        (7, "2 fields where the header has 5"),
+    ]
+    assert_allclose(seconds, [0, 1, 3, 4, 6, 7])
+    [text] = [p for p in problems.listed if p.kind == "text-in-number"]
+    assert (text.row, text.value) == (9, "ERR")  # line 9: two skipped lines before it
+    assert [reader.line(r) for r in range(6)] == [2, 3, 5, 6, 8, 9]
 
 
 def test_parquet_with_string_pressures(tmp_path):
@@ -202,9 +306,10 @@ def test_parquet_with_string_pressures(tmp_path):
         }
     )
     pq.write_table(table, tmp_path / "s.parquet")
-    _, problems, *_ = read(tmp_path / "s.parquet")
+    _, problems, pressure, *_ = read(tmp_path / "s.parquet")
     [p] = problems.listed
     assert (p.kind, p.row, p.column, p.value) == ("text-in-number", 2, "LF", "x")
+    assert_allclose(pressure["LF"], [9000.0, np.nan, 9000.0])
 
 
 def test_latin1_export(tmp_path):
@@ -229,3 +334,39 @@ def test_separate_date_and_time_columns(tmp_path):
     reader, problems, _, seconds, _ = read(path)
     assert not problems.counts and reader.columns["date"] == "Date"
     assert_allclose(seconds, [1709532000.0, 1709532001.0])
+
+
+# Known faults, kept as they are; each test passes once its fault is fixed.
+
+
+@pytest.mark.xfail(strict=True, reason="numeric text after the first CSV block is read as ISO")
+def test_epoch_seconds_csv_longer_than_one_block(tmp_path, monkeypatch):
+    monkeypatch.setattr(readers, "CSV_BLOCK_BYTES", 300)
+    epoch = 1709532000 + np.arange(50.0)
+    _, problems, _, seconds, _ = read(wide_log(tmp_path / "e.csv", n=50, time=epoch))
+    assert not problems.counts and len(seconds) == 50
+
+
+@pytest.mark.xfail(strict=True, reason="a blank time makes its whole CSV block read as ISO")
+def test_one_blank_time_in_a_log_timed_in_seconds(tmp_path):
+    path = wide_log(tmp_path / "b.csv", n=10)
+    lines = path.read_text().splitlines()
+    lines[4] = "," + lines[4].split(",", 1)[1]
+    path.write_text("\n".join(lines) + "\n")
+    reader, problems, *_ = read(path)
+    assert reader.time_kind == "seconds" and problems.counts == {"bad-time": 1}
+
+
+@pytest.mark.xfail(strict=True, raises=AttributeError, reason="a null field name is folded")
+def test_long_parquet_with_a_null_field(tmp_path):
+    table = pa.table({"Time": [0.0, 0.0], "Field": ["LF", None], "Value": [1.0, 2.0]})
+    pq.write_table(table, tmp_path / "n.parquet")
+    _message(tmp_path / "n.parquet")
+
+
+@pytest.mark.xfail(strict=True, raises=HaulError, reason="headers are stripped, the CSV's are not")
+def test_spaces_after_the_commas_of_the_header(tmp_path):
+    path = tmp_path / "s.csv"
+    path.write_text("time, LF, RF, LR, RR\n0,9000,9000,15000,15000\n1,9000,9000,15000,15000\n")
+    _, problems, pressure, *_ = read(path)
+    assert_allclose(pressure["LR"], 15000.0)

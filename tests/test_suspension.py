@@ -1,4 +1,7 @@
-"""Golden values: thesis (Sundararajan 2014) §3.3, §5.4.1, Table 7.1, via MODEL.md §1 and §6."""
+"""Golden values: thesis (Sundararajan 2014) §3.3, §5.4.1, Table 7.1; docs/model.md."""
+
+import subprocess
+import sys
 
 import numpy as np
 import pandas as pd
@@ -48,23 +51,54 @@ def test_tangent_rate_is_the_derivative_of_the_gas_force():
 
 
 def test_damping_at_1g_rear():
+    # CAT 797B rear strut at 2080 kN (Table 7.1), the thesis's 1 Hz assumption [5.21]-[5.24].
     force = 2080.0
     stroke = s.available_stroke(force / AREA, P_U, S_U_REAR)
-    k = s.secant_stiffness(force, s.strut_travel(stroke, S_U_REAR))
+    travel = s.strut_travel(stroke, S_U_REAR)
+    k = s.secant_stiffness(force, travel)
     m = s.sprung_mass(force)
-    assert_allclose(m, 2080e3 / 9.81)
+    assert_allclose(m, 212028.5, atol=0.1)
     omega = s.natural_frequency(k, m)
+    # Secant stiffness over F/g: the force cancels, omega_0 = sqrt(g / x_s).
+    assert_allclose(omega, np.sqrt(9.81 / travel), rtol=1e-12)
+    assert_allclose(omega, 8.930, atol=0.001)
     zeta = s.damping_ratio(omega)
     # omega_d = omega_0 sqrt(1 - zeta^2) must give the assumed 1 Hz back.
     assert_allclose(omega * np.sqrt(1 - zeta**2), 2 * np.pi, rtol=1e-12)
-    c = s.damping_coefficient(zeta, m, k)
-    assert_allclose(c, 2 * zeta * np.sqrt(m * k * 1000) / 1000)
-    assert 0 < zeta < 1
+    assert_allclose(zeta, 0.7106, atol=0.0001)
+    assert_allclose(s.damping_coefficient(zeta, m, k), 2691.0, atol=0.5)
 
 
 def test_damping_ratio_undefined_below_the_assumed_frequency():
     assert np.isnan(s.damping_ratio(2 * np.pi * 0.9))
     assert np.isnan(s.damping_ratio(2 * np.pi))
+    assert_allclose(s.damping_ratio(2 * np.pi * 2.0), np.sqrt(0.75), rtol=1e-12)
+    assert_allclose(s.damping_ratio(2 * np.pi * 0.5, frequency=0.25), np.sqrt(0.75))
+
+
+def test_damping_ratio_is_nan_on_loaded_front_struts_only():
+    # omega_0 = sqrt(g / x_s) <= 2 pi at x_s >= g / (2 pi)^2 = 0.2485 m: the front strut
+    # (S_u = 0.343 m) above about 12 120 kPa; the rear (S_u = 0.152 m) never.
+    pressure = np.array([3000.0, 10000.0, 12000.0, 12200.0, 13200.0, 60000.0])
+    expected_nan = {S_U_FRONT: [False, False, False, True, True, True], S_U_REAR: [False] * 6}
+    for reference_stroke, nan in expected_nan.items():
+        travel = s.strut_travel(
+            s.available_stroke(pressure, P_U, reference_stroke), reference_stroke
+        )
+        force = s.strut_force(pressure, AREA)
+        mass = s.sprung_mass(force)
+        omega = s.natural_frequency(s.secant_stiffness(force, travel), mass)
+        ratio = s.damping_ratio(omega)
+        assert np.isnan(ratio).tolist() == nan
+        damping = s.damping_coefficient(ratio, mass, s.secant_stiffness(force, travel))
+        assert np.isnan(damping).tolist() == nan
+
+
+def test_models_import_without_scipy():
+    code = "import sys, haulcli.models.suspension, haulcli.models.tire, haulcli.models.oilsand, "
+    code += "haulcli.models.dynamics; print('scipy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
 
 
 def test_strain_response_settles():

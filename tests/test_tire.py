@@ -1,4 +1,4 @@
-"""Golden values from thesis tables 3.1–3.3 and MODEL.md §6 (Sundararajan 2014)."""
+"""Golden values from thesis tables 3.1–3.3 and §3.6.2 (Sundararajan 2014); docs/model.md."""
 
 import numpy as np
 import pandas as pd
@@ -8,7 +8,7 @@ from numpy.testing import assert_allclose
 from haulcli.models import tire as t
 
 # Table 3.1, Sharma's 0.368 m lab tire (width 0.13 m assumed): thesis model column,
-# printed to 3 decimals; MODEL.md/validation README: within 0.001 m.
+# printed to 3 decimals: within 0.001 m.
 TABLE_3_1 = [
     (138, 2.0, 0.018, 0.009),
     (138, 2.5, 0.022, 0.011),
@@ -46,13 +46,14 @@ def test_table_3_2_bolster_tire(load, deflection, footprint):
 
 
 def test_cat_797b_rear_tire_at_1g():
-    # Table 3.3 / MODEL.md §6: 0.277 m, 1.44 m² (from the rounded 0.277), strain ≈ 0.072.
+    # Table 3.3: 0.277 m, 1.44 m² (from the rounded 0.277); thesis: 7 % strain (0.072).
     k = t.radial_stiffness(600, 1.397, 3.84)
     d = t.deflection(t.tire_force(2080.0, 2), k)
     assert_allclose(d, 0.277, atol=0.0005)
     assert_allclose(t.footprint_area(d, 3.84), 1.44, atol=0.01)
     assert_allclose(t.tire_strain(d, 3.84), 0.072, atol=0.0005)
     assert_allclose(t.g_level(1040.0, 1040.0), 1.0)
+    assert_allclose(t.g_level(t.tire_force(2600.0, 2), 1040.0), 1.25)
 
 
 def test_deflection_from_stroke_equals_deflection_from_force():
@@ -63,10 +64,25 @@ def test_deflection_from_stroke_equals_deflection_from_force():
     assert_allclose(t.deflection_from_stroke(stroke, 0.152, 2020.0, 0.1029, 2, k), direct)
 
 
-def test_equivalent_modulus_closes_on_its_definition():
+def test_equivalent_modulus_of_the_55_80r63_is_about_10_mpa():
+    # [4.2]-[4.4] at the rated 1040 kN: 0.2768 m and 1.435 m² on a 3.84 m column.
     k = t.radial_stiffness(600, 1.397, 3.84)
-    d = 1040.0 / k
-    assert_allclose(t.equivalent_modulus(1040.0, 3.84, k), 1040.0 * 3.84 / (d * 1.35 * d * 3.84))
+    assert_allclose(k, 3757.4, atol=0.1)
+    assert_allclose(t.equivalent_modulus(1040.0, 3.84, k), 10056.0, atol=1.0)
+
+
+def test_deflection_from_stroke_defaults_to_the_strut_gamma():
+    from haulcli.models.suspension import GAMMA_NITROGEN
+
+    k = t.radial_stiffness(600, 1.397, 3.84)
+    stroke = 0.152 * (2020.0 / 12000.0) ** (1 / GAMMA_NITROGEN)
+    assert_allclose(
+        t.deflection_from_stroke(stroke, 0.152, 2020.0, 0.1029, 2, k),
+        t.deflection_from_stroke(stroke, 0.152, 2020.0, 0.1029, 2, k, gamma=1.39),
+    )
+    assert_allclose(
+        t.deflection_from_stroke(stroke, 0.152, 2020.0, 0.1029, 2, k), 0.1643, atol=1e-4
+    )
 
 
 def test_series_and_nan():

@@ -1,16 +1,35 @@
 import pyarrow as pa
 import pytest
 
-from haulcli.io.writers import TableWriter, atomic_path, dumps_json, write_json
+from haulcli.io.writers import OutputSet, TableWriter, atomic_path, dumps_json, write_json
 
 
 def test_interrupted_table_leaves_nothing_behind(tmp_path):
     schema = pa.schema([("x", pa.float64())])
     target = tmp_path / "log.seconds.parquet"
-    with pytest.raises(KeyboardInterrupt), TableWriter(target, schema) as writer:
-        writer.write(pa.table({"x": [1.0, 2.0]}, schema=schema))
+    with pytest.raises(KeyboardInterrupt), OutputSet() as outputs:
+        with TableWriter(outputs.path(target), schema) as writer:
+            writer.write(pa.table({"x": [1.0, 2.0]}, schema=schema))
+        outputs.text(tmp_path / "log.events.csv", "position\n")
         raise KeyboardInterrupt
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_set_of_outputs_appears_together_with_its_metadata(tmp_path):
+    schema = pa.schema([("x", pa.float64())])
+    with OutputSet() as outputs:
+        path = outputs.path(tmp_path / "log.seconds.parquet")
+        with TableWriter(path, schema, metadata={"haulcli.input": "x"}) as writer:
+            writer.write(pa.table({"x": [1.0, 2.0]}, schema=schema))
+        outputs.json(tmp_path / "log.summary.json", {"a": 1})
+        # Before the commit only the two hidden temporaries are there.
+        hidden = sorted(p.name.rsplit(".", 2)[0] for p in tmp_path.iterdir())
+        assert hidden == [".log.seconds.parquet", ".log.summary.json"]
+        outputs.commit()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["log.seconds.parquet", "log.summary.json"]
+    import pyarrow.parquet as pq
+
+    assert pq.read_schema(tmp_path / "log.seconds.parquet").metadata[b"haulcli.input"] == b"x"
 
 
 def test_failed_rewrite_keeps_the_old_file(tmp_path):

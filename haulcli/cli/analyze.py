@@ -4,65 +4,65 @@ from __future__ import annotations
 
 import contextlib
 from pathlib import Path
+from typing import Annotated
 
 import typer
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
 from haulcli.cli._common import console, err_console, print_json, user_errors
+from haulcli.cli._options import (
+    DEFAULT_MAX_GAP,
+    DEFAULT_TRUCK,
+    ColumnMap,
+    Ground,
+    GroundMode,
+    Json,
+    Logs,
+    Machine,
+    MaxGap,
+    Quiet,
+    Strict,
+    TableFormat,
+    TruckName,
+    Units,
+)
 from haulcli.cli._report import batch_table, positions_tables, problems_table, quality_line
+from haulcli.contract import LogOutputs
 from haulcli.errors import HaulError, UsageError
-from haulcli.io.columns import PRESSURE_UNITS
 from haulcli.io.readers import parse_column_map
-from haulcli.io.writers import write_text
-from haulcli.jobs import ReadOptions, Result, analyze_log, check_log, stem
+from haulcli.jobs import ReadOptions, Result, add_extras, analyze_log, check_log, find_logs
 from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
 
-LOG_SUFFIXES = (".csv", ".parquet", ".pq")
-
-LOGS = typer.Argument(
-    ..., help="Log files (CSV or Parquet), folders of them, or - for CSV on stdin."
-)
-UNITS = typer.Option(
-    None, "--units", help="Pressure unit where the header gives none: kpa, psi, bar, mpa."
-)
-MAP = typer.Option(
-    None, "--map", help="Name a column: LR=COLUMN (repeatable).", metavar="CHANNEL=COLUMN"
-)
-STRICT = typer.Option(
-    False, "--strict", help="Treat warnings (gaps, dropped samples, repeated seconds) as errors."
-)
-MAX_GAP = typer.Option(
-    5.0, "--max-gap", help="Models with memory restart after a gap longer than this (s)."
-)
-MACHINE = typer.Option(
-    None, "--machine", help="In a long export of several machines, the one to read."
-)
-QUIET = typer.Option(False, "--quiet", "-q", help="Print nothing but errors.")
-JSON = typer.Option(False, "--json", help="Print the summary as JSON to stdout.")
-
-
-def expand(logs: list[str]) -> list[str]:
-    """Files as given; folders become the logs inside them, sorted."""
-    files: list[str] = []
-    for log in logs:
-        path = Path(log)
-        if log != "-" and path.is_dir():
-            found = sorted(str(p) for p in path.iterdir() if p.suffix.lower() in LOG_SUFFIXES)
-            if not found:
-                raise HaulError(f"{log}: no .csv or .parquet logs in this folder")
-            files += found
-        else:
-            files.append(log)
-    stems: dict[str, str] = {}
-    for f in files:
-        if stem(f) in stems:
-            raise HaulError(
-                f"{stems[stem(f)]} and {f} would write the same outputs "
-                f"({stem(f)}.*): analyze them into different --out folders"
-            )
-        stems[stem(f)] = f
-    return files
+OutFolder = Annotated[Path, typer.Option("--out", "-o", help="Folder for the outputs.")]
+Seconds = Annotated[
+    TableFormat,
+    typer.Option(
+        "--seconds",
+        help="Per-second table format; none writes events, cycles and summary only (fast).",
+    ),
+]
+Format = Annotated[
+    TableFormat | None, typer.Option("--format", help="The same as --seconds (older name).")
+]
+GroundKind = Annotated[Ground, typer.Option("--ground", help="The ground under the tires.")]
+Mode = Annotated[
+    GroundMode | None,
+    typer.Option("--ground-mode", help="Standing or moving, for logs without a speed channel."),
+]
+Passes = Annotated[
+    int, typer.Option("--pass", help="Which pass over this road (1 = fresh ground).")
+]
+Plot = Annotated[
+    bool, typer.Option("--plot", help="Also write <stem>.png: stroke and pressure over time.")
+]
+Report = Annotated[
+    bool,
+    typer.Option(
+        "--report",
+        help="Also write <stem>.report.md, a Markdown report (with --plot, embedding the figure).",
+    ),
+]
 
 
 @contextlib.contextmanager
@@ -83,25 +83,22 @@ def _progress(path: str, silent: bool):
 
 
 def _read_options(units, column_map, machine, strict) -> ReadOptions:
-    if units is not None and units.lower() not in PRESSURE_UNITS:
-        raise HaulError(f"--units {units!r}: expected one of {', '.join(PRESSURE_UNITS)}")
-    return ReadOptions(units, parse_column_map(column_map), machine, strict)
+    unit = units.value if units is not None else None
+    return ReadOptions(unit, parse_column_map(column_map), machine, strict)
 
 
-def _extras(result: Result, base: Path, plot: bool, report: bool) -> None:
-    """The figure and the Markdown report of an analyzed log, beside its outputs."""
-    figure = None
-    if plot:
-        from haulcli.reports.plots import plot_seconds
-
-        figure = plot_seconds(result.outputs[0], base.with_name(base.name + ".png"))
-        result.outputs.append(figure)
-    if report:
-        from haulcli.reports.markdown import render
-
-        target = base.with_name(base.name + ".report.md")
-        write_text(target, render(result.summary, figure.name if figure else None))
-        result.outputs.append(target)
+def _seconds_format(seconds: TableFormat, table_format: TableFormat | None, plot: bool) -> str:
+    """The per-second format from ``--seconds`` or its older name ``--format``."""
+    if table_format is not None:
+        if seconds is not TableFormat.parquet and seconds is not table_format:
+            raise HaulError(
+                f"--seconds {seconds.value} and --format {table_format.value} disagree: "
+                "give one (--format is the older name of --seconds)"
+            )
+        seconds = table_format
+    if plot and seconds is TableFormat.none:
+        raise HaulError("--plot draws the per-second table: drop --seconds none to plot")
+    return seconds.value
 
 
 def _report(result: Result, quiet: bool) -> None:
@@ -116,44 +113,37 @@ def _report(result: Result, quiet: bool) -> None:
 
 
 def analyze(
-    logs: list[str] = LOGS,
-    out: Path = typer.Option(..., "--out", "-o", help="Folder for the outputs."),
-    fmt: str = typer.Option("parquet", "--format", help="Per-second table format: parquet or csv."),
-    truck: str = typer.Option("cat-797b", "--truck", help="Truck profile name or TOML file."),
-    ground: str = typer.Option("rigid", "--ground", help="rigid or oilsand."),
-    ground_mode: str = typer.Option(
-        None, "--ground-mode", help="standing or moving, for logs without a speed channel."
-    ),
-    passes: int = typer.Option(1, "--pass", help="Which pass over this road (1 = fresh ground)."),
-    plot: bool = typer.Option(
-        False, "--plot", help="Also write <stem>.png: stroke and pressure over time."
-    ),
-    report: bool = typer.Option(
-        False,
-        "--report",
-        help="Also write <stem>.report.md, a Markdown report (with --plot, embedding the figure).",
-    ),
-    units: str = UNITS,
-    column_map: list[str] = MAP,
-    machine: str = MACHINE,
-    max_gap: float = MAX_GAP,
-    strict: bool = STRICT,
-    quiet: bool = QUIET,
-    as_json: bool = JSON,
+    logs: Logs,
+    out: OutFolder,
+    seconds: Seconds = TableFormat.parquet,
+    table_format: Format = None,
+    truck: TruckName = DEFAULT_TRUCK,
+    ground: GroundKind = Ground.rigid,
+    ground_mode: Mode = None,
+    passes: Passes = 1,
+    plot: Plot = False,
+    report: Report = False,
+    units: Units = None,
+    column_map: ColumnMap = None,
+    machine: Machine = None,
+    max_gap: MaxGap = DEFAULT_MAX_GAP,
+    strict: Strict = False,
+    quiet: Quiet = False,
+    as_json: Json = False,
 ) -> None:
-    """Compute every second for LF, RF, LR, RR and write <stem>.seconds.parquet (or .csv),
-    <stem>.events.csv and <stem>.summary.json into --out.
+    """Compute every second for LF, RF, LR, RR and write <stem>.seconds.parquet (or .csv,
+    or none), <stem>.events.csv, <stem>.cycles.csv and <stem>.summary.json into --out.
 
     Exit code 0: analyzed (warnings allowed); 1: the data stopped the analysis of at least
     one log (the others are still analyzed); 2: a usage error.
     """
+    mode = ground_mode.value if ground_mode is not None else None
     with user_errors(code=2):
-        if fmt not in ("parquet", "csv"):
-            raise HaulError(f"--format {fmt!r}: expected parquet or csv")
+        fmt = _seconds_format(seconds, table_format, plot)
         profile = load_truck(truck)
-        options = Options(ground, ground_mode, passes, max_gap)
+        options = Options(ground.value, mode, passes, max_gap)
         read = _read_options(units, column_map, machine, strict)
-        files = expand(logs)
+        files = find_logs(logs, machine)
     results = []
     for path in files:
         try:
@@ -163,7 +153,7 @@ def analyze(
             err_console.print(f"[bold red]Error:[/] {path}: {exc}", highlight=False)
             raise typer.Exit(code=2) from None
         if not result.failed:
-            _extras(result, out / stem(path), plot, report)
+            add_extras(result, LogOutputs.of(path, out, fmt, machine), plot, report)
         results.append(result)
         _report(result, quiet)
         if not quiet and not as_json and not result.failed:
@@ -181,14 +171,14 @@ def analyze(
 
 
 def check(
-    logs: list[str] = LOGS,
-    units: str = UNITS,
-    column_map: list[str] = MAP,
-    machine: str = MACHINE,
-    max_gap: float = MAX_GAP,
-    strict: bool = STRICT,
-    quiet: bool = QUIET,
-    as_json: bool = typer.Option(False, "--json", help="Print the problems as JSON to stdout."),
+    logs: Logs,
+    units: Units = None,
+    column_map: ColumnMap = None,
+    machine: Machine = None,
+    max_gap: MaxGap = DEFAULT_MAX_GAP,
+    strict: Strict = False,
+    quiet: Quiet = False,
+    as_json: Json = False,
 ) -> None:
     """Validate logs without analyzing them: every problem, all at once.
 
@@ -196,7 +186,7 @@ def check(
     """
     with user_errors(code=2):
         read = _read_options(units, column_map, machine, strict)
-        files = expand(logs)
+        files = find_logs(logs, machine)
     results = [check_log(path, read, max_gap) for path in files]
     for result in results:
         if as_json:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 from rich.table import Table
@@ -10,13 +11,13 @@ from rich.table import Table
 from haulcli.cli._common import console, user_errors
 from haulcli.compare import compare as compare_outputs
 
+Expected = Annotated[Path, typer.Argument(help="The golden output: a file or a folder of outputs.")]
+Actual = Annotated[Path, typer.Argument(help="The new output, of the same kind.")]
+Rtol = Annotated[float, typer.Option("--rtol", help="Relative tolerance for numbers.")]
+Atol = Annotated[float, typer.Option("--atol", help="Absolute tolerance for numbers.")]
 
-def compare(
-    expected: Path = typer.Argument(..., help="The golden output: a file or a folder of outputs."),
-    actual: Path = typer.Argument(..., help="The new output, of the same kind."),
-    rtol: float = typer.Option(1e-9, "--rtol", help="Relative tolerance for numbers."),
-    atol: float = typer.Option(1e-12, "--atol", help="Absolute tolerance for numbers."),
-) -> None:
+
+def compare(expected: Expected, actual: Actual, rtol: Rtol = 1e-9, atol: Atol = 1e-12) -> None:
     """Compare per-second tables, events and summaries; exit 1 if anything differs
     beyond tolerance, 0 otherwise."""
     with user_errors(code=2):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import Annotated
 
 import typer
 from rich.table import Table
@@ -17,6 +18,10 @@ from haulcli.profiles import (
 )
 
 app = typer.Typer(help="List truck and tire profiles, or show one.", invoke_without_command=True)
+
+ProfileName = Annotated[
+    str, typer.Argument(help="A profile name (see `haulcli profiles`) or a TOML file.")
+]
 
 _UNITS = {"_kpa": "kPa", "_m2": "m²", "_m": "m", "_kn": "kN", "_kg": "kg", "_hz": "Hz"}
 
@@ -55,9 +60,7 @@ def _tire_rows(table: Table, tire: Tire, prefix: str = "") -> None:
 
 
 @app.command("show")
-def show(
-    name: str = typer.Argument(..., help="A profile name (see `haulcli profiles`) or a TOML file."),
-) -> None:
+def show(name: ProfileName) -> None:
     """Print every parameter of a truck or tire profile with its unit."""
     with user_errors():
         if name in available_tires():

@@ -6,12 +6,11 @@ import typer
 from rich.table import Table
 
 from haulcli.cli._common import console, print_json
+from haulcli.cli._options import Json
 from haulcli.reference import validation_checks
 
 
-def validate_model(
-    as_json: bool = typer.Option(False, "--json", help="Print the rows as JSON."),
-) -> None:
+def validate_model(as_json: Json = False) -> None:
     """Reproduce the thesis's tables 3.1–3.3 and figures; exit 1 if any is out of tolerance."""
     checks = validation_checks()
     failed = [c for c in checks if not c.ok]

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import re
 
-PRESSURE_CHANNELS = ("LF", "RF", "LR", "RR")
+from haulcli.profiles import POSITIONS
+
+#: Channels a log may have besides time and the four strut pressures (``POSITIONS``).
 OPTIONAL_CHANNELS = ("speed", "payload", "cycle")
 
 #: Pressure units the readers convert, as kPa per unit.
@@ -20,7 +22,7 @@ PRESSURE_UNITS = {"kpa": 1.0, "psi": 6.894757293168361, "bar": 100.0, "mpa": 100
 _FILLER = {"suspension", "susp", "cylinder", "cyl", "strut", "pressure", "press", "value", "pres"}
 _SIDE = {"l": "L", "left": "L", "r": "R", "right": "R"}
 _END = {"f": "F", "front": "F", "r": "R", "rear": "R"}
-_SHORT = {"lf": "LF", "rf": "RF", "lr": "LR", "rr": "RR"}
+_SHORT = {p.lower(): p for p in POSITIONS}
 _OTHER_UNITS = {"km", "h", "kmh", "kph", "t", "tonnes", "tons", "tonne", "s", "sec", "seconds"}
 
 _NAMED = {

@@ -15,7 +15,30 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pyarrow as pa
 
-from haulcli.io.columns import PRESSURE_CHANNELS, PRESSURE_UNITS
+from haulcli.errors import HaulError
+from haulcli.io.columns import PRESSURE_UNITS
+from haulcli.profiles import POSITIONS
+
+#: Per-sample plausibility band for a strut pressure. [kPa]
+PLAUSIBLE_KPA = (300.0, 80000.0)
+_PLAUSIBLE_TEXT = f"{PLAUSIBLE_KPA[0]:g}-{PLAUSIBLE_KPA[1]:g} kPa"
+#: A truck on its wheels never has this little in a strut; a log with many samples below
+#: it is in another unit. [kPa]
+UNIT_FLOOR_KPA = 1000.0
+#: Share of samples below ``UNIT_FLOOR_KPA`` above which the unit is refused.
+UNIT_FLOOR_SHARE = 0.2
+#: A typical loaded-strut pressure falls in this band; a unit that brings the median into
+#: it is the one suggested. [kPa]
+UNIT_HINT_KPA = (1500.0, 40000.0)
+#: Positive pressures kept per position for the unit check: chunks, and rows per chunk.
+UNIT_SAMPLE_CHUNKS = 20
+UNIT_SAMPLE_ROWS = 5000
+#: Accepted typical step between samples: a 1 Hz log, give or take. [s]
+RATE_BAND_S = (0.9, 1.1)
+#: Steps between samples from which the rate is judged.
+RATE_MIN_STEPS = 3
+#: A step longer than this leaves seconds missing (a gap). [s]
+GAP_STEP_S = 1.5
 
 #: Every kind of problem, its severity and what it means, in report order.
 KINDS = {
@@ -30,13 +53,26 @@ KINDS = {
     "truncated-line": ("warning", "a line with too few or too many fields (dropped)"),
     "missing-sample": ("warning", "a blank or NaN pressure sample (dropped)"),
     "non-positive": ("warning", "a zero or negative pressure (dropped)"),
-    "implausible": ("warning", "a pressure outside 300-80000 kPa (dropped)"),
+    "implausible": ("warning", f"a pressure outside {_PLAUSIBLE_TEXT} (dropped)"),
     "duplicate-time": ("warning", "a repeated timestamp (the repeat is dropped)"),
     "gap": ("warning", "missing seconds between two samples"),
 }
 
 #: Problems listed one by one per kind; beyond this they are only counted.
 LISTED_PER_KIND = 50
+
+
+class ReadError(HaulError):
+    """A problem that stops reading a log: its kind (a key of ``KINDS``) and message.
+
+    Raised by the pure parts of the readers; the reader records it in its
+    :class:`Problems` and raises it on with the file name in front.
+    """
+
+    def __init__(self, kind: str, message: str):
+        super().__init__(message)
+        self.kind = kind
+        self.message = message
 
 
 @dataclass(frozen=True)
@@ -127,15 +163,6 @@ class Problems:
         ]
 
 
-#: Per-sample plausibility band for a strut pressure. [kPa]
-PLAUSIBLE_KPA = (300.0, 80000.0)
-#: A truck on its wheels never has this little in a strut; a log with many samples below
-#: it is in another unit. [kPa]
-UNIT_FLOOR_KPA = 1000.0
-#: Share of samples below ``UNIT_FLOOR_KPA`` above which the unit is refused.
-UNIT_FLOOR_SHARE = 0.2
-
-
 @dataclass
 class Screened:
     """What the screen decided for one chunk (arrays over the chunk's rows)."""
@@ -159,14 +186,14 @@ class Screen:
     def __init__(self, problems: Problems, max_gap: float = 5.0, columns: dict | None = None):
         self.problems = problems
         self.max_gap = max_gap
-        self.columns = {"time": "time", **{p: p for p in PRESSURE_CHANNELS}, **(columns or {})}
+        self.columns = {"time": "time", **{p: p for p in POSITIONS}, **(columns or {})}
         self.time_column = self.columns["time"]
         self.last_seconds: float | None = None
         self.rate_checked = False
-        self.samples = dict.fromkeys(PRESSURE_CHANNELS, 0)
-        self.dropped = dict.fromkeys(PRESSURE_CHANNELS, 0)
-        self.below_floor = dict.fromkeys(PRESSURE_CHANNELS, 0)
-        self.positive_values = {p: [] for p in PRESSURE_CHANNELS}
+        self.samples = dict.fromkeys(POSITIONS, 0)
+        self.dropped = dict.fromkeys(POSITIONS, 0)
+        self.below_floor = dict.fromkeys(POSITIONS, 0)
+        self.positive_values = {p: [] for p in POSITIONS}
         self.rows = 0
         self.gaps = 0
         self.missing_seconds = 0.0
@@ -198,10 +225,11 @@ class Screen:
         keep = ~(repeat | backwards)
         kept_seconds = seconds[keep]
         step_kept = np.diff(np.concatenate(([last], kept_seconds)))
-        if not self.rate_checked and np.isfinite(step_kept).sum() >= 3:
+        if not self.rate_checked and np.isfinite(step_kept).sum() >= RATE_MIN_STEPS:
             self.rate_checked = True
             typical = float(np.median(step_kept[np.isfinite(step_kept)]))
-            if not 0.9 <= typical <= 1.1:
+            low, high = RATE_BAND_S
+            if not low <= typical <= high:
                 self.problems.add(
                     "sample-rate",
                     f"samples are {typical:g} s apart; haulcli reads "
@@ -209,7 +237,7 @@ class Screen:
                     column=self.time_column,
                     value=typical,
                 )
-        gap = step_kept > 1.5
+        gap = step_kept > GAP_STEP_S
         if gap.any():
             where = np.flatnonzero(gap)
             self.problems.add_rows(
@@ -243,12 +271,16 @@ class Screen:
         )
         where = np.flatnonzero(implausible)
         self.problems.add_rows(
-            "implausible", "a pressure outside 300-80000 kPa", rows[where], column, values[where]
+            "implausible",
+            f"a pressure outside {_PLAUSIBLE_TEXT}",
+            rows[where],
+            column,
+            values[where],
         )
         positive = keep & (values > 0)
         self.below_floor[position] += int((values[positive] < UNIT_FLOOR_KPA).sum())
-        if len(self.positive_values[position]) < 20:
-            self.positive_values[position].append(values[positive][:5000])
+        if len(self.positive_values[position]) < UNIT_SAMPLE_CHUNKS:
+            self.positive_values[position].append(values[positive][:UNIT_SAMPLE_ROWS])
         valid = keep & (values >= low) & (values <= high)
         self.samples[position] += int(positive.sum())
         self.dropped[position] += int(keep.sum() - valid.sum())
@@ -265,7 +297,7 @@ class Screen:
             hint = ""
             raw = median / PRESSURE_UNITS[unit]
             for name, factor in PRESSURE_UNITS.items():
-                if name != unit and 1500.0 <= raw * factor <= 40000.0:
+                if name != unit and UNIT_HINT_KPA[0] <= raw * factor <= UNIT_HINT_KPA[1]:
                     hint = f"; it looks like {name}: pass --units {name}"
                     break
             share = self.below_floor[position] / count

@@ -1,12 +1,15 @@
 """Writers: every output goes to a temporary file beside its target, then is renamed.
 
 An interrupted or failed run leaves no half-written file behind: either the complete
-new file is there or the old one (or none) is.
+new file is there or the old one (or none) is. :class:`OutputSet` does the same for all
+the outputs of one log together: they appear only when every one of them is complete.
 """
 
 from __future__ import annotations
 
 import contextlib
+import csv
+import io
 import json
 import os
 import tempfile
@@ -15,6 +18,16 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
+
+#: Parquet settings: dictionary encoding only for the low-cardinality ``position``
+#: column (measured: the floats never gain from a dictionary, and building one per
+#: column chunk costs more than the rest of the write); statistics off for the same
+#: reason; large row groups.
+PARQUET_OPTIONS = {
+    "compression": "snappy",
+    "use_dictionary": ["position"],
+    "write_statistics": ["time", "position"],
+}
 
 
 def _file_mode() -> int:
@@ -27,6 +40,18 @@ def _file_mode() -> int:
 _MODE = _file_mode()
 
 
+def _temporary(target: Path) -> Path:
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
+def _remove(path) -> None:
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(path)
+
+
 @contextlib.contextmanager
 def atomic_path(target):
     """Yield a temporary path beside ``target``; rename it onto ``target`` on success.
@@ -35,16 +60,13 @@ def atomic_path(target):
     left as it was.
     """
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
+    tmp = _temporary(target)
     try:
-        yield Path(tmp)
+        yield tmp
         os.chmod(tmp, _MODE)
         os.replace(tmp, target)
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+        _remove(tmp)
         raise
 
 
@@ -74,30 +96,91 @@ def write_json(target, data) -> None:
     write_text(target, dumps_json(data))
 
 
-class TableWriter:
-    """Stream record batches to one Parquet or CSV file, atomically.
+def rows_csv(rows: list[dict], columns) -> str:
+    """CSV text of dict rows in the given column order; None as an empty cell."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(columns), lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: "" if v is None else v for k, v in row.items()})
+    return buffer.getvalue()
 
-    Use as a context manager; :meth:`write` takes ``pa.Table`` pieces of one schema.
-    The file appears under its name only when the block exits without an error.
+
+class TableWriter:
+    """Stream ``pa.Table`` pieces of one schema to a Parquet or CSV file at ``path``.
+
+    ``metadata`` (str to str) goes into the Parquet file's key-value metadata. The file
+    is written where it is told: :class:`OutputSet` gives it a temporary path.
     """
 
-    def __init__(self, target, schema: pa.Schema, fmt: str = "parquet"):
-        self.target, self.schema, self.format = Path(target), schema, fmt
+    def __init__(self, path, schema: pa.Schema, fmt: str = "parquet", metadata=None):
+        self.path, self.format = Path(path), fmt
+        self.schema = schema.with_metadata(metadata) if metadata else schema
         self.rows = 0
 
     def __enter__(self):
-        self._atomic = atomic_path(self.target)
-        tmp = self._atomic.__enter__()
         if self.format == "parquet":
-            self._writer = pq.ParquetWriter(tmp, self.schema, compression="snappy")
+            self._writer = pq.ParquetWriter(self.path, self.schema, **PARQUET_OPTIONS)
         else:
-            self._writer = pacsv.CSVWriter(tmp, self.schema)
+            self._writer = pacsv.CSVWriter(self.path, self.schema)
         return self
 
     def write(self, table: pa.Table) -> None:
-        self._writer.write_table(table)
+        self._writer.write_table(table.replace_schema_metadata(self.schema.metadata))
         self.rows += table.num_rows
 
     def __exit__(self, *exc):
         self._writer.close()
-        return self._atomic.__exit__(*exc)
+        return False
+
+
+class OutputSet:
+    """The outputs of one log, written to temporaries and renamed in together.
+
+    Use as a context manager: :meth:`path` gives the temporary for a target,
+    :meth:`text` and :meth:`json` fill one; :meth:`commit` renames them all onto their
+    targets. Leaving the block without a commit (an error, an interruption) removes every
+    temporary and leaves the targets as they were.
+    """
+
+    def __init__(self):
+        self._pending: list[tuple[Path, Path]] = []
+
+    def __enter__(self):
+        return self
+
+    def path(self, target) -> Path:
+        tmp = _temporary(Path(target))
+        self._pending.append((tmp, Path(target)))
+        return tmp
+
+    def text(self, target, text: str) -> None:
+        self.path(target).write_text(text, encoding="utf-8")
+
+    def json(self, target, data) -> None:
+        self.text(target, dumps_json(data))
+
+    @property
+    def targets(self) -> list[Path]:
+        return [target for _, target in self._pending]
+
+    def commit(self) -> None:
+        for tmp, target in self._pending:
+            os.chmod(tmp, _MODE)
+            os.replace(tmp, target)
+        self._pending = []
+
+    def discard(self) -> None:
+        for tmp, _ in self._pending:
+            _remove(tmp)
+        self._pending = []
+
+    def __exit__(self, *exc):
+        self.discard()
+        return False
+
+
+def remove_stale(paths) -> None:
+    """Remove a log's outputs of an earlier run (so a folder never mixes two runs)."""
+    for path in paths:
+        _remove(path)

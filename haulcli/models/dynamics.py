@@ -23,7 +23,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
+
+from haulcli.models.suspension import N_PER_KN
 
 
 def bump(time, height, start=0.5, duration=0.25):
@@ -48,6 +49,14 @@ def bump(time, height, start=0.5, duration=0.25):
     -----
     With the defaults this is the thesis's ``w(t) = a (1 − cos 8πt)/2`` for
     0.5 ≤ t ≤ 0.75 s.
+
+    Examples
+    --------
+    A 0.1 m bump (thesis [7.4]): flat before it, half its height a quarter of the way
+    across, its full height halfway across at 0.625 s, flat again after it:
+
+    >>> [round(bump(t, 0.1), 4) for t in (0.4, 0.5625, 0.625, 0.8)]
+    [0.0, 0.05, 0.1, 0.0]
     """
     t = np.asarray(time, dtype=float)
     inside = (t >= start) & (t <= start + duration)
@@ -147,10 +156,12 @@ def simulate(
     The model is linear; as in the thesis the tire can pull on the road, so a negative
     deflection is reported as lift-off rather than clipped.
     """
-    k1 = truck.strut_stiffness * 1000.0
-    b1 = truck.strut_damping * 1000.0
-    k2 = truck.tire_stiffness * 1000.0
-    force = truck.force * 1000.0
+    from scipy.integrate import solve_ivp  # imported here: importing the models stays fast
+
+    k1 = truck.strut_stiffness * N_PER_KN
+    b1 = truck.strut_damping * N_PER_KN
+    k2 = truck.tire_stiffness * N_PER_KN
+    force = truck.force * N_PER_KN
     m1, m2 = truck.sprung_mass, truck.unsprung_mass
 
     def rhs(t, y):

@@ -27,8 +27,10 @@ from haulcli.models._arrays import like
 PRESSURE_STIFFNESS = 5500.0
 #: Oil-sand constant C at the first loading cycle (Sharma). [-]
 C_FIRST_CYCLE = 1.66
-#: Oil-sand constant C at and after the 80th loading cycle (Sharma). [-]
+#: Oil-sand constant C at and after the settled loading cycle (Sharma). [-]
 C_CYCLE_80 = 1.11
+#: Loading cycle from which C stays at ``C_CYCLE_80`` (Sharma's 80th). [-]
+SETTLED_CYCLE = 80.0
 #: Burgers constants for 11 % bitumen oil sand (Sharma), in kPa and kPa·s.
 KELVIN_MODULUS = 7.3e3  # E1, 7.3 MPa
 KELVIN_VISCOSITY = 300.0e3  # η1, 200–400 MPa·s, mid value
@@ -53,9 +55,17 @@ def oilsand_constant(cycle):
     Sharma reports C = 1.66 at the first and 1.11 at the 80th cycle (thesis §4.4); the
     shape in between is not given, so it is taken linear (an assumption, see
     docs/model.md).
+
+    Examples
+    --------
+    Sharma's two published values (thesis §4.4), halfway between them, and the value
+    held after the 80th cycle:
+
+    >>> oilsand_constant(np.array([1.0, 40.5, 80.0, 200.0])).round(4).tolist()
+    [1.66, 1.385, 1.11, 1.11]
     """
-    n = np.clip(cycle, 1.0, 80.0)
-    return C_FIRST_CYCLE + (C_CYCLE_80 - C_FIRST_CYCLE) * (n - 1.0) / 79.0
+    n = np.clip(cycle, 1.0, SETTLED_CYCLE)
+    return C_FIRST_CYCLE + (C_CYCLE_80 - C_FIRST_CYCLE) * (n - 1.0) / (SETTLED_CYCLE - 1.0)
 
 
 def sinkage(
@@ -79,6 +89,19 @@ def sinkage(
     Returns
     -------
     ``δ_os = sqrt(F_t E_t / (k_p² C φ_t² + k_p C E_t φ_t))``. [m]
+
+    Examples
+    --------
+    The CAT 797B's 55/80R63 tire at its 1 g load of 1040 kN (``E_t`` = 10.06 MPa, thesis
+    [4.2]–[4.4]) on fresh 11 % bitumen oil sand (C = 1.66) and on ground loaded 80
+    times (C = 1.11), with Sharif-Abadi's 5.5 kPa/mm:
+
+    >>> from haulcli.models.tire import equivalent_modulus, radial_stiffness
+    >>> e_t = equivalent_modulus(1040.0, 3.84, radial_stiffness(600.0, 1.397, 3.84))
+    >>> c = oilsand_constant(1.0)
+    >>> sink = sinkage(1040.0, e_t, 3.84, c)
+    >>> print(f"{sink:.4f} {sinkage(1040.0, e_t, 3.84, oilsand_constant(80.0)):.4f}")
+    0.0978 0.1196
     """
     k_p, c = pressure_stiffness, oilsand_constant
     denominator = k_p**2 * c * diameter**2 + k_p * c * tire_modulus * diameter
@@ -103,6 +126,18 @@ def tire_deflection_on_sand(tire_force, sinkage, tire_modulus, oilsand_constant)
     Returns
     -------
     ``δ_ts = ½ (sqrt(δ_os² + 4 F_t / (C E_t)) − δ_os)``. [m]
+
+    Examples
+    --------
+    The CAT 797B's tire at 1 g on fresh oil sand (as in :func:`sinkage`) deflects
+    0.205 m, less than the 0.277 m on rigid ground (thesis Table 3.3):
+
+    >>> from haulcli.models.tire import equivalent_modulus, radial_stiffness
+    >>> e_t = equivalent_modulus(1040.0, 3.84, radial_stiffness(600.0, 1.397, 3.84))
+    >>> c = oilsand_constant(1.0)
+    >>> sink = sinkage(1040.0, e_t, 3.84, c)
+    >>> print(f"{tire_deflection_on_sand(1040.0, sink, e_t, c):.4f}")
+    0.2054
     """
     with np.errstate(invalid="ignore"):
         root = np.sqrt(sinkage**2 + 4.0 * tire_force / (oilsand_constant * tire_modulus))
@@ -126,6 +161,19 @@ def contact_area(sinkage, tire_deflection, diameter, oilsand_constant):
     Returns
     -------
     ``A_os = C (δ_os + δ_ts) φ_t``. [m²]
+
+    Examples
+    --------
+    The CAT 797B's tire at 1 g on fresh oil sand (as in :func:`sinkage`): 1.93 m²,
+    against 1.44 m² on rigid ground (thesis Table 3.3):
+
+    >>> from haulcli.models.tire import equivalent_modulus, radial_stiffness
+    >>> e_t = equivalent_modulus(1040.0, 3.84, radial_stiffness(600.0, 1.397, 3.84))
+    >>> c = oilsand_constant(1.0)
+    >>> sink = sinkage(1040.0, e_t, 3.84, c)
+    >>> area = contact_area(sink, tire_deflection_on_sand(1040.0, sink, e_t, c), 3.84, c)
+    >>> print(f"{area:.4f}")
+    1.9331
     """
     return oilsand_constant * (sinkage + tire_deflection) * diameter
 
@@ -148,6 +196,19 @@ def ground_stress(tire_force, contact_area):
     -----
     With [4.12] and [4.8], ``F_t / (A_os δ_os) = k_p``: the stress is the oil sand's
     pressure stiffness times its sinkage.
+
+    Examples
+    --------
+    The CAT 797B's tire at 1 g on fresh oil sand (as in :func:`sinkage`): the stress
+    equals 5500 kPa/m times the sinkage:
+
+    >>> from haulcli.models.tire import equivalent_modulus, radial_stiffness
+    >>> e_t = equivalent_modulus(1040.0, 3.84, radial_stiffness(600.0, 1.397, 3.84))
+    >>> c = oilsand_constant(1.0)
+    >>> sink = sinkage(1040.0, e_t, 3.84, c)
+    >>> area = contact_area(sink, tire_deflection_on_sand(1040.0, sink, e_t, c), 3.84, c)
+    >>> print(f"{ground_stress(1040.0, area):.1f} {PRESSURE_STIFFNESS * sink:.1f}")
+    538.0 538.0
     """
     with np.errstate(divide="ignore", invalid="ignore"):
         return tire_force / contact_area
@@ -164,6 +225,14 @@ def depth_of_influence(area):
     Returns
     -------
     ``D = 3 sqrt(A)``. [m]
+
+    Examples
+    --------
+    The CAT 797B's tire at 1 g: its 1.44 m² rigid-ground footprint (thesis Table 3.3)
+    strains the ground to 3.6 m:
+
+    >>> print(f"{depth_of_influence(1.44):.2f}")
+    3.60
     """
     with np.errstate(invalid="ignore"):
         return 3.0 * np.sqrt(area)
@@ -211,6 +280,18 @@ def burgers_creep(
     -------
     BurgersStrain
         ``σ/E2``, ``σ/E1 (1 − exp(−E1 t/η1))`` and ``σ t/η2``. [-]
+
+    Examples
+    --------
+    The 538 kPa under the CAT 797B's tire at 1 g on fresh oil sand (as in
+    :func:`ground_stress`), with Sharma's constants: held for the one second of a moving
+    tire, and for a minute under the shovel:
+
+    >>> for seconds in (1.0, 60.0):
+    ...     strain = burgers_creep(538.0, seconds)
+    ...     print(" ".join(f"{part:.6f}" for part in (*strain, strain.total)))
+    0.070789 0.001772 0.000067 0.072628
+    0.070789 0.056583 0.004035 0.131408
     """
     delayed = stress / kelvin_modulus * (1.0 - np.exp(-kelvin_modulus * time / kelvin_viscosity))
     return BurgersStrain(
@@ -246,6 +327,16 @@ def burgers_recovery(
     BurgersStrain
         Elastic part zero, delayed part ``σ/E1 (1 − exp(−E1 t_L/η1)) exp(−E1 t_u/η1)``,
         permanent part ``σ t_L/η2``. [-]
+
+    Examples
+    --------
+    A minute after a minute at 538 kPa (the CAT 797B's tire at 1 g under the shovel, as
+    in :func:`burgers_creep`): the delayed strain has fallen to a quarter, the
+    permanent strain stays:
+
+    >>> strain = burgers_recovery(538.0, 60.0, 60.0)
+    >>> print(" ".join(f"{part:.6f}" for part in strain))
+    0.000000 0.013141 0.004035
     """
     rate = kelvin_modulus / kelvin_viscosity
     delayed = (
@@ -310,6 +401,15 @@ def burgers_strain(
     Σ_(j≤k) u_j exp(T_j/τ))`` where ``u_j = (σ_j/E1)(1 − exp(−Δt_j/τ))``. The series is
     cut into blocks of at most 300 τ so the exponentials stay finite. A NaN stress makes
     the memory NaN from there on: split the series at bad samples before calling.
+
+    Examples
+    --------
+    A minute of 1 s samples at a constant 538 kPa ends where :func:`burgers_creep` of a
+    minute does, and the minute after unloading where :func:`burgers_recovery` does:
+
+    >>> strain = burgers_strain(np.r_[np.full(60, 538.0), np.zeros(60)])
+    >>> print(f"{strain.total[59]:.6f} {strain.delayed[-1]:.6f} {strain.permanent[-1]:.6f}")
+    0.131408 0.013141 0.004035
     """
     sigma = np.asarray(stress, dtype=float)
     steps = np.broadcast_to(np.asarray(time_step, dtype=float), sigma.shape)

@@ -22,6 +22,10 @@ GAMMA_NITROGEN = 1.39
 BOTTOMING_THRESHOLD = 0.025
 #: Standard gravity. [m/s²]
 G = 9.81
+#: Damped vibration frequency the thesis assumes for the strut, one a second [5.21]. [Hz]
+DAMPING_FREQUENCY = 1.0
+#: Newtons in a kilonewton: where a mass in kg enters, kN (and kN/m) become N (N/m). [-]
+N_PER_KN = 1000.0
 
 
 def strut_force(pressure, cylinder_area):
@@ -41,6 +45,14 @@ def strut_force(pressure, cylinder_area):
     Notes
     -----
     ``F_s = P_s · A_c``, thesis [3.1]. kPa × m² = kN.
+
+    Examples
+    --------
+    The CAT 797B rear strut (0.1029 m² cylinder) at 20 214 kPa carries its 1 g load of
+    2080 kN (thesis Table 7.1):
+
+    >>> print(f"{strut_force(20213.8, 0.1029):.1f}")
+    2080.0
     """
     return pressure * cylinder_area
 
@@ -68,6 +80,26 @@ def available_stroke(pressure, reference_pressure, reference_stroke, gamma=GAMMA
     Isentropic compression ``P V^γ = const`` with a constant cylinder area, thesis
     [3.3] and [5.9]: ``S_a = S_u (P_u / P_s)^(1/γ)``. Below the reference pressure the
     strut extends past the reference and ``S_a > S_u``.
+
+    Examples
+    --------
+    At the reference pressure the stroke is the reference stroke (CAT 797B rear strut,
+    2020 kPa and 0.152 m, thesis §3.3):
+
+    >>> print(f"{available_stroke(2020.0, 2020.0, 0.152):.4f}")
+    0.1520
+
+    The front strut (0.343 m at 2020 kPa) at 13 200 kPa; the thesis (§3.3) prints
+    0.088 m, the formula gives 0.0889 m:
+
+    >>> print(f"{available_stroke(13200.0, 2020.0, 0.343):.4f}")
+    0.0889
+
+    The rear strut at its 1 g load of 2080 kN (thesis Table 7.1), 0.029 m left; a
+    pressure that is not positive is a data fault and gives NaN:
+
+    >>> available_stroke(np.array([2080.0 / 0.1029, 0.0]), 2020.0, 0.152).round(4).tolist()
+    [0.029, nan]
     """
     with np.errstate(divide="ignore", invalid="ignore"):
         stroke = reference_stroke * np.power(reference_pressure / pressure, 1.0 / gamma)
@@ -87,6 +119,13 @@ def strut_travel(stroke, reference_stroke):
     Returns
     -------
     ``x_s = S_u − S_a``. [m]
+
+    Examples
+    --------
+    The CAT 797B rear strut at 1 g (2080 kN, 0.029 m of stroke left, thesis Table 7.1):
+
+    >>> print(f"{strut_travel(available_stroke(2080.0 / 0.1029, 2020.0, 0.152), 0.152):.4f}")
+    0.1230
     """
     return reference_stroke - stroke
 
@@ -109,6 +148,18 @@ def suspension_strain(stroke, reference_stroke):
     -----
     Thesis [5.10]. The thesis prints the left side as ``S_a/S_u``; strain is one minus it
     (0.834 at ``S_a = 0.025 m`` with ``S_u = 0.152 m``, thesis §5.4.1).
+
+    Examples
+    --------
+    A rear strut at the bottoming threshold; the thesis (§5.4.1) prints 83.4 %:
+
+    >>> print(f"{suspension_strain(0.025, 0.152):.4f}")
+    0.8355
+
+    The thesis's field LR strut, with 0.032 m of stroke left after loading:
+
+    >>> print(f"{suspension_strain(0.032, 0.152):.4f}")
+    0.7895
     """
     return 1.0 - stroke / reference_stroke
 
@@ -126,6 +177,14 @@ def bottoming_out(stroke, threshold=BOTTOMING_THRESHOLD):
     Returns
     -------
     bool (or bool array / Series); False where the stroke is NaN.
+
+    Examples
+    --------
+    The 0.032 m the thesis's field LR strut had left after loading is clear of the
+    0.025 m threshold (§5.4.1); 0.024 m is not:
+
+    >>> bottoming_out(np.array([0.032, 0.024, np.nan])).tolist()
+    [False, True, False]
     """
     return stroke < threshold
 
@@ -161,6 +220,15 @@ def secant_stiffness(force, travel):
     Notes
     -----
     Thesis Table 7.1: k1 = 16.86 MN/m at 2080 kN for the CAT 797B rear strut.
+
+    Examples
+    --------
+    The CAT 797B rear strut at 2080 kN, against Table 7.1's 16.86 MN/m (the cylinder
+    area 0.1029 m² is assumed, the thesis does not print it: +0.3 %):
+
+    >>> travel = strut_travel(available_stroke(2080.0 / 0.1029, 2020.0, 0.152), 0.152)
+    >>> print(f"{secant_stiffness(2080.0, travel) / 1000:.2f}")
+    16.91
     """
     with np.errstate(divide="ignore", invalid="ignore"):
         stiffness = force / travel
@@ -189,6 +257,16 @@ def tangent_stiffness(pressure, cylinder_area, stroke, gamma=GAMMA_NITROGEN):
     -----
     Differentiating ``P S^γ = const``: ``dP/dS = −γ P / S``, so ``dF/dx = γ P A_c / S_a``.
     Not in the thesis (which uses the secant stiffness); offered as the physical rate.
+
+    Examples
+    --------
+    The CAT 797B rear strut at 1 g (2080 kN, thesis Table 7.1) is about six times
+    stiffer for a small motion than its secant stiffness of 16.9 MN/m:
+
+    >>> pressure = 2080.0 / 0.1029
+    >>> stroke = available_stroke(pressure, 2020.0, 0.152)
+    >>> print(f"{tangent_stiffness(pressure, 0.1029, stroke) / 1000:.1f}")
+    99.7
     """
     with np.errstate(divide="ignore", invalid="ignore"):
         return gamma * pressure * cylinder_area / stroke
@@ -205,8 +283,15 @@ def sprung_mass(force):
     Returns
     -------
     ``m_s = 1000 F_s / g``. [kg]
+
+    Examples
+    --------
+    The CAT 797B rear strut at 1 g, 2080 kN (thesis Table 7.1):
+
+    >>> print(f"{sprung_mass(2080.0):.0f}")
+    212029
     """
-    return 1000.0 * force / G
+    return N_PER_KN * force / G
 
 
 def natural_frequency(stiffness, mass):
@@ -222,12 +307,26 @@ def natural_frequency(stiffness, mass):
     Returns
     -------
     ``ω_0 = sqrt(1000 k / m)``. [rad/s]
+
+    Notes
+    -----
+    With the secant stiffness ``k_s = F_s / x_s`` and the sprung mass ``m_s = 1000 F_s / g``
+    the force cancels: ``ω_0 = sqrt(g / x_s)``, set by the strut travel alone.
+
+    Examples
+    --------
+    The CAT 797B rear strut at 1 g (2080 kN, thesis Table 7.1), 0.123 m of travel:
+
+    >>> travel = strut_travel(available_stroke(2080.0 / 0.1029, 2020.0, 0.152), 0.152)
+    >>> omega = natural_frequency(secant_stiffness(2080.0, travel), sprung_mass(2080.0))
+    >>> print(f"{omega:.3f} {np.sqrt(G / travel):.3f}")
+    8.930 8.930
     """
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.sqrt(1000.0 * stiffness / mass)
+        return np.sqrt(N_PER_KN * stiffness / mass)
 
 
-def damping_ratio(natural_frequency, frequency=1.0):
+def damping_ratio(natural_frequency, frequency=DAMPING_FREQUENCY):
     """Damping ratio that makes the damped frequency equal ``frequency``, [5.21]–[5.22].
 
     Parameters
@@ -244,7 +343,25 @@ def damping_ratio(natural_frequency, frequency=1.0):
     Notes
     -----
     From ``ω_d = ω_0 sqrt(1 − ζ²)`` with ``ω_d = 2π f``. The 1 Hz damped frequency is
-    the thesis's assumption, not a measurement (see docs/model.md).
+    the thesis's assumption, not a measurement (see docs/model.md). As
+    ``ω_0 = sqrt(g / x_s)`` (:func:`natural_frequency`), ζ is undefined where the strut
+    travel ``x_s`` reaches ``g / (2π f)² = 0.248 m`` at 1 Hz: never on the CAT 797B's
+    rear struts (0.152 m reference stroke), but on its front struts (0.343 m) above
+    about 12 100 kPa, which is where they run when the truck is loaded.
+
+    Examples
+    --------
+    The CAT 797B rear strut at 1 g (2080 kN, thesis Table 7.1), ``ω_0`` = 8.930 rad/s:
+
+    >>> print(f"{damping_ratio(8.930):.4f}")
+    0.7106
+
+    The front strut at 13 200 kPa (thesis §3.3: 0.089 m left, 0.254 m of travel) is
+    below the assumed 1 Hz, so ζ is undefined:
+
+    >>> travel = strut_travel(available_stroke(13200.0, 2020.0, 0.343), 0.343)
+    >>> damping_ratio(np.sqrt(G / travel))
+    nan
     """
     omega_d = 2.0 * np.pi * frequency
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -267,9 +384,20 @@ def damping_coefficient(damping_ratio, mass, stiffness):
     Returns
     -------
     ``c = 2 ζ sqrt(m · 1000 k) / 1000``. [kN·s/m]
+
+    Examples
+    --------
+    The CAT 797B rear strut at 1 g (2080 kN, thesis Table 7.1), through the chain
+    stroke → secant stiffness → natural frequency → damping ratio:
+
+    >>> travel = strut_travel(available_stroke(2080.0 / 0.1029, 2020.0, 0.152), 0.152)
+    >>> stiffness, mass = secant_stiffness(2080.0, travel), sprung_mass(2080.0)
+    >>> zeta = damping_ratio(natural_frequency(stiffness, mass))
+    >>> print(f"{damping_coefficient(zeta, mass, stiffness):.0f}")
+    2691
     """
     with np.errstate(invalid="ignore"):
-        return 2.0 * damping_ratio * np.sqrt(mass * 1000.0 * stiffness) / 1000.0
+        return 2.0 * damping_ratio * np.sqrt(mass * N_PER_KN * stiffness) / N_PER_KN
 
 
 def strain_response(final_strain, stiffness, damping, time):
@@ -289,5 +417,14 @@ def strain_response(final_strain, stiffness, damping, time):
     Returns
     -------
     ``ε_s(t) = ε_s,∞ (1 − exp(−k_s t / c))``. [-]
+
+    Examples
+    --------
+    The CAT 797B rear strut stepped to 1 g (strain 0.8093, 16 909 kN/m, 2691 kN·s/m;
+    thesis Table 7.1 and [5.24]): the time constant ``c / k_s`` is 0.16 s, so the step
+    is taken up within the second:
+
+    >>> [round(float(strain_response(0.8093, 16909.0, 2691.0, t)), 4) for t in (0.1, 1.0)]
+    [0.3776, 0.8078]
     """
     return final_strain * (1.0 - np.exp(-stiffness * time / damping))

@@ -40,6 +40,9 @@ class Tire:
         Cold inflation pressure ``p_i``. [kPa]
     rated_load_kn : float or None
         Tire load at 1 g ``F_1g``; None for a laboratory tire without one. [kN]
+    rated_tkph : float or None
+        The tire's rated TKPH, mean tire load times mean speed it can work at without
+        overheating; None: not checked. [t·km/h]
     """
 
     name: str
@@ -47,6 +50,7 @@ class Tire:
     width_m: float
     inflation_kpa: float
     rated_load_kn: float | None = None
+    rated_tkph: float | None = None
     description: str = ""
 
     @cached_property
@@ -88,6 +92,9 @@ class Strut:
         Wheel(s), tire(s) and axle share below the strut, for the dynamics. [kg]
     full_extension_stroke_m : float or None
         Stroke at full extension; above it the strut tops out. None: not checked. [m]
+    empty_pressure_kpa : float or None
+        Strut pressure of the empty truck at rest, the payload's last-resort empty
+        reference; None: the reference pressure ``P_u``. [kPa]
     """
 
     position: str
@@ -99,6 +106,13 @@ class Strut:
     force_1g_kn: float
     unsprung_mass_kg: float
     full_extension_stroke_m: float | None = None
+    empty_pressure_kpa: float | None = None
+
+    @property
+    def empty_force_kn(self) -> float:
+        """Strut force of the empty truck at rest, ``P_empty A_c``. [kN]"""
+        pressure = self.empty_pressure_kpa or self.reference_pressure_kpa
+        return float(suspension.strut_force(pressure, self.cylinder_area_m2))
 
 
 @dataclass(frozen=True)
@@ -119,6 +133,21 @@ class Truck:
         Smallest safe available stroke ``S_min``. [m]
     damping_frequency_hz : float
         Damped frequency assumed for the damping ratio [5.21]. [Hz]
+    target_payload_t : float
+        Target payload of the 10/10/20 policy (the nominal payload). [t]
+    payload_calibration : float
+        Factor on the strut-derived payload, fitted against the scale. [-]
+    ideal_front_share : float
+        Ideal share of the loaded strut force on the front struts. [-]
+    ideal_left_share : float
+        Ideal share of the loaded strut force on the left struts. [-]
+    front_share_tolerance : float
+        A load whose front share is further than this from the ideal is badly placed. [-]
+    left_share_tolerance : float
+        A load whose left share is further than this from the ideal is badly placed. [-]
+    strut_band : float
+        Relative band a strut's gas column may differ from its axle partner's before
+        it is flagged. [-]
     source : str
         Where the profile was read from.
     """
@@ -128,6 +157,13 @@ class Truck:
     struts: dict
     bottoming_threshold_m: float = suspension.BOTTOMING_THRESHOLD
     damping_frequency_hz: float = 1.0
+    target_payload_t: float = 345.0
+    payload_calibration: float = 1.0
+    ideal_front_share: float = 1 / 3
+    ideal_left_share: float = 0.5
+    front_share_tolerance: float = 0.05
+    left_share_tolerance: float = 0.05
+    strut_band: float = 0.2
     description: str = ""
     source: str = ""
 
@@ -138,6 +174,8 @@ class Truck:
 
 # What each field must satisfy, as (test, words for the message).
 _POSITIVE = (lambda v: v > 0, "must be > 0")
+_SHARE = (lambda v: 0 < v < 1, "must be between 0 and 1")
+_TOLERANCE = (lambda v: 0 < v < 0.5, "must be between 0 and 0.5")
 _CHECKS = {
     "diameter_m": _POSITIVE,
     "width_m": _POSITIVE,
@@ -152,6 +190,15 @@ _CHECKS = {
     "full_extension_stroke_m": _POSITIVE,
     "bottoming_threshold_m": _POSITIVE,
     "damping_frequency_hz": _POSITIVE,
+    "rated_tkph": _POSITIVE,
+    "empty_pressure_kpa": _POSITIVE,
+    "target_payload_t": _POSITIVE,
+    "payload_calibration": _POSITIVE,
+    "ideal_front_share": _SHARE,
+    "ideal_left_share": _SHARE,
+    "front_share_tolerance": _TOLERANCE,
+    "left_share_tolerance": _TOLERANCE,
+    "strut_band": _SHARE,
     "tires": (lambda v: v >= 1 and float(v).is_integer(), "must be a whole number >= 1"),
 }
 _TEXT_FIELDS = {"name", "description", "position", "source"}

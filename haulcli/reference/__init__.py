@@ -115,8 +115,9 @@ def _field_checks():
         0.01,
         False,
     )
+    # The thesis's 7 % strain of the same tire (0.277 m over 3.84 m): 0.072.
     yield Check(
-        "§6",
+        table,
         case,
         "tire strain",
         "-",

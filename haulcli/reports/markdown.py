@@ -4,9 +4,6 @@ from __future__ import annotations
 
 from haulcli.reports.fields import field_groups
 
-#: Events listed in the report; the events file has them all.
-EVENTS_LISTED = 50
-
 
 def _table(headers: list[str], rows: list[list[str]]) -> list[str]:
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
@@ -36,9 +33,10 @@ def render(summary: dict, figure: str | None = None) -> str:
         lines += _table(headers, rows) + [""]
     if figure:
         lines += [f"![stroke and pressure over time]({figure})", ""]
-    events = summary["events"]
+    events = summary["events"]["worst"]
+    count = summary["events"]["count"]
     lines += ["## Bottoming-out events", ""]
-    if not events:
+    if not count:
         lines += [f"None: the stroke stayed above {params['bottoming_threshold_m']} m.", ""]
     else:
         rows = [
@@ -50,14 +48,14 @@ def render(summary: dict, figure: str | None = None) -> str:
                 f"{e['peak_pressure_kpa']:.0f}",
                 "-" if e.get("cycle") is None else str(e["cycle"]),
             ]
-            for e in events[:EVENTS_LISTED]
+            for e in events
         ]
         lines += _table(
             ["position", "start", "duration (s)", "min stroke (m)", "peak pressure (kPa)", "cycle"],
             rows,
         )
-        if len(events) > EVENTS_LISTED:
-            lines += ["", f"{len(events) - EVENTS_LISTED} more in the events file."]
+        if count > len(events):
+            lines += ["", f"The {len(events)} deepest of {count}; the events file has them all."]
         lines.append("")
     lines += [
         "## Data quality",

@@ -1,0 +1,47 @@
+"""The canonical form every reader yields: a :class:`Chunk` of rows, time first."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pyarrow as pa
+
+#: Time as read from a timestamped log.
+TIME_TYPE = pa.timestamp("ms", tz="UTC")
+
+
+@dataclass
+class Chunk:
+    """Part of a log in canonical form; all arrays have one entry per sample row."""
+
+    time: pa.Array
+    """Time as read: ``timestamp[ms, UTC]`` or float seconds from the start."""
+    seconds: np.ndarray
+    """Time in seconds (epoch seconds for timestamps). [s]"""
+    row: np.ndarray
+    """Source row: 0-based data row (see :meth:`LogReader.line`)."""
+    pressure: dict[str, np.ndarray]
+    """LF, RF, LR, RR strut pressure in kPa; NaN where blank or unreadable. [kPa]"""
+    text: dict[str, np.ndarray]
+    """Per position, True where the cell held text (already reported)."""
+    optional: dict[str, np.ndarray] = field(default_factory=dict)
+    """speed [km/h], payload [t], cycle [-], where the log has them."""
+
+    def __len__(self) -> int:
+        return len(self.seconds)
+
+
+def select(chunk: Chunk, keep: np.ndarray) -> Chunk:
+    """The rows of a chunk where ``keep`` is true."""
+    if keep.all():
+        return chunk
+    where = pa.array(np.flatnonzero(keep))
+    return Chunk(
+        chunk.time.take(where),
+        chunk.seconds[keep],
+        chunk.row[keep],
+        {k: v[keep] for k, v in chunk.pressure.items()},
+        {k: v[keep] for k, v in chunk.text.items()},
+        {k: v[keep] for k, v in chunk.optional.items()},
+    )

@@ -1,0 +1,194 @@
+"""The per-second pipeline: screened chunks in, contract rows, events and summary out.
+
+Data flows one way: a reader yields canonical chunks, the screen checks them, and
+:class:`Analysis` sends each chunk through the model chain (:mod:`haulcli.chain`) for
+every position, hands the results to the pieces that remember across chunks (oil-sand
+ground state, event tracker, extremes, cycle statistics) and, unless asked not to,
+builds the chunk's rows of the per-second table (one row per second per position,
+ordered by time then LF, RF, LR, RR). Nothing here reads or writes files.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pyarrow as pa
+
+from haulcli import __version__, chain, contract
+from haulcli.errors import UsageError
+from haulcli.models import suspension
+from haulcli.pipeline.events import EventTracker
+from haulcli.pipeline.ground import STANDING_SPEED, GroundState
+from haulcli.pipeline.summary import CycleStats, Extremes
+from haulcli.profiles import POSITIONS, Truck
+
+GROUNDS = ("rigid", "oilsand")
+GROUND_MODES = ("standing", "moving")
+
+
+@dataclass(frozen=True)
+class Options:
+    """How to analyze a log.
+
+    Attributes
+    ----------
+    ground : str
+        ``rigid`` (default) or ``oilsand``.
+    ground_mode : str or None
+        ``standing`` or ``moving`` for logs without a speed channel (oil sand only).
+    passes : int
+        Which pass over this road the truck makes; sets the loading cycle n of moving
+        seconds (1 is fresh ground).
+    max_gap : float
+        Models with memory restart after a gap longer than this. [s]
+    """
+
+    ground: str = "rigid"
+    ground_mode: str | None = None
+    passes: int = 1
+    max_gap: float = 5.0
+
+    def __post_init__(self):
+        if self.ground not in GROUNDS:
+            raise UsageError(f"--ground {self.ground!r}: expected rigid or oilsand")
+        if self.ground_mode not in (None, *GROUND_MODES):
+            raise UsageError(f"--ground-mode {self.ground_mode!r}: expected standing or moving")
+        if self.passes < 1:
+            raise UsageError(f"--pass {self.passes}: the first pass over fresh ground is 1")
+        if not self.max_gap > 0:
+            raise UsageError(f"--max-gap {self.max_gap}: must be > 0 seconds")
+
+
+class Analysis:
+    """Chunk by chunk from screened canonical chunks to per-second tables.
+
+    Parameters
+    ----------
+    truck : Truck
+        The truck profile.
+    options : Options
+        Ground, passes, gap limit.
+    time_kind : str
+        ``timestamp`` or ``seconds``: how the log's time is written out.
+    has_speed : bool
+        Whether the log has a ground-speed channel (oil sand: standing or moving).
+    """
+
+    def __init__(self, truck: Truck, options: Options, time_kind: str, has_speed: bool):
+        self.truck, self.options, self.time_kind = truck, options, time_kind
+        self.oilsand = options.ground == "oilsand"
+        if self.oilsand and not has_speed and options.ground_mode is None:
+            raise UsageError(
+                "the log has no ground-speed channel, so standing and moving seconds cannot "
+                "be told apart: pass --ground-mode standing or --ground-mode moving"
+            )
+        self.schema = contract.schema(options.ground, time_kind)
+        self.columns = contract.columns(options.ground)
+        self.ground = GroundState(truck, has_speed, options.ground_mode, options.passes)
+        self.extremes = {p: Extremes(self.oilsand) for p in POSITIONS}
+        self.events = EventTracker()
+        self.cycles = CycleStats()
+        self._restart_flags = 0
+        self.first_seconds = np.nan
+        self.last_seconds = np.nan
+
+    def process(self, chunk, screened, table: bool = True) -> pa.Table | None:
+        """Compute one chunk; return its per-second rows (valid samples only), in contract
+        order, or None with ``table=False`` (the statistics are kept either way)."""
+        seconds, kept = chunk.seconds, screened.keep
+        if kept.any():
+            if np.isnan(self.first_seconds):
+                self.first_seconds = seconds[kept][0]
+            self.last_seconds = seconds[kept][-1]
+        self._restart_flags += int(screened.restart.sum())
+        stops = None
+        if self.oilsand:
+            speed = chunk.optional.get("speed")
+            stops = self.ground.stops(seconds, speed, kept, screened.restart)
+        per_position = {}
+        for position in POSITIONS:
+            valid = screened.valid[position]
+            pressure = np.where(valid, chunk.pressure[position], np.nan)
+            values = chain.rigid_ground(pressure, self.truck.strut(position), self.truck)
+            if stops is not None:
+                force = values["tire_force_kn"]
+                values.update(self.ground.values(position, force, valid, seconds, stops))
+            values["total_strain"] = chain.total_strain(values, self.truck)
+            per_position[position] = values
+            self._statistics(position, values, valid, seconds, chunk)
+        self.cycles.update(chunk, kept, per_position, screened.valid)
+        return self._table(chunk, screened, per_position) if table else None
+
+    def _statistics(self, position, values, valid, seconds, chunk) -> None:
+        bottoming = np.asarray(values["bottoming_out"]) & valid
+        limit = self.truck.strut(position).full_extension_stroke_m
+        topping = None
+        if limit is not None:
+            topping = suspension.topping_out(values["stroke_m"], limit) & valid
+        self.extremes[position].update(values, valid, seconds, bottoming, topping)
+        self.events.update(
+            position,
+            bottoming[valid],
+            seconds[valid],
+            values["stroke_m"][valid],
+            values["pressure_kpa"][valid],
+            {name: channel[valid] for name, channel in chunk.optional.items()},
+        )
+
+    def _table(self, chunk, screened, per_position) -> pa.Table:
+        n = len(chunk)
+        valid = np.stack([screened.valid[p] for p in POSITIONS], axis=1).ravel()
+        rows = np.repeat(np.arange(n), len(POSITIONS))[valid]
+        arrays = [chunk.time.take(pa.array(rows)), pa.array(np.tile(np.array(POSITIONS), n)[valid])]
+        for name in self.columns[2:]:
+            stacked = np.stack([per_position[p][name] for p in POSITIONS], axis=1).ravel()[valid]
+            arrays.append(pa.array(stacked))
+        return pa.Table.from_arrays(arrays, schema=self.schema)
+
+    # -- at the end ------------------------------------------------------------------
+
+    def finish(self) -> None:
+        """Close the events still open at the end of the log."""
+        self.events.finish()
+
+    @property
+    def restarts(self) -> int:
+        """Times the models with memory restarted after a gap longer than ``--max-gap``."""
+        return max(self._restart_flags - 1, 0)
+
+    @property
+    def standing_seconds(self) -> int:
+        return self.ground.standing_seconds
+
+    def event_rows(self) -> list[dict]:
+        """Bottoming-out events as rows of the events file, by start time then position."""
+        return [vars(e) for e in self.events.events(self.time_kind)]
+
+    def position_summary(self) -> dict:
+        """Per-position extremes (with when they happened) and bottoming counts."""
+        return {
+            p: self.extremes[p].summary(
+                self.time_kind,
+                self.events.count(p),
+                self.truck.strut(p).full_extension_stroke_m is not None,
+            )
+            for p in POSITIONS
+        }
+
+    def parameters(self) -> contract.Parameters:
+        """What the analysis used, so any output can be traced back to how it was made."""
+        o, t = self.options, self.truck
+        return {
+            "haulcli_version": __version__,
+            "truck": t.name,
+            "truck_source": t.source,
+            "truck_hash": contract.values_hash(t),
+            "ground": o.ground,
+            "ground_mode": o.ground_mode,
+            "pass": o.passes,
+            "max_gap_s": o.max_gap,
+            "bottoming_threshold_m": t.bottoming_threshold_m,
+            "damping_frequency_hz": t.damping_frequency_hz,
+            "standing_speed_kmh": STANDING_SPEED if self.oilsand else None,
+        }

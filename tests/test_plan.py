@@ -1,0 +1,138 @@
+"""Column resolution: headers and options to a plan, no file read."""
+
+import dataclasses
+
+import pytest
+
+from haulcli.errors import UsageError
+from haulcli.io.plan import (
+    ColumnPlan,
+    field_channel,
+    looks_long,
+    pressure_unit,
+    resolve,
+    units_option,
+)
+from haulcli.io.validation import ReadError
+from haulcli.profiles import POSITIONS
+
+VIMS = [
+    "ReadTime",
+    "Cycle",
+    "Left Front Suspension Cylinder",
+    "Right Front Suspension Cylinder",
+    "Left Rear Suspension Cylinder",
+    "Right Rear Suspension Cylinder",
+    "Payload",
+    "Ground Speed",
+    "Engine Speed",
+]
+
+
+def test_wide_vims_headers():
+    plan = resolve(VIMS)
+    assert plan.layout == "wide"
+    assert dict(plan.columns) == {
+        "time": "ReadTime",
+        "cycle": "Cycle",
+        "LF": "Left Front Suspension Cylinder",
+        "RF": "Right Front Suspension Cylinder",
+        "LR": "Left Rear Suspension Cylinder",
+        "RR": "Right Rear Suspension Cylinder",
+        "payload": "Payload",
+        "speed": "Ground Speed",
+    }
+    assert list(plan.columns) == ["time", "cycle", "LF", "RF", "LR", "RR", "payload", "speed"]
+    assert dict(plan.units) == dict.fromkeys(POSITIONS, "kpa")
+    assert plan.ignored == ("Engine Speed",)
+    assert plan.channels == ("speed", "payload", "cycle")
+    assert plan.read == list(plan.columns.values())
+
+
+def test_the_plan_is_frozen():
+    plan = resolve(VIMS)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        plan.layout = "long"
+    with pytest.raises(TypeError):
+        plan.columns["LF"] = "Engine Speed"
+
+
+def test_units_from_headers_and_option():
+    headers = ["time", "LF (psi)", "RF", "LR bar", "RR"]
+    assert dict(resolve(headers).units) == {"LF": "psi", "RF": "kpa", "LR": "bar", "RR": "kpa"}
+    plan = resolve(["time", "LF", "RF MPa", "LR", "RR"], units="MPa")
+    assert dict(plan.units) == dict.fromkeys(POSITIONS, "mpa") and plan.option_units == "mpa"
+    with pytest.raises(ReadError, match="LF: the header says psi but --units says kpa") as info:
+        resolve(headers, units="kpa")
+    assert info.value.kind == "unit"
+
+
+def test_column_map_takes_a_channel_from_the_aliases():
+    headers = ["time", "LF", "RF", "LR", "RR", "Press 3 (psi)", "Notes"]
+    plan = resolve(headers, {"LR": "Press 3 (psi)"})
+    assert plan.columns["LR"] == "Press 3 (psi)" and plan.units["LR"] == "psi"
+    assert list(plan.columns)[-1] == "LR"  # mapped channels come after the folded ones
+    assert plan.ignored == ("Notes",)  # the LR header is neither read nor ignored
+
+
+def test_column_map_unignores_its_column():
+    assert resolve(["t", "LF", "RF", "LR", "RR"], {"time": "t"}).ignored == ()
+    mapping = {"time": "t", **{p: f"P{i}" for p, i in zip(POSITIONS, "1234", strict=True)}}
+    with pytest.raises(ReadError, match="--map time=t"):
+        resolve(["P1", "P2", "P3", "P4"], mapping)
+    plan = resolve(["t", "P1", "P2", "P3", "P4"], mapping)
+    assert plan.ignored == () and plan.columns["RR"] == "P4"
+
+
+@pytest.mark.parametrize(
+    ("headers", "column_map", "message"),
+    [
+        (["time", "LF", "RF", "LR"], None, r"no RR column \(columns: time, LF, RF, LR\)"),
+        (["LF", "RF", "LR", "RR"], None, "no time column"),
+        (["time", "LF", "RF", "LR", "RR", "Left Rear"], None, "2 columns read as LR"),
+        (["time", "LF", "RF", "LR", "RR"], {"LR": "X"}, "--map LR=X: no column 'X'"),
+        (["Time", "Field"], None, "no LF, RF, LR, RR column"),
+    ],
+)
+def test_what_is_missing_is_refused(headers, column_map, message):
+    with pytest.raises(ReadError, match=message) as info:
+        resolve(headers, column_map)
+    assert info.value.kind == "missing-column"
+
+
+def test_long_layout():
+    headers = ["Timestamp", "Name", "Field", "Value"]
+    assert looks_long(headers) and not looks_long(["Time", "LF", "RF", "LR", "RR", "Value"])
+    plan = resolve(headers, units="psi")
+    assert plan.layout == "long" and dict(plan.units) == {}
+    assert dict(plan.columns) == {
+        "time": "Timestamp",
+        "name": "Name",
+        "field": "Field",
+        "value": "Value",
+    }
+    assert "name" not in resolve(["Name", *VIMS]).columns  # only the long layout reads it
+
+
+def test_field_channels():
+    assert field_channel("Left Rear Suspension Cylinder Value kPa", None) == ("LR", "kpa")
+    assert field_channel("LR", "psi") == ("LR", "psi")
+    assert field_channel("Ground Speed Value km/h", "psi") == ("speed", None)
+    assert field_channel("Engine Speed", None) == (None, None)
+    with pytest.raises(ReadError) as info:
+        field_channel("LR psi", "bar")
+    assert info.value.kind == "unit"
+
+
+def test_units_option_and_pressure_unit():
+    assert units_option(None) is None and units_option("PSI") == "psi"
+    with pytest.raises(UsageError, match="expected one of kpa, psi, bar, mpa"):
+        units_option("atm")
+    assert pressure_unit("LF", None, None) == "kpa"
+    assert pressure_unit("LF", "bar", "bar") == "bar"
+    assert pressure_unit("LF", None, "bar") == "bar"
+
+
+def test_plan_is_a_plain_value():
+    plan = ColumnPlan("wide", {"time": "t"}, {}, ())
+    assert plan.read == ["t"] and plan.channels == () and plan.option_units is None

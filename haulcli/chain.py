@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from haulcli.models import oilsand, suspension, tire
-from haulcli.profiles import Strut, Truck
+from haulcli.profiles import Ground, Strut, Truck
 
 
 def rigid_ground(pressure, strut: Strut, truck: Truck) -> dict:
@@ -52,15 +52,19 @@ def rigid_ground(pressure, strut: Strut, truck: Truck) -> dict:
     }
 
 
-def oilsand_ground(tire_force, cycle, truck: Truck) -> dict:
+def oilsand_ground(tire_force, cycle, truck: Truck, ground: Ground) -> dict:
     """Sinkage, deflection on sand, contact area and ground stress, thesis [4.1]–[4.12].
 
     ``cycle`` is the loading cycle n of each sample (1 on fresh ground; the second of a
-    stop when standing), which sets the oil-sand constant C(n).
+    stop when standing), which sets the oil-sand constant C(n) of the ground profile.
     """
     t = truck.tire
-    c = oilsand.oilsand_constant(cycle)
-    sink = oilsand.sinkage(tire_force, t.modulus, t.diameter_m, c)
+    c = oilsand.oilsand_constant(
+        cycle, ground.c_first_cycle, ground.c_settled, ground.settled_cycle
+    )
+    sink = oilsand.sinkage(
+        tire_force, t.modulus, t.diameter_m, c, ground.pressure_stiffness_kpa_per_m
+    )
     deflection = oilsand.tire_deflection_on_sand(tire_force, sink, t.modulus, c)
     area = oilsand.contact_area(sink, deflection, t.diameter_m, c)
     return {
@@ -71,22 +75,23 @@ def oilsand_ground(tire_force, cycle, truck: Truck) -> dict:
     }
 
 
-def ground_strain(elastic, delayed, permanent, contact_area) -> dict:
+def ground_strain(elastic, delayed, permanent, contact_area, suffix: str = "") -> dict:
     """The Burgers strain parts, their sum and the rut depth, thesis [6.14]–[6.15], [2.21].
 
     The rut depth is the permanent strain over the depth of influence of the contact
-    patch. Keys are the contract's column names.
+    patch. Keys are the contract's column names, with ``suffix`` (``_low``, ``_high``)
+    for the ends of an uncertainty band (the elastic part is then left out: its band is
+    that of E2 alone, and the total carries it).
     """
     elastic, delayed, permanent = (
         np.asarray(s, dtype=float) for s in (elastic, delayed, permanent)
     )
-    return {
-        "ground_strain_elastic": elastic,
-        "ground_strain_delayed": delayed,
-        "ground_strain_permanent": permanent,
-        "ground_strain_total": elastic + delayed + permanent,
-        "rut_depth_m": permanent * oilsand.depth_of_influence(contact_area),
-    }
+    out = {} if suffix else {"ground_strain_elastic": elastic}
+    out[f"ground_strain_delayed{suffix}"] = delayed
+    out[f"ground_strain_permanent{suffix}"] = permanent
+    out[f"ground_strain_total{suffix}"] = elastic + delayed + permanent
+    out[f"rut_depth_m{suffix}"] = permanent * oilsand.depth_of_influence(contact_area)
+    return out
 
 
 def total_strain(values: dict, truck: Truck):

@@ -16,10 +16,9 @@ from pathlib import Path
 from typing import Any, TypedDict
 
 import numpy as np
-import pyarrow as pa
 
 #: Bumped whenever a key of the summary is added, renamed or changes meaning.
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 #: Per-second table, rigid-ground columns after ``time`` and ``position``, in order.
 RIGID_COLUMNS = (
@@ -50,26 +49,110 @@ OILSAND_COLUMNS = (
     "ground_strain_total",
     "rut_depth_m",
 )
-#: How a log's time is written: a UTC timestamp, or seconds from the start as read.
-TIME_TYPE = pa.timestamp("ms", tz="UTC")
+#: Load-balance columns ``analyze --balance`` adds after the others (one value a second,
+#: repeated on its four position rows).
+BALANCE_COLUMNS = ("front_share", "left_share", "rack_kn", "pitch_kn", "bias_kn")
 #: Worst events kept in the summary; the events file has them all.
 WORST_EVENTS = 10
 
+#: Haul-cycle states, in the order of their codes.
+CYCLE_STATES = (
+    "stopped_empty",
+    "loading",
+    "travel_loaded",
+    "stopped_loaded",
+    "dumping",
+    "travel_empty",
+)
+#: Per-position quantities of a cycle, each a column ``<quantity>_<P>`` for LF..RR.
+CYCLE_POSITION_COLUMNS = (
+    "min_stroke_m",
+    "empty_stroke_m",
+    "bottoming_s",
+    "max_g_level",
+    "tkph",
+    "travel_pressure_kpa",
+    "partner_ratio",
+    "payload_ratio",
+    "charge_ratio",
+)
+#: Columns of ``<stem>.cycles.csv``, in order.
+CYCLE_COLUMNS = (
+    "cycle",
+    "partial",
+    "start",
+    "end",
+    "duration_s",
+    "loading_s",
+    "travel_loaded_s",
+    "stopped_loaded_s",
+    "dumping_s",
+    "travel_empty_s",
+    "stopped_empty_s",
+    "passes",
+    "pass_times",
+    "payload_t",
+    "onboard_payload_t",
+    "payload_diff_pct",
+    "policy",
+    "empty_reference",
+    "front_share",
+    "left_share",
+    "placement",
+    "peak_rack_kn",
+    "peak_pitch_kn",
+    "peak_bias_kn",
+    "max_speed_kmh",
+    "mean_speed_kmh",
+    "tkph_over_rated",
+    "log_cycle",
+    *(f"{q}_{p}" for q in CYCLE_POSITION_COLUMNS for p in ("LF", "RF", "LR", "RR")),
+)
 
-def columns(ground: str) -> list[str]:
-    """The per-second table's columns for a ground (``rigid`` or ``oilsand``), in order."""
+
+#: Oil-sand columns that depend on ranged ground parameters: with ``--bands`` each gets
+#: ``<column>_low`` and ``<column>_high`` (the least and the most strain).
+BANDED_COLUMNS = (
+    "ground_strain_delayed",
+    "ground_strain_permanent",
+    "ground_strain_total",
+    "rut_depth_m",
+)
+BAND_COLUMNS = tuple(f"{c}_{end}" for c in BANDED_COLUMNS for end in ("low", "high"))
+
+
+def columns(ground: str, balance: bool = False, bands: bool = False) -> list[str]:
+    """The per-second table's columns for a ground (``rigid`` or ``oilsand``), in order;
+    after the contract's, :data:`BAND_COLUMNS` with ``bands`` (oil sand) and
+    :data:`BALANCE_COLUMNS` with ``balance``."""
     extra = OILSAND_COLUMNS if ground == "oilsand" else ()
-    return ["time", "position", *RIGID_COLUMNS, *extra, "total_strain"]
+    banded = BAND_COLUMNS if bands and ground == "oilsand" else ()
+    after = BALANCE_COLUMNS if balance else ()
+    return ["time", "position", *RIGID_COLUMNS, *extra, "total_strain", *banded, *after]
 
 
-def schema(ground: str, time_kind: str) -> pa.Schema:
-    """The per-second table's Arrow schema; ``time_kind`` is ``timestamp`` or ``seconds``."""
+def __getattr__(name: str):
+    # TIME_TYPE is built on first use, so importing the contract does not load pyarrow.
+    if name == "TIME_TYPE":
+        import pyarrow as pa
+
+        return pa.timestamp("ms", tz="UTC")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def schema(ground: str, time_kind: str, balance: bool = False, bands: bool = False):
+    """The per-second table's Arrow schema; ``time_kind`` is ``timestamp`` or ``seconds``.
+
+    The time is ``timestamp[ms, UTC]`` (:data:`TIME_TYPE`) or float seconds as read.
+    """
+    import pyarrow as pa
+
     types = {
-        "time": TIME_TYPE if time_kind == "timestamp" else pa.float64(),
+        "time": pa.timestamp("ms", tz="UTC") if time_kind == "timestamp" else pa.float64(),
         "position": pa.string(),
         "bottoming_out": pa.bool_(),
     }
-    return pa.schema([(c, types.get(c, pa.float64())) for c in columns(ground)])
+    return pa.schema([(c, types.get(c, pa.float64())) for c in columns(ground, balance, bands)])
 
 
 def format_time(seconds: float, time_kind: str):
@@ -81,6 +164,38 @@ def format_time(seconds: float, time_kind: str):
         text = np.datetime64(int(round(seconds * 1000)), "ms").astype(str)[:23]
         return text.rstrip("0").rstrip(".") + "Z"
     return float(seconds)
+
+
+def parse_time(text: str, time_kind: str, what: str = "time") -> float:
+    """The inverse of :func:`format_time`: a time as a user writes it, in log seconds.
+
+    ISO 8601 for timestamped logs (UTC where it has no offset), seconds for logs timed
+    in seconds; ``what`` names the option or column in the message.
+
+    Raises
+    ------
+    UsageError
+        The text is not a time of the log's kind.
+    """
+    from haulcli.errors import UsageError
+
+    if time_kind == "seconds":
+        try:
+            return float(text)
+        except ValueError:
+            raise UsageError(
+                f"{what} {text!r}: this log is timed in seconds; give seconds"
+            ) from None
+    import pandas as pd
+
+    try:
+        stamp = pd.Timestamp(text)
+    except ValueError:
+        raise UsageError(
+            f"{what} {text!r}: expected an ISO 8601 time such as 2024-03-04T06:05:00Z"
+        ) from None
+    stamp = stamp.tz_localize("UTC") if stamp.tzinfo is None else stamp
+    return stamp.timestamp()
 
 
 @dataclass(frozen=True)
@@ -258,12 +373,17 @@ Parameters = TypedDict(
         "truck_source": str,
         "truck_hash": str,
         "ground": str,
+        "ground_profile": str | None,
+        "ground_profile_hash": str | None,
+        "bands": bool,
         "ground_mode": str | None,
         "pass": int,
         "max_gap_s": float,
         "bottoming_threshold_m": float,
         "damping_frequency_hz": float,
         "standing_speed_kmh": float | None,
+        "target_payload_t": float,
+        "balance": bool,
     },
 )
 
@@ -296,6 +416,7 @@ class PositionSummary(TypedDict, total=False):
     max_total_strain: float | None
     max_sinkage_m: float | None
     max_ground_stress_kpa: float | None
+    max_ground_strain_total: float | None
     max_ground_strain_permanent: float | None
     max_rut_depth_m: float | None
     bottoming_events: int
@@ -310,6 +431,82 @@ class EventsSummary(TypedDict):
     worst: list[dict]
 
 
+class CyclePayload(TypedDict):
+    """The loads of a log's cycles, from the struts, against the on-board channel."""
+
+    loads: int
+    mean_t: float | None
+    min_t: float | None
+    max_t: float | None
+    onboard_cycles: int
+    onboard_diff_pct: float | None
+    """(Σ strut payload − Σ on-board payload) / Σ on-board, over the cycles with both. [%]"""
+
+
+class PayloadPolicy(TypedDict, total=False):
+    """The 10/10/20 policy over a set of loads (``pipeline.policy.payload_policy``)."""
+
+    loads: int
+    target_t: float
+    mean_t: float | None
+    mean_percent: float | None
+    over_110: int
+    over_120: int
+    over_110_share: float | None
+    verdict: str | None
+    failed: list[str]
+
+
+class StrutHealth(TypedDict):
+    """One strut over the cycles: its state and the evidence (``pipeline.policy``)."""
+
+    state: str | None
+    cycles: int
+    cycles_out_of_band: int
+    charge_ratio: float | None
+    partner_ratio: float | None
+    payload_ratio: float | None
+    first_charge_ratio: float | None
+    last_charge_ratio: float | None
+    first_empty_stroke_m: float | None
+    last_empty_stroke_m: float | None
+    first_cycle: int | None
+    last_cycle: int | None
+
+
+class CycleTkph(TypedDict):
+    """Tire TKPH: the rating, the largest per position, the cycles above the rating."""
+
+    rated: float | None
+    max: dict[str, float | None]
+    over_rated: list[int]
+
+
+class LogCounter(TypedDict):
+    """The log's own cycle counter against the loading starts found."""
+
+    steps: int
+    loading_starts: int
+    agreeing: int
+    tolerance_s: float
+
+
+class CyclesSummary(TypedDict):
+    """The haul cycles found in the log; ``rows`` as in ``<stem>.cycles.csv``."""
+
+    count: int
+    whole: int
+    partial: int
+    seconds: dict[str, int]
+    payload: CyclePayload
+    policy: PayloadPolicy
+    badly_placed: list[int]
+    struts: dict[str, StrutHealth]
+    tkph: CycleTkph
+    log_counter: LogCounter | None
+    rows: list[dict]
+
+
 class Summary(TypedDict, total=False):
     """``<stem>.summary.json``, in key order."""
 
@@ -319,6 +516,7 @@ class Summary(TypedDict, total=False):
     quality: Quality
     positions: dict[str, PositionSummary]
     events: EventsSummary
+    cycles: CyclesSummary
     problems: list[dict]
 
 
@@ -329,6 +527,7 @@ def summary(
     parameters: Parameters | None = None,
     positions: dict[str, PositionSummary] | None = None,
     events: list[dict] | None = None,
+    cycles: CyclesSummary | None = None,
 ) -> Summary:
     """The one place a summary is assembled (a failed log has no parameters or positions)."""
     out: Summary = {"schema_version": SCHEMA_VERSION, "input": input_info}
@@ -338,5 +537,7 @@ def summary(
         out["positions"] = positions
     if events is not None:
         out["events"] = {"count": len(events), "worst": worst_events(events)}
+    if cycles is not None:
+        out["cycles"] = cycles
     out["problems"] = problems
     return out

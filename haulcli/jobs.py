@@ -10,6 +10,8 @@ folder never mixes two runs.
 from __future__ import annotations
 
 import contextlib
+import os
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -186,10 +188,10 @@ def _analyzed(analysis, info, quality, problems, paths, outputs) -> contract.Sum
         quality["standing_seconds"] = analysis.standing_seconds
     events = analysis.event_rows()
     outputs.text(paths.events, rows_csv(events, EVENT_COLUMNS))
-    cycles = analysis.cycles.rows(analysis.time_kind)
-    if cycles:
-        quality["cycles"] = len(cycles)
-        outputs.text(paths.cycles, rows_csv(cycles, analysis.cycles.columns))
+    cycles = analysis.cycles.summary(analysis.time_kind)
+    if cycles["rows"]:
+        quality["cycles"] = cycles["count"]
+        outputs.text(paths.cycles, rows_csv(cycles["rows"], contract.CYCLE_COLUMNS))
     else:
         remove_stale([paths.cycles])
     return contract.summary(
@@ -199,6 +201,7 @@ def _analyzed(analysis, info, quality, problems, paths, outputs) -> contract.Sum
         analysis.parameters(),
         analysis.position_summary(),
         events,
+        cycles,
     )
 
 
@@ -250,6 +253,10 @@ def find_logs(logs: list[str], machine: str | None = None) -> list[str]:
     files: list[str] = []
     for log in logs:
         path = Path(log)
+        if log != "-" and not path.exists():
+            raise UsageError(f"{log}: no such file or folder{_flag_hint(log)}")
+        if log != "-" and not os.access(path, os.R_OK):
+            raise UsageError(f"{log}: not readable (permission denied)")
         if log != "-" and path.is_dir():
             found = sorted(
                 str(p)
@@ -271,6 +278,42 @@ def find_logs(logs: list[str], machine: str | None = None) -> list[str]:
             )
         stems[name] = f
     return files
+
+
+#: Words that look like a flag's value when a user writes ``--plot true``.
+_FLAG_VALUES = {"true", "false", "yes", "no", "on", "off", "1", "0"}
+
+
+def _flag_hint(word: str) -> str:
+    if word.lower() in _FLAG_VALUES:
+        return (
+            f"; {word!r} was taken as a log: flags such as --plot and --strict take no "
+            "value (write --plot, not --plot true)"
+        )
+    return ""
+
+
+def check_out_folder(out) -> Path:
+    """Make sure ``--out`` is a folder haulcli can write, before any work is done.
+
+    Raises
+    ------
+    UsageError
+        It is a file, below a file, cannot be created, or cannot be written (read-only
+        mount, permissions); the message gives the operating system's reason.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out}: is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".haulcli-write-test.", dir=out)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise UsageError(f"--out {out}: cannot write there ({reason})") from None
+    return out
 
 
 def add_extras(result: Result, paths: LogOutputs, plot: bool, report: bool) -> None:

@@ -13,17 +13,18 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
-from scipy.optimize import brentq
 
 from haulcli.chain import rigid_ground
+from haulcli.contract import parse_time
 from haulcli.errors import HaulError, UsageError
-from haulcli.io.readers import LogReader
-from haulcli.io.validation import Problems
 from haulcli.models import dynamics, suspension
 from haulcli.profiles import Truck
+
+if TYPE_CHECKING:  # pandas and scipy load only when a run needs them
+    import pandas as pd
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,8 @@ def step_road(height: float, start: float = 0.5, duration: float = 3.0) -> Road:
 
 def profile_road(path: Path, speed_kmh: float, duration: float | None = None) -> Road:
     """A road profile CSV (distance m, elevation m) driven at ``speed_kmh``."""
+    import pandas as pd
+
     try:
         frame = pd.read_csv(path)
     except (OSError, ValueError) as exc:
@@ -164,6 +167,8 @@ def run(s: Setup, road: Road) -> Outcome:
     for the whole strut) they are divided by the tires on the strut afterwards, as the
     thesis halved its rear-tire result.
     """
+    import pandas as pd
+
     response = dynamics.simulate(s.model, road.elevation, duration=road.duration)
     share = s.tires if s.thesis_config else 1  # deflection of one tire of k2's
     stroke = s.reference_stroke - response.strut_travel
@@ -224,13 +229,16 @@ def pressure_at(log, at: str, position: str) -> float:
     ``at`` is ISO 8601 for timestamped logs (UTC if no offset) or seconds for logs timed
     in seconds. The sample must be there and usable.
     """
+    from haulcli.io.readers import LogReader
+    from haulcli.io.validation import Problems
+
     problems = Problems(str(log))
     reader = LogReader(str(log), problems)
     try:
         target = None
         for chunk in reader.chunks():
             if target is None:
-                target = _target_seconds(at, reader.time_kind)
+                target = parse_time(at, reader.time_kind, "--at")
             hit = np.flatnonzero(np.abs(chunk.seconds - target) < 0.5)
             if hit.size:
                 pressure = float(chunk.pressure[position][hit[0]])
@@ -242,22 +250,6 @@ def pressure_at(log, at: str, position: str) -> float:
     finally:
         reader.close()
     raise HaulError(f"{log}: no sample at {at}")
-
-
-def _target_seconds(at: str, time_kind: str) -> float:
-    if time_kind == "seconds":
-        try:
-            return float(at)
-        except ValueError:
-            raise UsageError(f"--at {at!r}: this log is timed in seconds; give seconds") from None
-    try:
-        stamp = pd.Timestamp(at)
-    except ValueError:
-        raise UsageError(
-            f"--at {at!r}: expected an ISO 8601 time such as 2024-03-04T06:05:00Z"
-        ) from None
-    stamp = stamp.tz_localize("UTC") if stamp.tzinfo is None else stamp
-    return stamp.timestamp()
 
 
 def threshold(
@@ -282,6 +274,8 @@ def threshold(
         if value not in seen:
             seen[value] = margin(value)
         return seen[value]
+
+    from scipy.optimize import brentq
 
     if not recorded(low) >= 0 > recorded(high):
         raise ValueError(f"no threshold between {low:g} and {high:g}: the margin must fall below 0")

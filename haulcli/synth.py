@@ -20,22 +20,24 @@ cycle. Any scenario can leave out the ground-speed channel.
 from __future__ import annotations
 
 import csv
+import functools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from haulcli.io.writers import atomic_path
 from haulcli.models import suspension
 from haulcli.profiles import load_truck
 
-START = pd.Timestamp("2024-03-04T06:00:00Z")
+if TYPE_CHECKING:  # pandas and pyarrow load when a log is written, not with the CLI
+    import pandas as pd
+
+#: When every sample log begins (UTC).
+START = "2024-03-04T06:00:00Z"
 POSITIONS = ("LF", "RF", "LR", "RR")
 VIMS_HEADERS = {
     "LF": "Left Front Suspension Cylinder",
@@ -200,8 +202,19 @@ TRUTH_COLUMNS = (
     "travel_loaded_s",
     *(f"charge_{p}" for p in POSITIONS),
 )
-_TRUCK = load_truck("cat-797b")
-_AREA = np.array([_TRUCK.strut(p).cylinder_area_m2 for p in POSITIONS])
+
+
+@functools.cache
+def _truck():
+    """The CAT 797B profile the payload-true scenarios are built on (read on first use)."""
+    return load_truck("cat-797b")
+
+
+def _area() -> np.ndarray:
+    """Cylinder areas LF, RF, LR, RR of the profile. [m²]"""
+    return np.array([_truck().strut(p).cylinder_area_m2 for p in POSITIONS])
+
+
 # Road-induced fluctuation, kPa, of a fully charged strut at an anchor pressure, kPa:
 # the fluctuation follows the gas spring's stiffness γPA/S, S the gas column (below).
 _ROAD_ANCHOR = {
@@ -211,6 +224,17 @@ _ROAD_ANCHOR = {
 # Share of the rear strut force that a strut with no gas left moves across the diagonals.
 _WARP = 0.1
 _DIAGONAL = {"LF": "RR", "RR": "LF", "RF": "LR", "LR": "RF"}
+
+
+def _rough_road(rng, n, amplitude):
+    """Broadband road-induced fluctuation: many 0.5–3 Hz components seen at 1 Hz, each
+    strut's own phases (its own wheel track), plus noise. [kPa] per unit ``amplitude``."""
+    t = np.arange(n)
+    freq = rng.uniform(0.5, 3.0, 32)
+    phase = rng.uniform(0, 2 * np.pi, (32, 4))
+    signal = np.sin(2 * np.pi * freq[None, :, None] * t[:, None, None] + phase[None]).sum(axis=1)
+    signal = signal * 0.15 + rng.normal(0, 0.25, (n, 4))
+    return amplitude * signal
 
 
 def gas_column(pressure, charge) -> np.ndarray:
@@ -230,7 +254,7 @@ def gas_column(pressure, charge) -> np.ndarray:
     """
     out = []
     for i, p in enumerate(POSITIONS):
-        s = _TRUCK.strut(p)
+        s = _truck().strut(p)
         out.append(s.reference_stroke_m * (s.reference_pressure_kpa / pressure[i]) ** (1 / s.gamma))
     return np.asarray(charge) * np.array(out)
 
@@ -262,10 +286,10 @@ def split(total, front, left) -> np.ndarray:
 
 def _spec(rng, scenario: Scenario, k: int) -> dict:
     """The k-th (0-based) cycle's payload, placement and charge."""
-    target = _TRUCK.target_payload_t
+    target = _truck().target_payload_t
     payload = target * float(np.clip(rng.normal(0.97, 0.025), 0.88, 1.06))
-    front = _TRUCK.ideal_front_share + rng.normal(0, 0.006)
-    left = _TRUCK.ideal_left_share + rng.normal(0, 0.006)
+    front = _truck().ideal_front_share + rng.normal(0, 0.006)
+    left = _truck().ideal_left_share + rng.normal(0, 0.006)
     placement = "ok"
     if scenario.overload and k % 5 in (2, 4):
         payload = target * rng.uniform(*((1.12, 1.17) if k % 5 == 2 else (1.21, 1.25)))
@@ -298,10 +322,11 @@ def haul_cycle(rng: np.random.Generator, scenario: Scenario, k: int) -> Cycle:
     """
     spec = _spec(rng, scenario, k)
     charge = spec["charge"]
-    empty_f = _warp(_EMPTY * _AREA, charge)
-    total = (_EMPTY * _AREA).sum() + spec["payload"] * suspension.G
+    area = _area()
+    empty_f = _warp(_EMPTY * area, charge)
+    total = (_EMPTY * area).sum() + spec["payload"] * suspension.G
     loaded_f = _warp(split(total, spec["front"], spec["left"]), charge)
-    empty, loaded = empty_f / _AREA, loaded_f / _AREA
+    empty, loaded = empty_f / area, loaded_f / area
     onboard = spec["payload"] * (1 + rng.normal(0, 0.015))
     wait, spot = int(rng.integers(40, 90)), int(rng.integers(10, 20))
     parts: list[tuple] = []
@@ -311,7 +336,7 @@ def haul_cycle(rng: np.random.Generator, scenario: Scenario, k: int) -> Cycle:
     )
     passes, seconds = _passes(rng, empty, loaded, onboard, parts)
     haul = int(rng.integers(240, 420))
-    block = loaded + _road(rng, haul, _road_amplitude(loaded, charge, "loaded"))
+    block = loaded + _rough_road(rng, haul, _road_amplitude(loaded, charge, "loaded"))
     for _ in range(int(rng.integers(1, 3))):
         at, side = int(rng.integers(5, haul - 5)), int(rng.integers(0, 2))
         block[at, 2 + side] *= rng.uniform(1.4, 1.6)
@@ -321,7 +346,7 @@ def haul_cycle(rng: np.random.Generator, scenario: Scenario, k: int) -> Cycle:
     back = int(rng.integers(200, 360))
     parts.append(
         (
-            empty + _road(rng, back, _road_amplitude(empty, charge, "empty")),
+            empty + _rough_road(rng, back, _road_amplitude(empty, charge, "empty")),
             _travel(rng, back, rng.uniform(35, 48)),
             np.zeros(back),
         )
@@ -403,6 +428,8 @@ def frames(
     In the ``field`` scenario the cycle counter steps where each cycle's wait begins, in
     the others at its first pass.
     """
+    import pandas as pd
+
     rng = np.random.default_rng(seed)
     make = _maker(scenario)
     done, number, elapsed = 0, 0, 0
@@ -418,7 +445,7 @@ def frames(
         t = np.arange(len(pressure)) + (elapsed - len(pressure))
         frame = pd.DataFrame(
             {
-                "ReadTime": START + pd.to_timedelta(t, unit="s"),
+                "ReadTime": pd.Timestamp(START) + pd.to_timedelta(t, unit="s"),
                 "Cycle": _counter(block, number),
             }
         )
@@ -477,7 +504,9 @@ def _field_truth(c: Cycle) -> dict:
 
 
 def _iso(second: int) -> str:
-    return (START + pd.Timedelta(seconds=second)).strftime("%Y-%m-%dT%H:%M:%SZ")
+    import pandas as pd
+
+    return (pd.Timestamp(START) + pd.Timedelta(seconds=second)).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def write_truth(path: Path, rows: list[dict]) -> None:
@@ -566,6 +595,10 @@ def write(
 
 def _write_log(path: Path, layout: str, faults, made) -> int:
     """Write the frames ``made`` as a log at ``path``; return its number of rows."""
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     parquet = path.suffix.lower() in (".parquet", ".pq")
     if parquet and faults:
         raise ValueError("faults are injected into CSV logs only")

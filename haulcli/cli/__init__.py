@@ -7,7 +7,8 @@ from typing import Annotated
 import typer
 
 from haulcli import __version__
-from haulcli.cli import analyze, compare, profiles, sample, simulate, validate
+from haulcli.cli import analyze, calibrate, compare, profiles, sample, simulate, validate
+from haulcli.cli._guard import current, guarded
 
 app = typer.Typer(
     name="haulcli",
@@ -31,20 +32,30 @@ Version = Annotated[
 ]
 
 
+Debug = Annotated[
+    bool,
+    typer.Option("--debug", help="Show the traceback of an unexpected error (for a bug report)."),
+]
+
+
 @app.callback()
-def _root(version: Version = False) -> None:
+def _root(version: Version = False, debug: Debug = False) -> None:
     """What a haul truck's struts, tires and the ground under them went through."""
+    current["debug"] = debug
 
 
 app.add_typer(profiles.app, name="profiles")
-app.command("analyze")(analyze.analyze)
-app.command("check")(analyze.check)
-app.command("compare")(compare.compare)
-app.command("sample")(sample.sample)
-app.command("simulate")(simulate.simulate)
-app.command("validate-model")(validate.validate_model)
+app.command("analyze")(guarded(analyze.analyze))
+app.command("check")(guarded(analyze.check))
+app.command("compare")(guarded(compare.compare))
+app.command("sample")(guarded(sample.sample))
+app.command("simulate")(guarded(simulate.simulate))
+app.command("validate-model")(guarded(validate.validate_model))
+app.command("calibrate-ground")(guarded(calibrate.calibrate_ground))
 
 
 def main() -> None:
-    """Console-script entry point."""
-    app()
+    """Console-script entry point (see :mod:`haulcli.__main__`)."""
+    from haulcli.__main__ import main as entry
+
+    entry()

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from rich.table import Table
 
-from haulcli.io.validation import Problems
 from haulcli.reports.fields import field_groups
+
+if TYPE_CHECKING:
+    from haulcli.io.validation import Problems
 
 
 def positions_tables(summary: dict) -> list[Table]:
@@ -15,9 +19,68 @@ def positions_tables(summary: dict) -> list[Table]:
         label = summary["input"]["file"] if not tables else title
         table = Table("pos", *(f"{f.label}\n{f.detail}" for f in fields), title=label)
         for position, entry in summary["positions"].items():
-            table.add_row(position, *(f.show(entry.get(f.key)) for f in fields))
+            table.add_row(position, *(f.cell(entry) for f in fields))
         tables.append(table)
     return tables
+
+
+#: Cycles shown in the terminal; the cycles file has them all.
+CYCLES_SHOWN = 20
+
+
+def _number(value, digits: int) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def cycles_table(summary: dict) -> Table | None:
+    """The haul cycles of one analyzed log: passes, payload, policy, placement;
+    the caption gives the set's 10/10/20 verdict and any strut flagged."""
+    cycles = summary.get("cycles")
+    if not cycles or not cycles["rows"]:
+        return None
+    table = Table(
+        "cycle",
+        "passes",
+        "payload\nt",
+        "vs on-\nboard %",
+        "policy",
+        "front\nshare",
+        "left\nshare",
+        "placement",
+        title="Haul cycles (* partial; the cycles file has every column)",
+    )
+    for row in cycles["rows"][:CYCLES_SHOWN]:
+        table.add_row(
+            f"{row['cycle']}{'*' if row['partial'] else ''}",
+            str(row["passes"]),
+            _number(row["payload_t"], 1),
+            _number(row["payload_diff_pct"], 1),
+            row["policy"] or "-",
+            _number(row["front_share"], 3),
+            _number(row["left_share"], 3),
+            row["placement"] or "-",
+        )
+    table.caption = _cycles_caption(cycles)
+    return table
+
+
+def _cycles_caption(cycles: dict) -> str:
+    policy = cycles["policy"]
+    lines = []
+    if len(cycles["rows"]) > CYCLES_SHOWN:
+        lines.append(f"first {CYCLES_SHOWN} of {cycles['count']} cycles; the cycles file has all")
+    if policy.get("verdict"):
+        failed = f" ({', '.join(policy['failed'])})" if policy["failed"] else ""
+        lines.append(
+            f"10/10/20 over {policy['loads']} loads, target {policy['target_t']:g} t: "
+            f"{policy['verdict']}{failed}"
+        )
+    flagged = [
+        f"{p} {e['state']}" for p, e in cycles["struts"].items() if e["state"] not in (None, "ok")
+    ]
+    if flagged:
+        lines.append("struts: " + ", ".join(flagged))
+    return "\n".join(lines)
 
 
 def quality_line(summary: dict) -> str:

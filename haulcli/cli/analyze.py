@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import contextlib
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
 from haulcli.cli._common import console, err_console, print_json, user_errors
+from haulcli.cli._guard import current
 from haulcli.cli._options import (
     DEFAULT_MAX_GAP,
     DEFAULT_TRUCK,
@@ -26,13 +27,19 @@ from haulcli.cli._options import (
     TruckName,
     Units,
 )
-from haulcli.cli._report import batch_table, positions_tables, problems_table, quality_line
+from haulcli.cli._report import (
+    batch_table,
+    cycles_table,
+    positions_tables,
+    problems_table,
+    quality_line,
+)
 from haulcli.contract import LogOutputs
 from haulcli.errors import HaulError, UsageError
-from haulcli.io.readers import parse_column_map
-from haulcli.jobs import ReadOptions, Result, add_extras, analyze_log, check_log, find_logs
-from haulcli.pipeline import Options
-from haulcli.profiles import load_truck
+from haulcli.profiles import load_ground, load_truck
+
+if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
+    from haulcli.jobs import ReadOptions, Result
 
 OutFolder = Annotated[Path, typer.Option("--out", "-o", help="Folder for the outputs.")]
 Seconds = Annotated[
@@ -64,6 +71,37 @@ Report = Annotated[
     ),
 ]
 
+TargetPayload = Annotated[
+    float | None,
+    typer.Option(
+        "--target-payload",
+        help="Target payload of the 10/10/20 policy, t (default: the truck profile's).",
+    ),
+]
+GroundProfile = Annotated[
+    str | None,
+    typer.Option(
+        "--ground-profile",
+        help="Oil-sand ground profile name or TOML file (default oilsand-11pct-bitumen).",
+    ),
+]
+Bands = Annotated[
+    bool,
+    typer.Option(
+        "--bands",
+        help="On oil sand, add <column>_low/_high columns for the strains and rut depth "
+        "at the ends of the ground's published parameter ranges.",
+    ),
+]
+Balance = Annotated[
+    bool,
+    typer.Option(
+        "--balance",
+        help="Add per-second load-balance columns: front_share, left_share, rack_kn, "
+        "pitch_kn, bias_kn.",
+    ),
+]
+
 
 @contextlib.contextmanager
 def _progress(path: str, silent: bool):
@@ -83,6 +121,9 @@ def _progress(path: str, silent: bool):
 
 
 def _read_options(units, column_map, machine, strict) -> ReadOptions:
+    from haulcli.io.readers import parse_column_map
+    from haulcli.jobs import ReadOptions
+
     unit = units.value if units is not None else None
     return ReadOptions(unit, parse_column_map(column_map), machine, strict)
 
@@ -123,6 +164,10 @@ def analyze(
     passes: Passes = 1,
     plot: Plot = False,
     report: Report = False,
+    target_payload: TargetPayload = None,
+    balance: Balance = False,
+    ground_profile: GroundProfile = None,
+    bands: Bands = False,
     units: Units = None,
     column_map: ColumnMap = None,
     machine: Machine = None,
@@ -137,21 +182,36 @@ def analyze(
     Exit code 0: analyzed (warnings allowed); 1: the data stopped the analysis of at least
     one log (the others are still analyzed); 2: a usage error.
     """
+    from haulcli.jobs import add_extras, analyze_log, check_out_folder, find_logs
+    from haulcli.pipeline import Options
+
     mode = ground_mode.value if ground_mode is not None else None
     with user_errors(code=2):
         fmt = _seconds_format(seconds, table_format, plot)
         profile = load_truck(truck)
-        options = Options(ground.value, mode, passes, max_gap)
+        soil = load_ground(ground_profile) if ground_profile else None
+        options = Options(ground.value, mode, passes, max_gap, target_payload, balance, soil, bands)
         read = _read_options(units, column_map, machine, strict)
         files = find_logs(logs, machine)
-    results = []
+        check_out_folder(out)
+    results, unwritten = [], 0
     for path in files:
+        current["file"] = path
         try:
             with _progress(path, quiet or as_json) as advance:
                 result = analyze_log(path, out, profile, options, read, fmt, advance)
         except UsageError as exc:  # an option that does not fit this log (no speed channel)
             err_console.print(f"[bold red]Error:[/] {path}: {exc}", highlight=False)
             raise typer.Exit(code=2) from None
+        except OSError as exc:  # a full disk, a mount gone read-only: this log's set is gone
+            reason = exc.strerror or str(exc)
+            err_console.print(
+                f"[bold red]Error:[/] {path}: cannot write its outputs in {out} ({reason}); "
+                "nothing of this log was written",
+                highlight=False,
+            )
+            unwritten += 1
+            continue
         if not result.failed:
             add_extras(result, LogOutputs.of(path, out, fmt, machine), plot, report)
         results.append(result)
@@ -159,6 +219,9 @@ def analyze(
         if not quiet and not as_json and not result.failed:
             for table in positions_tables(result.summary):
                 console.print(table)
+            cycles = cycles_table(result.summary)
+            if cycles is not None:
+                console.print(cycles)
             console.print(quality_line(result.summary), highlight=False)
             console.print("wrote " + ", ".join(str(p) for p in result.outputs), highlight=False)
     if len(results) > 1 and not quiet and not as_json:
@@ -166,7 +229,7 @@ def analyze(
     if as_json:
         summaries = [r.summary for r in results]
         print_json(summaries[0] if len(summaries) == 1 else summaries)
-    if any(r.failed for r in results):
+    if unwritten or any(r.failed for r in results):
         raise typer.Exit(code=1)
 
 
@@ -184,6 +247,8 @@ def check(
 
     Exit code 0: clean or warnings only; 1: errors that would stop the analysis; 2: usage.
     """
+    from haulcli.jobs import check_log, find_logs
+
     with user_errors(code=2):
         read = _read_options(units, column_map, machine, strict)
         files = find_logs(logs, machine)

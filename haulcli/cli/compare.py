@@ -9,7 +9,6 @@ import typer
 from rich.table import Table
 
 from haulcli.cli._common import console, user_errors
-from haulcli.compare import compare as compare_outputs
 
 Expected = Annotated[Path, typer.Argument(help="The golden output: a file or a folder of outputs.")]
 Actual = Annotated[Path, typer.Argument(help="The new output, of the same kind.")]
@@ -20,6 +19,8 @@ Atol = Annotated[float, typer.Option("--atol", help="Absolute tolerance for numb
 def compare(expected: Expected, actual: Actual, rtol: Rtol = 1e-9, atol: Atol = 1e-12) -> None:
     """Compare per-second tables, events and summaries; exit 1 if anything differs
     beyond tolerance, 0 otherwise."""
+    from haulcli.compare import compare as compare_outputs
+
     with user_errors(code=2):
         result = compare_outputs(expected, actual, rtol, atol)
     if result.same:

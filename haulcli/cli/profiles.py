@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -10,20 +11,36 @@ from rich.table import Table
 
 from haulcli.cli._common import console, user_errors
 from haulcli.profiles import (
+    Ground,
     Tire,
+    available_grounds,
     available_tires,
     available_trucks,
+    load_ground,
     load_tire,
     load_truck,
 )
+from haulcli.profiles.ground import RANGED
 
-app = typer.Typer(help="List truck and tire profiles, or show one.", invoke_without_command=True)
+app = typer.Typer(
+    help="List truck, tire and ground profiles, or show one.", invoke_without_command=True
+)
 
 ProfileName = Annotated[
     str, typer.Argument(help="A profile name (see `haulcli profiles`) or a TOML file.")
 ]
 
-_UNITS = {"_kpa": "kPa", "_m2": "m²", "_m": "m", "_kn": "kN", "_kg": "kg", "_hz": "Hz"}
+_UNITS = {
+    "_mpa_s": "MPa·s",
+    "_mpa": "MPa",
+    "_kpa_per_m": "kPa/m",
+    "_kpa": "kPa",
+    "_m2": "m²",
+    "_m": "m",
+    "_kn": "kN",
+    "_kg": "kg",
+    "_hz": "Hz",
+}
 
 
 def _unit(field: str) -> str:
@@ -35,7 +52,7 @@ def _unit(field: str) -> str:
 
 @app.callback()
 def list_profiles(ctx: typer.Context) -> None:
-    """List the truck and tire profiles shipped with haulcli."""
+    """List the truck, tire and ground profiles shipped with haulcli."""
     if ctx.invoked_subcommand is not None:
         return
     table = Table("kind", "name", "description", title="Profiles")
@@ -43,10 +60,42 @@ def list_profiles(ctx: typer.Context) -> None:
         table.add_row("truck", name, load_truck(name).description)
     for name in available_tires():
         table.add_row("tire", name, load_tire(name).description)
+    for name in available_grounds():
+        table.add_row("ground", name, load_ground(name).description)
     console.print(table)
     console.print(
-        "Show one with [bold]haulcli profiles show NAME[/]; pass your own with --truck FILE.toml."
+        "Show one with [bold]haulcli profiles show NAME[/]; pass your own with "
+        "--truck FILE.toml or --ground-profile FILE.toml."
     )
+
+
+def _ground_table(ground: Ground) -> Table:
+    """Every value of a ground profile with its unit and, where given, its range."""
+    table = Table(
+        "parameter", "value", "unit", "range", title=f"ground {ground.name}: {ground.description}"
+    )
+    ranges = {
+        f"{p}_{u}": (getattr(ground, f"{p}_low_{u}"), getattr(ground, f"{p}_high_{u}"))
+        for p, u in RANGED
+    }
+    for f in dataclasses.fields(ground):
+        value = getattr(ground, f.name)
+        if isinstance(value, str) or value is None or "_low_" in f.name or "_high_" in f.name:
+            continue
+        low, high = ranges.get(f.name, (None, None))
+        span = "-" if low is None else f"{low:g}–{high:g}"
+        table.add_row(f.name, f"{value:g}", _unit(f.name), span)
+    table.caption = f"values from: {ground.reference}"
+    return table
+
+
+def _is_ground_file(name: str) -> bool:
+    """Whether a TOML file holds a ground profile (rather than a truck or tire)."""
+    path = Path(name)
+    try:
+        return path.suffix == ".toml" and "maxwell_viscosity_mpa_s" in path.read_text("utf-8")
+    except OSError:
+        return False
 
 
 def _tire_rows(table: Table, tire: Tire, prefix: str = "") -> None:
@@ -63,6 +112,11 @@ def _tire_rows(table: Table, tire: Tire, prefix: str = "") -> None:
 def show(name: ProfileName) -> None:
     """Print every parameter of a truck or tire profile with its unit."""
     with user_errors():
+        if name in available_grounds() or _is_ground_file(name):
+            ground = load_ground(name)
+            console.print(_ground_table(ground))
+            console.print(f"source: {ground.source}", highlight=False)
+            return
         if name in available_tires():
             tire = load_tire(name)
             table = Table(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -23,6 +24,26 @@ Seconds = Annotated[
     int | None,
     typer.Option("--seconds", min=1, help="Instead of --cycles: fill this many seconds."),
 ]
+#: The scenarios of :data:`haulcli.synth.SCENARIOS`.
+Scenario = StrEnum("Scenario", [(name.replace("-", "_"), name) for name in synth.SCENARIOS])
+LogScenario = Annotated[
+    Scenario,
+    typer.Option(
+        "--scenario",
+        help="field: the thesis-field cycle; haul: loads about the nominal payload built "
+        "through the strut areas; off-centre, overload, leak (LR losing gas): haul with "
+        "them; mixed: all three.",
+    ),
+]
+Speed = Annotated[bool, typer.Option("--speed/--no-speed", help="Write the ground-speed channel.")]
+Truth = Annotated[
+    Path | None,
+    typer.Option(
+        "--truth",
+        help="Also write what each cycle held as CSV: loading start, passes, payload, "
+        "placement, strut charge.",
+    ),
+]
 Faults = Annotated[
     list[Fault] | None,
     typer.Option(
@@ -40,6 +61,9 @@ def sample(
     layout: LogLayout = Layout.wide,
     seconds: Seconds = None,
     fault: Faults = None,
+    scenario: LogScenario = Scenario.field,
+    speed: Speed = True,
+    truth: Truth = None,
 ) -> None:
     """Write a synthetic log of CAT 797B haul cycles (speed and payload channels included)."""
     chosen = [f.value for f in fault or []]
@@ -47,5 +71,9 @@ def sample(
     with user_errors(code=2):
         if faults and out.suffix.lower() not in (".csv", ""):
             raise HaulError("faults are injected into CSV logs only: use an --out ending in .csv")
-        rows = synth.write(out, cycles, seed, layout.value, faults, seconds)
+        rows = synth.write(
+            out, cycles, seed, layout.value, faults, seconds, scenario.value, speed, truth
+        )
     console.print(f"wrote {out}: {rows} rows", highlight=False)
+    if truth is not None:
+        console.print(f"wrote {truth}: what each cycle held", highlight=False)

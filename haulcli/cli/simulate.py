@@ -6,7 +6,6 @@ import contextlib
 from pathlib import Path
 from typing import Annotated
 
-import pandas as pd
 import typer
 from rich.table import Table
 
@@ -17,7 +16,6 @@ from haulcli.cli._parse import parse_force, parse_load, parse_sweep
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.writers import write_json, write_text
 from haulcli.profiles import Truck, load_truck
-from haulcli.reports.plots import plot_response
 
 DEFAULT_OUT = Path("simulation")
 
@@ -153,6 +151,8 @@ def _show_run(setup: sim.Setup, outcome: sim.Outcome, road: sim.Road, out: Path,
     out.mkdir(parents=True, exist_ok=True)
     write_text(out / "simulate.timeseries.csv", outcome.table.to_csv(index=False))
     write_json(out / "simulate.summary.json", summary)
+    from haulcli.reports.plots import plot_response
+
     plot_response(outcome.table, out / "simulate.png", setup.threshold, road.description)
     if as_json:
         print_json(summary)
@@ -202,6 +202,8 @@ def _show_sweep(result: sim.Sweep, position: str, out: Path, as_json: bool) -> N
     name, unit, found = result.name, result.unit, result.threshold
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / f"sweep_{name}.json", result.as_dict())
+    import pandas as pd
+
     write_text(out / f"sweep_{name}.csv", pd.DataFrame(result.rows).to_csv(index=False))
     if as_json:
         print_json(result.as_dict())

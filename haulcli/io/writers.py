@@ -14,10 +14,10 @@ import json
 import os
 import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pyarrow as pa
-import pyarrow.csv as pacsv
-import pyarrow.parquet as pq
+if TYPE_CHECKING:  # pyarrow loads with the first table written, not for a JSON file
+    import pyarrow as pa
 
 #: Parquet settings: dictionary encoding only for the low-cardinality ``position``
 #: column (measured: the floats never gain from a dictionary, and building one per
@@ -119,6 +119,9 @@ class TableWriter:
         self.rows = 0
 
     def __enter__(self):
+        import pyarrow.csv as pacsv
+        import pyarrow.parquet as pq
+
         if self.format == "parquet":
             self._writer = pq.ParquetWriter(self.path, self.schema, **PARQUET_OPTIONS)
         else:

@@ -38,13 +38,19 @@ MAXWELL_MODULUS = 7.6e3  # E2, 7.6 MPa
 MAXWELL_VISCOSITY = 8000.0e3  # η2, 4000–12000 MPa·s, mid value
 
 
-def oilsand_constant(cycle):
+def oilsand_constant(
+    cycle, c_first=C_FIRST_CYCLE, c_settled=C_CYCLE_80, settled_cycle=SETTLED_CYCLE
+):
     """Oil-sand constant C for the n-th loading cycle of the same ground.
 
     Parameters
     ----------
     cycle : float, ndarray or Series
         Loading cycle n, 1 for fresh ground. Values below 1 are taken as 1. [-]
+    c_first, c_settled : float, default 1.66 and 1.11
+        C at the first loading and at the ``settled_cycle``-th and after. [-]
+    settled_cycle : float, default 80
+        The loading from which C stays at ``c_settled``. [-]
 
     Returns
     -------
@@ -64,8 +70,8 @@ def oilsand_constant(cycle):
     >>> oilsand_constant(np.array([1.0, 40.5, 80.0, 200.0])).round(4).tolist()
     [1.66, 1.385, 1.11, 1.11]
     """
-    n = np.clip(cycle, 1.0, SETTLED_CYCLE)
-    return C_FIRST_CYCLE + (C_CYCLE_80 - C_FIRST_CYCLE) * (n - 1.0) / (SETTLED_CYCLE - 1.0)
+    n = np.clip(cycle, 1.0, settled_cycle)
+    return c_first + (c_settled - c_first) * (n - 1.0) / (settled_cycle - 1.0)
 
 
 def sinkage(

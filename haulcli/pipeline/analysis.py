@@ -3,7 +3,7 @@
 Data flows one way: a reader yields canonical chunks, the screen checks them, and
 :class:`Analysis` sends each chunk through the model chain (:mod:`haulcli.chain`) for
 every position, hands the results to the pieces that remember across chunks (oil-sand
-ground state, event tracker, extremes, cycle statistics) and, unless asked not to,
+ground state, event tracker, extremes, haul cycles) and, unless asked not to,
 builds the chunk's rows of the per-second table (one row per second per position,
 ordered by time then LF, RF, LR, RR). Nothing here reads or writes files.
 """
@@ -18,10 +18,11 @@ import pyarrow as pa
 from haulcli import __version__, chain, contract
 from haulcli.errors import UsageError
 from haulcli.models import suspension
+from haulcli.pipeline.cycles import CycleTracker, balance
 from haulcli.pipeline.events import EventTracker
 from haulcli.pipeline.ground import STANDING_SPEED, GroundState
-from haulcli.pipeline.summary import CycleStats, Extremes
-from haulcli.profiles import POSITIONS, Truck
+from haulcli.pipeline.summary import Extremes
+from haulcli.profiles import POSITIONS, Ground, Truck, load_ground
 
 GROUNDS = ("rigid", "oilsand")
 GROUND_MODES = ("standing", "moving")
@@ -42,12 +43,25 @@ class Options:
         seconds (1 is fresh ground).
     max_gap : float
         Models with memory restart after a gap longer than this. [s]
+    target_payload : float or None
+        Target payload of the 10/10/20 policy; None: the truck profile's. [t]
+    balance : bool
+        Add the load-balance columns to the per-second table.
+    ground_profile : Ground or None
+        The oil-sand ground profile; None: the default (11 % bitumen oil sand).
+    bands : bool
+        On oil sand, add the ``_low``/``_high`` band columns from the ground profile's
+        parameter ranges.
     """
 
     ground: str = "rigid"
     ground_mode: str | None = None
     passes: int = 1
     max_gap: float = 5.0
+    target_payload: float | None = None
+    balance: bool = False
+    ground_profile: Ground | None = None
+    bands: bool = False
 
     def __post_init__(self):
         if self.ground not in GROUNDS:
@@ -56,8 +70,13 @@ class Options:
             raise UsageError(f"--ground-mode {self.ground_mode!r}: expected standing or moving")
         if self.passes < 1:
             raise UsageError(f"--pass {self.passes}: the first pass over fresh ground is 1")
+        if (self.bands or self.ground_profile is not None) and self.ground != "oilsand":
+            flag = "--bands" if self.bands else "--ground-profile"
+            raise UsageError(f"{flag} is for oil sand: add --ground oilsand")
         if not self.max_gap > 0:
             raise UsageError(f"--max-gap {self.max_gap}: must be > 0 seconds")
+        if self.target_payload is not None and not self.target_payload > 0:
+            raise UsageError(f"--target-payload {self.target_payload}: must be > 0 tonnes")
 
 
 class Analysis:
@@ -83,12 +102,16 @@ class Analysis:
                 "the log has no ground-speed channel, so standing and moving seconds cannot "
                 "be told apart: pass --ground-mode standing or --ground-mode moving"
             )
-        self.schema = contract.schema(options.ground, time_kind)
-        self.columns = contract.columns(options.ground)
-        self.ground = GroundState(truck, has_speed, options.ground_mode, options.passes)
-        self.extremes = {p: Extremes(self.oilsand) for p in POSITIONS}
+        bands = options.bands and self.oilsand
+        self.schema = contract.schema(options.ground, time_kind, options.balance, bands)
+        self.columns = contract.columns(options.ground, options.balance, bands)
+        self.ground_profile = options.ground_profile or load_ground()
+        self.ground = GroundState(
+            truck, self.ground_profile, has_speed, options.ground_mode, options.passes, bands
+        )
+        self.extremes = {p: Extremes(self.oilsand, bands) for p in POSITIONS}
         self.events = EventTracker()
-        self.cycles = CycleStats()
+        self.cycles = CycleTracker(truck, has_speed, options.target_payload)
         self._restart_flags = 0
         self.first_seconds = np.nan
         self.last_seconds = np.nan
@@ -117,8 +140,28 @@ class Analysis:
             values["total_strain"] = chain.total_strain(values, self.truck)
             per_position[position] = values
             self._statistics(position, values, valid, seconds, chunk)
-        self.cycles.update(chunk, kept, per_position, screened.valid)
+        self._cycles(chunk, kept, per_position)
         return self._table(chunk, screened, per_position) if table else None
+
+    def _cycles(self, chunk, kept, per_position) -> None:
+        """Hand the chunk's strut forces and per-position values to the cycle tracker."""
+
+        def each(name):
+            return {p: per_position[p][name] for p in POSITIONS}
+
+        optional = chunk.optional
+        self.cycles.update(
+            chunk.seconds,
+            optional.get("speed"),
+            each("strut_force_kn"),
+            each("stroke_m"),
+            each("bottoming_out"),
+            each("g_level"),
+            each("tire_force_kn"),
+            optional.get("payload"),
+            optional.get("cycle"),
+            kept,
+        )
 
     def _statistics(self, position, values, valid, seconds, chunk) -> None:
         bottoming = np.asarray(values["bottoming_out"]) & valid
@@ -141,16 +184,25 @@ class Analysis:
         valid = np.stack([screened.valid[p] for p in POSITIONS], axis=1).ravel()
         rows = np.repeat(np.arange(n), len(POSITIONS))[valid]
         arrays = [chunk.time.take(pa.array(rows)), pa.array(np.tile(np.array(POSITIONS), n)[valid])]
+        each_second = {}
+        if self.options.balance:
+            forces = np.stack([per_position[p]["strut_force_kn"] for p in POSITIONS], axis=1)
+            each_second = balance(forces)
         for name in self.columns[2:]:
-            stacked = np.stack([per_position[p][name] for p in POSITIONS], axis=1).ravel()[valid]
+            if name in each_second:
+                stacked = np.repeat(each_second[name], len(POSITIONS))[valid]
+            else:
+                stacked = np.stack([per_position[p][name] for p in POSITIONS], axis=1).ravel()
+                stacked = stacked[valid]
             arrays.append(pa.array(stacked))
         return pa.Table.from_arrays(arrays, schema=self.schema)
 
     # -- at the end ------------------------------------------------------------------
 
     def finish(self) -> None:
-        """Close the events still open at the end of the log."""
+        """Close the events and the haul cycle still open at the end of the log."""
         self.events.finish()
+        self.cycles.finish()
 
     @property
     def restarts(self) -> int:
@@ -185,10 +237,17 @@ class Analysis:
             "truck_source": t.source,
             "truck_hash": contract.values_hash(t),
             "ground": o.ground,
+            "ground_profile": self.ground_profile.name if self.oilsand else None,
+            "ground_profile_hash": (
+                contract.values_hash(self.ground_profile) if self.oilsand else None
+            ),
+            "bands": bool(o.bands and self.oilsand),
             "ground_mode": o.ground_mode,
             "pass": o.passes,
             "max_gap_s": o.max_gap,
             "bottoming_threshold_m": t.bottoming_threshold_m,
             "damping_frequency_hz": t.damping_frequency_hz,
             "standing_speed_kmh": STANDING_SPEED if self.oilsand else None,
+            "target_payload_t": self.cycles.target_t,
+            "balance": o.balance,
         }

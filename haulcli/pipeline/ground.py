@@ -5,6 +5,10 @@ Where it stands, the patch under each tire carries the whole stop's stress histo
 through the Burgers recursion, and the loading cycle n counts the stop's seconds, so the
 oil-sand constant C(n) falls as the stop goes on. Both the stop and its memory continue
 across chunks; a gap longer than ``--max-gap`` (a screen restart) ends a stop.
+
+With bands, the same recursion runs at the two ends of the ground profile's published
+parameter ranges in the same pass: ``_low`` columns with the least strain (the most
+viscous ground), ``_high`` with the most.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ import numpy as np
 
 from haulcli import chain
 from haulcli.models import oilsand
-from haulcli.profiles import Truck
+from haulcli.profiles import Ground, Truck
 
 #: Below this ground speed a second is standing (the same patch loaded again). [km/h]
 STANDING_SPEED = 0.5
@@ -50,6 +54,8 @@ class GroundState:
     ----------
     truck : Truck
         The truck profile (tire).
+    ground : Ground
+        The ground profile (Burgers body, sinkage constants, ranges).
     has_speed : bool
         Whether the log has a ground-speed channel.
     ground_mode : str or None
@@ -57,12 +63,23 @@ class GroundState:
         for seconds whose speed is missing.
     passes : int
         Which pass over this road: the loading cycle n of moving seconds.
+    bands : bool
+        Also compute the ``_low`` and ``_high`` ends of the uncertainty band.
     """
 
-    def __init__(self, truck: Truck, has_speed: bool, ground_mode: str | None, passes: int):
-        self.truck, self.has_speed = truck, has_speed
+    def __init__(
+        self,
+        truck: Truck,
+        ground: Ground,
+        has_speed: bool,
+        ground_mode: str | None,
+        passes: int,
+        bands: bool = False,
+    ):
+        self.truck, self.ground, self.has_speed = truck, ground, has_speed
         self.ground_mode, self.passes = ground_mode, passes
-        self._memory: dict[str, _Memory] = {}
+        self.variants = (None, "low", "high") if bands else (None,)
+        self._memory: dict[tuple, _Memory] = {}
         self._standing_before = False
         self._stop_start = np.nan
         self._stops = 0
@@ -95,21 +112,26 @@ class GroundState:
 
     def values(self, position: str, tire_force, valid, seconds, stops: Stops) -> dict:
         """Every oil-sand column of one position for one chunk, memory carried on."""
-        values = chain.oilsand_ground(tire_force, stops.cycle, self.truck)
+        values = chain.oilsand_ground(tire_force, stops.cycle, self.truck, self.ground)
         stress = values["ground_stress_kpa"]
-        # Moving: each second meets fresh ground for one second (thesis §6.3.2).
-        elastic, delayed, permanent = (
-            np.array(s, dtype=float) for s in oilsand.burgers_creep(stress, 1.0)
-        )
         rows = np.flatnonzero(stops.standing & valid)
-        if rows.size:
-            self._recursion(position, rows, seconds, stress, stops, delayed, permanent)
-        values.update(chain.ground_strain(elastic, delayed, permanent, values["contact_area_m2"]))
+        for band in self.variants:
+            burgers = self.ground.burgers(band)
+            # Moving: each second meets fresh ground for one second (thesis §6.3.2).
+            elastic, delayed, permanent = (
+                np.array(s, dtype=float) for s in oilsand.burgers_creep(stress, 1.0, **burgers)
+            )
+            if rows.size:
+                key = (position, band)
+                self._recursion(key, rows, seconds, stress, stops, delayed, permanent, burgers)
+            suffix = f"_{band}" if band else ""
+            area = values["contact_area_m2"]
+            values.update(chain.ground_strain(elastic, delayed, permanent, area, suffix))
         return values
 
-    def _recursion(self, position, rows, seconds, stress, stops, delayed, permanent):
+    def _recursion(self, key, rows, seconds, stress, stops, delayed, permanent, burgers):
         """Burgers recursion over each stop's samples; one call per stop, none per sample."""
-        memory = self._memory.get(position, _Memory())
+        memory = self._memory.get(key, _Memory())
         for segment in np.split(rows, np.flatnonzero(np.diff(stops.stop[rows])) + 1):
             stop = int(stops.stop[segment[0]])
             if stop != memory.stop:
@@ -117,13 +139,13 @@ class GroundState:
             times = seconds[segment]
             steps = np.diff(np.r_[memory.last_seconds, times])
             strain = oilsand.burgers_strain(
-                stress[segment], steps, memory.delayed, memory.permanent
+                stress[segment], steps, memory.delayed, memory.permanent, **burgers
             )
             delayed[segment], permanent[segment] = strain.delayed, strain.permanent
             memory = _Memory(
                 stop, float(strain.delayed[-1]), float(strain.permanent[-1]), float(times[-1])
             )
-        self._memory[position] = memory
+        self._memory[key] = memory
 
 
 def _ffill(values: np.ndarray, initial: float) -> np.ndarray:

@@ -1,9 +1,9 @@
-"""The summary's statistics, accumulated chunk by chunk: per position and per cycle.
+"""The summary's per-position statistics, accumulated chunk by chunk.
 
 :class:`Extremes` keeps each position's extremes (and when they happened) and its
-bottoming and topping-out seconds; :class:`CycleStats` groups seconds by the log's cycle
-counter. Both merge chunks exactly, so where a log is cut never changes its summary, and
-their memory does not grow with the number of seconds.
+bottoming and topping-out seconds. It merges chunks exactly, so where a log is cut never
+changes its summary, and its memory does not grow with the number of seconds. The
+per-cycle statistics are the haul cycles' (:mod:`haulcli.pipeline.cycles`).
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from haulcli.contract import PositionSummary, format_time
-from haulcli.profiles import POSITIONS
 
 #: Summary extremes: (name in summary, per-second column, largest?).
 EXTREMES = (
@@ -27,8 +26,19 @@ EXTREMES = (
 OILSAND_EXTREMES = (
     ("max_sinkage_m", "sinkage_m", True),
     ("max_ground_stress_kpa", "ground_stress_kpa", True),
+    ("max_ground_strain_total", "ground_strain_total", True),
     ("max_ground_strain_permanent", "ground_strain_permanent", True),
     ("max_rut_depth_m", "rut_depth_m", True),
+)
+#: With bands: the largest value of each band end (``<name>_low``, ``<name>_high``).
+BAND_EXTREMES = tuple(
+    (f"{name}_{end}", f"{column}_{end}", True)
+    for name, column in (
+        ("max_ground_strain_total", "ground_strain_total"),
+        ("max_ground_strain_permanent", "ground_strain_permanent"),
+        ("max_rut_depth_m", "rut_depth_m"),
+    )
+    for end in ("low", "high")
 )
 
 
@@ -37,6 +47,7 @@ class Extremes:
     """One position's extremes and counts over a log."""
 
     oilsand: bool = False
+    bands: bool = False
     samples: int = 0
     values: dict = field(default_factory=dict)
     at: dict = field(default_factory=dict)
@@ -47,10 +58,14 @@ class Extremes:
     def table(self):
         return EXTREMES + (OILSAND_EXTREMES if self.oilsand else ())
 
+    @property
+    def band_table(self):
+        return BAND_EXTREMES if self.oilsand and self.bands else ()
+
     def update(self, values: dict, valid, seconds, bottoming, topping) -> None:
         """Add one chunk: the position's columns, valid rows, bottoming and topping flags."""
         self.samples += int(valid.sum())
-        for name, column, largest in self.table:
+        for name, column, largest in self.table + self.band_table:
             self._extreme(name, np.asarray(values[column], dtype=float), seconds, largest)
         self.bottoming_seconds += int(bottoming.sum())
         if topping is not None:
@@ -72,86 +87,10 @@ class Extremes:
         for name, _, _ in self.table:
             entry[name] = self.values.get(name)
             entry[f"{name}_at"] = format_time(self.at.get(name, np.nan), time_kind)
+        for name, _, _ in self.band_table:
+            entry[name] = self.values.get(name)
         entry["bottoming_events"] = events
         entry["bottoming_seconds"] = self.bottoming_seconds
         if topping:
             entry["topping_out_seconds"] = self.topping_seconds
         return entry
-
-
-#: How each statistic is combined, within a chunk and across chunks.
-_RULES = {
-    "start": "min",
-    "end": "max",
-    "seconds": "sum",
-    "max_payload_t": "max",
-    "max_speed_kmh": "max",
-}
-for _p in POSITIONS:
-    _RULES |= {
-        f"{_p}_min_stroke_m": "min",
-        f"{_p}_max_pressure_kpa": "max",
-        f"{_p}_bottoming_s": "sum",
-    }
-
-
-class CycleStats:
-    """Per-cycle statistics from the log's cycle counter (VIMS ``Cycle``), over a log.
-
-    A cycle is every second carrying the same counter value. For each: when it started
-    and ended, its seconds, the largest payload and speed, and per position the smallest
-    stroke, the largest pressure and the bottoming seconds. A cycle cut by a chunk
-    boundary is merged; memory grows with the number of cycles, not of seconds.
-    """
-
-    def __init__(self):
-        self._table = None
-
-    def update(self, chunk, kept: np.ndarray, per_position: dict, valid: dict) -> None:
-        """Add one chunk: its cycle channel, kept rows and per-position values."""
-        cycle = chunk.optional.get("cycle")
-        if cycle is None:
-            return
-        import pandas as pd  # only logs with a cycle counter need it
-
-        columns = {
-            "cycle": cycle[kept],
-            "start": chunk.seconds[kept],
-            "end": chunk.seconds[kept],
-            "seconds": np.ones(int(kept.sum())),
-            "max_payload_t": chunk.optional.get("payload", np.full(len(chunk), np.nan))[kept],
-            "max_speed_kmh": chunk.optional.get("speed", np.full(len(chunk), np.nan))[kept],
-        }
-        for p in POSITIONS:
-            values, ok = per_position[p], valid[p][kept]
-            columns[f"{p}_min_stroke_m"] = np.where(ok, values["stroke_m"][kept], np.nan)
-            columns[f"{p}_max_pressure_kpa"] = np.where(ok, values["pressure_kpa"][kept], np.nan)
-            columns[f"{p}_bottoming_s"] = (np.asarray(values["bottoming_out"])[kept] & ok).astype(
-                float
-            )
-        part = pd.DataFrame(columns).groupby("cycle").agg(_RULES)
-        if self._table is not None:
-            part = pd.concat([self._table, part]).groupby(level=0).agg(_RULES)
-        self._table = part
-
-    def rows(self, time_kind: str) -> list[dict]:
-        """One dict per cycle, in the order the cycles started."""
-        if self._table is None:
-            return []
-        table = self._table.sort_values("start")
-        out = []
-        for cycle, row in zip(table.index, table.to_dict("records"), strict=True):
-            entry = {"cycle": int(cycle) if float(cycle).is_integer() else float(cycle)}
-            for key, value in row.items():
-                if key in ("start", "end"):
-                    entry[key] = format_time(value, time_kind)
-                elif key == "seconds" or key.endswith("_bottoming_s"):
-                    entry[key] = int(value)
-                else:
-                    entry[key] = None if value != value else float(value)
-            out.append(entry)
-        return out
-
-    @property
-    def columns(self) -> list[str]:
-        return ["cycle", *_RULES]

@@ -1,5 +1,6 @@
-"""Truck and tire parameter sets, shipped as TOML data and loaded into frozen dataclasses."""
+"""Truck, tire and ground parameter sets, shipped as TOML data, loaded into frozen dataclasses."""
 
+from haulcli.profiles.ground import DEFAULT_GROUND, Ground, available_grounds, load_ground
 from haulcli.profiles.truck import (
     POSITIONS,
     Strut,
@@ -12,6 +13,10 @@ from haulcli.profiles.truck import (
 )
 
 __all__ = [
+    "DEFAULT_GROUND",
+    "Ground",
+    "available_grounds",
+    "load_ground",
     "POSITIONS",
     "Strut",
     "Tire",

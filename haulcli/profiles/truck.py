@@ -200,8 +200,25 @@ _CHECKS = {
     "left_share_tolerance": _TOLERANCE,
     "strut_band": _SHARE,
     "tires": (lambda v: v >= 1 and float(v).is_integer(), "must be a whole number >= 1"),
+    # ground profiles (haulcli.profiles.ground)
+    "kelvin_modulus_mpa": _POSITIVE,
+    "kelvin_viscosity_mpa_s": _POSITIVE,
+    "kelvin_viscosity_low_mpa_s": _POSITIVE,
+    "kelvin_viscosity_high_mpa_s": _POSITIVE,
+    "kelvin_modulus_low_mpa": _POSITIVE,
+    "kelvin_modulus_high_mpa": _POSITIVE,
+    "maxwell_modulus_mpa": _POSITIVE,
+    "maxwell_viscosity_mpa_s": _POSITIVE,
+    "maxwell_viscosity_low_mpa_s": _POSITIVE,
+    "maxwell_viscosity_high_mpa_s": _POSITIVE,
+    "maxwell_modulus_low_mpa": _POSITIVE,
+    "maxwell_modulus_high_mpa": _POSITIVE,
+    "pressure_stiffness_kpa_per_m": _POSITIVE,
+    "c_first_cycle": _POSITIVE,
+    "c_settled": _POSITIVE,
+    "settled_cycle": (lambda v: v > 1, "must be > 1 (the first loading is n = 1)"),
 }
-_TEXT_FIELDS = {"name", "description", "position", "source"}
+_TEXT_FIELDS = {"name", "description", "position", "source", "reference"}
 
 
 def _build(cls, table, where: str, problems: list[str], **given):

@@ -16,6 +16,15 @@ class Field(NamedTuple):
     def show(self, value) -> str:
         return "-" if value is None else self.fmt.format(value)
 
+    def cell(self, entry: dict) -> str:
+        """The value of this field in a position's summary entry, with its uncertainty
+        band ``[low–high]`` where the summary has one (``--bands``)."""
+        text = self.show(entry.get(self.key))
+        low, high = entry.get(f"{self.key}_low"), entry.get(f"{self.key}_high")
+        if low is None or high is None:
+            return text
+        return f"{text} [{self.show(low)}–{self.show(high)}]"
+
 
 #: Struts and tires, on any ground.
 POSITION_FIELDS = (
@@ -31,9 +40,10 @@ POSITION_FIELDS = (
 #: The ground under the tires, on oil sand.
 OILSAND_FIELDS = (
     Field("max_sinkage_m", "max sinkage", "m", "{:.3f}"),
-    Field("max_ground_stress_kpa", "max ground", "stress kPa", "{:.0f}"),
-    Field("max_ground_strain_permanent", "max permanent", "ground strain", "{:.5f}"),
-    Field("max_rut_depth_m", "max rut", "depth m", "{:.4f}"),
+    Field("max_ground_stress_kpa", "max ground stress", "kPa", "{:.0f}"),
+    Field("max_ground_strain_total", "max ground strain", "total", "{:.4f}"),
+    Field("max_ground_strain_permanent", "max ground strain", "permanent", "{:.5f}"),
+    Field("max_rut_depth_m", "max rut depth", "m", "{:.4f}"),
 )
 
 

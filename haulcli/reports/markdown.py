@@ -27,7 +27,7 @@ def render(summary: dict, figure: str | None = None) -> str:
     for _, fields in field_groups(summary):
         headers = ["position"] + [f"{f.label} ({f.detail})" for f in fields]
         rows = [
-            [position] + [f.show(entry.get(f.key)) for f in fields]
+            [position] + [f.cell(entry) for f in fields]
             for position, entry in summary["positions"].items()
         ]
         lines += _table(headers, rows) + [""]

@@ -1,0 +1,107 @@
+"""No traceback, anywhere: signals, interruptions and unexpected errors as one line.
+
+Every command runs inside :func:`guarded`. SIGTERM and SIGHUP become :class:`Stopped`
+(SIGINT is Python's ``KeyboardInterrupt``), so the ``with`` blocks of the writers unwind
+and remove their temporary files; the command then says one line and exits 128 + the
+signal number (130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP). Anything unexpected
+becomes one line naming the log being worked on and asking for a bug report; the
+traceback is shown only with ``--debug``.
+"""
+
+from __future__ import annotations
+
+import functools
+import signal
+import sys
+import threading
+
+import typer
+
+#: The log being worked on, for the message of an unexpected error.
+current = {"file": None, "debug": False}
+
+
+class Stopped(BaseException):
+    """The process was told to stop by a signal (not an error of the data)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _stop(signum, _frame):
+    raise Stopped(signum)
+
+
+def install_signal_handlers() -> None:
+    """SIGTERM and SIGHUP unwind like Ctrl-C does (only possible in the main thread)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _stop)
+
+
+def _say(text: str) -> None:
+    from haulcli.cli._common import err_console
+
+    err_console.print(text, highlight=False, markup=False)
+
+
+def interrupted(signum: int) -> typer.Exit:
+    """The one line said on a signal, and the exit to raise."""
+    where = f" while working on {current['file']}" if current["file"] else ""
+    name = (
+        "interrupted (Ctrl-C)"
+        if signum == signal.SIGINT
+        else f"stopped by {signal.Signals(signum).name}"
+    )
+    _say(f"haulcli: {name}{where}; finished logs' outputs are kept, no partial file is left")
+    return typer.Exit(code=128 + signum)
+
+
+def guarded(command):
+    """Run a command so that nothing but a clear line and an exit code comes out."""
+
+    @functools.wraps(command)
+    def run(*args, **kwargs):
+        install_signal_handlers()
+        try:
+            return command(*args, **kwargs)
+        except (typer.Exit, typer.Abort, SystemExit):
+            raise
+        except KeyboardInterrupt:
+            raise interrupted(signal.SIGINT) from None
+        except Stopped as stop:
+            raise interrupted(stop.signum) from None
+        except BrokenPipeError:
+            raise typer.Exit(code=1) from None
+        except Exception as exc:
+            if current["debug"]:
+                raise
+            where = f" on {current['file']}" if current["file"] else ""
+            _say(
+                f"haulcli: internal error{where}: {type(exc).__name__}: {exc}. This is a bug: "
+                "please report it with the command and the log (--debug shows the traceback)"
+            )
+            raise typer.Exit(code=1) from None
+        finally:
+            current["file"] = None
+
+    return run
+
+
+def main(app) -> None:
+    """Console-script entry: signals first, then the app, with Ctrl-C at any point
+    (start-up included) one line and exit 130."""
+    install_signal_handlers()
+    if "--debug" in sys.argv[1:]:
+        current["debug"] = True
+    try:
+        app()
+    except KeyboardInterrupt:
+        _say("haulcli: interrupted (Ctrl-C)")
+        sys.exit(130)
+    except Stopped as stop:
+        _say(f"haulcli: stopped by {signal.Signals(stop.signum).name}")
+        sys.exit(128 + stop.signum)

@@ -1,0 +1,104 @@
+"""``haulcli calibrate-ground``: a ground profile fitted to the user's own measurements."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from haulcli.cli._common import console, print_json, user_errors
+from haulcli.cli._options import DEFAULT_MAX_GAP, DEFAULT_TRUCK, Json, MaxGap, TruckName
+
+
+class Parameter(StrEnum):
+    """A Burgers parameter the fit may adjust."""
+
+    maxwell_viscosity = "maxwell_viscosity"
+    maxwell_modulus = "maxwell_modulus"
+    kelvin_viscosity = "kelvin_viscosity"
+
+
+class Mode(StrEnum):
+    standing = "standing"
+    moving = "moving"
+
+
+Measured = Annotated[
+    Path,
+    typer.Argument(
+        help="CSV of measurements: log, time, position and rut_depth_m or ground_strain_total."
+    ),
+]
+Logs = Annotated[
+    list[str], typer.Option("--log", help="A log the measurements were made on (repeatable).")
+]
+Out = Annotated[Path, typer.Option("--out", "-o", help="The ground profile TOML to write.")]
+Base = Annotated[
+    str,
+    typer.Option("--from", help="Ground profile whose other values the fit keeps."),
+]
+Fit = Annotated[
+    list[Parameter] | None,
+    typer.Option("--fit", help="Parameters to fit (repeatable; default maxwell_viscosity)."),
+]
+Name = Annotated[str, typer.Option("--name", help="Name of the fitted ground profile.")]
+GroundMode = Annotated[
+    Mode | None,
+    typer.Option("--ground-mode", help="Standing or moving, for logs without a speed channel."),
+]
+Passes = Annotated[int, typer.Option("--pass", help="Which pass over this road (1 = fresh).")]
+
+
+def calibrate_ground(
+    measured: Measured,
+    logs: Logs,
+    out: Out,
+    base: Base = "oilsand-11pct-bitumen",
+    fit: Fit = None,
+    name: Name = "calibrated-ground",
+    truck: TruckName = DEFAULT_TRUCK,
+    ground_mode: GroundMode = None,
+    passes: Passes = 1,
+    max_gap: MaxGap = DEFAULT_MAX_GAP,
+    as_json: Json = False,
+) -> None:
+    """Fit η2 (and with --fit also E2 and η1) to surveyed rut depths or ground strains on
+    your logs, and write a ground profile that --ground-profile takes.
+
+    Exit code 0: fitted and written; 1: a log or the measurements could not be read;
+    2: the measurements cannot determine the parameters asked for, or a usage error.
+    """
+    from haulcli.calibration import calibrate, read_measurements
+    from haulcli.io.writers import write_text
+    from haulcli.pipeline import Options
+    from haulcli.profiles import load_ground, load_truck
+    from haulcli.profiles.ground import ground_toml
+
+    parameters = tuple(p.value for p in fit) if fit else ("maxwell_viscosity",)
+    with user_errors(code=2):
+        profile = load_truck(truck)
+        ground = load_ground(base)
+        mode = ground_mode.value if ground_mode is not None else None
+        options = Options("oilsand", mode, passes, max_gap, ground_profile=ground)
+    with user_errors(code=1):
+        measurements = read_measurements(measured, logs)
+    with user_errors(code=2):
+        result = calibrate(measurements, profile, ground, options, parameters, name)
+    comment = f"{result.ground.description}; written by haulcli calibrate-ground"
+    with user_errors(code=1):
+        write_text(out, ground_toml(result.ground, comment))
+    if as_json:
+        print_json(result.as_dict() | {"written": str(out)})
+        return
+    table = Table("parameter", "value", "standard error", title=f"fitted {name}")
+    for key, (value, error) in result.parameters.items():
+        table.add_row(key, f"{value:.6g}", f"{error:.3g}")
+    console.print(table)
+    console.print(
+        f"{len(result.residuals)} measurements, rms relative residual "
+        f"{result.rms_relative:.2%}; wrote {out}",
+        highlight=False,
+    )

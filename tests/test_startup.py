@@ -1,0 +1,37 @@
+"""The command line starts fast: heavy libraries load only in the code that needs them."""
+
+import subprocess
+import sys
+
+import pytest
+
+HEAVY = ("scipy", "matplotlib", "pandas")
+
+
+def _loaded(code: str) -> list[str]:
+    probe = f"{code}\nimport sys\nprint('LOADED', *(m for m in {HEAVY!r} if m in sys.modules))"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip().splitlines()[-1].split()[1:]
+
+
+def test_importing_the_cli_loads_no_heavy_library():
+    assert _loaded("import haulcli.cli") == []
+
+
+@pytest.mark.parametrize("args", [["--version"], ["--help"], ["profiles"]])
+def test_light_commands_load_no_heavy_library(args):
+    code = (
+        "from haulcli.cli import app\n"
+        f"try:\n    app({args!r}, standalone_mode=False)\nexcept SystemExit:\n    pass"
+    )
+    assert _loaded(code) == []
+
+
+def test_analyze_loads_neither_scipy_nor_matplotlib(tmp_path):
+    code = (
+        "from haulcli.cli import app\n"
+        f"app(['analyze', 'sample_logs/cycle.csv', '--out', {str(tmp_path)!r}, '--quiet',"
+        " '--seconds', 'none'], standalone_mode=False)"
+    )
+    assert not {"scipy", "matplotlib"} & set(_loaded(code))

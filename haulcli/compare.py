@@ -55,14 +55,21 @@ def _read_table(path: Path) -> pd.DataFrame:
     return frame
 
 
+#: How writers spell a missing number in CSV: blank, or NaN as pyarrow and pandas write it.
+_MISSING = ("", "nan", "NaN", "NAN", "null", "None")
+
+
 def _as_numbers(series: pd.Series):
-    """The column as floats if every value is a number (or blank), else None."""
+    """The column as floats if every value is a number or missing (blank or NaN), else
+    None; NaN compares equal to NaN."""
     if pd.api.types.is_bool_dtype(series) or pd.api.types.is_datetime64_any_dtype(series):
         return None
     if pd.api.types.is_numeric_dtype(series):
         return series.to_numpy(dtype=float)
-    values = pd.to_numeric(series.replace("", np.nan), errors="coerce")
-    if values.isna().sum() != (series.replace("", np.nan).isna()).sum():
+    text = series.astype(str).str.strip()
+    missing = text.isin(_MISSING)
+    values = pd.to_numeric(text.where(~missing), errors="coerce")
+    if values.isna().sum() != missing.sum():
         return None
     return values.to_numpy(dtype=float)
 

@@ -48,3 +48,14 @@ def test_nan_equals_nan_and_summaries(tmp_path):
 def test_usage(tmp_path, run):
     result = run("compare", tmp_path / "none", tmp_path)
     assert result.exit_code == 2 and "no such file or folder" in result.stderr
+
+
+def test_nan_columns_are_compared_as_numbers_within_tolerance(tmp_path):
+    # damping_ratio is NaN on loaded front struts: such a column must still get --rtol.
+    a, b = tmp_path / "a.seconds.csv", tmp_path / "b.seconds.csv"
+    a.write_text("time,damping_ratio\n0,0.5\n1,nan\n2,\n", encoding="utf-8")
+    b.write_text("time,damping_ratio\n0,0.50000000000001\n1,NaN\n2,nan\n", encoding="utf-8")
+    assert compare(a, b, rtol=1e-9).same
+    b.write_text("time,damping_ratio\n0,0.6\n1,nan\n2,\n", encoding="utf-8")
+    [difference] = compare(a, b, rtol=1e-9).differences
+    assert difference.what == "column damping_ratio" and "1 of 3 rows differ" in difference.detail

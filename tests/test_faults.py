@@ -1,0 +1,190 @@
+"""Faults from outside the data: signals, unwritable outputs, a full disk, a missing log.
+
+Each ends with one clear line and its exit code, never a traceback, and leaves no
+temporary or partial file behind.
+"""
+
+import os
+import re
+import resource
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from helpers import SAMPLES
+from typer.testing import CliRunner
+
+from haulcli import synth
+from haulcli.cli import app
+
+CYCLE = str(SAMPLES / "cycle.csv")
+
+
+@pytest.fixture(scope="module")
+def long_log(tmp_path_factory):
+    """A log long enough that a signal lands while it is being analyzed."""
+    path = tmp_path_factory.mktemp("long") / "long.parquet"
+    synth.write(path, 1, 3, seconds=400_000)
+    return path
+
+
+def _haulcli(*args, **kwargs):
+    return subprocess.Popen(
+        [sys.executable, "-m", "haulcli", *map(str, args)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kwargs,
+    )
+
+
+def _wait_for_temporary(folder, process, limit=60.0):
+    """Until the run has a temporary output open (it is mid-write)."""
+    start = time.monotonic()
+    while time.monotonic() - start < limit and process.poll() is None:
+        if folder.exists() and any(p.name.endswith(".tmp") for p in folder.iterdir()):
+            return True
+        time.sleep(0.02)
+    return False
+
+
+@pytest.mark.parametrize(
+    ("signum", "code", "said"),
+    [
+        (signal.SIGTERM, 143, "stopped by SIGTERM"),
+        (signal.SIGINT, 130, "interrupted (Ctrl-C)"),
+        (signal.SIGHUP, 129, "stopped by SIGHUP"),
+    ],
+)
+def test_a_signal_mid_run_stops_cleanly(tmp_path, long_log, signum, code, said):
+    out = tmp_path / "out"
+    process = _haulcli("analyze", long_log, "--out", out, "--quiet")
+    assert _wait_for_temporary(out, process), process.communicate()
+    process.send_signal(signum)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == code, stderr
+    assert said in stderr and "Traceback" not in stderr
+    assert len(stderr.strip().splitlines()) == 1
+    assert sorted(os.listdir(out)) == []  # no temporary, no partial set
+
+
+def test_ctrl_c_during_start_up_is_one_line():
+    for delay in (0.05, 0.15, 0.25, 0.4):  # while the interpreter and the command line load
+        process = _haulcli("analyze", "--help")
+        time.sleep(delay)
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+        # Before the interpreter has finished its own start-up (site, .pth files) no code
+        # of haulcli's has run and Python reports the interrupt itself: not ours to catch.
+        if "Traceback" in stderr or "Fatal Python error" in stderr:
+            assert not re.search(r'File "[^"]*/haulcli/', stderr), stderr
+            continue
+        assert process.returncode in (0, 130, -signal.SIGINT), stderr
+        if process.returncode == 130:
+            assert stderr.strip() == "haulcli: interrupted (Ctrl-C)"
+
+
+def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, long_log):
+    out = tmp_path / "out"
+    out.mkdir()
+
+    def cap():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # the write fails with EFBIG instead
+        resource.setrlimit(resource.RLIMIT_FSIZE, (200_000, 200_000))
+
+    process = _haulcli("analyze", long_log, "--out", out, "--quiet", preexec_fn=cap)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 1, stderr
+    assert "cannot write its outputs" in stderr and "File too large" in stderr
+    assert "Traceback" not in stderr
+    assert os.listdir(out) == []
+
+
+@pytest.mark.parametrize(
+    ("out", "message"),
+    [
+        ("afile", "is a file, not a folder"),
+        ("afile/below", "cannot write there (Not a directory)"),
+    ],
+)
+def test_an_unusable_out_is_a_usage_error_before_any_work(tmp_path, out, message):
+    (tmp_path / "afile").write_text("x")
+    result = CliRunner().invoke(app, ["analyze", CYCLE, "--out", str(tmp_path / out)])
+    assert result.exit_code == 2 and message in result.stderr
+    assert "Traceback" not in result.output
+
+
+def test_a_read_only_out_is_refused(tmp_path, monkeypatch):
+    out = tmp_path / "ro"
+    out.mkdir()
+
+    def refuse(*args, **kwargs):
+        raise OSError(30, "Read-only file system")
+
+    monkeypatch.setattr("tempfile.mkstemp", refuse)
+    result = CliRunner().invoke(app, ["analyze", CYCLE, "--out", str(out)])
+    assert result.exit_code == 2
+    assert f"--out {out}: cannot write there (Read-only file system)" in result.stderr
+
+
+def test_a_missing_log_is_a_usage_error_and_writes_nothing(tmp_path):
+    result = CliRunner().invoke(
+        app, ["analyze", str(tmp_path / "gone.csv"), "--out", str(tmp_path / "o")]
+    )
+    assert result.exit_code == 2 and "gone.csv: no such file or folder" in result.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_flag_value_gets_a_hint(tmp_path):
+    result = CliRunner().invoke(app, ["analyze", CYCLE, "--out", str(tmp_path), "--plot", "true"])
+    assert result.exit_code == 2
+    assert (
+        "'true' was taken as a log" in result.stderr
+        and "write --plot, not --plot true" in result.stderr
+    )
+    assert not list(tmp_path.iterdir())
+
+
+def test_an_unexpected_error_is_one_line_asking_for_a_report(tmp_path, monkeypatch):
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("division by zero")
+
+    monkeypatch.setattr("haulcli.jobs.analyze_log", broken)
+    result = CliRunner().invoke(app, ["analyze", CYCLE, "--out", str(tmp_path)])
+    assert result.exit_code == 1
+    assert f"internal error on {CYCLE}: ZeroDivisionError: division by zero" in result.stderr
+    assert "please report it" in result.stderr and "Traceback" not in result.output
+    debug = CliRunner().invoke(app, ["--debug", "analyze", CYCLE, "--out", str(tmp_path)])
+    assert isinstance(debug.exception, ZeroDivisionError)
+
+
+def test_outputs_in_the_input_folder_are_not_read_as_logs(tmp_path):
+    (tmp_path / "cycle.csv").write_bytes((SAMPLES / "cycle.csv").read_bytes())
+    runner = CliRunner()
+    for _ in range(2):
+        result = runner.invoke(
+            app, ["analyze", str(tmp_path), "--out", str(tmp_path), "--seconds", "csv", "--quiet"]
+        )
+        assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("cycle.")) == [
+        "cycle.csv",
+        "cycle.cycles.csv",
+        "cycle.events.csv",
+        "cycle.seconds.csv",
+        "cycle.summary.json",
+    ]
+
+
+def test_a_log_that_became_bad_leaves_only_its_failed_summary(tmp_path):
+    log = tmp_path / "log.csv"
+    log.write_bytes((SAMPLES / "cycle.csv").read_bytes())
+    out = tmp_path / "out"
+    runner = CliRunner()
+    assert runner.invoke(app, ["analyze", str(log), "--out", str(out), "--quiet"]).exit_code == 0
+    assert (out / "log.seconds.parquet").exists()
+    log.write_bytes((SAMPLES / "cycle_faulty.csv").read_bytes())
+    result = runner.invoke(app, ["analyze", str(log), "--out", str(out), "--quiet"])
+    assert result.exit_code == 1
+    assert sorted(p.name for p in out.iterdir()) == ["log.summary.json"]

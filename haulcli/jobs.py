@@ -164,7 +164,7 @@ def analyze_log(
                 analysis = None
             finally:
                 reader.close()
-            info["rows_read"] = reader.rows_read
+            info.update(_input(reader, path))  # a long log's channels grow as it is read
         quality = _quality(problems, screen)
         if analysis is None:
             summary = contract.summary(info, quality, _problems(problems))
@@ -189,9 +189,10 @@ def _analyzed(analysis, info, quality, problems, paths, outputs) -> contract.Sum
     events = analysis.event_rows()
     outputs.text(paths.events, rows_csv(events, EVENT_COLUMNS))
     cycles = analysis.cycles.summary(analysis.time_kind)
-    if cycles["rows"]:
+    if cycles["count"]:
         quality["cycles"] = cycles["count"]
-        outputs.text(paths.cycles, rows_csv(cycles["rows"], contract.CYCLE_COLUMNS))
+        rows = analysis.cycles.iter_rows(analysis.time_kind)
+        outputs.text(paths.cycles, rows_csv(rows, contract.CYCLE_COLUMNS))
     else:
         remove_stale([paths.cycles])
     return contract.summary(
@@ -218,7 +219,9 @@ def _metadata(analysis: Analysis, info: contract.InputInfo) -> dict[str, str]:
 
 
 def _run(reader, screen, truck, options, paths, info, outputs, progress) -> Analysis:
-    analysis = Analysis(truck, options, reader.time_kind, "speed" in reader.channels)
+    if reader.time_kind is None:  # no usable time in the whole log: no chunk will come
+        raise _Stop
+    analysis = Analysis(truck, options, reader.time_kind, reader.has_speed)
     fmt = paths.seconds_format
     with contextlib.ExitStack() as stack:
         writer = None

@@ -10,7 +10,14 @@ import typer
 from rich.table import Table
 
 from haulcli.cli._common import console, print_json, user_errors
-from haulcli.cli._options import DEFAULT_MAX_GAP, DEFAULT_TRUCK, Json, MaxGap, TruckName
+from haulcli.cli._options import (
+    DEFAULT_MAX_GAP,
+    DEFAULT_TRUCK,
+    GroundMode,
+    Json,
+    MaxGap,
+    TruckName,
+)
 
 
 class Parameter(StrEnum):
@@ -19,11 +26,6 @@ class Parameter(StrEnum):
     maxwell_viscosity = "maxwell_viscosity"
     maxwell_modulus = "maxwell_modulus"
     kelvin_viscosity = "kelvin_viscosity"
-
-
-class Mode(StrEnum):
-    standing = "standing"
-    moving = "moving"
 
 
 Measured = Annotated[
@@ -45,8 +47,8 @@ Fit = Annotated[
     typer.Option("--fit", help="Parameters to fit (repeatable; default maxwell_viscosity)."),
 ]
 Name = Annotated[str, typer.Option("--name", help="Name of the fitted ground profile.")]
-GroundMode = Annotated[
-    Mode | None,
+Mode = Annotated[
+    GroundMode | None,
     typer.Option("--ground-mode", help="Standing or moving, for logs without a speed channel."),
 ]
 Passes = Annotated[int, typer.Option("--pass", help="Which pass over this road (1 = fresh).")]
@@ -60,7 +62,7 @@ def calibrate_ground(
     fit: Fit = None,
     name: Name = "calibrated-ground",
     truck: TruckName = DEFAULT_TRUCK,
-    ground_mode: GroundMode = None,
+    ground_mode: Mode = None,
     passes: Passes = 1,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
     as_json: Json = False,

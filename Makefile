@@ -40,6 +40,7 @@ golden: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_analyze.py
+	$(BIN)/python benchmarks/bench_batch.py
 
 docs: $(STAMP)
 	$(BIN)/python docs/make_cli_reference.py

@@ -492,7 +492,8 @@ class LogCounter(TypedDict):
 
 
 class CyclesSummary(TypedDict):
-    """The haul cycles found in the log; ``rows`` as in ``<stem>.cycles.csv``."""
+    """The haul cycles found in the log; ``rows`` as in ``<stem>.cycles.csv``, each a list
+    of values in the order of ``columns`` (:data:`CYCLE_COLUMNS`)."""
 
     count: int
     whole: int
@@ -504,7 +505,8 @@ class CyclesSummary(TypedDict):
     struts: dict[str, StrutHealth]
     tkph: CycleTkph
     log_counter: LogCounter | None
-    rows: list[dict]
+    columns: list[str]
+    rows: list[list]
 
 
 class Summary(TypedDict, total=False):

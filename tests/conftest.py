@@ -4,9 +4,26 @@ import os
 os.environ["COLUMNS"] = "250"
 
 import pytest
+from hypothesis import HealthCheck, settings
 from typer.testing import CliRunner
 
 from haulcli.cli import app
+
+# Hypothesis profiles. "suite", loaded by default (make test): derandomized, so every run
+# tries the same cases and CI is reproducible; the fuzz tests (tests/test_fuzz.py) run
+# their share of its max_examples, a few dozen each. "fuzz" (make fuzz, or
+# --hypothesis-profile fuzz): random cases, HAULCLI_FUZZ_EXAMPLES times as many as the
+# suite's 100 per share (2000 when unset), failures kept in .hypothesis/ to replay.
+# A fuzz case runs whole commands: no deadline, and slow or large data is expected.
+_FUZZ_CASES = {
+    "deadline": None,
+    "suppress_health_check": [HealthCheck.too_slow, HealthCheck.data_too_large],
+}
+settings.register_profile("suite", derandomize=True, database=None, **_FUZZ_CASES)
+settings.register_profile(
+    "fuzz", max_examples=int(os.environ.get("HAULCLI_FUZZ_EXAMPLES") or 2000), **_FUZZ_CASES
+)
+settings.load_profile("fuzz" if os.environ.get("HAULCLI_FUZZ_EXAMPLES") else "suite")
 
 
 @pytest.fixture

@@ -70,6 +70,7 @@ def test_json_prints_the_summary(run, tmp_path):
         "quality",
         "positions",
         "events",
+        "cycles",
         "problems",
     ]
 

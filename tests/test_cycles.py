@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from importlib import resources
 
 import numpy as np
@@ -227,8 +228,10 @@ def test_target_payload_overrides_the_profile(tmp_path):
 def test_a_log_without_loading_is_one_partial_cycle(tmp_path):
     log = wide_log(tmp_path / "log.csv", n=30)
     result = analyze_log(str(log), tmp_path / "out", TRUCK, Options(), ReadOptions(), "none")
-    rows = result.summary["cycles"]["rows"]
+    cycles = result.summary["cycles"]
+    rows = [dict(zip(cycles["columns"], r, strict=True)) for r in cycles["rows"]]
     assert len(rows) == 1 and rows[0]["partial"] and rows[0]["payload_t"] is None
+    assert cycles["columns"] == list(contract.CYCLE_COLUMNS)
     assert result.summary["cycles"]["log_counter"] is None
 
 
@@ -305,3 +308,28 @@ def test_profile_fields_for_cycles_are_optional_and_checked(tmp_path):
     with pytest.raises(HaulError) as info:
         load_truck(str(tmp_path / "bad.toml"))
     assert info.value.details == ["truck.ideal_left_share: 1.5 must be between 0 and 1"]
+
+
+def test_analyze_options_reach_the_cycles(run, tmp_path):
+    log, _ = _log(tmp_path, "haul", 2, cycles=2)
+    out = tmp_path / "out"
+    result = run(
+        "analyze",
+        log,
+        "--out",
+        out,
+        "--balance",
+        "--target-payload",
+        "300",
+        "--seconds",
+        "csv",
+        "--quiet",
+    )
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / f"{log.stem}.summary.json").read_text())
+    assert summary["parameters"]["target_payload_t"] == 300.0
+    assert summary["parameters"]["balance"] is True
+    header = pd.read_csv(out / f"{log.stem}.seconds.csv", nrows=1).columns
+    assert header[-5:].tolist() == list(contract.BALANCE_COLUMNS)
+    shown = run("analyze", log, "--out", tmp_path / "shown", "--seconds", "none")
+    assert "Haul cycles" in shown.stdout and "10/10/20 over 2 loads" in shown.stdout

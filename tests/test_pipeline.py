@@ -214,20 +214,12 @@ def test_errors_stop_the_analysis_and_only_the_summary_is_written(tmp_path):
     assert result.summary["quality"]["status"] == "failed"
 
 
-def test_per_cycle_statistics(tmp_path):
+def test_the_logs_cycle_counter_is_kept_beside_the_detected_cycles(tmp_path):
+    # No loading in this log: one partial cycle, with the counter it started under.
     cycle = np.repeat([7, 8], 10)
-    lr = np.full(20, 15000.0)
-    lr[[2, 15, 16]] = 26000.0
-    log = wide_log(
-        tmp_path / "log.csv",
-        [9000.0, 9000.0, lr, 15000.0],
-        n=20,
-        extra={"Cycle": cycle, "Payload": np.r_[np.zeros(10), np.full(10, 350.0)]},
-    )
+    log = wide_log(tmp_path / "log.csv", n=20, extra={"Cycle": cycle})
     result, _ = run(log, tmp_path / "out")
     cycles = pd.read_csv(tmp_path / "out" / "log.cycles.csv")
-    assert cycles.cycle.tolist() == [7, 8] and cycles.seconds.tolist() == [10, 10]
-    assert cycles.LR_bottoming_s.tolist() == [1, 2] and cycles.max_payload_t.tolist() == [0, 350]
-    assert cycles.start.tolist() == [0.0, 10.0] and cycles.end.tolist() == [9.0, 19.0]
-    assert_allclose(cycles.LR_max_pressure_kpa, 26000.0)
-    assert result.summary["quality"]["cycles"] == 2
+    assert cycles.partial.tolist() == [True] and cycles.log_cycle.tolist() == [7]
+    assert cycles.start.tolist() == [0.0] and cycles.end.tolist() == [19.0]
+    assert cycles.passes.tolist() == [0] and cycles.payload_t.isna().all()

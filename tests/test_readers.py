@@ -66,6 +66,29 @@ def test_time_kind_at_open_in_seconds(tmp_path):
     reader.close()
 
 
+def test_opening_reads_on_until_a_time_is_usable(tmp_path, monkeypatch):
+    monkeypatch.setattr(readers, "BATCH_ROWS", 8)
+    time = np.arange(40.0)
+    time[:20] = np.nan
+    table = pa.table({"time": time, **{p: np.full(40, 9000.0) for p in POSITIONS}})
+    pq.write_table(table, tmp_path / "t.parquet")
+    problems = Problems("t")
+    reader = LogReader(str(tmp_path / "t.parquet"), problems)
+    assert reader.time_kind == "seconds" and reader.rows_read == 24
+    assert problems.counts == {"bad-time": 20}
+    chunks = list(reader.chunks())
+    assert_allclose(np.concatenate([c.seconds for c in chunks]), np.arange(20.0, 40.0))
+    assert_allclose(chunks[0].row, [20, 21, 22, 23])
+
+
+def test_closing_part_way_through(tmp_path, monkeypatch):
+    monkeypatch.setattr(readers, "BATCH_ROWS", 100)
+    reader = LogReader(str(SAMPLES / "cycle_parquet.parquet"), Problems("p"))
+    chunk = next(reader.chunks())
+    reader.close()
+    assert len(chunk) == 100 and reader.rows_read == 100
+
+
 def test_a_stop_in_the_first_batch_is_raised_by_chunks(tmp_path):
     table = pa.table({"time": [True, False], **{p: [9000.0, 9000.0] for p in POSITIONS}})
     pq.write_table(table, tmp_path / "b.parquet")

@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from haulcli import __version__
-from haulcli.cli import analyze, calibrate, compare, profiles, sample, simulate, validate
+from haulcli.cli import analyze, batch, calibrate, compare, profiles, sample, simulate, validate
 from haulcli.cli._guard import current, guarded
 
 app = typer.Typer(
@@ -47,6 +47,7 @@ def _root(version: Version = False, debug: Debug = False) -> None:
 app.add_typer(profiles.app, name="profiles")
 app.command("analyze")(guarded(analyze.analyze))
 app.command("check")(guarded(analyze.check))
+app.command("batch")(guarded(batch.batch))
 app.command("compare")(guarded(compare.compare))
 app.command("sample")(guarded(sample.sample))
 app.command("simulate")(guarded(simulate.simulate))

@@ -49,7 +49,8 @@ def cycles_table(summary: dict) -> Table | None:
         "placement",
         title="Haul cycles (* partial; the cycles file has every column)",
     )
-    for row in cycles["rows"][:CYCLES_SHOWN]:
+    for values in cycles["rows"][:CYCLES_SHOWN]:
+        row = dict(zip(cycles["columns"], values, strict=True))
         table.add_row(
             f"{row['cycle']}{'*' if row['partial'] else ''}",
             str(row["passes"]),

@@ -16,6 +16,7 @@ turns cells into numbers and times, :mod:`~haulcli.io.pivot` pivots the long lay
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import NoReturn
 
 import numpy as np
 import pandas as pd
@@ -41,9 +42,10 @@ CSV_BLOCK_BYTES = 1 << 22
 class LogReader:
     """One log file, opened: its layout, columns and units, time kind and channels.
 
-    Opening reads the header and converts the first batch, so :attr:`time_kind` and
-    :attr:`channels` are known before :meth:`chunks` is called. Problems met in that
-    batch are recorded at once; one that stops the reading is raised by :meth:`chunks`,
+    Opening reads the header and converts the first batch (more only while no time in
+    them is usable; a long log is read whole first), so :attr:`time_kind` and
+    :attr:`channels` are known before :meth:`chunks` is called. Problems met in those
+    batches are recorded at once; one that stops the reading is raised by :meth:`chunks`,
     where the reading would have met it.
 
     Parameters
@@ -85,7 +87,7 @@ class LogReader:
         self.units: dict[str, str] = dict(self.plan.units)
         self.ignored: list[str] = list(self.plan.ignored)
         self.time_kind: str | None = None
-        """``timestamp`` or ``seconds``; None only when no batch so far had a usable time."""
+        """``timestamp`` or ``seconds`` from opening on; None when no time is usable."""
         self.rows_read = 0
         self._long = None
         if self.layout == "long":
@@ -94,7 +96,7 @@ class LogReader:
         self._error: HaulError | None = None
         self._ahead = self._peek()
 
-    def _fail(self, error: ReadError):
+    def _fail(self, error: ReadError) -> NoReturn:
         self.problems.add(error.kind, error.message)
         raise HaulError(f"{self.name}: {error.message}")
 
@@ -102,7 +104,8 @@ class LogReader:
     def channels(self) -> list[str]:
         """The optional channels (speed, payload, cycle) this log has.
 
-        A long log's are the fields met so far: from opening, those of its first batch.
+        A long log's are the fields met so far: from opening, those of its first batch;
+        every chunk carries every channel known when it is made (NaN where it has none).
         """
         if self._long is None:
             return list(self.plan.channels)
@@ -118,7 +121,7 @@ class LogReader:
     def chunks(self) -> Iterator[Chunk]:
         """The log as canonical chunks, in file order (the file is read once)."""
         pieces = self._pieces()
-        for chunk in self._pivoted(pieces) if self._long else pieces:
+        for chunk in pieces if self._long is None else self._pivoted(pieces):
             if len(chunk):
                 yield chunk
         if self.rows_read == 0:

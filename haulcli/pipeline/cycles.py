@@ -69,6 +69,22 @@ PARTNER = policy.PARTNER
 #: Columns of ``<stem>.cycles.csv``, in order.
 COLUMNS = CYCLE_COLUMNS
 _CHANNELS = ("force", "stroke", "bottoming", "g_level", "tire")
+# A cycle is kept as one array of its numbers and a tuple of its words, not a dict, so a
+# long log's thousands of cycles take little memory.
+_TEXT = ("pass_times", "policy", "empty_reference", "placement", "tkph_over_rated")
+_NUMBERS = tuple(c for c in COLUMNS if c not in _TEXT)
+_INTEGERS = {
+    "cycle",
+    "passes",
+    "log_cycle",
+    *(f"{s}_s" for s in STATES),
+    *(f"bottoming_s_{p}" for p in POSITIONS),
+}
+_HEALTH = tuple(
+    f"{q}_{p}"
+    for q in ("charge_ratio", "partner_ratio", "payload_ratio", "empty_stroke_m")
+    for p in POSITIONS
+)
 
 
 @dataclass
@@ -148,7 +164,13 @@ def segment(total, pressure, speed, empty_kn: float, weight_kn: float) -> _Segme
     empty_kn : float
         Total strut force of the empty truck. [kN]
     weight_kn : float
-        Weight of the target payload. [kN]
+        Weight of the truck's nominal payload. [kN]
+
+    Returns
+    -------
+    _Segments
+        The load level [kN], moving, empty and loaded seconds, fast falls, the passes and
+        the seconds where the truck became empty after carrying a load (indices).
     """
     n = len(total)
     level = _rolling(total, LEVEL_WINDOW, np.median)
@@ -251,7 +273,9 @@ class CycleTracker:
         self.target_t = float(target_payload_t or truck.target_payload_t)
         self._area = np.array([truck.strut(p).cylinder_area_m2 for p in POSITIONS])
         self._profile_empty = np.array([truck.strut(p).empty_force_kn for p in POSITIONS])
-        self._weight_kn = self.target_t * suspension.G
+        # The states are judged against the truck's nominal payload, whatever the policy's
+        # target, so --target-payload never moves a cycle.
+        self._weight_kn = truck.target_payload_t * suspension.G
         f, l_ = truck.ideal_front_share, truck.ideal_left_share
         self._ideal = np.array([f * l_, f * (1 - l_), (1 - f) * l_, (1 - f) * (1 - l_)])
         self._buffer: dict[str, np.ndarray] | None = None
@@ -259,7 +283,8 @@ class CycleTracker:
         self._offset = self._anchor = self._number = 0
         self._leading = True
         self._previous_empty: np.ndarray | None = None
-        self._rows: list[dict] = []
+        self._numbers: list[np.ndarray] = []
+        self._texts: list[tuple] = []
         self._counter_steps: list[np.ndarray] = []
         self._last_counter = np.nan
 
@@ -359,11 +384,11 @@ class CycleTracker:
                     break
                 b, cut = a + MAX_CYCLE_S, True
             if b > a:
-                self._rows.append(self._row(seg, a, b, self._leading or cut))
+                self._keep(self._row(seg, a, b, self._leading or cut))
             self._number += 0 if cut else 1
             a, self._leading = b, cut
         if final and a < n:
-            self._rows.append(self._row(seg, a, n, True))
+            self._keep(self._row(seg, a, n, True))
             a = n
         self._anchor = self._offset + a
         drop = max(a - MARGIN, 0)
@@ -426,7 +451,7 @@ class CycleTracker:
         source = "profile"
         reference = self._profile_empty
         if empty_travel.sum() >= MIN_EMPTY_TRAVEL_S:
-            own = np.nanmean(part["force"][empty_travel], axis=0)
+            own = _mean(part["force"][empty_travel])
             if np.isfinite(own).all():
                 reference, source = own, "cycle"
         elif self._previous_empty is not None:
@@ -437,11 +462,11 @@ class CycleTracker:
         out["policy"], out["empty_reference"] = None, None
         if not loaded.any():
             return out
-        mean = np.nanmean(part["force"][loaded], axis=0)
+        mean = _mean(part["force"][loaded])
         if not np.isfinite(mean).all():
             return out
         payload = self.truck.payload_calibration * float((mean - reference).sum()) / suspension.G
-        onboard = _stat(np.nanmean, part["payload"][loaded])
+        onboard = _number(_mean(part["payload"][loaded]))
         out |= {"payload_t": payload, "onboard_payload_t": onboard, "empty_reference": source}
         if onboard:
             out["payload_diff_pct"] = 100 * (payload - onboard) / onboard
@@ -478,18 +503,23 @@ class CycleTracker:
         empty = codes == TRAVEL_EMPTY
         if not empty.any():
             empty = codes == STOPPED_EMPTY
+        stroke = part["stroke"]
+        columns = {
+            "min_stroke_m": np.fmin.reduce(stroke, axis=0),
+            "empty_stroke_m": _mean(stroke[empty]),
+            "max_g_level": np.fmax.reduce(part["g_level"], axis=0),
+            "tkph": _mean(part["tire"])
+            / suspension.G
+            * (np.nan if mean_speed is None else mean_speed),
+        }
+        bottoming = np.nansum(part["bottoming"], axis=0)
         out = {}
         for i, p in enumerate(POSITIONS):
-            stroke = part["stroke"][:, i]
-            out[f"min_stroke_m_{p}"] = _stat(np.nanmin, stroke)
-            out[f"empty_stroke_m_{p}"] = _stat(np.nanmean, stroke[empty])
-            out[f"bottoming_s_{p}"] = int(np.nansum(part["bottoming"][:, i]))
-            out[f"max_g_level_{p}"] = _stat(np.nanmax, part["g_level"][:, i])
-            load = _stat(np.nanmean, part["tire"][:, i])
-            tkph = None
-            if load is not None and mean_speed is not None:
-                tkph = load / suspension.G * mean_speed
-            out[f"tkph_{p}"] = tkph
+            out[f"min_stroke_m_{p}"] = _number(columns["min_stroke_m"][i])
+            out[f"empty_stroke_m_{p}"] = _number(columns["empty_stroke_m"][i])
+            out[f"bottoming_s_{p}"] = int(bottoming[i])
+            out[f"max_g_level_{p}"] = _number(columns["max_g_level"][i])
+            out[f"tkph_{p}"] = _number(columns["tkph"][i])
         return out
 
     def _health(self, force: np.ndarray) -> dict:
@@ -497,8 +527,8 @@ class CycleTracker:
         and to the payload's ideal share, and its gas column relative to the partner's
         (from the road-induced fluctuation, ``S ∝ P/σ_P``, against the profile's gas law)."""
         pressure = force / self._area
-        mean = np.nanmean(pressure, axis=0) if len(force) else np.full(4, np.nan)
-        total = np.nanmean(force, axis=0).sum() if len(force) else np.nan
+        mean = _mean(pressure)
+        total = _mean(force).sum()
         column = np.full(4, np.nan)
         if len(force) > MIN_EMPTY_TRAVEL_S:
             spread = _spread(np.diff(pressure, axis=0))
@@ -519,67 +549,120 @@ class CycleTracker:
 
     # -- results -------------------------------------------------------------------------
 
+    def _keep(self, row: dict) -> None:
+        """Keep a cycle's row compactly."""
+        numbers = [row[c] for c in _NUMBERS]
+        self._numbers.append(np.array([np.nan if v is None else v for v in numbers], float))
+        self._texts.append(tuple(row[c] for c in _TEXT))
+
+    def _values(self, k: int, time_kind: str) -> list:
+        """Cycle ``k``'s values in the order of :data:`COLUMNS`."""
+        out = {}
+        for name, value in zip(_NUMBERS, self._numbers[k].tolist(), strict=True):
+            if value != value:
+                out[name] = None
+            elif name in _INTEGERS:
+                out[name] = int(value)
+            else:
+                out[name] = value
+        out["partial"] = bool(out["partial"])
+        out["start"] = format_time(out["start"], time_kind)
+        out["end"] = format_time(out["end"], time_kind)
+        out |= dict(zip(_TEXT, self._texts[k], strict=True))
+        out["pass_times"] = ";".join(str(format_time(t, time_kind)) for t in out["pass_times"])
+        return [out[c] for c in COLUMNS]
+
+    def iter_rows(self, time_kind: str):
+        """One dict per cycle (the columns :data:`COLUMNS`), times written as ``time_kind``,
+        made one at a time."""
+        for k in range(len(self._numbers)):
+            yield dict(zip(COLUMNS, self._values(k, time_kind), strict=True))
+
     def rows(self, time_kind: str) -> list[dict]:
-        """One dict per cycle (the columns :data:`COLUMNS`), times written as ``time_kind``."""
-        out = []
-        for raw in self._rows:
-            row = dict(raw)
-            row["start"] = format_time(raw["start"], time_kind)
-            row["end"] = format_time(raw["end"], time_kind)
-            row["pass_times"] = ";".join(str(format_time(t, time_kind)) for t in raw["pass_times"])
-            out.append(row)
-        return out
+        """Every cycle as a dict (see :meth:`iter_rows`)."""
+        return list(self.iter_rows(time_kind))
 
     @property
-    def columns(self) -> tuple[str, ...]:
-        return COLUMNS
+    def count(self) -> int:
+        """Cycles found so far."""
+        return len(self._numbers)
+
+    def _column(self, name: str) -> np.ndarray:
+        """One number column over the cycles (NaN where blank)."""
+        if not self._numbers:
+            return np.array([])
+        return np.array([v[_NUMBERS.index(name)] for v in self._numbers])
 
     def summary(self, time_kind: str) -> dict:
         """The cycles section of the summary: counts, payload, policy, placement, struts,
-        TKPH, the log's counter against the loading starts, and every cycle's row."""
-        rows = self.rows(time_kind)
-        loads = policy.counted_loads(rows)
-        pairs = [
-            (r["payload_t"], r["onboard_payload_t"])
-            for r in rows
-            if r["payload_t"] is not None and r["onboard_payload_t"]
+        TKPH, the log's counter against the loading starts, and the cycles as a table."""
+        col = self._column
+        cycle = col("cycle").astype(int)
+        payload, onboard = col("payload_t"), col("onboard_payload_t")
+        light = [
+            {"loading_s": s, "payload_t": None if p != p else p}
+            for s, p in zip(col("loading_s"), payload, strict=True)
         ]
+        loads = policy.counted_loads(light)
+        both = np.isfinite(payload) & np.isfinite(onboard) & (onboard != 0)
         diff = None
-        if pairs:
-            strut, onboard = np.array(pairs).T
-            diff = float(100 * (strut.sum() - onboard.sum()) / onboard.sum())
-        rated = self.truck.tire.rated_tkph
+        if both.any():
+            diff = float(100 * (payload[both].sum() - onboard[both].sum()) / onboard[both].sum())
+        texts = dict(zip(_TEXT, zip(*self._texts, strict=True), strict=True)) if self._texts else {}
+        partial = col("partial").astype(bool)
         return {
-            "count": len(rows),
-            "whole": sum(not r["partial"] for r in rows),
-            "partial": sum(r["partial"] for r in rows),
-            "seconds": {s: sum(r[f"{s}_s"] for r in rows) for s in STATES},
+            "count": self.count,
+            "whole": int((~partial).sum()),
+            "partial": int(partial.sum()),
+            "seconds": {s: int(col(f"{s}_s").sum()) for s in STATES},
             "payload": {
                 "loads": len(loads),
                 "mean_t": float(np.mean(loads)) if loads else None,
                 "min_t": float(np.min(loads)) if loads else None,
                 "max_t": float(np.max(loads)) if loads else None,
-                "onboard_cycles": len(pairs),
+                "onboard_cycles": int(both.sum()),
                 "onboard_diff_pct": diff,
             },
             "policy": policy.payload_policy(loads, self.target_t),
-            "badly_placed": [r["cycle"] for r in rows if r["placement"] not in (None, "ok")],
-            "struts": policy.strut_health(rows, self.truck.strut_band),
+            "badly_placed": [
+                int(c)
+                for c, t in zip(cycle, texts.get("placement", ()), strict=True)
+                if t not in (None, "ok")
+            ],
+            "struts": policy.strut_health(self._health_rows(), self.truck.strut_band),
             "tkph": {
-                "rated": rated,
-                "max": {p: _stat(np.nanmax, _column(rows, f"tkph_{p}")) for p in POSITIONS},
-                "over_rated": [r["cycle"] for r in rows if r["tkph_over_rated"]],
+                "rated": self.truck.tire.rated_tkph,
+                "max": {p: _stat(np.max, col(f"tkph_{p}")) for p in POSITIONS},
+                "over_rated": [
+                    int(c)
+                    for c, t in zip(cycle, texts.get("tkph_over_rated", ()), strict=True)
+                    if t
+                ],
             },
             "log_counter": self._counter_agreement(),
-            "rows": rows,
+            "columns": list(COLUMNS),
+            "rows": [self._values(k, time_kind) for k in range(self.count)],
         }
+
+    def _health_rows(self) -> list[dict]:
+        """The columns strut health reads, one dict per cycle."""
+        index = [_NUMBERS.index(c) for c in ("cycle", *_HEALTH)]
+        out = []
+        for values in self._numbers:
+            picked = values[index].tolist()
+            row = {
+                k: None if v != v else v for k, v in zip(("cycle", *_HEALTH), picked, strict=True)
+            }
+            row["cycle"] = int(row["cycle"])
+            out.append(row)
+        return out
 
     def _counter_agreement(self) -> dict | None:
         """How many loading starts the log's counter steps at (within the tolerance)."""
         if not self._counter_steps:
             return None
         steps = np.sort(np.concatenate(self._counter_steps))
-        starts = np.array([r["start"] for r in self._rows if r["loading_s"] > 0])
+        starts = self._column("start")[self._column("loading_s") > 0]
         agree = 0
         if len(steps) and len(starts):
             k = np.clip(np.searchsorted(steps, starts), 1, len(steps))
@@ -593,6 +676,13 @@ class CycleTracker:
             "agreeing": agree,
             "tolerance_s": COUNTER_TOLERANCE_S,
         }
+
+
+def _mean(values: np.ndarray) -> np.ndarray:
+    """Mean over the first axis of the finite values (NaN where there are none)."""
+    finite = np.isfinite(values)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(finite, values, 0.0).sum(axis=0) / finite.sum(axis=0)
 
 
 def _stat(function, values) -> float | None:
@@ -609,10 +699,6 @@ def _number(value) -> float | None:
     return value if np.isfinite(value) else None
 
 
-def _column(rows: list[dict], key: str) -> np.ndarray:
-    return np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
-
-
 def _mode(values: np.ndarray):
     """The most frequent finite value (the log's counter over a cycle), or None."""
     values = values[np.isfinite(values)]
@@ -626,8 +712,10 @@ def _mode(values: np.ndarray):
 def _spread(change: np.ndarray) -> np.ndarray:
     """Standard deviation of each column of second-to-second changes, leaving out the
     changes further than six median deviations from the median (potholes)."""
-    centre = np.nanmedian(change, axis=0)
-    deviation = np.abs(change - centre)
-    typical = np.nanmedian(deviation, axis=0)
-    kept = np.where(deviation <= 6 * typical, change, np.nan)
-    return np.nanstd(kept, axis=0)
+    change = change[np.isfinite(change).all(axis=1)]
+    if not len(change):
+        return np.full(change.shape[1], np.nan)
+    deviation = np.abs(change - np.median(change, axis=0))
+    kept = deviation <= 6 * np.median(deviation, axis=0)
+    mean = _mean(np.where(kept, change, np.nan))
+    return np.sqrt(_mean(np.where(kept, (change - mean) ** 2, np.nan)))

@@ -155,8 +155,9 @@ def strut_health(rows: Iterable[dict], band: float) -> dict:
 
     A strut's gas column relative to its axle partner's (``charge_ratio_<P>``, from the
     road-induced fluctuation of the loaded-travel pressure) is 1 for two struts charged
-    alike. Over the cycles that have it (at least :data:`MIN_HEALTH_CYCLES`), a median below ``1/(1 + band)`` flags the strut
-    ``under-charged``, below :data:`COLLAPSED_RATIO` ``collapsed``. Pressures alone
+    alike. Over the cycles that have it (at least :data:`MIN_HEALTH_CYCLES`), a median
+    below ``1/(1 + band)`` flags the strut ``under-charged``, below
+    :data:`COLLAPSED_RATIO` ``collapsed``. Pressures alone
     cannot tell a strut that lost gas from a partner holding too much (both show as the
     same imbalance); gas leaks far more often than it is overfilled, so the shorter
     column is the one flagged, and the longer is flagged ``over-charged`` only when its

@@ -1,0 +1,316 @@
+"""``haulcli batch``: a fleet's logs in one run, on every core or on a dask cluster."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.progress import (
+    BarColumn,
+    Progress,
+    SpinnerColumn,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+from rich.table import Table
+
+from haulcli.cli._common import console, err_console, print_json, user_errors
+from haulcli.cli._options import (
+    DEFAULT_MAX_GAP,
+    DEFAULT_TRUCK,
+    ColumnMap,
+    Ground,
+    Json,
+    Machine,
+    MaxGap,
+    Quiet,
+    Strict,
+    TableFormat,
+    TruckName,
+    Units,
+)
+from haulcli.cli.analyze import (
+    Balance,
+    Bands,
+    GroundKind,
+    GroundProfile,
+    Mode,
+    OutFolder,
+    Passes,
+    Seconds,
+    TargetPayload,
+    _read_options,
+)
+from haulcli.profiles import load_ground, load_truck
+
+#: Trucks shown in the terminal's policy table (then the fleet's row); policy.csv has all.
+TRUCKS_SHOWN = 40
+
+
+class Executor(StrEnum):
+    """Where the logs are analyzed."""
+
+    process = "process"
+    dask = "dask"
+
+
+Inputs = Annotated[
+    list[str],
+    typer.Argument(
+        metavar="DIR|GLOB|FILE...",
+        help="Folders (searched recursively), glob patterns or log files, CSV or Parquet.",
+    ),
+]
+Jobs = Annotated[
+    int | None,
+    typer.Option(
+        "--jobs",
+        "-j",
+        min=1,
+        help="Logs analyzed at once: worker processes, or a LocalCluster's workers with "
+        "--executor dask (default: the CPU count).",
+    ),
+]
+ExecutorKind = Annotated[
+    Executor,
+    typer.Option(
+        "--executor", help="process: a pool on this machine; dask: a dask.distributed cluster."
+    ),
+]
+Scheduler = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="With --executor dask, the scheduler of a running cluster (tcp://host:8786); "
+        "without it a LocalCluster is started. Workers must reach the logs and --out by path.",
+    ),
+]
+Force = Annotated[
+    bool, typer.Option("--force", help="Analyze every log again, even those up to date.")
+]
+TruckIdFrom = Annotated[
+    str | None,
+    typer.Option(
+        "--truck-id-from",
+        metavar="REGEX",
+        help="Take the truck id from the file name: the first group of this pattern "
+        "(a long export's machine column comes first; else the file's stem).",
+    ),
+]
+
+
+@contextlib.contextmanager
+def _progress(files: int, total_bytes: int, silent: bool):
+    """Files done, log-seconds, rate and ETA on stderr, only on a terminal."""
+    if silent or not err_console.is_terminal:
+        yield None
+        return
+    columns = (
+        SpinnerColumn(),
+        TextColumn("batch"),
+        BarColumn(),
+        TextColumn("{task.fields[files]}/{task.fields[of]} files"),
+        TextColumn("{task.fields[seconds]:,} log-s"),
+        TextColumn("{task.fields[rate]:,.0f} log-s/s"),
+        TimeRemainingColumn(),
+        TimeElapsedColumn(),
+    )
+    start = time.monotonic()
+    state = {"files": 0, "seconds": 0}
+    with Progress(*columns, console=err_console, transient=True) as bar:
+        task = bar.add_task("", total=max(total_bytes, 1), files=0, of=files, seconds=0, rate=0)
+
+        def advance(result: dict, size: int) -> None:
+            state["files"] += 1
+            if result["status"] == "ok":
+                state["seconds"] += result["seconds"] or 0
+            rate = state["seconds"] / max(time.monotonic() - start, 1e-9)
+            bar.update(
+                task, advance=size, files=state["files"], seconds=state["seconds"], rate=rate
+            )
+
+        yield advance
+
+
+def _size(path: str) -> int:
+    try:
+        return Path(path).stat().st_size
+    except OSError:
+        return 0
+
+
+def _say_failure(result: dict) -> None:
+    """The line analyze says for a log it could not analyze."""
+    err_console.print(f"[bold red]Error:[/] {result['file']}: {result['message']}", highlight=False)
+
+
+def _failures_table(results: list[dict]) -> Table:
+    table = Table("log", "status", "message", "first problem", title="Logs not analyzed")
+    for r in results:
+        if r["status"] in ("failed", "error"):
+            table.add_row(r["file"], r["status"], r["message"] or "", r["reason"] or "-")
+    return table
+
+
+def _number(value, digits: int = 1) -> str:
+    return "-" if value is None else f"{value:,.{digits}f}"
+
+
+def _policy_table(rows: list[dict]) -> Table:
+    table = Table(
+        "truck",
+        "logs",
+        "loads",
+        "mean t",
+        "mean %",
+        ">110 %",
+        ">120",
+        "verdict",
+        title="10/10/20 payload policy",
+    )
+    shown = rows if len(rows) <= TRUCKS_SHOWN + 1 else [*rows[:TRUCKS_SHOWN], rows[-1]]
+    if len(shown) < len(rows):
+        table.caption = (
+            f"{len(rows) - 1} trucks: the first {TRUCKS_SHOWN} shown, policy.csv has all"
+        )
+    for row in shown:
+        table.add_row(
+            row["truck_id"] or "[bold]fleet[/]",
+            str(row["logs"]),
+            str(row["loads"]),
+            _number(row["mean_t"]),
+            _number(row["mean_percent"]),
+            _number(None if row["over_110_share"] is None else 100 * row["over_110_share"]),
+            str(row["over_120"]),
+            row["verdict"] or "-",
+        )
+    return table
+
+
+def batch(
+    inputs: Inputs,
+    out: OutFolder,
+    jobs: Jobs = None,
+    executor: ExecutorKind = Executor.process,
+    scheduler: Scheduler = None,
+    force: Force = False,
+    truck_id_from: TruckIdFrom = None,
+    seconds: Seconds = TableFormat.none,
+    truck: TruckName = DEFAULT_TRUCK,
+    ground: GroundKind = Ground.rigid,
+    ground_mode: Mode = None,
+    passes: Passes = 1,
+    target_payload: TargetPayload = None,
+    balance: Balance = False,
+    ground_profile: GroundProfile = None,
+    bands: Bands = False,
+    units: Units = None,
+    column_map: ColumnMap = None,
+    machine: Machine = None,
+    max_gap: MaxGap = DEFAULT_MAX_GAP,
+    strict: Strict = False,
+    quiet: Quiet = False,
+    as_json: Json = False,
+) -> None:
+    """Analyze every log of folders, patterns and files, in parallel, into --out (mirroring
+    the input folders), then write the fleet tables into --out/fleet/: cycles.parquet,
+    logs.csv, policy.csv, struts.csv and summary.json.
+
+    A re-run skips the logs whose outputs are up to date (same input bytes, haulcli version
+    and options); --force redoes them. Exit code 0: every log analyzed; 1: at least one log
+    could not be (the others are); 2: a usage error; 130/143: interrupted (finished logs
+    are kept and a re-run picks up where it stopped).
+    """
+    from haulcli import batch as fleet
+    from haulcli.jobs import check_out_folder
+    from haulcli.pipeline import Options
+
+    mode = ground_mode.value if ground_mode is not None else None
+    with user_errors(code=2):
+        fleet.check_executor(executor.value, scheduler)
+        profile = load_truck(truck)
+        soil = load_ground(ground_profile) if ground_profile else None
+        options = Options(ground.value, mode, passes, max_gap, target_payload, balance, soil, bands)
+        read = _read_options(units, column_map, machine, strict)
+        work = fleet.Batch.plan(
+            inputs, out, profile, options, read, seconds.value, force, truck_id_from
+        )
+        check_out_folder(out)
+    talk = not quiet and not as_json
+    for note in work.notes:
+        err_console.print(f"[yellow]Warning:[/] {note}", highlight=False)
+    if work.redo_reason and talk:
+        console.print(work.redo_reason, highlight=False)
+    workers = jobs or fleet.cpu_count()
+    sizes = {f.path: _size(f.path) for f in work.found}
+    start = time.monotonic()
+    with _progress(len(sizes), sum(sizes.values()), quiet or as_json) as advance:
+
+        def on_result(result: dict) -> None:
+            if advance is not None:
+                advance(result, sizes.get(result["file"], 0))
+            if result["status"] in ("failed", "error"):
+                _say_failure(result)
+
+        with user_errors(code=2):
+            results = work.run(workers, executor.value, scheduler, on_result)
+    wall = time.monotonic() - start
+    tables = work.write_fleet(results)
+    summary = tables["summary"]
+    failed = [r for r in results if r["status"] in ("failed", "error")]
+    if failed:
+        err_console.print(_failures_table(results))
+    if as_json:
+        print_json(summary)
+    elif not quiet:
+        _print_run(work, results, tables, wall, workers, executor, scheduler)
+    if failed:
+        raise typer.Exit(code=1)
+
+
+def _print_run(work, results, tables, wall, workers, executor, scheduler) -> None:
+    from haulcli import batch as fleet
+
+    summary = tables["summary"]
+    counts = {s: sum(r["status"] == s for r in results) for s in ("ok", "skipped")}
+    bad = len(results) - counts["ok"] - counts["skipped"]
+    analyzed = fleet.log_seconds(results)
+    where = (
+        f"on {scheduler}"
+        if scheduler
+        else f"{workers} {'dask ' if executor is Executor.dask else ''}worker"
+        + ("s" if workers != 1 else "")
+    )
+    rate = f" ({analyzed / max(wall, 1e-9):,.0f} log-s/s, {where})" if analyzed else ""
+    console.print(
+        f"{len(results)} logs: {counts['ok']} analyzed, {counts['skipped']} up to date, "
+        f"{bad} not analyzed; {analyzed:,} log-seconds in {wall:.1f} s{rate}",
+        highlight=False,
+    )
+    if counts["skipped"]:
+        console.print(
+            f"skipped {counts['skipped']} logs already up to date (same input, haulcli version "
+            "and options; --force redoes them)",
+            highlight=False,
+        )
+    console.print(_policy_table(tables["policy"]))
+    verdict = summary["policy"]["verdict"]
+    failed = ", ".join(summary["policy"]["failed"])
+    console.print(
+        f"fleet 10/10/20 verdict: {verdict or 'no loads'}"
+        + (f" ({failed})" if failed else "")
+        + f" over {summary['loads']} loads of {summary['trucks']} trucks",
+        highlight=False,
+    )
+    for flag in summary["struts_flagged"]:
+        console.print(
+            f"strut {flag['truck_id']} {flag['position']}: {flag['state']}", highlight=False
+        )
+    names = ", ".join(fleet.FLEET_FILES)
+    console.print(f"wrote {work.fleet_folder}/{{{names}}}", highlight=False)

@@ -1,0 +1,395 @@
+"""Reports from outputs on disk: a log's figures, HTML and Markdown, and a fleet's.
+
+Everything here reads what analyze and batch wrote (the summary, the envelopes, the
+cycle rows, the fleet tables) and never re-runs the model, so ``haulcli report`` redraws
+any output folder, and ``analyze --report`` writes the same bytes in the same run.
+Matplotlib and jinja2 are imported only when a figure or a page is made.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from haulcli import contract
+from haulcli.contract import LogOutputs
+from haulcli.errors import HaulError
+from haulcli.profiles import POSITIONS
+
+#: The figures of a log: key (the file is ``<stem>.<key>.png``, the first ``<stem>.png``),
+#: heading, and the Markdown image's alternative text.
+LOG_FIGURES = (
+    ("struts", "Strut pressure and available stroke", "stroke and pressure over time"),
+    ("tires", "Tire deflection and g-level", "tire deflection and g-level over time"),
+    ("oilsand", "Oil sand: sinkage, ground strain and rut depth", "oil sand over time"),
+    ("worst", "The worst seconds at 1 Hz", "the worst seconds at 1 Hz"),
+    ("stroke-deflection", "Available stroke against tire deflection", "stroke and deflection"),
+    ("cycles", "Haul cycles", "haul cycles"),
+)
+#: The fleet's figures: key (``fleet.<key>.png``), heading.
+FLEET_FIGURES = (
+    ("payload", "Payload against the 10/10/20 policy"),
+    ("bottoming", "Bottoming seconds per truck and position"),
+    ("empty-stroke", "Empty-truck stroke per strut, cycle after cycle"),
+)
+#: The fleet report's file, in the report folder.
+FLEET_REPORT = "fleet.report.html"
+#: The folder of batch's fleet tables.
+FLEET_FOLDER = "fleet"
+
+
+@dataclass(frozen=True)
+class Image:
+    """One figure as it is shown: key, heading, alternative text, file name, PNG bytes."""
+
+    key: str
+    title: str
+    alt: str
+    name: str
+    png: bytes
+
+
+def envelopes_path(paths: LogOutputs) -> Path:
+    return paths.folder / f"{paths.stem}.envelopes.parquet"
+
+
+def html_path(paths: LogOutputs) -> Path:
+    return paths.folder / f"{paths.stem}.report.html"
+
+
+def figure_name(stem: str, key: str) -> str:
+    """``<stem>.png`` for the first figure (its name since the first release), else
+    ``<stem>.<key>.png``."""
+    return f"{stem}.png" if key == LOG_FIGURES[0][0] else f"{stem}.{key}.png"
+
+
+def cycle_rows(summary: dict, cycles_file: Path | None = None) -> list[dict]:
+    """A log's cycle rows as dicts: from the summary (rows as dicts, or lists in the
+    order of its ``columns``), else from ``<stem>.cycles.csv``."""
+    section = summary.get("cycles") or {}
+    rows = section.get("rows")
+    if rows is None and cycles_file is not None and Path(cycles_file).is_file():
+        with open(cycles_file, newline="", encoding="utf-8") as fh:
+            return [{k: _cell(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+    if not rows:
+        return []
+    if isinstance(rows[0], dict):
+        return rows
+    columns = section.get("columns") or contract.CYCLE_COLUMNS
+    return [dict(zip(columns, row, strict=True)) for row in rows]
+
+
+def _cell(text: str):
+    """A CSV cell as the summary would hold it: None, bool, int, float or text."""
+    if text is None or text == "":
+        return None
+    if text in ("True", "False"):
+        return text == "True"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def profiles(summary: dict):
+    """The truck and ground profiles a summary names, read again, with a note each when
+    one cannot be read or differs from the one analyzed (then None or the one read)."""
+    from haulcli.profiles import load_ground, load_truck
+
+    params = summary.get("parameters") or {}
+    notes = []
+    truck = ground = None
+    source = params.get("truck_source") or params.get("truck")
+    if source:
+        name = source.removeprefix("builtin:")
+        try:
+            truck = load_truck(name)
+        except HaulError as exc:
+            notes.append(f"truck profile {source}: cannot be read now ({exc})")
+        else:
+            if params.get("truck_hash") and contract.values_hash(truck) != params["truck_hash"]:
+                notes.append(
+                    f"truck profile {source}: its values changed since this log was analyzed; "
+                    "the parameters shown are today's"
+                )
+    if params.get("ground") == "oilsand" and params.get("ground_profile"):
+        try:
+            ground = load_ground(params["ground_profile"])
+        except HaulError as exc:
+            notes.append(f"ground profile {params['ground_profile']}: cannot be read ({exc})")
+        else:
+            wanted = params.get("ground_profile_hash")
+            if wanted and contract.values_hash(ground) != wanted:
+                notes.append(
+                    f"ground profile {params['ground_profile']}: its values changed since this "
+                    "log was analyzed; the parameters shown are today's"
+                )
+    return truck, ground, notes
+
+
+def read_envelopes(paths: LogOutputs):
+    """The log's envelopes, or None where there is no readable envelopes file."""
+    from haulcli.pipeline import envelopes
+
+    path = envelopes_path(paths)
+    if not path.is_file():
+        return None
+    try:
+        return envelopes.read(path)
+    except HaulError:
+        return None
+
+
+def log_images(summary: dict, env, truck, rows: list[dict], stem: str) -> list[Image]:
+    """The figures of one log (those its data has), rendered once as PNG."""
+    from haulcli.reports import figures
+
+    meta = {"log": Path(summary["input"]["file"]).name, "truck": summary["parameters"]["truck"]}
+    params = summary["parameters"]
+    rated = truck.tire.rated_load_kn if truck is not None else None
+    made = {}
+    if env is not None and not env.empty:
+        env = env.with_meta(**meta)
+        made["struts"] = figures.struts(env)
+        made["tires"] = figures.tires(env, rated)
+        if env.oilsand:
+            made["oilsand"] = figures.oilsand(env)
+        made["worst"] = figures.worst_seconds(env, rated)
+        made["stroke-deflection"] = figures.stroke_deflection(env, truck)
+    if rows:
+        made["cycles"] = figures.cycles(
+            rows,
+            meta,
+            params.get("target_payload_t") or 0.0,
+            params["bottoming_threshold_m"],
+            truck.ideal_front_share if truck is not None else None,
+            truck.ideal_left_share if truck is not None else None,
+        )
+    images = []
+    for key, title, alt in LOG_FIGURES:
+        if key in made:
+            images.append(Image(key, title, alt, figure_name(stem, key), figures.save(made[key])))
+    return images
+
+
+def write_log_report(
+    paths: LogOutputs,
+    out: Path | None = None,
+    html: bool = True,
+    markdown: bool = True,
+    png: bool = True,
+    summary: dict | None = None,
+) -> list[Path]:
+    """Figures, HTML and Markdown report of one log from its outputs in ``paths``,
+    written into ``out`` (default the outputs' folder); returns the files written."""
+    from haulcli.io.writers import atomic_path, write_text
+
+    out = Path(out) if out is not None else paths.folder
+    if summary is None:
+        summary = json.loads(paths.summary.read_text(encoding="utf-8"))
+    ok = (summary.get("quality") or {}).get("status") == "ok" and summary.get("parameters")
+    truck, ground, notes = profiles(summary) if ok else (None, None, [])
+    env = read_envelopes(paths) if ok else None
+    if ok and env is None:
+        notes.append(
+            "no envelopes file beside the outputs: the figures over time need analyze to be "
+            "run again with this haulcli"
+        )
+    rows = cycle_rows(summary, paths.cycles) if ok else []
+    images = log_images(summary, env, truck, rows, paths.stem) if ok and (html or png) else []
+    written = []
+    if png:
+        for image in images:
+            target = out / image.name
+            with atomic_path(target) as tmp:
+                tmp.write_bytes(image.png)
+            written.append(target)
+    if html:
+        from haulcli.reports.html import render_log
+
+        target = out / f"{paths.stem}.report.html"
+        write_text(target, render_log(summary, images, truck, ground, rows, notes, env))
+        written.append(target)
+    if markdown:
+        from haulcli.reports.markdown import render
+
+        shown = [(i.name, i.alt) for i in images] if png else []
+        target = out / f"{paths.stem}.report.md"
+        write_text(target, render(summary, figures=shown))
+        written.append(target)
+    return written
+
+
+# -- a folder of outputs ------------------------------------------------------------------
+
+
+def find_summaries(folder: Path) -> list[Path]:
+    """Every ``<stem>.summary.json`` below ``folder`` (not the fleet's), sorted."""
+    folder = Path(folder)
+    found = [
+        p
+        for p in folder.rglob("*.summary.json")
+        if FLEET_FOLDER not in p.relative_to(folder).parts[:-1]
+    ]
+    return sorted(found, key=lambda p: p.relative_to(folder).as_posix())
+
+
+def outputs_of(summary_path: Path) -> LogOutputs:
+    """The outputs beside a summary file (the stem is its name before ``.summary.json``)."""
+    stem = summary_path.name.removesuffix(".summary.json")
+    return LogOutputs(summary_path.parent, stem)
+
+
+def report_folder(folder, out=None) -> dict:
+    """Reports of every log in an analyze or batch output folder (and of the fleet when
+    it has ``fleet/``), into ``out`` (default the folder itself, mirrored below it).
+
+    Returns ``{"logs": [(summary path, [files])], "fleet": [files], "skipped": [...]}``.
+    """
+    folder = Path(folder)
+    out = Path(out) if out is not None else folder
+    if not folder.is_dir():
+        raise HaulError(f"{folder}: no such folder of outputs")
+    summaries = find_summaries(folder)
+    fleet = folder / FLEET_FOLDER
+    if not summaries and not fleet.is_dir():
+        raise HaulError(
+            f"{folder}: no <stem>.summary.json below it: give the --out folder of analyze or batch"
+        )
+    done, skipped, reports = [], [], {}
+    for path in summaries:
+        try:
+            summary = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            skipped.append(f"{path}: not a readable summary ({exc})")
+            continue
+        if "quality" not in summary or "input" not in summary:
+            skipped.append(f"{path}: not a haulcli summary")
+            continue
+        paths = outputs_of(path)
+        target = out / path.parent.relative_to(folder)
+        files = write_log_report(paths, target, summary=summary)
+        done.append((path, files))
+        reports[path.relative_to(folder).as_posix()] = (target / f"{paths.stem}.report.html")
+    fleet_files = []
+    if fleet.is_dir():
+        fleet_files = write_fleet_report(fleet, out, folder, reports)
+    return {"logs": done, "fleet": fleet_files, "skipped": skipped}
+
+
+# -- the fleet ------------------------------------------------------------------------------
+
+
+def _read_csv(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    with open(path, newline="", encoding="utf-8") as fh:
+        return [{k: _cell(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def read_fleet(fleet: Path) -> dict:
+    """The fleet tables of a batch output folder: logs, policy and struts rows, the
+    cycle rows and the fleet summary (missing tables are empty)."""
+    fleet = Path(fleet)
+    tables = {
+        "logs": _read_csv(fleet / "logs.csv"),
+        "policy": _read_csv(fleet / "policy.csv"),
+        "struts": _read_csv(fleet / "struts.csv"),
+        "summary": {},
+        "cycles": [],
+    }
+    if (fleet / "summary.json").is_file():
+        tables["summary"] = json.loads((fleet / "summary.json").read_text(encoding="utf-8"))
+    if (fleet / "cycles.parquet").is_file():
+        import pyarrow.parquet as pq
+
+        tables["cycles"] = pq.read_table(fleet / "cycles.parquet").to_pylist()
+    return tables
+
+
+def _fleet_policy(tables: dict) -> dict:
+    """The fleet's 10/10/20 result: its row of policy.csv, else from its summary."""
+    for row in tables["policy"]:
+        if row.get("scope") == "fleet":
+            failed = row.get("failed")
+            return {**row, "failed": [c for c in str(failed or "").split(";") if c]}
+    policy = (tables["summary"] or {}).get("policy") or {}
+    return {"loads": 0, "target_t": 0.0, **policy}
+
+
+def _log_summary_path(folder: Path, log: str) -> Path | None:
+    """The summary of a fleet's log: ``<folder>/<log's folder>/<stem>[.machine].summary.json``."""
+    below = folder / Path(log).parent
+    stem = contract.log_stem(log)
+    exact = below / f"{stem}.summary.json"
+    if exact.is_file():
+        return exact
+    found = sorted(below.glob(f"{stem}.*.summary.json"))
+    return found[0] if found else None
+
+
+def fleet_images(tables: dict) -> list[Image]:
+    from haulcli.pipeline import policy as policies
+    from haulcli.reports import figures
+
+    summary = tables["summary"] or {}
+    logs = tables["logs"]
+    params = (summary.get("options") or {}).get("parameters") or {}
+    meta = {"log": f"fleet of {len(logs)} logs", "truck": params.get("truck")}
+    fleet_policy = _fleet_policy(tables)
+    loads = policies.counted_loads(tables["cycles"])
+    target = fleet_policy.get("target_t") or 0.0
+    if target:
+        fleet_policy = {**policies.payload_policy(loads, target), **fleet_policy}
+    per_truck: dict = {}
+    for row in logs:
+        if row.get("status") != "ok":
+            continue
+        entry = per_truck.setdefault(str(row.get("truck_id")), dict.fromkeys(POSITIONS, 0))
+        for p in POSITIONS:
+            entry[p] += row.get(f"bottoming_seconds_{p}") or 0
+    threshold = params.get("bottoming_threshold_m")
+    made = {
+        "payload": figures.fleet_payload(loads, fleet_policy, meta),
+        "bottoming": figures.fleet_bottoming(per_truck, meta),
+        "empty-stroke": figures.fleet_empty_stroke(tables["cycles"], meta, threshold),
+    }
+    return [
+        Image(key, title, title.lower(), f"fleet.{key}.png", figures.save(made[key]))
+        for key, title in FLEET_FIGURES
+    ]
+
+
+def write_fleet_report(fleet: Path, out: Path, folder: Path, reports: dict | None = None):
+    """The fleet report (``fleet.report.html`` and its figures) of a batch output folder:
+    a row per log linking to its report, the fleet's verdict and figures."""
+    import os
+
+    from haulcli.io.writers import atomic_path, write_text
+    from haulcli.reports.html import render_fleet
+
+    tables = read_fleet(fleet)
+    reports = reports or {}
+    links = {}
+    for row in tables["logs"]:
+        path = _log_summary_path(folder, str(row.get("log")))
+        if path is None:
+            continue
+        report = reports.get(path.relative_to(folder).as_posix())
+        if report is not None and Path(report).is_file():
+            links[row["log"]] = Path(os.path.relpath(report, out)).as_posix()
+    images = fleet_images(tables)
+    written = []
+    for image in images:
+        target = out / image.name
+        with atomic_path(target) as tmp:
+            tmp.write_bytes(image.png)
+        written.append(target)
+    target = out / FLEET_REPORT
+    write_text(target, render_fleet(tables, _fleet_policy(tables), images, links))
+    written.append(target)
+    return written

@@ -1,0 +1,308 @@
+"""Self-contained HTML reports, through jinja2 templates with autoescaping.
+
+A report is one file: its style inline, its figures PNG data URIs, no script and nothing
+fetched, so it opens offline and can be mailed. Everything shown comes from the outputs
+(summary, cycle rows, fleet tables) and the profiles; the only times in it are the log's
+own and the only version haulcli's, so two runs give the same bytes.
+"""
+
+from __future__ import annotations
+
+import base64
+import functools
+from pathlib import Path
+
+from haulcli.profiles import POSITIONS
+from haulcli.reports.fields import field_groups
+
+#: Cycles listed in a log's report; the cycles file has them all.
+CYCLES_SHOWN = 200
+#: Columns of the cycle table in a log's report: (column, header, format).
+CYCLE_TABLE = (
+    ("cycle", "cycle", "{}"),
+    ("start", "start", "{}"),
+    ("duration_s", "duration s", "{:.0f}"),
+    ("passes", "passes", "{}"),
+    ("payload_t", "payload t", "{:.1f}"),
+    ("onboard_payload_t", "on-board t", "{:.1f}"),
+    ("payload_diff_pct", "vs on-board %", "{:+.1f}"),
+    ("policy", "policy", "{}"),
+    ("front_share", "front share", "{:.3f}"),
+    ("left_share", "left share", "{:.3f}"),
+    ("placement", "placement", "{}"),
+    ("peak_rack_kn", "peak rack kN", "{:.0f}"),
+    ("peak_pitch_kn", "peak pitch kN", "{:.0f}"),
+    *((f"min_stroke_m_{p}", f"{p} min stroke m", "{:.3f}") for p in POSITIONS),
+    *((f"bottoming_s_{p}", f"{p} bottoming s", "{}") for p in POSITIONS),
+)
+#: The truck profile's fields shown: (attribute, label, unit).
+TRUCK_FIELDS = (
+    ("bottoming_threshold_m", "bottoming threshold S_min", "m"),
+    ("damping_frequency_hz", "damped frequency assumed", "Hz"),
+    ("target_payload_t", "target payload", "t"),
+    ("payload_calibration", "payload calibration", "-"),
+    ("ideal_front_share", "ideal front share", "-"),
+    ("ideal_left_share", "ideal left share", "-"),
+    ("front_share_tolerance", "front share tolerance", "-"),
+    ("left_share_tolerance", "left share tolerance", "-"),
+    ("strut_band", "strut band", "-"),
+)
+TIRE_FIELDS = (
+    ("diameter_m", "diameter φ_t", "m"),
+    ("width_m", "section width w_t", "m"),
+    ("inflation_kpa", "inflation p_i", "kPa"),
+    ("rated_load_kn", "rated load F_1g", "kN"),
+    ("rated_tkph", "rated TKPH", "t·km/h"),
+    ("radial_stiffness", "radial stiffness k_r [3.4]", "kN/m"),
+)
+STRUT_FIELDS = (
+    ("tires", "tires", ""),
+    ("reference_pressure_kpa", "reference pressure P_u", "kPa"),
+    ("reference_stroke_m", "reference stroke S_u", "m"),
+    ("cylinder_area_m2", "cylinder area A_c", "m²"),
+    ("gamma", "gas exponent γ", "-"),
+    ("force_1g_kn", "strut force at 1 g", "kN"),
+    ("empty_pressure_kpa", "empty-truck pressure", "kPa"),
+    ("full_extension_stroke_m", "full-extension stroke", "m"),
+)
+GROUND_FIELDS = (
+    ("kelvin_modulus_mpa", "Kelvin modulus E1", "MPa"),
+    ("kelvin_viscosity_mpa_s", "Kelvin viscosity η1", "MPa·s"),
+    ("maxwell_modulus_mpa", "Maxwell modulus E2", "MPa"),
+    ("maxwell_viscosity_mpa_s", "Maxwell viscosity η2", "MPa·s"),
+    ("pressure_stiffness_kpa_per_m", "pressure stiffness k_p", "kPa/m"),
+    ("c_first_cycle", "oil-sand constant C, first loading", "-"),
+    ("c_settled", "oil-sand constant C, settled", "-"),
+    ("settled_cycle", "loading at which C settles", "-"),
+)
+
+
+def number(value, fmt: str = "{:g}") -> str:
+    """A value for a table cell: ``–`` for None or NaN, else formatted."""
+    if value is None or (isinstance(value, float) and value != value):
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    try:
+        return fmt.format(value)
+    except (ValueError, TypeError):
+        return str(value)
+
+
+def data_uri(png: bytes) -> str:
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+
+
+@functools.cache
+def environment():
+    """The jinja2 environment of the report templates (autoescaped, strict)."""
+    import jinja2
+
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("haulcli.reports", "templates"),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+    env.filters["num"] = number
+    env.filters["data_uri"] = data_uri
+    return env
+
+
+# -- one log -----------------------------------------------------------------------------
+
+
+def _profile_rows(obj, table) -> list[tuple[str, str, str]]:
+    return [(label, number(getattr(obj, key, None)), unit) for key, label, unit in table]
+
+
+def _truck(truck) -> dict | None:
+    if truck is None:
+        return None
+    return {
+        "name": truck.name,
+        "description": truck.description,
+        "source": truck.source,
+        "rows": _profile_rows(truck, TRUCK_FIELDS),
+        "tire": {
+            "name": truck.tire.name,
+            "description": truck.tire.description,
+            "rows": _profile_rows(truck.tire, TIRE_FIELDS),
+        },
+        "strut_headers": [f"{label}" + (f" [{unit}]" if unit else "") for _, label, unit in
+                          STRUT_FIELDS],
+        "struts": [
+            (p, [number(getattr(truck.strut(p), key)) for key, _, _ in STRUT_FIELDS])
+            for p in POSITIONS
+        ],
+    }
+
+
+def _ground(params: dict, ground) -> dict:
+    if params.get("ground") != "oilsand":
+        return {
+            "kind": "rigid",
+            "text": "Rigid ground: the tire deflects on an unyielding surface (thesis "
+            "[3.6]–[3.10]); no sinkage, no ground strain.",
+            "rows": [],
+        }
+    rows = []
+    if ground is not None:
+        for key, label, unit in GROUND_FIELDS:
+            value = number(getattr(ground, key))
+            parameter, _, rest = key.rpartition("_mpa")
+            low = high = None
+            if key.endswith(("_mpa", "_mpa_s")):
+                base, unit_key = (key[: -len("_mpa_s")], "mpa_s") if key.endswith("_mpa_s") else (
+                    key[: -len("_mpa")], "mpa")
+                low = getattr(ground, f"{base}_low_{unit_key}", None)
+                high = getattr(ground, f"{base}_high_{unit_key}", None)
+            band = f"{number(low)}–{number(high)}" if low is not None and high is not None else ""
+            rows.append((label, value, unit, band))
+    return {
+        "kind": "oilsand",
+        "name": params.get("ground_profile"),
+        "description": getattr(ground, "description", ""),
+        "reference": getattr(ground, "reference", ""),
+        "source": getattr(ground, "source", ""),
+        "rows": rows,
+        "text": "Oil sand: sinkage [4.1]–[4.12] and a Burgers body for the ground strain "
+        "(elastic, delayed elastic, permanent) [6.14]–[6.15].",
+    }
+
+
+def _quality(summary: dict) -> dict:
+    from haulcli.io.validation import KINDS
+
+    quality = summary["quality"]
+    first: dict = {}
+    for problem in summary.get("problems") or []:
+        first.setdefault(problem["kind"], problem)
+    kinds = []
+    for kind, count in (quality.get("problems") or {}).items():
+        severity, what = KINDS.get(kind, ("warning", ""))
+        kinds.append(
+            {
+                "kind": kind,
+                "what": what,
+                "severity": first.get(kind, {}).get("severity", severity),
+                "count": count,
+                "first": first.get(kind),
+            }
+        )
+    return {
+        "status": quality["status"],
+        "errors": quality["errors"],
+        "warnings": quality["warnings"],
+        "seconds": quality.get("seconds"),
+        "gaps": quality.get("gaps"),
+        "missing_seconds": quality.get("missing_seconds"),
+        "restarts": quality.get("restarts"),
+        "standing_seconds": quality.get("standing_seconds"),
+        "dropped": quality.get("dropped_samples") or {},
+        "kinds": kinds,
+        "found": [k for k in kinds if k["count"]],
+    }
+
+
+def _positions(summary: dict) -> list[dict]:
+    if not summary.get("positions"):
+        return []
+    groups = []
+    for title, fields in field_groups(summary):
+        groups.append(
+            {
+                "title": title,
+                "headers": [f"{f.label} ({f.detail})" for f in fields],
+                "rows": [
+                    (p, [f.cell(entry) for f in fields])
+                    for p, entry in summary["positions"].items()
+                ],
+            }
+        )
+    return groups
+
+
+def _cycles(summary: dict, rows: list[dict]) -> dict | None:
+    if not rows:
+        return None
+    section = summary.get("cycles") or {}
+    policy = section.get("policy") or {}
+    shown = rows[:CYCLES_SHOWN]
+    return {
+        "count": section.get("count", len(rows)),
+        "whole": section.get("whole"),
+        "partial": section.get("partial"),
+        "policy": policy,
+        "headers": [header for _, header, _ in CYCLE_TABLE],
+        "rows": [
+            {
+                "partial": bool(r.get("partial")),
+                "policy": r.get("policy"),
+                "cells": [number(r.get(key), fmt) for key, _, fmt in CYCLE_TABLE],
+            }
+            for r in shown
+        ],
+        "more": len(rows) - len(shown),
+        "struts": [
+            (p, entry) for p, entry in (section.get("struts") or {}).items()
+        ],
+        "badly_placed": section.get("badly_placed") or [],
+        "tkph": section.get("tkph") or {},
+    }
+
+
+def render_log(summary, images, truck=None, ground=None, rows=(), notes=(), env=None) -> str:
+    """The HTML report of one log."""
+    params = summary.get("parameters") or {}
+    source = summary["input"]
+    events = summary.get("events") or {"count": 0, "worst": []}
+    context = {
+        "file": source["file"],
+        "name": Path(source["file"]).name,
+        "source": source,
+        "params": params,
+        "parameter_rows": [(k, number(v)) for k, v in params.items()],
+        "version": params.get("haulcli_version") or _version(),
+        "truck": _truck(truck),
+        "ground": _ground(params, ground),
+        "quality": _quality(summary),
+        "positions": _positions(summary),
+        "events": events,
+        "threshold": params.get("bottoming_threshold_m"),
+        "cycles": _cycles(summary, list(rows)),
+        "images": images,
+        "notes": list(notes),
+        "resolution": env.width_s if env is not None and not env.empty else None,
+    }
+    return environment().get_template("log.html.j2").render(**context)
+
+
+def _version() -> str:
+    from haulcli import __version__
+
+    return __version__
+
+
+# -- the fleet ---------------------------------------------------------------------------
+
+
+def render_fleet(tables: dict, policy: dict, images, links: dict) -> str:
+    """The HTML report of a fleet: its verdict, a row per log (linked to its report),
+    strut flags, the per-truck policy and the fleet figures."""
+    summary = tables["summary"] or {}
+    context = {
+        "summary": summary,
+        "version": summary.get("haulcli_version") or _version(),
+        "policy": policy,
+        "trucks": [r for r in tables["policy"] if r.get("scope") == "truck"],
+        "logs": tables["logs"],
+        "links": links,
+        "struts": tables["struts"],
+        "flagged": [r for r in tables["struts"] if r.get("state") not in (None, "ok")],
+        "images": images,
+        "positions": POSITIONS,
+    }
+    return environment().get_template("fleet.html.j2").render(**context)

@@ -1,0 +1,299 @@
+"""haulcli batch: a fleet's logs in one run, going on past bad files, resumable, the same
+fleet tables whichever executor runs it."""
+
+import csv
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+from helpers import SAMPLES, wide_log
+
+from haulcli import batch, synth
+
+ROOT = Path(__file__).resolve().parents[1]
+FLEET = ("cycles.parquet", "logs.csv", "policy.csv", "struts.csv", "summary.json")
+
+try:
+    import distributed  # noqa: F401
+
+    HAVE_DASK = True
+except ImportError:
+    HAVE_DASK = False
+
+
+@pytest.fixture(scope="module")
+def made(tmp_path_factory):
+    """Small payload-true logs, made once: two trucks over two days, one in a subfolder,
+    one as Parquet, one overloading and one with a strut losing gas."""
+    folder = tmp_path_factory.mktemp("fleet_logs")
+    (folder / "north").mkdir()
+    synth.write(folder / "T01_2024-03-04.csv", 6, 1, scenario="overload")
+    synth.write(folder / "T01_2024-03-05.csv", 6, 2, scenario="overload")
+    synth.write(folder / "T02_2024-03-04.parquet", 6, 3, scenario="haul")
+    synth.write(folder / "north" / "T03_2024-03-04.csv", 10, 4, scenario="leak")
+    return folder
+
+
+@pytest.fixture
+def logs(made, tmp_path):
+    """A fresh copy of the made logs, for a test to change."""
+    copy = tmp_path / "logs"
+    shutil.copytree(made, copy)
+    return copy
+
+
+def _rows(path: Path) -> list[dict]:
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _fleet_bytes(out: Path) -> dict[str, bytes]:
+    return {name: (out / "fleet" / name).read_bytes() for name in FLEET}
+
+
+def _leftovers(out: Path) -> list[str]:
+    """Temporary or hidden files anywhere below ``out``."""
+    return [str(p) for p in out.rglob("*") if p.name.startswith(".") or p.suffix == ".tmp"]
+
+
+# -- discovery -----------------------------------------------------------------------------
+
+
+def test_discovery_recurses_mirrors_folders_and_skips_outputs(logs, tmp_path):
+    out = logs / "out"  # inside the input folder: its outputs are never taken for logs
+    (logs / "notes.txt").write_text("not a log")
+    (logs / ".hidden.csv").write_text("time,LF\n")
+    found, notes = batch.discover([str(logs)], out)
+    assert notes == []
+    assert [f.log for f in found] == [
+        "T01_2024-03-04.csv",
+        "T01_2024-03-05.csv",
+        "T02_2024-03-04.parquet",
+        "north/T03_2024-03-04.csv",
+    ]
+    assert Path(found[-1].folder) == out / "north"
+    (out / "fleet").mkdir(parents=True)
+    (out / "fleet" / "logs.csv").write_text("log\n")
+    (out / "north").mkdir()
+    (out / "north" / "T03_2024-03-04.cycles.csv").write_text("cycle\n")
+    again, _ = batch.discover([str(logs)], out)
+    assert again == found
+
+
+def test_discovery_takes_patterns_and_refuses_clashing_outputs(logs, tmp_path):
+    found, _ = batch.discover([str(logs / "**" / "T0[13]*.csv")], tmp_path / "out")
+    assert [f.log for f in found] == [
+        "T01_2024-03-04.csv",
+        "T01_2024-03-05.csv",
+        "north/T03_2024-03-04.csv",
+    ]
+    shutil.copy(logs / "T02_2024-03-04.parquet", logs / "T02_2024-03-04.csv")
+    with pytest.raises(batch.HaulError, match="would write the same outputs"):
+        batch.discover([str(logs)], tmp_path / "out")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--scheduler", "tcp://127.0.0.1:1"], "add --executor dask"),
+        (["--truck-id-from", "T\\d+"], "put the truck id in a group"),
+        (["--truck-id-from", "(T"], "not a regular expression"),
+    ],
+)
+def test_usage_errors_exit_2_before_any_work(run, logs, tmp_path, args, message):
+    out = tmp_path / "out"
+    result = run("batch", logs, "--out", out, *args)
+    assert result.exit_code == 2, result.output
+    assert message in result.stderr
+    assert not out.exists()
+
+
+# -- bad files -------------------------------------------------------------------------------
+
+
+def test_bad_logs_are_named_and_the_others_are_analyzed(run, logs, tmp_path):
+    shutil.copy(SAMPLES / "cycle_long.csv", logs / "north" / "long_export.csv")
+    good = sorted(p for p in logs.rglob("*") if p.is_file())
+    parquet = (logs / "T02_2024-03-04.parquet").read_bytes()
+    (logs / "north" / "corrupt.parquet").write_bytes(parquet[: len(parquet) // 3])
+    (logs / "empty.csv").write_bytes(b"")
+    out = tmp_path / "out"
+    result = run("batch", logs, "--out", out, "--jobs", "2")
+    assert result.exit_code == 1, result.output
+    for name in ("north/corrupt.parquet", "empty.csv"):
+        assert f"Error: {logs / name}: the data stopped the analysis (1 errors)" in result.stderr
+    assert "Logs not analyzed" in result.stderr
+    assert "the file is empty" in result.stderr
+    assert "not a readable Parquet file" in result.stderr
+    for log in good:
+        below = log.relative_to(logs)
+        summary = json.loads((out / below.parent / f"{log.stem}.summary.json").read_text())
+        assert summary["quality"]["status"] == "ok", log
+    rows = {r["log"]: r for r in _rows(out / "fleet" / "logs.csv")}
+    assert rows["empty.csv"]["status"] == rows["north/corrupt.parquet"]["status"] == "failed"
+    assert rows["empty.csv"]["message"] == "empty: the file is empty"
+    assert rows["north/long_export.csv"]["truck_id"] == "797B-0412"  # the machine column
+    summary = json.loads((out / "fleet" / "summary.json").read_text())
+    assert summary["logs"] == {"total": 7, "ok": 5, "failed": 2, "error": 0}
+    assert [f["log"] for f in summary["failures"]] == ["north/corrupt.parquet", "empty.csv"]
+    assert _leftovers(out) == []
+
+
+# -- resumable -------------------------------------------------------------------------------
+
+
+def test_a_rerun_skips_what_is_up_to_date_and_redoes_a_changed_log(run, logs, tmp_path):
+    out = tmp_path / "out"
+    first = run("batch", logs, "--out", out, "--jobs", "1")
+    assert first.exit_code == 0, first.output
+    assert "4 logs: 4 analyzed, 0 up to date" in first.stdout
+    tables = _fleet_bytes(out)
+    summary = out / "T02_2024-03-04.summary.json"
+    stamp = summary.stat().st_mtime_ns
+
+    again = run("batch", logs, "--out", out, "--jobs", "1")
+    assert again.exit_code == 0, again.output
+    assert "4 logs: 0 analyzed, 4 up to date" in again.stdout
+    assert "skipped 4 logs already up to date" in again.stdout
+    assert summary.stat().st_mtime_ns == stamp
+    assert _fleet_bytes(out) == tables  # the same fleet tables from the kept outputs
+
+    synth.write(logs / "T02_2024-03-04.parquet", 7, 99, scenario="haul")  # a new export
+    changed = run("batch", logs, "--out", out, "--jobs", "1")
+    assert changed.exit_code == 0, changed.output
+    assert "4 logs: 1 analyzed, 3 up to date" in changed.stdout
+    assert summary.stat().st_mtime_ns != stamp
+    cycles = pq.read_table(out / "fleet" / "cycles.parquet").to_pylist()
+    assert (
+        sum(r["log"] == "T02_2024-03-04.parquet" for r in cycles)
+        == json.loads(summary.read_text())["cycles"]["count"]
+    )
+
+    other = run("batch", logs, "--out", out, "--jobs", "1", "--target-payload", "360")
+    assert "4 logs: 4 analyzed, 0 up to date" in other.stdout  # other options: all redone
+    forced = run("batch", logs, "--out", out, "--jobs", "1", "--target-payload", "360", "--force")
+    assert "4 logs: 4 analyzed, 0 up to date" in forced.stdout
+
+
+@pytest.fixture(scope="module")
+def slow_logs(tmp_path_factory):
+    """Enough logs that a batch is still running when it is interrupted."""
+    folder = tmp_path_factory.mktemp("slow_logs")
+    first = folder / "day" / "truck_00.parquet"
+    first.parent.mkdir()
+    synth.write(first, 1, 5, seconds=30_000)
+    for k in range(1, 24):
+        shutil.copy(first, folder / "day" / f"truck_{k:02}.parquet")
+    return folder
+
+
+@pytest.mark.parametrize(("name", "jobs"), [("SIGINT", "2"), ("SIGTERM", "1")])
+def test_an_interrupted_batch_leaves_no_partial_file_and_resumes(
+    run, slow_logs, tmp_path, name, jobs
+):
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "haulcli", "batch", slow_logs, "--out", out, "--jobs", jobs]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    process = subprocess.Popen(
+        [str(c) for c in command], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env
+    )
+    deadline = time.monotonic() + 120
+    while not list(out.rglob("*.summary.json")) and time.monotonic() < deadline:
+        assert process.poll() is None, process.communicate()
+        time.sleep(0.02)
+    process.send_signal(getattr(signal, name))
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 128 + getattr(signal, name), stderr
+    assert b"finished logs' outputs are kept, no partial file is left" in stderr
+    assert b"Traceback" not in stderr
+    assert _leftovers(out) == []
+    done = sorted(out.rglob("*.summary.json"))
+    assert 0 < len(done) < 24
+    for summary in done:
+        assert json.loads(summary.read_text())["quality"]["status"] == "ok"
+        assert summary.with_name(summary.name.replace("summary.json", "events.csv")).exists()
+    assert not (out / "fleet").exists()
+
+    result = run("batch", slow_logs, "--out", out, "--jobs", "2")
+    assert result.exit_code == 0, result.output
+    assert f"24 logs: {24 - len(done)} analyzed, {len(done)} up to date" in result.stdout
+    assert len(list(out.rglob("*.summary.json"))) == 24
+
+
+# -- fleet tables ----------------------------------------------------------------------------
+
+
+def test_fleet_tables_are_the_same_for_any_number_of_jobs(run, logs, tmp_path):
+    one, two = tmp_path / "one", tmp_path / "two"
+    assert run("batch", logs, "--out", one, "--jobs", "1", "-q").exit_code == 0
+    assert run("batch", logs, "--out", two, "--jobs", "2", "-q").exit_code == 0
+    assert _fleet_bytes(one) == _fleet_bytes(two)
+    for log in ("T01_2024-03-04", "north/T03_2024-03-04"):
+        for kind in ("events.csv", "cycles.csv", "summary.json"):
+            a, b = (o / f"{log}.{kind}" for o in (one, two))
+            assert a.read_bytes() == b.read_bytes(), (log, kind)
+
+
+@pytest.mark.skipif(
+    not HAVE_DASK, reason="dask.distributed is not installed (pip install -e '.[dask]')"
+)
+def test_fleet_tables_are_the_same_on_a_dask_local_cluster(run, logs, tmp_path):
+    pool, cluster = tmp_path / "pool", tmp_path / "dask"
+    assert run("batch", logs, "--out", pool, "--jobs", "2", "-q").exit_code == 0
+    result = run("batch", logs, "--out", cluster, "--executor", "dask", "--jobs", "2")
+    assert result.exit_code == 0, result.output
+    assert "2 dask workers" in result.stdout
+    assert _fleet_bytes(pool) == _fleet_bytes(cluster)
+
+
+def test_the_fleet_policy_fails_on_a_set_built_to_fail(run, logs, tmp_path):
+    out = tmp_path / "out"
+    result = run("batch", logs, "--out", out, "--truck-id-from", r"^(T\d+)_")
+    assert result.exit_code == 0, result.output
+    assert "fleet 10/10/20 verdict: fail" in result.stdout
+    policy = {r["truck_id"] or "fleet": r for r in _rows(out / "fleet" / "policy.csv")}
+    assert list(policy) == ["T01", "T02", "T03", "fleet"]
+    assert policy["T01"]["logs"] == "2"  # two days of one truck, judged together
+    assert policy["T01"]["verdict"] == "fail"
+    assert "load_over_120" in policy["T01"]["failed"].split(";")
+    assert policy["T02"]["verdict"] == policy["T03"]["verdict"] == "pass"
+    assert policy["fleet"]["verdict"] == "fail"
+    loads = sum(int(policy[t]["loads"]) for t in ("T01", "T02", "T03"))
+    assert int(policy["fleet"]["loads"]) == loads
+    summary = json.loads((out / "fleet" / "summary.json").read_text())
+    assert summary["trucks_failing_policy"] == ["T01"]
+    assert summary["policy"]["verdict"] == "fail"
+    struts = {(r["truck_id"], r["position"]): r for r in _rows(out / "fleet" / "struts.csv")}
+    assert struts[("T03", "LR")]["state"] in ("under-charged", "collapsed")
+    assert struts[("T02", "LR")]["state"] == "ok"
+    trend = [float(struts[(t, "LR")]["empty_stroke_trend_m_per_cycle"]) for t in ("T02", "T03")]
+    assert abs(trend[1]) > abs(trend[0])  # the leaking strut's empty stroke drifts
+    cycles = pq.read_table(out / "fleet" / "cycles.parquet")
+    assert cycles.column_names[:4] == ["log", "truck_id", "date", "cycle"]
+    assert set(cycles.column("date").to_pylist()) <= {"2024-03-04", "2024-03-05"}
+    assert cycles.num_rows == summary["cycles"]
+
+
+def test_per_second_tables_on_request_are_part_of_up_to_date(run, tmp_path):
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    wide_log(logs / "flat.csv", n=30)
+    out = tmp_path / "out"
+    result = run("batch", logs, "--out", out, "--seconds", "csv", "--json")
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert summary["logs"]["ok"] == 1
+    assert (out / "flat.seconds.csv").exists()
+    assert pq.read_table(out / "fleet" / "cycles.parquet").num_rows == summary["cycles"]
+    again = run("batch", logs, "--out", out, "--seconds", "csv")
+    assert "1 up to date" in again.stdout
+    (out / "flat.seconds.csv").unlink()  # a table the options ask for is missing: redone
+    again = run("batch", logs, "--out", out, "--seconds", "csv")
+    assert "1 analyzed, 0 up to date" in again.stdout

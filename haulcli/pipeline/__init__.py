@@ -3,7 +3,10 @@
 - :mod:`~haulcli.pipeline.analysis`: :class:`Analysis`, the orchestrator, and :class:`Options`.
 - :mod:`~haulcli.pipeline.ground`: oil-sand standing and moving seconds, Burgers memory.
 - :mod:`~haulcli.pipeline.events`: bottoming-out events across chunks.
-- :mod:`~haulcli.pipeline.summary`: per-position extremes and per-cycle statistics.
+- :mod:`~haulcli.pipeline.cycles`: haul cycles found from the log (states, passes,
+  payload, balance, strut evidence, TKPH).
+- :mod:`~haulcli.pipeline.policy`: verdicts over sets of cycle rows (10/10/20, strut health).
+- :mod:`~haulcli.pipeline.summary`: per-position extremes.
 """
 
 from haulcli.pipeline.analysis import Analysis, Options

@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 DEMO_OUT := demo_output
 
-.PHONY: demo test lint format samples golden bench docs clean
+.PHONY: demo test fuzz lint format samples golden bench docs clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -20,6 +20,12 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# The fuzz tests with many more cases than make test runs (random ones, not the suite's
+# fixed set); HAULCLI_FUZZ_EXAMPLES scales them (100 gives the suite's count).
+fuzz: $(STAMP)
+	HAULCLI_FUZZ_EXAMPLES=$${HAULCLI_FUZZ_EXAMPLES:-2000} $(BIN)/python -m pytest -q \
+		tests/test_fuzz.py --hypothesis-show-statistics
 
 lint: $(STAMP)
 	$(BIN)/ruff check haulcli tests benchmarks docs

@@ -10,8 +10,10 @@ none --force --quiet`` with:
 - ``--executor dask --jobs 2`` (a two-worker ``LocalCluster``, started by the run).
 
 Prints log-seconds per wall-clock second, the speed-up over one job, the dask run
-against the pool, and whether the three runs wrote the same fleet tables byte for byte.
-The wall times include start-up (the pool's or the cluster's), as a user sees them.
+against the pool, the CPU time of the one-job run (log-seconds per CPU-second: the figure
+to size a machine by, little changed by other work on it), and whether the three runs
+wrote the same fleet tables byte for byte. The wall times include start-up (the pool's or the
+cluster's), as a user sees them.
 Usage: ``python benchmarks/bench_batch.py [--logs N] [--repeat N]``.
 """
 
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -56,19 +59,26 @@ def make_logs(folder: Path, count: int, seconds: int) -> list[Path]:
     return logs
 
 
-def timed(args: list[str], repeat: int) -> float:
-    """Best wall time of ``repeat`` runs of ``haulcli batch ARGS`` in a fresh process."""
-    best = float("inf")
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed(args: list[str], repeat: int) -> tuple[float, float]:
+    """Best wall time of ``repeat`` runs of ``haulcli batch ARGS`` in a fresh process,
+    and the CPU time (user + system) of that run (of its own process and the children it
+    waited for: not a pool's workers, which are the forkserver's)."""
+    best = (float("inf"), 0.0)
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     for _ in range(repeat):
-        start = time.perf_counter()
+        cpu, start = _children_cpu(), time.perf_counter()
         done = subprocess.run(
             [sys.executable, "-c", BATCH, "batch", *args], capture_output=True, text=True, env=env
         )
         wall = time.perf_counter() - start
         if done.returncode != 0:
             sys.exit(f"failed ({done.returncode}):\n{done.stdout}\n{done.stderr}")
-        best = min(best, wall)
+        best = min(best, (wall, _children_cpu() - cpu))
     return best
 
 
@@ -102,15 +112,21 @@ def main() -> None:
         shutil.rmtree(out, ignore_errors=True)
         common = [*inputs, "--out", str(out), "--seconds", "none", "--force", "--quiet"]
         walls[name], outs[name] = timed(common + extra, args.repeat), out
-    one = walls["--jobs 1"]
+    one, cpu = walls["--jobs 1"]
     print(f"{'':32}{'wall s':>8}{'log-s/s':>12}{'per worker':>12}{'speed-up':>10}")
-    for name, wall in walls.items():
+    for name, (wall, _) in walls.items():
         workers = 1 if name == "--jobs 1" else 2
         rate = total / wall
         print(f"{name:32}{wall:>8.1f}{rate:>12,.0f}{rate / workers:>12,.0f}{one / wall:>9.2f}x")
+    print(
+        f"\n--jobs 1 used {cpu:.1f} CPU-s: {total / cpu:,.0f} log-seconds per CPU-second "
+        "(start-up included; the figure to size a machine by)"
+    )
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"load average {load:.1f} at the end (other work on the machine slows every run)")
     if len(walls) == 3:
-        pool, dask = walls["--jobs 2"], list(walls.values())[2]
-        print(f"\ndask against the pool: {100 * (dask / pool - 1):+.0f} % wall time")
+        pool, dask = walls["--jobs 2"][0], list(walls.values())[2][0]
+        print(f"dask against the pool: {100 * (dask / pool - 1):+.0f} % wall time")
     first = next(iter(outs.values()))
     same = all(
         (out / "fleet" / f).read_bytes() == (first / "fleet" / f).read_bytes()

@@ -12,12 +12,15 @@ from haulcli.cli import app
 COMMANDS = [
     [],
     ["analyze"],
+    ["batch"],
+    ["report"],
     ["check"],
     ["compare"],
     ["sample"],
     ["simulate"],
     ["profiles"],
     ["profiles", "show"],
+    ["calibrate-ground"],
     ["validate-model"],
 ]
 

@@ -25,6 +25,7 @@ import multiprocessing
 import os
 import re
 import signal
+import threading
 import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator
@@ -32,17 +33,19 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from haulcli import __version__, contract
 from haulcli.contract import LogOutputs
 from haulcli.errors import HaulError, UsageError
-from haulcli.io.validation import KINDS
 from haulcli.io.writers import OutputSet, dumps_json, rows_csv
-from haulcli.jobs import LOG_SUFFIXES, ReadOptions, analyze_log
-from haulcli.pipeline import Options, policy
 from haulcli.profiles import POSITIONS, Truck
+
+if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
+    from haulcli.jobs import ReadOptions
+    from haulcli.pipeline import Options
 
 #: The folder below ``--out`` that holds the fleet tables.
 FLEET_FOLDER = "fleet"
@@ -79,6 +82,8 @@ class Found:
 
 
 def _is_log(path: Path) -> bool:
+    from haulcli.jobs import LOG_SUFFIXES
+
     return (
         path.suffix.lower() in LOG_SUFFIXES
         and not path.name.startswith(".")
@@ -227,9 +232,14 @@ class _Stopping(BaseException):
 _STOP = {"now": False}
 
 
-def _worker_start() -> None:
+def _worker_start(threads: int = 0) -> None:
     """A pool worker's first act: stop on SIGTERM at the next chunk, leave Ctrl-C to the
-    main process (which stops the workers itself)."""
+    main process (which stops the workers itself); with ``threads``, the threads pyarrow
+    may use (the CPUs shared out among the workers)."""
+    if threads:
+        import pyarrow as pa
+
+        pa.set_cpu_count(threads)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for name in ("SIGTERM", "SIGHUP"):
         if hasattr(signal, name):
@@ -273,7 +283,8 @@ def run_one(job: Job) -> dict:
     the returned dict says what happened. Keys: ``log``, ``file``, ``status``
     (``ok``, ``failed``: the data stopped the analysis, ``error``: nothing written,
     ``skipped``: up to date, ``stopped``: the run is being stopped), ``message`` and
-    ``reason`` (for failed and error), ``seconds`` (of the log), ``truck_id``.
+    ``reason`` (for failed and error), ``seconds`` (of the log), ``truck_id`` and
+    ``first`` (the log's first time, as its summary gives it).
     """
     result = {
         "log": job.log,
@@ -283,6 +294,7 @@ def run_one(job: Job) -> dict:
         "reason": None,
         "seconds": 0,
         "truck_id": None,
+        "first": None,
     }
     asked = _stop_check(job)
     if asked():
@@ -295,7 +307,10 @@ def run_one(job: Job) -> dict:
                 "status": "skipped",
                 "seconds": seconds,
                 "truck_id": truck_id(job, summary),
+                "first": summary["input"].get("first"),
             }
+    from haulcli.jobs import analyze_log
+
     try:
         done = analyze_log(
             job.path, Path(job.folder), job.truck, job.options, job.read, job.fmt, _raising(asked)
@@ -312,7 +327,11 @@ def run_one(job: Job) -> dict:
         return result | _error(job, f"internal error: {type(exc).__name__}: {exc}")
     summary = done.summary
     quality = summary["quality"]
-    result |= {"seconds": quality.get("seconds", 0), "truck_id": truck_id(job, summary)}
+    result |= {
+        "seconds": quality.get("seconds", 0),
+        "truck_id": truck_id(job, summary),
+        "first": summary["input"].get("first"),
+    }
     if done.failed:
         return result | {
             "status": "failed",
@@ -358,6 +377,8 @@ def _read_summary(path: Path) -> dict | None:
 def _strict_as_recorded(summary: dict, strict: bool) -> bool:
     """Whether the summary's problems were graded as ``strict`` grades them (a log
     without warning-level problems is graded alike either way)."""
+    from haulcli.io.validation import KINDS
+
     for problem in summary.get("problems") or []:
         if KINDS.get(problem.get("kind"), ("error",))[0] == "warning":
             if (problem.get("severity") == "error") != strict:
@@ -501,39 +522,77 @@ def run(
     scheduler: str | None = None,
     on_result: Callable[[dict], None] | None = None,
 ) -> list[dict]:
-    """Run :func:`run_one` over the jobs; return the results in the jobs' order.
+    """Run :func:`run_one` over the jobs on a new :func:`start_executor`; return the
+    results in the jobs' order (see :meth:`Runner.run`)."""
+    with start_executor(executor, workers, scheduler) as runner:
+        return runner.run(jobs, on_result)
 
-    ``executor`` ``process``: with one worker in this process, else in a pool of
-    ``workers`` processes (forkserver where the platform has it, else spawn). ``dask``:
-    on the dask.distributed cluster at ``scheduler``, or on a ``LocalCluster`` of
-    ``workers`` single-threaded processes without one. ``on_result`` is called with
-    each result as it comes in (in the order they finish).
 
-    When the run is interrupted (Ctrl-C, SIGTERM) the workers are told to stop, each
-    abandons its log at the next chunk (removing its temporaries), finished logs keep
-    their outputs, and the interruption is raised again once they have stopped.
+@contextlib.contextmanager
+def start_executor(kind: str = "process", workers: int = 1, scheduler: str | None = None):
+    """An executor, started now so that its start-up overlaps finding the logs; closed
+    (its workers and any cluster it started stopped) when the block is left.
+
+    ``process``: with one worker this process itself, else a pool of ``workers``
+    processes (forkserver where the platform has it, else spawn). ``dask``: the
+    dask.distributed cluster at ``scheduler``, or a ``LocalCluster`` of ``workers``
+    single-threaded processes without one.
+
+    Raises
+    ------
+    UsageError
+        See :func:`check_executor`; a scheduler that cannot be reached (when first used).
     """
-    check_executor(executor, scheduler)
-    results: list[dict | None] = [None] * len(jobs)
-
-    def done(index: int, result: dict) -> None:
-        results[index] = result
-        if on_result is not None:
-            on_result(result)
-
+    check_executor(kind, scheduler)
+    if kind == "dask":
+        runner: Runner = _Dask(workers, scheduler)
+    elif workers <= 1:
+        runner = Runner()
+    else:
+        runner = _Pool(workers)
     try:
-        if executor == "dask":
-            _run_dask(jobs, workers, scheduler, done)
-        elif workers <= 1 or len(jobs) <= 1:
-            for index, job in enumerate(jobs):
-                done(index, run_one(job))
-        else:
-            _Pool(min(workers, len(jobs))).run(jobs, done)
+        yield runner
     finally:
-        unfinished = [job for job, result in zip(jobs, results, strict=True) if result is None]
         with _signals_held():
-            sweep(unfinished)
-    return results  # type: ignore[return-value]
+            runner.close()
+        runner.release()
+
+
+class Runner:
+    """Runs :func:`run_one` over jobs; this one in this process, one job after another."""
+
+    def run(self, jobs: list[Job], on_result: Callable[[dict], None] | None = None) -> list[dict]:
+        """The results of the jobs, in the jobs' order; ``on_result`` is called with each
+        as it comes in (in the order they finish).
+
+        When the run is interrupted (Ctrl-C, SIGTERM) the workers are told to stop, each
+        abandons its log at the next chunk (removing its temporaries), finished logs keep
+        their outputs, and the interruption is raised again once they have stopped.
+        """
+        results: list[dict | None] = [None] * len(jobs)
+
+        def done(index: int, result: dict) -> None:
+            results[index] = result
+            if on_result is not None:
+                on_result(result)
+
+        try:
+            self._run(jobs, done)
+        finally:
+            unfinished = [job for job, result in zip(jobs, results, strict=True) if result is None]
+            with _signals_held():
+                sweep(unfinished)
+        return results  # type: ignore[return-value]
+
+    def _run(self, jobs: list[Job], done) -> None:
+        for index, job in enumerate(jobs):
+            done(index, run_one(job))
+
+    def close(self) -> None:
+        """Stop the workers (and a cluster this runner started)."""
+
+    def release(self) -> None:
+        """Give back what the runner held while it started (Ctrl-C, for a LocalCluster)."""
 
 
 @contextlib.contextmanager
@@ -552,14 +611,22 @@ def _signals_held():
             signal.signal(getattr(signal, name), handler)
 
 
+#: Modules a worker loads before its first log (the forkserver's, a dask worker's).
+_PRELOAD = ["haulcli.batch", "haulcli.jobs", "haulcli.pipeline"]
+
+
 def _context():
     """Forkserver where the platform has it (workers forked from a server that has
-    haulcli loaded: fast to start, nothing inherited), else spawn."""
-    if "forkserver" in multiprocessing.get_all_start_methods():
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(["haulcli.batch"])
-        return context
-    return multiprocessing.get_context("spawn")
+    haulcli loaded: fast to start, nothing inherited), else spawn. The server is
+    started at once: it loads haulcli while this process finds the logs."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    from multiprocessing import forkserver
+
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(_PRELOAD)
+    forkserver.ensure_running()
+    return context
 
 
 def _died(job: Job, exc: BaseException) -> dict:
@@ -571,10 +638,11 @@ def _died(job: Job, exc: BaseException) -> dict:
         "reason": None,
         "seconds": 0,
         "truck_id": _truck_id_of_name(job),
+        "first": None,
     }
 
 
-class _Pool:
+class _Pool(Runner):
     """A process pool kept a few jobs ahead of its workers.
 
     A broken pool (a worker killed, say out of memory) is replaced; the jobs it held are
@@ -583,14 +651,22 @@ class _Pool:
 
     def __init__(self, workers: int):
         self.workers = workers
-        self.pool = self._new()
+        self.context = _context()
+        self.pool: ProcessPoolExecutor | None = None
         self.retry: list[tuple[int, Job]] = []
         self.retried: set[int] = set()
 
-    def _new(self) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(self.workers, _context(), initializer=_worker_start)
+    def _new(self, workers: int) -> ProcessPoolExecutor:
+        threads = max(cpu_count() // workers, 1)
+        return ProcessPoolExecutor(
+            workers, self.context, initializer=_worker_start, initargs=(threads,)
+        )
 
-    def run(self, jobs: list[Job], done) -> None:
+    def _run(self, jobs: list[Job], done) -> None:
+        if len(jobs) <= 1:
+            return super()._run(jobs, done)
+        workers = self.pool_size = min(self.workers, len(jobs))
+        self.pool = self._new(workers)
         queue: Iterator[tuple[int, Job]] = iter(enumerate(jobs))
         pending: dict = {}
         try:
@@ -610,10 +686,9 @@ class _Pool:
         except BaseException:
             self._stop(pending)
             raise
-        self.pool.shutdown(wait=True)
 
     def _fill(self, queue, pending) -> None:
-        while len(pending) < QUEUED_PER_WORKER * self.workers:
+        while len(pending) < QUEUED_PER_WORKER * self.pool_size:
             item = self.retry.pop(0) if self.retry else next(queue, None)
             if item is None:
                 return
@@ -624,7 +699,7 @@ class _Pool:
         broken += [(item, BrokenProcessPool("the pool broke")) for item in pending.values()]
         pending.clear()
         self.pool.shutdown(wait=False, cancel_futures=True)
-        self.pool = self._new()
+        self.pool = self._new(self.pool_size)
         for (index, job), exc in sorted(broken, key=lambda b: b[0][0]):
             if index in self.retried:
                 done(index, _died(job, exc))
@@ -653,74 +728,120 @@ class _Pool:
                     if process.is_alive():
                         process.kill()
                         process.join(5)
+            self.pool = None
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=True)
+            self.pool = None
 
 
-def _run_dask(jobs: list[Job], workers: int, scheduler: str | None, done) -> None:
-    import logging
+class _Dask(Runner):
+    """A dask.distributed client, connected (or its LocalCluster started) in a thread
+    while this process finds the logs; tasks kept a few ahead of the cluster's threads."""
 
-    import distributed
+    def __init__(self, workers: int, scheduler: str | None):
+        self.workers, self.scheduler = max(workers, 1), scheduler
+        self.client = self.cluster = self.error = None
+        # A LocalCluster's worker processes inherit Ctrl-C ignored, as a pool's workers
+        # ignore it: Ctrl-C at a terminal reaches every process of the group, and this
+        # process stops the workers itself. Ctrl-C waits until the cluster is up.
+        self.held = None
+        if not scheduler and threading.current_thread() is threading.main_thread():
+            self.held = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        self.thread = threading.Thread(target=self._connect, name="haulcli-dask", daemon=True)
+        self.thread.start()
 
-    logging.getLogger("distributed").setLevel(logging.ERROR)
-    cluster = None
-    try:
-        if scheduler:
-            client = distributed.Client(scheduler, timeout="20s")
-        else:
-            cluster = distributed.LocalCluster(
-                n_workers=max(workers, 1),
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-            )
-            client = distributed.Client(cluster)
-    except (OSError, TimeoutError) as exc:
-        where = f"--scheduler {scheduler}" if scheduler else "a local dask cluster"
-        raise UsageError(f"{where}: cannot connect ({exc})") from None
-    name = f"haulcli-stop-{uuid.uuid4().hex}"
-    stop = distributed.Event(name, client=client)
-    queue = iter(enumerate(jobs))
-    pending: dict[str, tuple[int, Job]] = {}
-    running = distributed.as_completed()
+    def release(self) -> None:
+        if self.held is not None:
+            signal.signal(signal.SIGINT, self.held)
+            self.held = None
 
-    def submit() -> bool:
-        item = next(queue, None)
-        if item is None:
-            return False
-        index, job = item
-        future = client.submit(
-            run_one, dataclasses.replace(job, stop_event=name), key=f"{name}-{index}", pure=False
-        )
-        pending[future.key] = item
-        running.add(future)
-        return True
+    def _connect(self) -> None:
+        import logging
 
-    try:
-        threads = max(sum(client.nthreads().values()), 1)
-        for _ in range(QUEUED_PER_WORKER * threads):
-            if not submit():
-                break
-        for future in running:
-            index, job = pending.pop(future.key)
-            try:
-                result = future.result()
-            except Exception as exc:  # the worker died (KilledWorker) or could not unpickle
-                result = _died(job, exc)
-            done(index, result)
-            submit()
-    except BaseException:
-        with _signals_held():
-            stop.set()  # running tasks stop at their next chunk, queued ones at once
-            with contextlib.suppress(Exception):
-                distributed.wait(list(running.futures), timeout=STOP_TIMEOUT_S)
-        raise
-    finally:
-        with _signals_held():
-            with contextlib.suppress(Exception):
-                client.close()
-            if cluster is not None:
+        try:
+            import dask
+            import distributed
+
+            logging.getLogger("distributed").setLevel(logging.ERROR)
+            if self.scheduler:
+                self.client = distributed.Client(self.scheduler, timeout="20s")
+                return
+            # The nanny's default MALLOC_TRIM_THRESHOLD_ makes every large array a fresh
+            # mapping: measured a third more CPU per log. The statistical profiler feeds
+            # the dashboard, which is off; it would only take the GIL from the work.
+            config = {
+                "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                "distributed.worker.profile.enabled": False,
+            }
+            with dask.config.set(config):
+                self.cluster = distributed.LocalCluster(
+                    n_workers=self.workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                    preload=_PRELOAD,
+                )
+            self.client = distributed.Client(self.cluster)
+        except Exception as exc:  # reported when the client is first needed
+            self.error = exc
+
+    def _ready(self):
+        self.thread.join()
+        self.release()
+        if self.client is None:
+            where = f"--scheduler {self.scheduler}" if self.scheduler else "a local dask cluster"
+            raise UsageError(f"{where}: cannot connect ({self.error})")
+        return self.client
+
+    def _run(self, jobs: list[Job], done) -> None:
+        import distributed
+
+        client = self._ready()
+        name = f"haulcli-stop-{uuid.uuid4().hex}"
+        stop = distributed.Event(name, client=client)
+        queue = iter(enumerate(jobs))
+        pending: dict[str, tuple[int, Job]] = {}
+        running = distributed.as_completed()
+
+        def submit() -> None:
+            item = next(queue, None)
+            if item is None:
+                return
+            index, job = item
+            task = dataclasses.replace(job, stop_event=name)
+            future = client.submit(run_one, task, key=f"{name}-{index}", pure=False)
+            pending[future.key] = item
+            running.add(future)
+
+        try:
+            threads = max(sum(client.nthreads().values()), 1)
+            for _ in range(QUEUED_PER_WORKER * threads):
+                submit()
+            for future in running:
+                index, job = pending.pop(future.key)
+                try:
+                    result = future.result()
+                except Exception as exc:  # the worker died (KilledWorker), say
+                    result = _died(job, exc)
+                done(index, result)
+                submit()
+        except BaseException:
+            with _signals_held():
+                stop.set()  # running tasks stop at their next chunk, queued ones at once
                 with contextlib.suppress(Exception):
-                    cluster.close()
+                    distributed.wait(list(running.futures), timeout=STOP_TIMEOUT_S)
+            raise
+
+    def close(self) -> None:
+        self.thread.join()
+        for part in (self.client, self.cluster):
+            if part is not None:
+                with contextlib.suppress(Exception):
+                    part.close()
+        self.client = self.cluster = None
 
 
 def sweep(jobs: Iterable[Job]) -> int:
@@ -845,28 +966,24 @@ class Batch:
         )
 
     def run(
-        self,
-        workers: int = 1,
-        executor: str = "process",
-        scheduler: str | None = None,
-        on_result: Callable[[dict], None] | None = None,
+        self, runner: Runner | None = None, on_result: Callable[[dict], None] | None = None
     ) -> list[dict]:
-        """Analyze every log not up to date (see :func:`run`); results in found order."""
-        return run(self.jobs(), workers, executor, scheduler, on_result)
+        """Analyze every log not up to date on ``runner`` (:func:`start_executor`; this
+        process without one); the results in found order (see :meth:`Runner.run`)."""
+        return (runner or Runner()).run(self.jobs(), on_result)
 
     def write_fleet(self, results: list[dict]) -> dict:
-        """Write the fleet tables into ``<out>/fleet/`` (all five appear together);
-        return them as :func:`fleet_tables` makes them (rows, and the fleet summary)."""
-        tables = fleet_tables(results, self.jobs(), self.truck, self.parameters, self.record())
-        folder = self.fleet_folder
-        with OutputSet() as outputs:
-            _write_parquet(outputs.path(folder / "cycles.parquet"), tables["cycles"])
-            outputs.text(folder / "logs.csv", rows_csv(tables["logs"], LOG_COLUMNS))
-            outputs.text(folder / "policy.csv", rows_csv(tables["policy"], POLICY_COLUMNS))
-            outputs.text(folder / "struts.csv", rows_csv(tables["struts"], STRUT_COLUMNS))
-            outputs.json(folder / "summary.json", tables["summary"])
-            outputs.commit()
-        return tables
+        """Write the fleet tables into ``<out>/fleet/`` (all five appear together) from
+        the results of :meth:`run` and the logs' outputs; return the fleet summary, and
+        the rows of ``policy.csv`` and ``struts.csv`` (see :func:`write_fleet`)."""
+        return write_fleet(
+            self.fleet_folder,
+            results,
+            self.jobs(),
+            self.truck.strut_band,
+            self.parameters.get("target_payload_t"),
+            self.record(),
+        )
 
 
 # -- fleet tables --------------------------------------------------------------------------
@@ -956,64 +1073,86 @@ def _total(values) -> float | None:
     return float(sum(values)) if values else None
 
 
-def _order_key(entry: dict) -> tuple:
-    first = (entry["summary"].get("input") or {}).get("first") if entry["summary"] else None
-    return (entry["truck_id"], first if isinstance(first, str) else "", entry["log"])
-
-
-def fleet_tables(
-    results: list[dict], jobs: list[Job], truck: Truck, parameters: dict, record: dict
+def write_fleet(
+    folder: Path,
+    results: list[dict],
+    jobs: list[Job],
+    band: float,
+    target_t: float | None,
+    record: dict,
 ) -> dict:
-    """The fleet tables (rows) and the fleet summary from the results of a run and the
-    logs' summaries on disk.
+    """The fleet tables from the results of a run and the logs' summaries on disk,
+    written into ``folder`` together.
 
     Logs are ordered by truck, first time and log; cycles within a log as the log has
-    them. Loads are counted as :func:`pipeline.policy.counted_loads` counts them, so a
-    load split across two logs of a truck counts once.
+    them. The tables are made truck by truck, each log's summary read once, so the
+    memory needed is one truck's cycles, whatever the size of the fleet. Loads are
+    counted as :func:`pipeline.policy.counted_loads` counts them, so a load split across
+    two logs of a truck counts once.
+
+    Returns
+    -------
+    dict
+        ``summary`` (``summary.json``), ``policy`` and ``struts`` (the rows of the
+        tables of the same names).
     """
-    entries = []
-    for result, job in zip(results, jobs, strict=True):
-        summary = None
-        if result["status"] in ("ok", "failed", "skipped"):
-            summary = _read_summary(job.outputs.summary)
-        ok = summary is not None and (summary.get("quality") or {}).get("status") == "ok"
-        entries.append(
-            {
-                "log": job.log,
-                "truck_id": result["truck_id"] or _truck_id_of_name(job),
-                "result": result,
-                "summary": summary,
-                "rows": cycle_rows(summary, job.outputs.cycles) if ok else [],
-            }
-        )
-    entries.sort(key=_order_key)
-    target = parameters.get("target_payload_t")
-    logs, cycles = [], []
-    by_truck: dict[str, dict] = {}
-    for entry in entries:
-        logs.append(_log_row(entry))
-        rows = _cycle_rows(entry)
-        cycles += rows
-        truck_entry = by_truck.setdefault(entry["truck_id"], {"logs": 0, "rows": []})
-        truck_entry["logs"] += 1
-        truck_entry["rows"] += rows
-    policies = [
-        _policy_row("truck", tid, t["logs"], t["rows"], target)
-        for tid, t in sorted(by_truck.items())
+    import itertools
+
+    from haulcli.pipeline import policy
+
+    entries = [
+        (result["truck_id"] or _truck_id_of_name(job), _first(result), job.log, result, job)
+        for result, job in zip(results, jobs, strict=True)
     ]
-    fleet_policy = _policy_row("fleet", None, len(entries), cycles, target)
-    struts = [
-        row
-        for tid, t in sorted(by_truck.items())
-        for row in _strut_rows(tid, t["rows"], truck.strut_band)
-    ]
-    summary = _fleet_summary(logs, cycles, policies, fleet_policy, struts, record)
+    entries.sort(key=lambda e: e[:3])
+    logs, policies, struts, loads, cycles = [], [], [], [], 0
+    folder = Path(folder)
+    with OutputSet() as outputs:
+        writer = _CycleWriter(outputs.path(folder / "cycles.parquet"))
+        with writer:
+            for tid, group in itertools.groupby(entries, key=lambda e: e[0]):
+                rows_of_truck, count = [], 0
+                for _, _, log, result, job in group:
+                    entry = _entry(tid, log, result, job)
+                    logs.append(_log_row(entry))
+                    rows = _cycle_rows(entry)
+                    writer.write(rows)
+                    rows_of_truck += rows
+                    count += 1
+                truck_loads = policy.counted_loads(rows_of_truck)
+                policies.append(
+                    _policy_row("truck", tid, count, len(rows_of_truck), truck_loads, target_t)
+                )
+                struts += _strut_rows(tid, rows_of_truck, band)
+                loads += truck_loads
+                cycles += len(rows_of_truck)
+        fleet_policy = _policy_row("fleet", None, len(entries), cycles, loads, target_t)
+        summary = _fleet_summary(logs, cycles, policies, fleet_policy, struts, record)
+        outputs.text(folder / "logs.csv", rows_csv(logs, LOG_COLUMNS))
+        outputs.text(folder / "policy.csv", rows_csv([*policies, fleet_policy], POLICY_COLUMNS))
+        outputs.text(folder / "struts.csv", rows_csv(struts, STRUT_COLUMNS))
+        outputs.json(folder / "summary.json", summary)
+        outputs.commit()
+    return {"summary": summary, "policy": [*policies, fleet_policy], "struts": struts}
+
+
+def _first(result: dict) -> str:
+    first = result.get("first")
+    return first if isinstance(first, str) else ""
+
+
+def _entry(tid: str, log: str, result: dict, job: Job) -> dict:
+    """One log for the fleet tables: its result, its summary and cycle rows."""
+    summary = None
+    if result["status"] in ("ok", "failed", "skipped"):
+        summary = _read_summary(job.outputs.summary)
+    ok = summary is not None and (summary.get("quality") or {}).get("status") == "ok"
     return {
-        "cycles": cycles,
-        "logs": logs,
-        "policy": [*policies, fleet_policy],
-        "struts": struts,
+        "log": log,
+        "truck_id": tid,
+        "result": result,
         "summary": summary,
+        "rows": cycle_rows(summary, job.outputs.cycles) if ok else [],
     }
 
 
@@ -1059,6 +1198,8 @@ def _log_row(entry: dict) -> dict:
     positions = summary.get("positions") or {}
     cycle_section = summary.get("cycles") or {}
     rows = entry["rows"]
+    from haulcli.pipeline import policy
+
     loads = policy.counted_loads(rows)
     counted = [r for r in rows if (r.get("loading_s") or 0) > 0 and _finite(r.get("payload_t"))]
     status = quality.get("status") or result["status"]
@@ -1110,13 +1251,15 @@ def _cycle_rows(entry: dict) -> list[dict]:
     return out
 
 
-def _policy_row(scope: str, tid: str | None, logs: int, rows: list[dict], target) -> dict:
-    verdict = policy.payload_policy(policy.counted_loads(rows), target)
+def _policy_row(scope: str, tid, logs: int, cycles: int, loads: list, target) -> dict:
+    from haulcli.pipeline import policy
+
+    verdict = policy.payload_policy(loads, target)
     return {
         "scope": scope,
         "truck_id": tid,
         "logs": logs,
-        "cycles": len(rows),
+        "cycles": cycles,
         **{k: verdict[k] for k in POLICY_COLUMNS[4:-1]},
         "failed": ";".join(verdict["failed"]),
     }
@@ -1139,6 +1282,8 @@ def _days(starts: list) -> np.ndarray | None:
 
 
 def _strut_rows(tid: str, rows: list[dict], band: float) -> list[dict]:
+    from haulcli.pipeline import policy
+
     health = policy.strut_health(rows, band)
     out = []
     for p in POSITIONS:
@@ -1193,7 +1338,7 @@ def _fleet_summary(logs, cycles, policies, fleet_policy, struts, record) -> dict
         "missing_seconds": sum(
             row["missing_seconds"] or 0 for row in logs if row["status"] == "ok"
         ),
-        "cycles": len(cycles),
+        "cycles": cycles,
         "loads": fleet_policy["loads"],
         "payload_t": _total(row["payload_t"] for row in logs),
         "policy": {k: fleet_policy[k] for k in POLICY_COLUMNS[4:-1]}
@@ -1209,48 +1354,72 @@ def _fleet_summary(logs, cycles, policies, fleet_policy, struts, record) -> dict
     }
 
 
-def _cycle_type(name: str, values: list):
+#: Cycle columns of whole numbers (the rest are floats unless text or ``partial``).
+_INT_CYCLE_COLUMNS = {
+    "cycle",
+    "passes",
+    "log_cycle",
+    *(f"{state}_s" for state in contract.CYCLE_STATES),
+    *(f"bottoming_s_{p}" for p in POSITIONS),
+}
+
+
+def cycle_schema():
+    """The Arrow schema of ``fleet/cycles.parquet``: the keys, then the contract's cycle
+    columns (text, the ``partial`` flag, whole numbers and floats)."""
     import pyarrow as pa
 
-    if name in _TEXT_CYCLE_COLUMNS or name in CYCLE_KEYS:
-        return pa.string()
-    present = [v for v in values if v is not None]
-    if present and all(isinstance(v, bool) for v in present):
-        return pa.bool_()
-    if present and all(isinstance(v, int) and not isinstance(v, bool) for v in present):
-        return pa.int64()
-    if all(isinstance(v, int | float) and not isinstance(v, bool) for v in present):
-        return pa.float64()
-    return pa.string()
+    def kind(name: str):
+        if name in CYCLE_KEYS or name in _TEXT_CYCLE_COLUMNS:
+            return pa.string()
+        if name == "partial":
+            return pa.bool_()
+        return pa.int64() if name in _INT_CYCLE_COLUMNS else pa.float64()
+
+    names = dict.fromkeys([*CYCLE_KEYS, *contract.CYCLE_COLUMNS])
+    return pa.schema([(name, kind(name)) for name in names])
 
 
-def _cell(value, kind):
-    import pyarrow as pa
+class _CycleWriter:
+    """``fleet/cycles.parquet``, written a truck's logs at a time."""
 
-    if value is None:
-        return None
-    if kind == pa.string() and not isinstance(value, str):
-        return json.dumps(value)
-    if kind == pa.float64():
-        return float(value)
-    return value
+    def __init__(self, path: Path):
+        import pyarrow as pa
 
+        self.path, self.schema = path, cycle_schema()
+        self.text = {f.name for f in self.schema if f.type == pa.string()}
+        self.pending: list[dict] = []
 
-def _write_parquet(path: Path, rows: list[dict]) -> None:
-    """The fleet's cycle rows as Parquet: the keys, then every cycle column in the order
-    the logs' cycle tables have them (a column a log lacks is null in its rows)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+    def __enter__(self):
+        import pyarrow.parquet as pq
 
-    names = list(CYCLE_KEYS) + [c for c in contract.CYCLE_COLUMNS if c not in CYCLE_KEYS]
-    for row in rows:
-        names += [k for k in row if k not in names]
-    columns = {}
-    for name in names:
-        values = [row.get(name) for row in rows]
-        kind = _cycle_type(name, values)
-        columns[name] = pa.array([_cell(v, kind) for v in values], type=kind)
-    pq.write_table(pa.table(columns), path, compression="snappy")
+        self.writer = pq.ParquetWriter(self.path, self.schema, compression="snappy")
+        return self
+
+    def write(self, rows: list[dict]) -> None:
+        self.pending += rows
+        if len(self.pending) >= 1 << 16:
+            self._flush()
+
+    def _flush(self) -> None:
+        import pyarrow as pa
+
+        columns = []
+        for field in self.schema:
+            values = [row.get(field.name) for row in self.pending]
+            if field.name in self.text:
+                values = [v if v is None or isinstance(v, str) else json.dumps(v) for v in values]
+            columns.append(pa.array(values, type=field.type))
+        self.writer.write_table(pa.Table.from_arrays(columns, schema=self.schema))
+        self.pending = []
+
+    def __exit__(self, *exc):
+        try:
+            if exc[0] is None and self.pending:
+                self._flush()
+        finally:
+            self.writer.close()
+        return False
 
 
 def log_seconds(results: Iterable[dict], statuses=("ok",)) -> int:

@@ -20,7 +20,13 @@ import pyarrow.parquet as pq
 from haulcli.contract import LogOutputs
 from haulcli.errors import HaulError
 
-OUTPUT_SUFFIXES = tuple(s for s in LogOutputs.SUFFIXES if s.endswith((".csv", ".parquet", ".json")))
+#: The outputs compared: tables and summaries. The envelopes are what figures are drawn
+#: from (binned copies of the per-second values), so they are not compared again.
+OUTPUT_SUFFIXES = tuple(
+    s
+    for s in LogOutputs.SUFFIXES
+    if s.endswith((".csv", ".parquet", ".json")) and s != ".envelopes.parquet"
+)
 #: Summary keys that say how an output was made, not what it holds; not compared.
 PROVENANCE_KEYS = {"haulcli_version", "truck_source", "truck_hash", "file", "content_hash"}
 

@@ -18,7 +18,7 @@ from typing import Any, TypedDict
 import numpy as np
 
 #: Bumped whenever a key of the summary is added, renamed or changes meaning.
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 
 #: Per-second table, rigid-ground columns after ``time`` and ``position``, in order.
 RIGID_COLUMNS = (
@@ -253,7 +253,9 @@ class LogOutputs:
         ".events.csv",
         ".cycles.csv",
         ".summary.json",
+        ".envelopes.parquet",
         ".report.md",
+        ".report.html",
         ".png",
     )
 
@@ -285,12 +287,26 @@ class LogOutputs:
         return self._path("summary.json")
 
     @property
+    def envelopes(self) -> Path:
+        """Per-bin min/mean/max, histograms and worst-second windows the figures are
+        drawn from (:mod:`haulcli.pipeline.envelopes`)."""
+        return self._path("envelopes.parquet")
+
+    @property
     def figure(self) -> Path:
         return self._path("png")
+
+    def figure_named(self, key: str) -> Path:
+        """A figure other than the first: ``<stem>.<key>.png``."""
+        return self._path(f"{key}.png")
 
     @property
     def markdown(self) -> Path:
         return self._path("report.md")
+
+    @property
+    def html(self) -> Path:
+        return self._path("report.html")
 
     def data_files(self) -> list[Path]:
         """Every table a run may write for this log (any per-second format)."""
@@ -300,6 +316,7 @@ class LogOutputs:
             self.events,
             self.cycles,
             self.summary,
+            self.envelopes,
         ]
 
 
@@ -359,6 +376,7 @@ class InputInfo(TypedDict, total=False):
     time: str
     channels: list[str]
     rows_read: int
+    rate_hz: float | None
     first: Any
     last: Any
 

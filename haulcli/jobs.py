@@ -16,11 +16,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from haulcli import contract
+from haulcli import __version__, contract
 from haulcli.contract import EVENT_COLUMNS, LogOutputs
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.readers import LogReader
-from haulcli.io.validation import Problems, Screen
+from haulcli.io.validation import MAX_BAD_FRACTION, Problems, Screen, expected_pressures
 from haulcli.io.writers import OutputSet, TableWriter, remove_stale, rows_csv
 from haulcli.pipeline import Analysis, Options
 from haulcli.profiles import POSITIONS, Truck
@@ -28,12 +28,50 @@ from haulcli.profiles import POSITIONS, Truck
 
 @dataclass(frozen=True)
 class ReadOptions:
-    """How to read a log: units for unlabelled columns, explicit column map, machine."""
+    """How to read a log: units, column map, machine, and how times, rates, delimiters,
+    decimals and sheets are read (every field a command-line option; see docs/cli.md).
 
-    units: str | None = None
+    Raises UsageError for a value that is wrong whatever the log.
+    """
+
+    units: str | tuple[str, ...] | None = None
     column_map: dict = field(default_factory=dict)
     machine: str | None = None
     strict: bool = False
+    max_bad_fraction: float = MAX_BAD_FRACTION
+    timezone: str | None = None
+    time_format: str | None = None
+    dayfirst: bool | None = None
+    resample: str | None = None
+    delimiter: str | None = None
+    decimal: str | None = None
+    sheet: str | None = None
+
+    def __post_init__(self):
+        from haulcli.io import plan, readers, source, times
+
+        plan.unit_options(self.units)
+        times.zone(self.timezone)
+        times.check_time_format(self.time_format)
+        readers.check_resample(self.resample)
+        source.delimiter_option(self.delimiter)
+        source.decimal_option(self.decimal)
+        if not 0.0 <= self.max_bad_fraction <= 1.0:
+            raise UsageError(
+                f"--max-bad-fraction {self.max_bad_fraction:g}: a share between 0 and 1"
+            )
+
+    def reader_options(self) -> dict:
+        """The keyword options of :class:`~haulcli.io.readers.LogReader`."""
+        return {
+            "timezone": self.timezone,
+            "time_format": self.time_format,
+            "dayfirst": self.dayfirst,
+            "resample": self.resample,
+            "delimiter": self.delimiter,
+            "decimal": self.decimal,
+            "sheet": self.sheet,
+        }
 
 
 @dataclass
@@ -56,7 +94,9 @@ class _Stop(Exception):
 
 def _open(path: str, read: ReadOptions, problems: Problems) -> LogReader | None:
     try:
-        return LogReader(path, problems, read.units, read.column_map, read.machine)
+        return LogReader(
+            path, problems, read.units, read.column_map, read.machine, **read.reader_options()
+        )
     except UsageError:
         raise
     except HaulError as exc:
@@ -74,11 +114,12 @@ def _input(reader: LogReader | None, path: str) -> contract.InputInfo:
             "format": reader.format,
             "layout": reader.layout,
             "columns": reader.columns,
-            "units": {p: reader.units.get(p) for p in POSITIONS},
+            "units": {**{p: reader.units.get(p) for p in POSITIONS}, **reader.channel_units},
             "ignored_columns": reader.ignored,
             "time": reader.time_kind,
             "channels": reader.channels,
             "rows_read": reader.rows_read,
+            "rate_hz": reader.rate_hz,
         }
     )
     return info
@@ -113,7 +154,7 @@ def check_log(path: str, read: ReadOptions, max_gap: float = 5.0) -> Result:
     reader = _open(path, read, problems)
     screen = None
     if reader is not None:
-        screen = Screen(problems, max_gap, reader.columns)
+        screen = Screen(problems, max_gap, reader.columns, read.max_bad_fraction)
         try:
             for chunk in reader.chunks():
                 screen(chunk)
@@ -155,7 +196,7 @@ def analyze_log(
     with OutputSet() as outputs:
         if reader is not None:
             info["content_hash"] = None if path == "-" else contract.file_hash(path)
-            screen = Screen(problems, options.max_gap, reader.columns)
+            screen = Screen(problems, options.max_gap, reader.columns, read.max_bad_fraction)
             try:
                 analysis = _run(reader, screen, truck, options, paths, info, outputs, progress)
             except UsageError:
@@ -188,6 +229,7 @@ def _analyzed(analysis, info, quality, problems, paths, outputs) -> contract.Sum
         quality["standing_seconds"] = analysis.standing_seconds
     events = analysis.event_rows()
     outputs.text(paths.events, rows_csv(events, EVENT_COLUMNS))
+    _envelopes(analysis, info, outputs.path(paths.envelopes))
     cycles = analysis.cycles.summary(analysis.time_kind)
     if cycles["count"]:
         quality["cycles"] = cycles["count"]
@@ -206,6 +248,15 @@ def _analyzed(analysis, info, quality, problems, paths, outputs) -> contract.Sum
     )
 
 
+def _envelopes(analysis: Analysis, info: contract.InputInfo, target: Path) -> None:
+    """The envelopes the figures are drawn from, so reports never re-run the model."""
+    from haulcli.pipeline import envelopes
+
+    log = "stdin" if info["file"] == "-" else Path(info["file"]).name
+    data = analysis.envelopes.result().with_meta(log=log, haulcli_version=__version__)
+    envelopes.write(data, target)
+
+
 def _metadata(analysis: Analysis, info: contract.InputInfo) -> dict[str, str]:
     """The per-second table's provenance, for its Parquet key-value metadata."""
     params = analysis.parameters()
@@ -220,6 +271,10 @@ def _metadata(analysis: Analysis, info: contract.InputInfo) -> dict[str, str]:
 
 def _run(reader, screen, truck, options, paths, info, outputs, progress) -> Analysis:
     if reader.time_kind is None:  # no usable time in the whole log: no chunk will come
+        for _ in reader.chunks():  # but the reader records why (no rows, skipped lines)
+            pass
+        if not screen.problems.errors:
+            screen.problems.add("empty", "no data row with a usable time")
         raise _Stop
     analysis = Analysis(truck, options, reader.time_kind, reader.has_speed)
     fmt = paths.seconds_format
@@ -238,7 +293,7 @@ def _run(reader, screen, truck, options, paths, info, outputs, progress) -> Anal
                 writer.write(rows)
             if progress is not None:
                 progress(len(chunk))
-    screen.finish(reader.units)
+    screen.finish(reader.units, expected_pressures(truck))
     if screen.problems.errors:
         raise _Stop
     analysis.finish()
@@ -246,7 +301,7 @@ def _run(reader, screen, truck, options, paths, info, outputs, progress) -> Anal
 
 
 #: File endings read as logs when a folder is expanded.
-LOG_SUFFIXES = (".csv", ".parquet", ".pq")
+LOG_SUFFIXES = (".csv", ".parquet", ".pq", ".xlsx")
 
 
 def find_logs(logs: list[str], machine: str | None = None) -> list[str]:
@@ -320,16 +375,11 @@ def check_out_folder(out) -> Path:
 
 
 def add_extras(result: Result, paths: LogOutputs, plot: bool, report: bool) -> None:
-    """The figure and the Markdown report of an analyzed log, beside its outputs."""
-    figure = None
-    if plot:
-        from haulcli.reports.plots import plot_seconds
+    """The figures (``--plot``) and the HTML and Markdown reports with their figures
+    (``--report``) of an analyzed log, beside its outputs, drawn from its envelopes."""
+    if not (plot or report):
+        return
+    from haulcli.reports.build import write_log_report
 
-        figure = plot_seconds(paths.seconds, paths.figure)
-        result.outputs.append(figure)
-    if report:
-        from haulcli.io.writers import write_text
-        from haulcli.reports.markdown import render
-
-        write_text(paths.markdown, render(result.summary, figure.name if figure else None))
-        result.outputs.append(paths.markdown)
+    # The summary as written, so the report is the one ``haulcli report`` makes later.
+    result.outputs += write_log_report(paths, html=report, markdown=report, png=True)

@@ -4,7 +4,7 @@ import os
 os.environ["COLUMNS"] = "250"
 
 import pytest
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, Phase, settings
 from typer.testing import CliRunner
 
 from haulcli.cli import app
@@ -14,9 +14,11 @@ from haulcli.cli import app
 # their share of its max_examples, a few dozen each. "fuzz" (make fuzz, or
 # --hypothesis-profile fuzz): random cases, HAULCLI_FUZZ_EXAMPLES times as many as the
 # suite's 100 per share (2000 when unset), failures kept in .hypothesis/ to replay.
-# A fuzz case runs whole commands: no deadline, and slow or large data is expected.
+# A fuzz case runs whole commands: no deadline, slow or large data is expected, and no
+# explain phase (it reruns a failing case hundreds of times).
 _FUZZ_CASES = {
     "deadline": None,
+    "phases": [p for p in Phase if p is not Phase.explain],
     "suppress_health_check": [HealthCheck.too_slow, HealthCheck.data_too_large],
 }
 settings.register_profile("suite", derandomize=True, database=None, **_FUZZ_CASES)

@@ -51,6 +51,10 @@ def main() -> None:
             ground,
             "--quiet",
         )
+    # The envelopes are binned copies of the per-second values (what figures are drawn
+    # from); compare does not read them, so they are not golden.
+    for envelopes in GOLDEN.rglob("*.envelopes.parquet"):
+        envelopes.unlink()
     with tempfile.TemporaryDirectory() as tmp:
         for sample in SUMMARIES:
             run("analyze", str(SAMPLES / sample), "--out", tmp, "--quiet")

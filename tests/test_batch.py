@@ -124,13 +124,15 @@ def test_bad_logs_are_named_and_the_others_are_analyzed(run, logs, tmp_path):
     parquet = (logs / "T02_2024-03-04.parquet").read_bytes()
     (logs / "north" / "corrupt.parquet").write_bytes(parquet[: len(parquet) // 3])
     (logs / "empty.csv").write_bytes(b"")
+    (logs / "north" / "header_only.csv").write_text("time,LF,RF,LR,RR\n")
     out = tmp_path / "out"
     result = run("batch", logs, "--out", out, "--jobs", "2")
     assert result.exit_code == 1, result.output
-    for name in ("north/corrupt.parquet", "empty.csv"):
+    for name in ("north/corrupt.parquet", "empty.csv", "north/header_only.csv"):
         assert f"Error: {logs / name}: the data stopped the analysis (1 errors)" in result.stderr
     assert "Logs not analyzed" in result.stderr
     assert "the file is empty" in result.stderr
+    assert "the file holds a header but no data rows" in result.stderr
     assert "not a readable Parquet file" in result.stderr
     for log in good:
         below = log.relative_to(logs)
@@ -139,10 +141,13 @@ def test_bad_logs_are_named_and_the_others_are_analyzed(run, logs, tmp_path):
     rows = {r["log"]: r for r in _rows(out / "fleet" / "logs.csv")}
     assert rows["empty.csv"]["status"] == rows["north/corrupt.parquet"]["status"] == "failed"
     assert rows["empty.csv"]["message"] == "empty: the file is empty"
+    header_only = rows["north/header_only.csv"]
+    assert header_only["message"] == "empty: the file holds a header but no data rows"
     assert rows["north/long_export.csv"]["truck_id"] == "797B-0412"  # the machine column
     summary = json.loads((out / "fleet" / "summary.json").read_text())
-    assert summary["logs"] == {"total": 7, "ok": 5, "failed": 2, "error": 0}
-    assert [f["log"] for f in summary["failures"]] == ["north/corrupt.parquet", "empty.csv"]
+    assert summary["logs"] == {"total": 8, "ok": 5, "failed": 3, "error": 0}
+    failures = [f["log"] for f in summary["failures"]]
+    assert failures == ["north/corrupt.parquet", "empty.csv", "north/header_only.csv"]
     assert _leftovers(out) == []
 
 

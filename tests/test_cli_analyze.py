@@ -27,9 +27,11 @@ def test_analyze_sample_writes_its_outputs(run, tmp_path):
     result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path)
     assert result.exit_code == 0, result.output
     names = sorted(p.name for p in tmp_path.iterdir())
-    # The three outputs, and per-cycle statistics because the log has a cycle counter.
+    # The per-second table, events, haul cycles, the envelopes figures are drawn from
+    # and the summary.
     assert names == [
         "cycle.cycles.csv",
+        "cycle.envelopes.parquet",
         "cycle.events.csv",
         "cycle.seconds.parquet",
         "cycle.summary.json",
@@ -101,7 +103,10 @@ def test_check_lists_every_injected_fault_and_nothing_else(run):
     data = json.loads(result.stdout)
     found = [(p["row"], p["kind"]) for p in data["problems"]]
     assert sorted(found) == FAULTS
-    assert data["quality"]["errors"] == 2 and data["quality"]["warnings"] == 8
+    # A text cell (ERR) costs only its sample: a warning. Time going backwards stops it.
+    assert data["quality"]["errors"] == 1 and data["quality"]["warnings"] == 9
+    kinds = {p["kind"]: p["severity"] for p in data["problems"]}
+    assert kinds["text-in-number"] == "warning" and kinds["time-backwards"] == "error"
 
 
 def test_check_table_and_clean_logs(run):
@@ -115,7 +120,7 @@ def test_check_table_and_clean_logs(run):
 def test_analyze_faulty_stops_with_the_report(run, tmp_path):
     result = run("analyze", SAMPLES / "cycle_faulty.csv", "--out", tmp_path)
     assert result.exit_code == 1
-    assert "the data stopped the analysis (2 errors)" in result.stderr
+    assert "the data stopped the analysis (1 errors)" in result.stderr
     assert "Traceback" not in result.output
     assert [p.name for p in tmp_path.iterdir()] == ["cycle_faulty.summary.json"]
 
@@ -178,8 +183,7 @@ def test_bad_inputs_each_get_one_clear_message(run, tmp_path):
     (tmp_path / "empty.csv").write_text("")
     expected = {
         "psi.csv": "it looks like psi: pass --units psi",
-        "missing.csv": "no RR column",
-        "text.csv": "text in a numeric column",
+        "missing.csv": "no RR column: the log is analysed without RR",
         "cut.parquet": "not a readable Parquet file (truncated or corrupt?)",
         "empty.csv": "the file is empty",
     }
@@ -188,6 +192,10 @@ def test_bad_inputs_each_get_one_clear_message(run, tmp_path):
         assert result.exit_code == 1, (name, result.output)
         assert message in result.stderr, (name, result.stderr)
         assert "Traceback" not in result.output
+    # One text cell of three costs only its sample: a warning, and the log is analyzed.
+    result = run("analyze", tmp_path / "text.csv", "--out", tmp_path / "out")
+    assert result.exit_code == 0, result.output
+    assert "text in a numeric cell (dropped)" in result.stderr and "ERR" in result.stderr
 
 
 def test_usage_errors_exit_2(run, tmp_path):
@@ -196,7 +204,6 @@ def test_usage_errors_exit_2(run, tmp_path):
         (["--truck", "cat-999"], "unknown truck profile 'cat-999'"),
         (["--ground", "clay"], "'clay' is not one of 'rigid', 'oilsand'"),
         (["--map", "LR"], "expected CHANNEL=COLUMN"),
-        (["--seconds", "none", "--plot"], "drop --seconds none to plot"),
         (["--seconds", "csv", "--format", "parquet"], "give one (--format is the older name"),
     ]
     for args, message in cases:

@@ -170,6 +170,7 @@ def test_outputs_in_the_input_folder_are_not_read_as_logs(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("cycle.")) == [
         "cycle.csv",
         "cycle.cycles.csv",
+        "cycle.envelopes.parquet",
         "cycle.events.csv",
         "cycle.seconds.csv",
         "cycle.summary.json",

@@ -4,8 +4,9 @@ Hypothesis edits the sample logs (bytes, lines, columns, cells, times, delimiter
 encodings of the CSV logs; types, nulls, values and bytes of the Parquet log) and runs
 ``analyze --seconds csv`` and ``check`` on each through typer's ``CliRunner``. Every case
 must end with exit 0, 1 or 2, a message on stderr when not 0, no traceback and no
-"internal error" line, no temporary file in ``--out``, and the outputs the exit code
-promises (docs/outputs.md). Edits that only remove samples (a blank or NaN cell, a
+"internal error" line, no numeric warning (overflow, invalid value) from haulcli's code,
+no temporary file in ``--out``, and the outputs the exit code promises
+(docs/outputs.md). Edits that only remove samples (a blank or NaN cell, a
 deleted data line or Parquet row) must leave every other second's rows exactly as in
 the clean log's table.
 
@@ -21,8 +22,10 @@ from __future__ import annotations
 import contextlib
 import itertools
 import json
+import os
 import random
 import shutil
+import warnings
 from datetime import UTC, datetime, timedelta, timezone
 from pathlib import Path
 
@@ -67,7 +70,7 @@ CSV_BASES = {
     "long[:300s]": _head(LONG, 1 + LONG_FIELDS * 300),
 }
 #: Clean logs for the sample-removal cases.
-REMOVAL_BASES = ("cycle", "long[:300s]", "parquet")
+REMOVAL_BASES = ("cycle[:120s]", "long[:60s]", "parquet", "cycle", "long[:300s]")
 
 POSITION_OF_FIELD = {
     "Left Front": "LF",
@@ -109,6 +112,19 @@ def invoke(args, data: bytes | None = None):
     return RUNNER.invoke(app, [str(a) for a in args], input=data)
 
 
+def _numeric_warnings(caught) -> list[str]:
+    """Numeric RuntimeWarnings (overflow, invalid value) raised in haulcli's own code:
+    outside the tests each would print a line with a source path on the user's stderr,
+    and most mean a number computed from values that should have been dropped."""
+    return sorted(
+        {
+            f"{Path(w.filename).name}:{w.lineno}: {w.message}"
+            for w in caught
+            if issubclass(w.category, RuntimeWarning) and f"{os.sep}haulcli{os.sep}" in w.filename
+        }
+    )
+
+
 def _raise_with_traceback(args, data) -> None:
     """Run the command again with --debug and raise what it raised, so the failure
     shows the traceback (and hypothesis tells different bugs apart by where they are)."""
@@ -134,8 +150,13 @@ def _temporaries(folder: Path) -> list[str]:
 
 def ends_cleanly(args, data=None, out: Path | None = None):
     """Run one command and assert it ended as every command must; return the result."""
-    result = invoke(args, data)
-    said = f"haulcli {' '.join(map(str, args))}\nstdout: {result.stdout}\nstderr: {result.stderr}"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        result = invoke(args, data)
+    said = (
+        f"haulcli {' '.join(map(str, args))}\n"
+        f"stdout: {result.stdout[-1500:]}\nstderr: {result.stderr[-3000:]}"
+    )
     if (
         result.exception is not None and not isinstance(result.exception, SystemExit)
     ) or "internal error" in result.stderr:
@@ -148,6 +169,7 @@ def ends_cleanly(args, data=None, out: Path | None = None):
         assert result.stderr.strip(), said
     if out is not None:
         assert _temporaries(out) == [], said
+    assert _numeric_warnings(caught) == [], said
     return result
 
 
@@ -199,7 +221,7 @@ FLAGS = st.sampled_from(
         (("--strict",), ("--strict",)),
         (("--quiet",), ("--quiet",)),
         (("--ground", "oilsand", "--ground-mode", "moving"), ()),
-        (("--balance", "--report"), ()),
+        (("--balance",), ()),
         (("--units", "psi"), ("--units", "psi")),
         (("--max-gap", "1"), ("--max-gap", "1")),
     ]
@@ -628,8 +650,9 @@ def apply_edits(data: bytes, edits) -> bytes:
     return data
 
 
-def tagged(family, strategy):
-    return strategy.map(lambda edit: (family, edit))
+def tagged(family: str, strategy):
+    """Edits of one family, as ``(family, edit)``."""
+    return st.tuples(st.just(family), strategy)
 
 
 ANY_CSV_EDIT = st.one_of(
@@ -644,7 +667,7 @@ ANY_CSV_EDIT = st.one_of(
 
 CSV_BASE = st.sampled_from(list(CSV_BASES))
 LOG_NAMES = st.sampled_from(
-    ["log.csv", "log.CSV", "log", "log.txt", "[/x] log.csv", "Zuladung µ.csv", "log.parquet"]
+    ["log.csv", "log.CSV", "log", "log.txt", "[red] log.csv", "Zuladung µ.csv", "log.parquet"]
 )
 
 
@@ -662,42 +685,42 @@ def given_csv(edits, **more):
     return given(base=CSV_BASE, edits=edits, flags=FLAGS, **more)
 
 
-@examples(0.5)
+@examples(0.4)
 @given_csv(st.lists(tagged("byte", byte_edits()), min_size=1, max_size=4))
 def test_bytes(scratch, base, edits, flags):
     with scratch.case() as folder:
         run_log(folder, "log.csv", _edited(base, edits), *flags)
 
 
-@examples(0.4)
+@examples(0.3)
 @given_csv(st.lists(tagged("line", line_edits()), min_size=1, max_size=4))
 def test_lines(scratch, base, edits, flags):
     with scratch.case() as folder:
         run_log(folder, "log.csv", _edited(base, edits), *flags)
 
 
-@examples(0.5)
+@examples(0.3)
 @given_csv(st.lists(tagged("column", column_edits()), min_size=1, max_size=3))
 def test_columns(scratch, base, edits, flags):
     with scratch.case() as folder:
         run_log(folder, "log.csv", _edited(base, edits), *flags)
 
 
-@examples(0.6)
+@examples(0.4)
 @given_csv(st.lists(tagged("cell", cell_edits()), min_size=1, max_size=4), stdin=st.booleans())
 def test_cells(scratch, base, edits, flags, stdin):
     with scratch.case() as folder:
         run_log(folder, "log.csv", _edited(base, edits), *flags, stdin=stdin)
 
 
-@examples(0.6)
+@examples(0.4)
 @given_csv(st.lists(tagged("time", time_edits()), min_size=1, max_size=3))
 def test_times(scratch, base, edits, flags):
     with scratch.case() as folder:
         run_log(folder, "log.csv", _edited(base, edits), *flags)
 
 
-@examples(0.4)
+@examples(0.25)
 @given_csv(
     st.lists(
         st.one_of(
@@ -713,7 +736,7 @@ def test_delimiters_and_encodings(scratch, base, edits, flags):
         run_log(folder, "log.csv", _edited(base, edits), *flags)
 
 
-@examples(0.6)
+@examples(0.4)
 @given_csv(st.lists(ANY_CSV_EDIT, min_size=1, max_size=5), name=LOG_NAMES)
 def test_any_csv_edits(scratch, base, edits, flags, name):
     with scratch.case() as folder:
@@ -801,12 +824,18 @@ def parquet_edits():
 
 
 def _set(array: pa.Array, start: int, length: int, value) -> pa.Array:
-    values = array.to_pylist()
-    values[start : start + length] = [value] * len(values[start : start + length])
-    try:
-        return pa.array(values, type=array.type)
-    except (pa.ArrowInvalid, pa.ArrowTypeError, OverflowError, TypeError):
-        return pa.array(values if value is None else [str(v) for v in values])
+    """``array`` with ``value`` in rows ``start`` to ``start + length``; as text where the
+    value does not fit the column's type."""
+    mask = pa.array([start <= i < start + length for i in range(len(array))])
+    for column in (array, None):
+        try:
+            if column is None:
+                column = pc.cast(array, pa.string())
+                value = None if value is None else str(value)
+            return pc.if_else(mask, pa.scalar(value, column.type), column)
+        except (pa.ArrowException, ValueError, TypeError, OverflowError):
+            continue
+    reject()
 
 
 def _time_form(array: pa.Array, form: str) -> pa.Array:
@@ -868,7 +897,7 @@ WRITE_OPTIONS = st.sampled_from(
 )
 
 
-@examples(0.8)
+@examples(0.5)
 @given(
     edits=st.lists(tagged("parquet", parquet_edits()), min_size=1, max_size=4),
     flags=FLAGS,
@@ -896,6 +925,8 @@ def test_parquet(scratch, edits, flags, options, after, name):
 # -- removing samples costs only those samples -------------------------------------------
 
 BLANK_CELLS = ["", "NaN", "nan", "N/A", "NA", "null", "-", "  "]
+#: At most this share of a log's samples is removed, far from a log "mostly bad".
+REMOVAL_SHARE = 0.2
 
 
 def _clean_log(base: str) -> tuple[bytes, str]:
@@ -948,8 +979,9 @@ def remove_csv(base: str, data: bytes, edits) -> tuple[bytes, set]:
             keys.append((i - 1, None))
     removed = set()
     data_rows = rows[1:]
+    budget = REMOVAL_SHARE * len(POSITIONS) * (keys[-1][0] + 1)
     for kind, where, width, token in edits:
-        if not data_rows:
+        if not data_rows or len(removed) >= budget:
             break
         i = where % len(data_rows)
         if kind == "blank":
@@ -979,8 +1011,9 @@ def remove_parquet(edits) -> tuple[bytes, set]:
     keep = list(range(table.num_rows))
     removed = set()
     columns = {p: table.column_names[2 + i] for i, p in enumerate(POSITIONS)}
+    budget = REMOVAL_SHARE * len(POSITIONS) * table.num_rows
     for kind, where, width, token in edits:
-        if not keep:
+        if not keep or len(removed) >= budget:
             break
         i = where % len(keep)
         if kind == "blank":
@@ -1001,7 +1034,7 @@ def remove_parquet(edits) -> tuple[bytes, set]:
     return sink.getvalue().to_pybytes(), removed
 
 
-@examples(0.8)
+@examples(0.5)
 @given(
     base=st.sampled_from(REMOVAL_BASES),
     edits=st.lists(removal_edits(), min_size=1, max_size=12),
@@ -1029,3 +1062,55 @@ def test_removing_samples_keeps_every_other_second(scratch, base, edits):
 
 
 # -- regressions found by the fuzz tests -------------------------------------------------
+
+
+def _cycle_with(folder: Path, name: str, line: int, old: bytes, new: bytes) -> Path:
+    """The sample cycle with ``old`` replaced by ``new`` on one line (header = 0)."""
+    lines = CYCLE.split(b"\n")
+    assert old in lines[line]
+    lines[line] = lines[line].replace(old, new, 1)
+    path = folder / name
+    path.write_bytes(b"\n".join(lines))
+    return path
+
+
+@pytest.mark.parametrize("command", ["analyze", "check"])
+def test_markup_in_a_cell_an_option_or_a_file_name_is_shown_as_written(tmp_path, command):
+    # Found by the fuzz tests: "[/x]" in a cell crashed the problems table (rich
+    # MarkupError, an internal error); "[bold]x" in a column name and "[red]" in a
+    # log's name vanished from the messages.
+    lines = CYCLE.split(b"\n")
+    lines[5] = lines[5].replace(b",0,0", b",[/x],0")
+    log = tmp_path / "[red]log.csv"
+    log.write_bytes(b"\n".join(lines))
+    out = ["--out", tmp_path / "out"] if command == "analyze" else []
+    result = ends_cleanly([command, log, *out])
+    assert "[/x]" in result.stderr  # in its problem, whatever the severity
+    assert "[red]log.csv" in result.output
+    result = ends_cleanly([command, log, "--map", "LF=Front [bold]x", *out])
+    assert result.exit_code in (1, 2) and "Front [bold]x" in result.stderr
+
+
+def test_a_log_whose_every_line_is_skipped_stops_with_its_problems(tmp_path):
+    # Found by the fuzz tests: a comma header over semicolon data (every line one field)
+    # left no usable time; analyze stopped without a problem, exited 0 with a summary
+    # of an analysis that never ran, and the terminal report crashed on it.
+    head, _, rest = _head(CYCLE, 121).partition(b"\n")
+    log = tmp_path / "log.csv"
+    log.write_bytes(head + b"\n" + rest.replace(b",", b";"))
+    out = tmp_path / "out"
+    analyzed = ends_cleanly(["analyze", log, "--out", out, "--seconds", "csv"], out=out)
+    checked = ends_cleanly(["check", log])
+    assert analyzed.exit_code == checked.exit_code == 1
+    assert "truncated-line" in analyzed.stderr
+    _check_outputs(out, "log", 1)
+
+
+def test_check_json_still_says_why_it_failed_on_stderr(tmp_path):
+    # Found by the fuzz tests: check --json exited 1 with nothing on stderr.
+    log = tmp_path / "log.csv"
+    log.write_bytes(b"a,b\n1,2\n")
+    result = ends_cleanly(["check", log, "--json"])
+    assert result.exit_code == 1
+    assert _strict_json(result.stdout)["quality"]["status"] == "failed"
+    assert "errors would stop the analysis" in result.stderr

@@ -114,11 +114,32 @@ def test_long_fields_refuse_several_machines_and_missing_positions():
     with pytest.raises(ReadError, match=r"several machines \(A, B\); pick one") as info:
         fields.select(batch([(1.0, "B", "LF", "1")]), np.arange(1))
     assert info.value.kind == "unreadable"
-    with pytest.raises(ReadError, match=r"no RF, LR, RR field .*fields read: LF\)"):
-        fields.check()
+    assert fields.check() == ["RF", "LR", "RR"]  # read without them
+    nothing = LongFields(COLUMNS, None, None, {})
+    nothing.select(batch([(0.0, "A", "Engine Speed", "1")]), np.arange(1))
+    with pytest.raises(ReadError, match=r"no LF, RF, LR, RR field .*fields read: Engine Speed\)"):
+        nothing.check()
 
 
 def test_long_fields_unit_against_the_option():
     fields = LongFields(COLUMNS, None, "bar", {})
     with pytest.raises(ReadError, match="LF: the header says psi but --units says bar"):
         fields.select(batch([(0.0, "A", "LF psi", "1")]), np.arange(1))
+
+
+def test_long_fields_units_of_speed_and_payload():
+    units, channel_units = {}, {}
+    fields = LongFields(COLUMNS, None, {"payload": "short-tons"}, units, channel_units)
+    rows = [(0.0, "A", "Ground Speed Value mph", "10"), (0.0, "A", "Payload", "100")]
+    _, numbers, channels = fields.select(batch(rows), np.arange(2))
+    assert channel_units == {"speed": "mph", "payload": "short-tons"}
+    samples = fields.frame(
+        channels, np.zeros(2), np.array([10.0, 100.0]), np.zeros(2, bool), numbers,
+        np.ones(2, bool),
+    )  # fmt: skip
+    assert_allclose(samples["value"], [16.09344, 90.718474])
+
+
+def test_absent_positions_are_carried():
+    chunk = pivot(frame([0, 1], ["LF", "LF"], [1, 2]), "seconds", (), Problems("f"), "T", ["RR"])
+    assert chunk.absent == frozenset({"RR"}) and np.isnan(chunk.pressure["RR"]).all()

@@ -11,6 +11,7 @@ from haulcli.io.plan import (
     looks_long,
     pressure_unit,
     resolve,
+    unit_options,
     units_option,
 )
 from haulcli.io.validation import ReadError
@@ -87,7 +88,7 @@ def test_column_map_unignores_its_column():
 @pytest.mark.parametrize(
     ("headers", "column_map", "message"),
     [
-        (["time", "LF", "RF", "LR"], None, r"no RR column \(columns: time, LF, RF, LR\)"),
+        (["time", "Notes"], None, r"no LF, RF, LR, RR column \(columns: time, Notes\)"),
         (["LF", "RF", "LR", "RR"], None, "no time column"),
         (["time", "LF", "RF", "LR", "RR", "Left Rear"], None, "2 columns read as LR"),
         (["time", "LF", "RF", "LR", "RR"], {"LR": "X"}, "--map LR=X: no column 'X'"),
@@ -117,7 +118,10 @@ def test_long_layout():
 def test_field_channels():
     assert field_channel("Left Rear Suspension Cylinder Value kPa", None) == ("LR", "kpa")
     assert field_channel("LR", "psi") == ("LR", "psi")
-    assert field_channel("Ground Speed Value km/h", "psi") == ("speed", None)
+    assert field_channel("Ground Speed Value km/h", "psi") == ("speed", "km/h")
+    assert field_channel("Ground Speed Value mph", None) == ("speed", "mph")
+    assert field_channel("Payload", {"payload": "short-tons"}) == ("payload", "short-tons")
+    assert field_channel("Cycle Value", None) == ("cycle", None)
     assert field_channel("Engine Speed", None) == (None, None)
     with pytest.raises(ReadError) as info:
         field_channel("LR psi", "bar")
@@ -136,3 +140,95 @@ def test_units_option_and_pressure_unit():
 def test_plan_is_a_plain_value():
     plan = ColumnPlan("wide", {"time": "t"}, {}, ())
     assert plan.read == ["t"] and plan.channels == () and plan.option_units is None
+
+
+def test_a_missing_position_is_read_without():
+    plan = resolve(["time", "LF", "RF", "LR"])
+    assert plan.missing == ("RR",) and "RR" not in plan.units and "RR" not in plan.columns
+    assert resolve(VIMS).missing == () and resolve(["Time", "Field", "Value"]).missing == ()
+
+
+@pytest.mark.parametrize(
+    ("header", "channel", "unit"),
+    [
+        ("Ground Speed (mph)", "speed", "mph"),
+        ("Speed m/s", "speed", "m/s"),
+        ("Ground Speed (km/h)", "speed", "km/h"),
+        ("Ground Speed", "speed", "km/h"),
+        ("Payload (tons)", "payload", "short-tons"),
+        ("Payload tn", "payload", "short-tons"),
+        ("Payload (long tons)", "payload", "long-tons"),
+        ("Payload (t)", "payload", "t"),
+        ("Payload", "payload", "t"),
+    ],
+)
+def test_speed_and_payload_units_from_the_header(header, channel, unit):
+    plan = resolve(["time", *POSITIONS, header])
+    assert plan.columns[channel] == header and plan.channel_units[channel] == unit
+
+
+def test_speed_and_payload_units_from_the_option():
+    headers = ["time", *POSITIONS, "Speed", "Payload"]
+    plan = resolve(headers, units=["speed=mph", "payload=long tons", "bar"])
+    assert dict(plan.channel_units) == {"speed": "mph", "payload": "long-tons"}
+    assert dict(plan.units) == dict.fromkeys(POSITIONS, "bar")
+    with pytest.raises(ReadError, match="speed: the header says km/h but --units says mph"):
+        resolve(["time", *POSITIONS, "Speed (km/h)"], units="speed=mph")
+
+
+@pytest.mark.parametrize(
+    ("header", "message"),
+    [
+        ("Speed (knots)", "Speed (knots): unknown speed unit 'knots' (haulcli converts km/h, mph"),
+        ("LF (atm)", "LF (atm): unknown pressure unit 'atm' (haulcli converts kpa, psi, bar"),
+        ("Payload [lb]", "Payload [lb]: unknown payload unit 'lb' (haulcli converts t, short-tons"),
+    ],
+)
+def test_an_unknown_unit_on_a_used_channel_is_refused(header, message):
+    headers = ["time", *POSITIONS, header]
+    if header.startswith("LF"):
+        headers = ["time", header, "RF", "LR", "RR"]
+    with pytest.raises(ReadError) as info:
+        resolve(headers)
+    assert message in str(info.value)
+    assert info.value.kind == "unit" and "--units" in str(info.value)
+    assert resolve(["time", *POSITIONS, "Engine Temp (degC)"]).ignored == ("Engine Temp (degC)",)
+
+
+@pytest.mark.parametrize(
+    ("value", "kind", "unit"),
+    [
+        ("psi", "pressure", "psi"),
+        ("PSI", "pressure", "psi"),
+        ("pressure=bar", "pressure", "bar"),
+        ("speed=mph", "speed", "mph"),
+        ("speed=km/h", "speed", "km/h"),
+        ("Speed=M/S", "speed", "m/s"),
+        ("payload=tons", "payload", "short-tons"),
+        ("payload=long-tons", "payload", "long-tons"),
+        ("payload=t", "payload", "t"),
+    ],
+)
+def test_unit_options(value, kind, unit):
+    assert unit_options([value]) == {kind: unit}
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        ("atm", "pressure units are kpa, psi, bar, mpa"),
+        ("speed=knots", "speed units are km/h, mph, m/s"),
+        ("colour=red", "expected a pressure unit"),
+    ],
+)
+def test_bad_unit_options(value, message):
+    with pytest.raises(UsageError, match=message):
+        unit_options([value])
+    with pytest.raises(UsageError, match="two pressure units given"):
+        unit_options(["psi", "bar"])
+
+
+def test_the_time_header_states_a_unit():
+    assert resolve(["ReadTime (UTC)", *POSITIONS]).time_unit == "utc"
+    assert resolve(["Elapsed (ms)", *POSITIONS]).time_unit == "ms"
+    assert resolve(["time", *POSITIONS]).time_unit is None

@@ -75,8 +75,10 @@ def test_opening_reads_on_until_a_time_is_usable(tmp_path, monkeypatch):
     problems = Problems("t")
     reader = LogReader(str(tmp_path / "t.parquet"), problems)
     assert reader.time_kind == "seconds" and reader.rows_read == 24
-    assert problems.counts == {"bad-time": 20}
+    assert problems.counts == {"unreadable-time": 8}  # the first batch converted so far
     chunks = list(reader.chunks())
+    assert problems.counts == {"unreadable-time": 20}
+    assert {p.message for p in problems.listed} == {"a blank time"}
     assert_allclose(np.concatenate([c.seconds for c in chunks]), np.arange(20.0, 40.0))
     assert_allclose(chunks[0].row, [20, 21, 22, 23])
 
@@ -202,14 +204,16 @@ def _message(path, **kwargs):
     return str(info.value), problems
 
 
-def test_missing_column(tmp_path):
+def test_missing_columns(tmp_path):
     path = tmp_path / "m.csv"
-    pd.DataFrame({"time": [0, 1], "LF": [1, 2], "RF": [1, 2], "LR": [1, 2]}).to_csv(
-        path, index=False
-    )
+    pd.DataFrame({"time": [0, 1], "Engine Speed": [1, 2]}).to_csv(path, index=False)
     message, problems = _message(path)
-    assert "no RR column (columns: time, LF, RF, LR)" in message and "--map" in message
+    assert "no LF, RF, LR, RR column (columns: time, Engine Speed)" in message
+    assert "--map" in message
     assert problems.counts == {"missing-column": 1} and problems.errors == 1
+    pd.DataFrame({"LF": [1, 2], "RF": [1, 2]}).to_csv(path, index=False)
+    message, _ = _message(path)
+    assert "no time column (columns: LF, RF)" in message
 
 
 def test_two_columns_for_one_channel(tmp_path):
@@ -278,7 +282,8 @@ def test_text_in_number_column_reports_every_cell(tmp_path):
     _, problems, pressure, *_ = read(path)
     found = [(p.row, p.column, p.value) for p in problems.listed if p.kind == "text-in-number"]
     assert found == [(5, "LR", "ERR"), (9, "LR", "#VALUE!")]  # CSV lines, header is line 1
-    assert np.isnan(pressure["LR"][[3, 7]]).all() and problems.errors == 2
+    assert np.isnan(pressure["LR"][[3, 7]]).all()
+    assert problems.errors == 0 and problems.warnings == 2  # they cost their samples only
     assert_allclose(np.delete(pressure["LR"], [3, 7]), 15000.0)
 
 
@@ -330,8 +335,10 @@ def test_parquet_with_string_pressures(tmp_path):
     )
     pq.write_table(table, tmp_path / "s.parquet")
     _, problems, pressure, *_ = read(tmp_path / "s.parquet")
-    [p] = problems.listed
-    assert (p.kind, p.row, p.column, p.value) == ("text-in-number", 2, "LF", "x")
+    column, text = problems.listed
+    assert (column.kind, column.row, column.column) == ("text-column", None, "LF")
+    assert column.message == "LF holds numbers stored as text; read as numbers"
+    assert (text.kind, text.row, text.column, text.value) == ("text-in-number", 2, "LF", "x")
     assert_allclose(pressure["LF"], [9000.0, np.nan, 9000.0])
 
 
@@ -355,41 +362,63 @@ def test_separate_date_and_time_columns(tmp_path):
         "2024-03-04,06:00:01,9000,9000,15000,15000\n"
     )
     reader, problems, _, seconds, _ = read(path)
-    assert not problems.counts and reader.columns["date"] == "Date"
+    assert problems.counts == {"timezone": 1} and reader.columns["date"] == "Date"
     assert_allclose(seconds, [1709532000.0, 1709532001.0])
 
 
-# Known faults, kept as they are; each test passes once its fault is fixed.
+# Faults once known, each kept as a test.
 
 
-@pytest.mark.xfail(strict=True, reason="numeric text after the first CSV block is read as ISO")
 def test_epoch_seconds_csv_longer_than_one_block(tmp_path, monkeypatch):
     monkeypatch.setattr(readers, "CSV_BLOCK_BYTES", 300)
     epoch = 1709532000 + np.arange(50.0)
-    _, problems, _, seconds, _ = read(wide_log(tmp_path / "e.csv", n=50, time=epoch))
-    assert not problems.counts and len(seconds) == 50
+    _, problems, _, seconds, chunks = read(wide_log(tmp_path / "e.csv", n=50, time=epoch))
+    assert len(chunks) > 1 and not problems.counts and len(seconds) == 50
+    assert_allclose(seconds, epoch)
 
 
-@pytest.mark.xfail(strict=True, reason="a blank time makes its whole CSV block read as ISO")
 def test_one_blank_time_in_a_log_timed_in_seconds(tmp_path):
     path = wide_log(tmp_path / "b.csv", n=10)
     lines = path.read_text().splitlines()
     lines[4] = "," + lines[4].split(",", 1)[1]
     path.write_text("\n".join(lines) + "\n")
-    reader, problems, *_ = read(path)
-    assert reader.time_kind == "seconds" and problems.counts == {"bad-time": 1}
+    reader, problems, *_, seconds, _ = read(path)
+    assert reader.time_kind == "seconds" and problems.counts == {"unreadable-time": 1, "gap": 1}
+    [blank] = [p for p in problems.listed if p.kind == "unreadable-time"]
+    assert (blank.row, blank.value, blank.message) == (5, "", "a blank time")
+    assert_allclose(seconds, np.delete(np.arange(10.0), 3))
 
 
-@pytest.mark.xfail(strict=True, raises=AttributeError, reason="a null field name is folded")
-def test_long_parquet_with_a_null_field(tmp_path):
-    table = pa.table({"Time": [0.0, 0.0], "Field": ["LF", None], "Value": [1.0, 2.0]})
+def test_long_parquet_with_a_null_field_and_machine(tmp_path):
+    table = pa.table(
+        {
+            "Time": [0.0, 0.0, 1.0, 1.0, 2.0],
+            "Name": ["A", None, "A", "A", "A"],
+            "Field": ["LF", "RF", None, "LF", "LF"],
+            "Value": [9000.0, 2.0, 3.0, 9100.0, 9200.0],
+        }
+    )
     pq.write_table(table, tmp_path / "n.parquet")
-    _message(tmp_path / "n.parquet")
+    reader, problems, pressure, seconds, _ = read(tmp_path / "n.parquet", machine="A")
+    assert_allclose(seconds, [0.0, 1.0, 2.0]) and reader.missing == ["RF", "LR", "RR"]
+    assert_allclose(pressure["LF"], [9000.0, 9100.0, 9200.0])
+    assert problems.counts == {"missing-strut": 3}
 
 
-@pytest.mark.xfail(strict=True, raises=HaulError, reason="headers are stripped, the CSV's are not")
+def test_an_empty_batch_after_the_machine_is_picked(tmp_path, monkeypatch):
+    monkeypatch.setattr(readers, "CSV_BLOCK_BYTES", 200)
+    lines = ["Time,Name,Field,Value"]
+    lines += [f"{i},other,LF,1" for i in range(20)]  # the first blocks hold no row of B
+    lines += [f"{i},B,{p},9000" for i in range(20) for p in POSITIONS]
+    (tmp_path / "m.csv").write_text("\n".join(lines) + "\n")
+    reader, problems, pressure, seconds, _ = read(tmp_path / "m.csv", machine="B")
+    assert reader.time_kind == "seconds" and not problems.counts, problems.listed
+    assert_allclose(seconds, np.arange(20.0))
+
+
 def test_spaces_after_the_commas_of_the_header(tmp_path):
     path = tmp_path / "s.csv"
     path.write_text("time, LF, RF, LR, RR\n0,9000,9000,15000,15000\n1,9000,9000,15000,15000\n")
-    _, problems, pressure, *_ = read(path)
-    assert_allclose(pressure["LR"], 15000.0)
+    reader, problems, pressure, *_ = read(path)
+    assert_allclose(pressure["LR"], 15000.0) and not problems.counts
+    assert reader.headers == ["time", "LF", "RF", "LR", "RR"]

@@ -72,3 +72,40 @@ def test_skipped_lines_are_counted_beyond_those_kept(tmp_path, monkeypatch):
         (4, "1 fields where the header has 3"),
     ]
     assert problems.counts["truncated-line"] == 3
+
+
+@pytest.mark.parametrize("block", [1, 2, 3, 7, 1 << 20])
+def test_the_transcoder_notes_blank_lines_and_bytes_that_are_not_text(tmp_path, block):
+    from haulcli.io.source import Transcoder
+
+    data = "h,x\r\n1,a\r\n\r\n2,b\n\n\n3,\xe9\n4,d".encode("latin-1")
+    (tmp_path / "f.csv").write_bytes(data)
+    stream = Transcoder(tmp_path / "f.csv", "utf-8", header_line=1, block=block)
+    text = stream.read().decode("utf-8")
+    assert text == data.decode("utf-8", errors="replace")
+    assert stream.blank == [3, 5, 6]
+    assert stream.replaced == [(7, "3,\ufffd")] and stream.replaced_count == 1
+    problems = Problems("f")
+    stream.report(problems, "utf-8")
+    [p] = problems.listed
+    assert (p.kind, p.row, p.value, p.severity) == ("encoding", 7, "3,\ufffd", "warning")
+    stream.close()
+
+
+def test_utf16_is_read_as_text(tmp_path):
+    path = tmp_path / "u.txt"
+    path.write_bytes("time\tLF\tRF\tLR\tRR\n0\t1\t2\t3\t4\n".encode("utf-16"))
+    source = Source(path)
+    assert (source.encoding, source.delimiter) == ("utf-16", "\t")
+    [batch] = list(source.batches(["time", "LR"], 100, 1 << 20))
+    assert batch.to_pydict() == {"time": ["0"], "LR": ["3"]}
+    source.close()
+
+
+def test_a_forced_delimiter_or_decimal_that_is_not_one(tmp_path):
+    path = tmp_path / "a.csv"
+    path.write_text("time,LF\n0,1\n")
+    with pytest.raises(HaulError, match="--delimiter ':'"):
+        Source(path, delimiter=":")
+    with pytest.raises(HaulError, match="--decimal ';'"):
+        Source(path, decimal=";")

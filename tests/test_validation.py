@@ -36,7 +36,7 @@ def test_the_plausible_band_is_checked_and_named():
 
 def test_the_rate_band_and_gap_step(monkeypatch):
     low, high = RATE_BAND_S
-    for step, flagged in ((low, False), (high, False), (high * 1.01, True), (low * 0.99, True)):
+    for step, flagged in ((low, False), (high, False), (high * 1.5, False), (low * 0.99, True)):
         problems = Problems("f")
         Screen(problems)(chunk(np.arange(6) * step, np.full(6, 9000.0)))
         assert bool(problems.counts["sample-rate"]) == flagged, step
@@ -48,3 +48,90 @@ def test_the_rate_band_and_gap_step(monkeypatch):
     problems = Problems("f")
     Screen(problems)(chunk([0, 1, 2, 3], np.full(4, 9000.0)))
     assert problems.counts["gap"] == 3
+
+
+def test_a_slow_log_has_no_gaps_at_its_own_step():
+    problems = Problems("f")
+    screen = Screen(problems)
+    screen(chunk([0, 2, 4, 6, 8, 10, 20, 22], np.full(8, 9000.0)))
+    [gap] = [p for p in problems.listed if p.kind == "gap"]
+    assert screen.step_s == 2.0 and problems.counts["gap"] == 1 and not problems.errors
+    assert (gap.row, gap.value) == (6, "8 s missing") and screen.missing_seconds == 8
+
+
+def test_a_fast_log_is_refused_with_the_resample_hint():
+    problems = Problems("f")
+    Screen(problems)(chunk(np.arange(20) * 0.1, np.full(20, 9000.0)))
+    [rate] = problems.listed
+    assert rate.kind == "sample-rate" and problems.errors == 1
+    assert "samples are 0.1 s apart (10 Hz)" in rate.message
+    assert "pass --resample mean, max or last to reduce it to 1 Hz" in rate.message
+
+
+def test_mostly_bad_positions_and_times():
+    values = np.full(10, 9000.0)
+    values[:6] = np.nan
+    problems = Problems("f")
+    screen = Screen(problems)
+    screen(chunk(range(10), values))
+    screen.finish({})
+    bad = sorted((p for p in problems.listed if p.kind == "mostly-bad"), key=lambda p: p.column)
+    assert {p.column for p in bad} == set(POSITIONS) and problems.errors == 4
+    assert bad[0].message == (
+        "60% of the LF samples are unusable (blank, text, zero or implausible), "
+        "more than --max-bad-fraction 0.5 allows"
+    )
+    problems = Problems("f")
+    screen = Screen(problems, max_bad_fraction=0.7)
+    screen(chunk(range(10), values))
+    screen.finish({})
+    assert not problems.errors and problems.counts["missing-sample"] == 24
+
+
+def test_absent_positions_are_not_screened():
+    problems = Problems("f")
+    screen = Screen(problems)
+    c = chunk(range(5), np.full(5, 9000.0))
+    c.pressure["RR"] = np.full(5, np.nan)
+    c.absent = frozenset({"RR"})
+    screened = screen(c)
+    screen.finish({})
+    assert not screened.valid["RR"].any() and not problems.counts
+    assert screen.dropped["RR"] == 0
+
+
+def test_all_times_equal_is_an_error():
+    problems = Problems("f")
+    screen = Screen(problems)
+    screen(chunk(np.zeros(1000), np.full(1000, 9000.0)))
+    screen.finish({})
+    [error] = [p for p in problems.listed if p.kind == "bad-time"]
+    assert error.message == "all 1000 usable times are the same (0.0): no usable seconds"
+    assert problems.errors == 1 and problems.counts["duplicate-time"] == 999
+
+
+def test_the_profile_band_names_the_likely_unit():
+    band = {p: (3000.0, 10000.0) for p in POSITIONS}
+    for read_as, factor, likely in (("kpa", 1 / 6.894757293168361, "psi"), ("kpa", 1e-2, "bar")):
+        problems = Problems("f")
+        screen = Screen(problems)
+        screen(chunk(range(5), np.full(5, 8000.0 * factor)))
+        problems_before = dict(problems.counts)
+        screen.finish(dict.fromkeys(POSITIONS, read_as), band)
+        found = [p for p in problems.listed if p.kind == "implausible-unit"]
+        if likely == "bar":  # 80 kPa: below the floor, refused by the floor check instead
+            assert not found and problems.counts["unit"] == 4, problems_before
+            continue
+        assert len(found) == 4 and found[0].severity == "warning"
+        assert f"it looks like {likely} read as kpa (pass --units {likely})" in found[0].message
+        assert "far below the 3000-10000 kPa the truck profile's" in found[0].message
+    problems = Problems("f")
+    screen = Screen(problems)
+    screen(chunk(range(5), np.full(5, 8000.0)))
+    screen.finish(dict.fromkeys(POSITIONS, "kpa"), band)
+    assert not problems.counts
+
+
+def test_overflowing_times_are_shown_as_text():
+    far = pa.array([10**17, 10**17], pa.timestamp("ms", tz="UTC"))
+    assert validation.time_values(far) == ["25115-11-07 09:46:40.000Z"] * 2

@@ -7,7 +7,17 @@ from typing import Annotated
 import typer
 
 from haulcli import __version__
-from haulcli.cli import analyze, batch, calibrate, compare, profiles, sample, simulate, validate
+from haulcli.cli import (
+    analyze,
+    batch,
+    calibrate,
+    compare,
+    profiles,
+    report,
+    sample,
+    simulate,
+    validate,
+)
 from haulcli.cli._guard import current, guarded
 
 app = typer.Typer(
@@ -49,6 +59,7 @@ app.command("analyze")(guarded(analyze.analyze))
 app.command("check")(guarded(analyze.check))
 app.command("batch")(guarded(batch.batch))
 app.command("compare")(guarded(compare.compare))
+app.command("report")(guarded(report.report))
 app.command("sample")(guarded(sample.sample))
 app.command("simulate")(guarded(simulate.simulate))
 app.command("validate-model")(guarded(validate.validate_model))

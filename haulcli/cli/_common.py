@@ -7,6 +7,7 @@ import sys
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from haulcli.errors import HaulError
 from haulcli.io.writers import dumps_json
@@ -21,7 +22,7 @@ def user_errors(code: int = 1):
     try:
         yield
     except HaulError as exc:
-        err_console.print(f"[bold red]Error:[/] {exc}", highlight=False, markup=True)
+        err_console.print(f"[bold red]Error:[/] {escape(str(exc))}", highlight=False)
         raise typer.Exit(code=code) from None
 
 

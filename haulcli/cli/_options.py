@@ -13,7 +13,7 @@ from typing import Annotated
 
 import typer
 
-from haulcli.io.columns import PRESSURE_UNITS
+from haulcli.io.columns import PRESSURE_UNITS, RESAMPLE_METHODS
 from haulcli.profiles import POSITIONS
 from haulcli.synth import FAULTS
 
@@ -53,6 +53,17 @@ class Layout(StrEnum):
 
 #: Pressure units the readers convert (kpa, psi, bar, mpa).
 PressureUnit = _choices("PressureUnit", PRESSURE_UNITS)
+#: How ``--resample`` makes a second of a faster log one sample.
+ResampleMethod = _choices("ResampleMethod", RESAMPLE_METHODS)
+
+
+class Decimal(StrEnum):
+    """Decimal mark of CSV numbers."""
+
+    point = "."
+    comma = ","
+
+
 #: Strut positions LF, RF, LR, RR.
 Position = _choices("Position", POSITIONS)
 #: Faults ``sample`` can inject, and ``all`` of them.
@@ -60,10 +71,15 @@ Fault = _choices("Fault", (*FAULTS, "all"))
 
 DEFAULT_TRUCK = "cat-797b"
 DEFAULT_MAX_GAP = 5.0
+#: The same as ``haulcli.io.validation.MAX_BAD_FRACTION`` (not imported: start-up speed).
+DEFAULT_MAX_BAD_FRACTION = 0.5
 
 Logs = Annotated[
     list[str],
-    typer.Argument(help="Log files (CSV or Parquet), folders of them, or - for CSV on stdin."),
+    typer.Argument(
+        help="Log files (CSV, Parquet or Excel workbooks), folders of CSV and Parquet logs, "
+        "or - for CSV on stdin."
+    ),
 ]
 TruckName = Annotated[str, typer.Option("--truck", help="Truck profile name or TOML file.")]
 Json = Annotated[
@@ -71,11 +87,88 @@ Json = Annotated[
 ]
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")]
 
+
 # How to read a log (analyze and check).
+def _unit(value: str) -> str:
+    """One ``--units`` value checked (``psi``, ``speed=mph`` ...), in lower case."""
+    from haulcli.errors import UsageError
+    from haulcli.io.plan import unit_option
+
+    try:
+        unit_option(value)
+    except UsageError:
+        raise typer.BadParameter(
+            f"{value!r} is not one of {', '.join(repr(u) for u in PRESSURE_UNITS)}, nor "
+            "CHANNEL=UNIT with speed=km/h|mph|m/s or payload=t|tons|long-tons|kg"
+        ) from None
+    return value.strip().lower()
+
+
 Units = Annotated[
-    PressureUnit | None,
+    list[str] | None,
     typer.Option(
-        "--units", case_sensitive=False, help="Pressure unit where the header gives none."
+        "--units",
+        parser=_unit,
+        metavar="<kpa|psi|bar|mpa>",
+        help="Pressure unit where the header gives none; speed=km/h|mph|m/s and "
+        "payload=t|tons|long-tons|kg for those channels (repeatable).",
+    ),
+]
+MaxBadFraction = Annotated[
+    float,
+    typer.Option(
+        "--max-bad-fraction",
+        min=0.0,
+        max=1.0,
+        help="A log stops where more than this share of a position's samples (or of the "
+        "lines' times) is unusable; below it bad cells are dropped and counted.",
+    ),
+]
+Timezone = Annotated[
+    str | None,
+    typer.Option(
+        "--timezone",
+        help="IANA zone of times written without one, e.g. America/Edmonton "
+        "(default: UTC, with a warning).",
+    ),
+]
+TimeFormat = Annotated[
+    str | None,
+    typer.Option(
+        "--time-format",
+        help="strftime format of the time column, e.g. '%d-%b-%Y %H:%M:%S' (default: detected).",
+    ),
+]
+DayFirst = Annotated[
+    bool | None,
+    typer.Option(
+        "--dayfirst/--monthfirst",
+        help="Dates such as 04/03/2024 are day first or month first "
+        "(default: detected from a day above 12; refused where nothing tells).",
+    ),
+]
+Resample = Annotated[
+    ResampleMethod | None,
+    typer.Option(
+        "--resample",
+        help="Reduce a log faster than 1 Hz to 1 Hz: each second's mean, max or last sample.",
+    ),
+]
+Delimiter = Annotated[
+    str | None,
+    typer.Option(
+        "--delimiter",
+        help="CSV field delimiter: ',', ';', '|' or tab (default: sniffed from the header).",
+    ),
+]
+DecimalMark = Annotated[
+    Decimal | None,
+    typer.Option("--decimal", help="Decimal mark of CSV numbers (default: sniffed)."),
+]
+Sheet = Annotated[
+    str | None,
+    typer.Option(
+        "--sheet", help="In an Excel workbook, the one sheet to read (default: every sheet)."
     ),
 ]
 ColumnMap = Annotated[

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from rich.markup import escape
 from rich.table import Table
 
 from haulcli.reports.fields import field_groups
@@ -16,7 +17,7 @@ def positions_tables(summary: dict) -> list[Table]:
     """Per-position extremes and bottoming counts of one analyzed log (and the ground's)."""
     tables = []
     for title, fields in field_groups(summary):
-        label = summary["input"]["file"] if not tables else title
+        label = escape(summary["input"]["file"]) if not tables else title
         table = Table("pos", *(f"{f.label}\n{f.detail}" for f in fields), title=label)
         for position, entry in summary["positions"].items():
             table.add_row(position, *(f.cell(entry) for f in fields))
@@ -104,17 +105,17 @@ def problems_table(problems: Problems) -> Table:
         "kind",
         "what",
         "value",
-        title=f"Problems in {problems.file}",
+        title=f"Problems in {escape(problems.file)}",
     )
-    for p in problems.listed:
+    for p in problems.listed:  # column names, messages and values come from the log: no markup
         style = "red" if p.severity == "error" else "yellow"
         table.add_row(
             "-" if p.row is None else str(p.row),
-            p.column or "-",
+            escape(p.column or "-"),
             f"[{style}]{p.severity}[/]",
             p.kind,
-            p.message,
-            p.value or "",
+            escape(p.message),
+            escape(p.value or ""),
         )
     listed = len(problems.listed)
     total = sum(problems.counts.values())
@@ -137,7 +138,7 @@ def batch_table(results) -> Table:
         strokes = [p["min_stroke_m"] for p in positions.values() if p["min_stroke_m"] is not None]
         status = "[red]failed[/]" if result.failed else "ok"
         table.add_row(
-            result.file,
+            escape(result.file),
             status,
             str(quality.get("seconds", "-")),
             str(quality["errors"]),

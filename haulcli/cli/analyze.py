@@ -7,23 +7,33 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
+from rich.markup import escape
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
 from haulcli.cli._common import console, err_console, print_json, user_errors
 from haulcli.cli._guard import current
 from haulcli.cli._options import (
+    DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
     DEFAULT_TRUCK,
     ColumnMap,
+    DayFirst,
+    DecimalMark,
+    Delimiter,
     Ground,
     GroundMode,
     Json,
     Logs,
     Machine,
+    MaxBadFraction,
     MaxGap,
     Quiet,
+    Resample,
+    Sheet,
     Strict,
     TableFormat,
+    TimeFormat,
+    Timezone,
     TruckName,
     Units,
 )
@@ -61,13 +71,21 @@ Passes = Annotated[
     int, typer.Option("--pass", help="Which pass over this road (1 = fresh ground).")
 ]
 Plot = Annotated[
-    bool, typer.Option("--plot", help="Also write <stem>.png: stroke and pressure over time.")
+    bool,
+    typer.Option(
+        "--plot",
+        help="Also write the figures as PNG: <stem>.png (strut pressure and stroke), "
+        "<stem>.tires.png, <stem>.worst.png, <stem>.stroke-deflection.png, and "
+        "<stem>.oilsand.png and <stem>.cycles.png where the log has them; drawn from "
+        "<stem>.envelopes.parquet, so they work with --seconds none.",
+    ),
 ]
 Report = Annotated[
     bool,
     typer.Option(
         "--report",
-        help="Also write <stem>.report.md, a Markdown report (with --plot, embedding the figure).",
+        help="Also write <stem>.report.html (one self-contained file, the figures inside) "
+        "and <stem>.report.md with the figures beside it; haulcli report redraws them later.",
     ),
 ]
 
@@ -120,15 +138,21 @@ def _progress(path: str, silent: bool):
         yield lambda rows: bar.advance(task, rows)
 
 
-def _read_options(units, column_map, machine, strict) -> ReadOptions:
+def _read_options(units, column_map, machine, strict, **read) -> ReadOptions:
+    """The read options of a command; ``read`` the reading options beyond the first four
+    (max_bad_fraction, timezone, time_format, dayfirst, resample, delimiter, decimal,
+    sheet), choices as typer gives them."""
     from haulcli.io.readers import parse_column_map
     from haulcli.jobs import ReadOptions
 
-    unit = units.value if units is not None else None
-    return ReadOptions(unit, parse_column_map(column_map), machine, strict)
+    if units is not None and not isinstance(units, list | tuple):
+        units = [units.value if hasattr(units, "value") else units]
+    read = {k: v.value if hasattr(v, "value") else v for k, v in read.items() if v is not None}
+    unit = tuple(units) if units else None
+    return ReadOptions(unit, parse_column_map(column_map), machine, strict, **read)
 
 
-def _seconds_format(seconds: TableFormat, table_format: TableFormat | None, plot: bool) -> str:
+def _seconds_format(seconds: TableFormat, table_format: TableFormat | None) -> str:
     """The per-second format from ``--seconds`` or its older name ``--format``."""
     if table_format is not None:
         if seconds is not TableFormat.parquet and seconds is not table_format:
@@ -137,8 +161,6 @@ def _seconds_format(seconds: TableFormat, table_format: TableFormat | None, plot
                 "give one (--format is the older name of --seconds)"
             )
         seconds = table_format
-    if plot and seconds is TableFormat.none:
-        raise HaulError("--plot draws the per-second table: drop --seconds none to plot")
     return seconds.value
 
 
@@ -147,7 +169,7 @@ def _report(result: Result, quiet: bool) -> None:
         err_console.print(problems_table(result.problems))
     if result.failed:
         err_console.print(
-            f"[bold red]Error:[/] {result.file}: the data stopped the analysis "
+            f"[bold red]Error:[/] {escape(result.file)}: the data stopped the analysis "
             f"({result.problems.errors} errors)",
             highlight=False,
         )
@@ -173,6 +195,14 @@ def analyze(
     machine: Machine = None,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
     strict: Strict = False,
+    max_bad_fraction: MaxBadFraction = DEFAULT_MAX_BAD_FRACTION,
+    timezone: Timezone = None,
+    time_format: TimeFormat = None,
+    dayfirst: DayFirst = None,
+    resample: Resample = None,
+    delimiter: Delimiter = None,
+    decimal: DecimalMark = None,
+    sheet: Sheet = None,
     quiet: Quiet = False,
     as_json: Json = False,
 ) -> None:
@@ -187,11 +217,15 @@ def analyze(
 
     mode = ground_mode.value if ground_mode is not None else None
     with user_errors(code=2):
-        fmt = _seconds_format(seconds, table_format, plot)
+        fmt = _seconds_format(seconds, table_format)
         profile = load_truck(truck)
         soil = load_ground(ground_profile) if ground_profile else None
         options = Options(ground.value, mode, passes, max_gap, target_payload, balance, soil, bands)
-        read = _read_options(units, column_map, machine, strict)
+        read = _read_options(
+            units, column_map, machine, strict, max_bad_fraction=max_bad_fraction,
+            timezone=timezone, time_format=time_format, dayfirst=dayfirst, resample=resample,
+            delimiter=delimiter, decimal=decimal, sheet=sheet,
+        )  # fmt: skip
         files = find_logs(logs, machine)
         check_out_folder(out)
     results, unwritten = [], 0
@@ -201,12 +235,13 @@ def analyze(
             with _progress(path, quiet or as_json) as advance:
                 result = analyze_log(path, out, profile, options, read, fmt, advance)
         except UsageError as exc:  # an option that does not fit this log (no speed channel)
-            err_console.print(f"[bold red]Error:[/] {path}: {exc}", highlight=False)
+            err_console.print(f"[bold red]Error:[/] {escape(f'{path}: {exc}')}", highlight=False)
             raise typer.Exit(code=2) from None
         except OSError as exc:  # a full disk, a mount gone read-only: this log's set is gone
             reason = exc.strerror or str(exc)
             err_console.print(
-                f"[bold red]Error:[/] {path}: cannot write its outputs in {out} ({reason}); "
+                f"[bold red]Error:[/] {escape(path)}: cannot write its outputs in "
+                f"{escape(str(out))} ({escape(reason)}); "
                 "nothing of this log was written",
                 highlight=False,
             )
@@ -223,7 +258,8 @@ def analyze(
             if cycles is not None:
                 console.print(cycles)
             console.print(quality_line(result.summary), highlight=False)
-            console.print("wrote " + ", ".join(str(p) for p in result.outputs), highlight=False)
+            wrote = ", ".join(str(p) for p in result.outputs)
+            console.print(f"wrote {escape(wrote)}", highlight=False)
     if len(results) > 1 and not quiet and not as_json:
         console.print(batch_table(results))
     if as_json:
@@ -240,6 +276,14 @@ def check(
     machine: Machine = None,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
     strict: Strict = False,
+    max_bad_fraction: MaxBadFraction = DEFAULT_MAX_BAD_FRACTION,
+    timezone: Timezone = None,
+    time_format: TimeFormat = None,
+    dayfirst: DayFirst = None,
+    resample: Resample = None,
+    delimiter: Delimiter = None,
+    decimal: DecimalMark = None,
+    sheet: Sheet = None,
     quiet: Quiet = False,
     as_json: Json = False,
 ) -> None:
@@ -250,16 +294,27 @@ def check(
     from haulcli.jobs import check_log, find_logs
 
     with user_errors(code=2):
-        read = _read_options(units, column_map, machine, strict)
+        read = _read_options(
+            units, column_map, machine, strict, max_bad_fraction=max_bad_fraction,
+            timezone=timezone, time_format=time_format, dayfirst=dayfirst, resample=resample,
+            delimiter=delimiter, decimal=decimal, sheet=sheet,
+        )  # fmt: skip
         files = find_logs(logs, machine)
     results = [check_log(path, read, max_gap) for path in files]
     for result in results:
         if as_json:
+            if result.failed:  # the problems are in the JSON; stderr still says why exit 1
+                err_console.print(
+                    f"[bold red]Error:[/] {escape(result.file)}: {result.problems.errors} errors "
+                    "would stop the analysis (listed in the JSON)",
+                    highlight=False,
+                )
             continue
         if result.problems.listed:
             err_console.print(problems_table(result.problems))
         if not quiet:
-            console.print(f"{result.file}: {quality_line(result.summary)}", highlight=False)
+            line = f"{result.file}: {quality_line(result.summary)}"
+            console.print(escape(line), highlight=False)
     if as_json:
         data = [r.summary for r in results]
         print_json(data[0] if len(data) == 1 else data)

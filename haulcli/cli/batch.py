@@ -20,6 +20,7 @@ from rich.progress import (
 from rich.table import Table
 
 from haulcli.cli._common import console, err_console, print_json, user_errors
+from haulcli.cli._guard import Stopped
 from haulcli.cli._options import (
     DEFAULT_MAX_GAP,
     DEFAULT_TRUCK,
@@ -228,12 +229,69 @@ def batch(
     are kept and a re-run picks up where it stopped).
     """
     from haulcli import batch as fleet
+
+    start = time.monotonic()
+    workers = jobs or fleet.cpu_count()
+    with user_errors(code=2):
+        fleet.check_executor(executor.value, scheduler)
+    # The workers (or the cluster) start while the logs are found and checked.
+    with fleet.start_executor(executor.value, workers, scheduler) as runner:
+        work = _plan(
+            inputs, out, force, truck_id_from, seconds, truck, ground, ground_mode, passes,
+            target_payload, balance, ground_profile, bands, units, column_map, machine,
+            max_gap, strict,
+        )  # fmt: skip
+        for note in work.notes:
+            err_console.print(f"[yellow]Warning:[/] {note}", highlight=False)
+        if work.redo_reason and not quiet and not as_json:
+            console.print(work.redo_reason, highlight=False)
+        sizes = {f.path: _size(f.path) for f in work.found}
+        finished = []
+        try:
+            with _progress(len(sizes), sum(sizes.values()), quiet or as_json) as advance:
+
+                def on_result(result: dict) -> None:
+                    finished.append(result)
+                    if advance is not None:
+                        advance(result, sizes.get(result["file"], 0))
+                    if result["status"] in ("failed", "error"):
+                        _say_failure(result)
+
+                with user_errors(code=2):  # a cluster that cannot be reached
+                    results = work.run(runner, on_result)
+        except (KeyboardInterrupt, Stopped):
+            done = sum(r["status"] in ("ok", "skipped", "failed") for r in finished)
+            err_console.print(
+                f"{done} of {len(sizes)} logs were done before the stop; the same command "
+                "goes on from there",
+                highlight=False,
+            )
+            raise
+    tables = work.write_fleet(results)
+    wall = time.monotonic() - start
+    failed = [r for r in results if r["status"] in ("failed", "error")]
+    if failed:
+        err_console.print(_failures_table(results))
+    if as_json:
+        print_json(tables["summary"])
+    elif not quiet:
+        _print_run(work, results, tables, wall, workers, executor, scheduler)
+    if failed:
+        raise typer.Exit(code=1)
+
+
+def _plan(
+    inputs, out, force, truck_id_from, seconds, truck, ground, ground_mode, passes,
+    target_payload, balance, ground_profile, bands, units, column_map, machine, max_gap,
+    strict,
+):  # fmt: skip
+    """The batch from the options, as analyze builds its options (usage errors: exit 2)."""
+    from haulcli import batch as fleet
     from haulcli.jobs import check_out_folder
     from haulcli.pipeline import Options
 
     mode = ground_mode.value if ground_mode is not None else None
     with user_errors(code=2):
-        fleet.check_executor(executor.value, scheduler)
         profile = load_truck(truck)
         soil = load_ground(ground_profile) if ground_profile else None
         options = Options(ground.value, mode, passes, max_gap, target_payload, balance, soil, bands)
@@ -242,36 +300,7 @@ def batch(
             inputs, out, profile, options, read, seconds.value, force, truck_id_from
         )
         check_out_folder(out)
-    talk = not quiet and not as_json
-    for note in work.notes:
-        err_console.print(f"[yellow]Warning:[/] {note}", highlight=False)
-    if work.redo_reason and talk:
-        console.print(work.redo_reason, highlight=False)
-    workers = jobs or fleet.cpu_count()
-    sizes = {f.path: _size(f.path) for f in work.found}
-    start = time.monotonic()
-    with _progress(len(sizes), sum(sizes.values()), quiet or as_json) as advance:
-
-        def on_result(result: dict) -> None:
-            if advance is not None:
-                advance(result, sizes.get(result["file"], 0))
-            if result["status"] in ("failed", "error"):
-                _say_failure(result)
-
-        with user_errors(code=2):
-            results = work.run(workers, executor.value, scheduler, on_result)
-    wall = time.monotonic() - start
-    tables = work.write_fleet(results)
-    summary = tables["summary"]
-    failed = [r for r in results if r["status"] in ("failed", "error")]
-    if failed:
-        err_console.print(_failures_table(results))
-    if as_json:
-        print_json(summary)
-    elif not quiet:
-        _print_run(work, results, tables, wall, workers, executor, scheduler)
-    if failed:
-        raise typer.Exit(code=1)
+    return work
 
 
 def _print_run(work, results, tables, wall, workers, executor, scheduler) -> None:

@@ -27,6 +27,8 @@ class Chunk:
     """Per position, True where the cell held text (already reported)."""
     optional: dict[str, np.ndarray] = field(default_factory=dict)
     """speed [km/h], payload [t], cycle [-], where the log has them."""
+    absent: frozenset = frozenset()
+    """Positions the log has no column for: their pressures are all NaN, not screened."""
 
     def __len__(self) -> int:
         return len(self.seconds)
@@ -44,4 +46,5 @@ def select(chunk: Chunk, keep: np.ndarray) -> Chunk:
         {k: v[keep] for k, v in chunk.pressure.items()},
         {k: v[keep] for k, v in chunk.text.items()},
         {k: v[keep] for k, v in chunk.optional.items()},
+        chunk.absent,
     )

@@ -1,163 +1,150 @@
-"""Cells to numbers and times: vectorised, with every bad cell added to ``problems``.
+"""Cells to numbers: vectorised, with every bad cell added to ``problems``.
 
-Numbers: numeric columns as they are, text columns trimmed, blanks (``""``, ``NA``,
-``null``, ``-`` ...) to NaN and any other text reported and NaN. Times: timestamps
-(naive ones taken as UTC), ISO 8601 text, or numbers, which are epoch seconds when
-large (:data:`EPOCH_THRESHOLD`) and seconds from the start otherwise.
-
-A log's time kind (``timestamp`` or ``seconds``) is decided by the first batch that
-holds a usable time; :func:`times` takes the kind decided so far and returns it, decided
-or not, with the converted batch.
+Numeric columns are taken as they are; text columns are trimmed, blanks (``""``, ``NA``,
+``null``, ``-`` ...) and null cells become NaN, and any other text (``ERR``, an Excel
+error such as ``#N/A``, a number with a unit such as ``12 kPa``) is reported with its
+value and row and becomes NaN too: a bad cell costs only its sample. Decimal commas
+(``9000,5``, European exports) are read where the log uses them. Times are read in
+:mod:`~haulcli.io.times`.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
 
 from haulcli.io.chunk import TIME_TYPE
-from haulcli.io.validation import Problems, ReadError
+from haulcli.io.validation import Problems
 
-#: Numbers above this are epoch seconds (after 1973), below it seconds from the start.
-EPOCH_THRESHOLD = 1e8
-#: A cell that reads as a number.
+#: A cell that reads as a number (after a decimal comma is made a point).
 NUMBER = r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$"
 #: Cells that mean "no value" (after trimming).
 BLANKS = ("", "nan", "NaN", "NAN", "NA", "N/A", "n/a", "null", "NULL", "None", "-")
+#: An Excel error value: ``#N/A``, ``#VALUE!``, ``#DIV/0!``, ``#REF!`` ...
+EXCEL_ERROR = r"^#[A-Za-z0-9/]+[!?]?$"
+#: A number followed by a unit: ``12 kPa``, ``9000psi``, ``1,5 bar``.
+NUMBER_WITH_UNIT = r"^[-+]?(\d+[.,]?\d*|[.,]\d+)\s*[A-Za-z/%°]+[A-Za-z0-9/]*$"
+#: Decimal-comma numbers with dots between thousands: ``12.345,6``.
+_THOUSANDS = r"^[-+]?\d{1,3}(\.\d{3})+(,\d*)?$"
 
 
-class Times(NamedTuple):
-    """A time column converted."""
-
-    time: pa.Array
-    """As read: ``timestamp[ms, UTC]`` or float seconds."""
-    seconds: np.ndarray
-    """In seconds (epoch seconds for timestamps); 0 or NaN where not usable. [s]"""
-    good: np.ndarray
-    """True where the time is usable."""
-    kind: str | None
-    """``timestamp``, ``seconds``, or None while no usable time has been seen."""
-
-
-def _is_text(array: pa.Array) -> bool:
+def is_text(array: pa.Array) -> bool:
     return pa.types.is_string(array.type) or pa.types.is_large_string(array.type)
 
 
-def _is_number(array: pa.Array) -> bool:
+def is_number(array: pa.Array) -> bool:
     return pa.types.is_integer(array.type) or pa.types.is_floating(array.type)
 
 
+def floats(array: pa.Array) -> np.ndarray:
+    """A numeric column as a float64 array (NaN for nulls), whatever its integers' size."""
+    values = pc.cast(array, pa.float64(), safe=False).to_numpy(zero_copy_only=False)
+    return np.array(values, dtype=float)
+
+
+def as_text(array: pa.Array) -> pa.Array:
+    """Any column as text (dictionary-encoded and binary ones included)."""
+    if pa.types.is_dictionary(array.type):
+        array = array.dictionary_decode()
+    if is_text(array):
+        return array
+    try:
+        return pc.cast(array, pa.string())
+    except (pa.ArrowInvalid, pa.ArrowNotImplementedError):  # bytes that are not text
+        return pa.array([None] * len(array), pa.string())
+
+
+def decimal_point(text: pa.Array) -> pa.Array:
+    """Decimal-comma text with a decimal point: ``9000,5`` -> ``9000.5``, ``12.345,6`` ->
+    ``12345.6`` (dots between groups of three digits are thousands separators)."""
+    thousands = pc.fill_null(pc.match_substring_regex(text, _THOUSANDS), False)
+    text = pc.if_else(thousands, pc.replace_substring(text, ".", ""), text)
+    return pc.replace_substring(text, ",", ".")
+
+
+def blank_cells(trimmed: pa.Array) -> np.ndarray:
+    """True where a trimmed text cell means "no value" (null cells included)."""
+    blank = pc.or_kleene(pc.is_null(trimmed), pc.is_in(trimmed, pa.array(BLANKS)))
+    return np.asarray(pc.fill_null(blank, True), bool)
+
+
 def numbers(
-    array: pa.Array, rows: np.ndarray, column: str, problems: Problems
+    array: pa.Array, rows: np.ndarray, column: str, problems: Problems, decimal: str = "."
 ) -> tuple[np.ndarray, np.ndarray]:
     """A column as float64 with NaN for blanks; text cells reported and NaN.
 
-    ``rows`` are the cells' data rows, for the problems. Returns (values, text_mask).
+    ``rows`` are the cells' data rows, for the problems; ``decimal`` is the log's decimal
+    mark (``.`` or ``,``). Returns (values, text_mask).
     """
-    if _is_number(array):
-        values = pc.cast(array, pa.float64()).to_numpy(zero_copy_only=False)
-        return np.array(values), np.zeros(len(values), bool)
-    if not _is_text(array):
-        array = pc.cast(array, pa.string())
-    trimmed = pc.utf8_trim_whitespace(array)
-    blank = pc.fill_null(pc.is_in(trimmed, pa.array(BLANKS)), True)
-    number = pc.fill_null(pc.match_substring_regex(trimmed, NUMBER), False)
-    values = pc.cast(pc.if_else(number, trimmed, None), pa.float64())
-    values = values.to_numpy(zero_copy_only=False)
-    text = ~(np.asarray(number) | np.asarray(blank))
+    if is_number(array):
+        values = floats(array)
+        return values, np.zeros(len(values), bool)
+    trimmed = pc.utf8_trim_whitespace(as_text(array))
+    readable = decimal_point(trimmed) if decimal == "," else trimmed
+    blank = blank_cells(trimmed)
+    number = np.asarray(pc.fill_null(pc.match_substring_regex(readable, NUMBER), False), bool)
+    values = pc.cast(pc.if_else(pa.array(number), readable, None), pa.float64())
+    values = np.array(values.to_numpy(zero_copy_only=False), dtype=float)
+    text = ~(number | blank)
     if text.any():
-        where = np.flatnonzero(text)
-        problems.add_rows(
-            "text-in-number",
-            "text in a numeric column",
-            rows[where],
-            column,
-            trimmed.take(pa.array(where)).to_pylist(),
-        )
+        report_text(trimmed, text, rows, column, problems)
     return values, text
 
 
-def join_date(date: pa.Array, time: pa.Array) -> pa.Array:
-    """Separate date and time-of-day columns as one ``date time`` text column."""
-    return pc.binary_join_element_wise(pc.cast(date, pa.string()), pc.cast(time, pa.string()), " ")
-
-
-def times(
-    array: pa.Array, rows: np.ndarray, column: str, kind: str | None, problems: Problems
-) -> Times:
-    """A time column converted, given the log's time kind so far (None: not yet known).
-
-    Raises
-    ------
-    ReadError
-        The column's type is not one a time can be read from (``bad-time``).
-    """
-    if pa.types.is_timestamp(array.type):
-        stamps = array if array.type.tz else pc.assume_timezone(array, "UTC")
-        return _from_stamps(pc.cast(stamps, TIME_TYPE, safe=False), rows, column, kind, problems)
-    if _is_text(array):
-        trimmed = pc.utf8_trim_whitespace(array)
-        numeric = pc.fill_null(pc.match_substring_regex(trimmed, NUMBER), False)
-        if pc.all(numeric).as_py() and kind != "timestamp":
-            return _from_numbers(pc.cast(trimmed, pa.float64()), rows, column, kind, problems)
-        return _from_stamps(parse_iso(trimmed), rows, column, kind, problems)
-    if _is_number(array):
-        return _from_numbers(pc.cast(array, pa.float64()), rows, column, kind, problems)
-    if pa.types.is_date(array.type):
-        stamps = pc.cast(pc.cast(array, pa.timestamp("ms")), TIME_TYPE)
-        return _from_stamps(stamps, rows, column, kind, problems)
-    raise ReadError("bad-time", f"time column {column!r} has type {array.type}, not a time")
-
-
-def parse_iso(text: pa.Array) -> pa.Array:
-    """ISO 8601 text as ``timestamp[ms, UTC]`` (no offset: UTC); null where unreadable."""
-    for target in (pa.timestamp("ms"), TIME_TYPE):
-        try:
-            parsed = pc.cast(text, target)
-        except pa.ArrowInvalid:
-            continue
-        return parsed if parsed.type.tz else pc.assume_timezone(parsed, "UTC")
-    parsed = pd.to_datetime(
-        pd.Series(text.to_numpy(zero_copy_only=False), dtype=object),
-        utc=True,
-        format="ISO8601",
-        errors="coerce",
+def report_text(trimmed: pa.Array, text: np.ndarray, rows, column, problems: Problems) -> None:
+    """Report the text cells of a numeric column, each with its value, by what it is."""
+    excel = np.asarray(pc.fill_null(pc.match_substring_regex(trimmed, EXCEL_ERROR), False))
+    unit = np.asarray(pc.fill_null(pc.match_substring_regex(trimmed, NUMBER_WITH_UNIT), False))
+    groups = (
+        (text & excel, "an Excel error in a numeric cell (dropped)"),
+        (
+            text & unit & ~excel,
+            "a number with a unit in a numeric cell (dropped): give the unit in the header "
+            "or with --units",
+        ),
+        (text & ~unit & ~excel, "text in a numeric cell (dropped)"),
     )
-    return pa.array(parsed, type=TIME_TYPE, from_pandas=True)
+    for mask, message in groups:
+        where = np.flatnonzero(mask)
+        if where.size:
+            listed = where[: max(problems.room("text-in-number"), 0)]
+            values = trimmed.take(pa.array(listed, pa.int64())).to_pylist()
+            problems.add_rows("text-in-number", message, rows[where], column, values)
+
+
+def _temporal(array: pa.Array) -> bool:
+    return pa.types.is_timestamp(array.type) or pa.types.is_date(array.type)
+
+
+def _day_millis(time: pa.Array) -> pa.Array | None:
+    """A time-of-day column as milliseconds into the day; None if it is not one."""
+    if pa.types.is_time(time.type):
+        per_ms = {"s": 0.001, "ms": 1.0, "us": 1e3, "ns": 1e6}[time.type.unit]
+        raw = pc.cast(time, pa.int64() if time.type.bit_width == 64 else pa.int32())
+        millis = pc.divide(pc.cast(raw, pa.float64(), safe=False), per_ms)
+    elif is_number(time):  # an Excel time: a fraction of a day
+        millis = pc.multiply(pc.cast(time, pa.float64(), safe=False), 86_400_000.0)
+    else:
+        return None
+    return pc.cast(pc.round(millis), pa.int64())
+
+
+def join_date(date: pa.Array, time: pa.Array) -> pa.Array:
+    """Separate date and time-of-day columns as one: text ``date time``, or a naive
+    timestamp where both are typed (a workbook's date and time cells)."""
+    if _temporal(date):
+        millis = _day_millis(time)
+        if millis is not None:
+            day = pc.cast(pc.cast(date, pa.timestamp("ms"), safe=False), pa.int64())
+            return pc.cast(pc.add_checked(day, millis), pa.timestamp("ms"))
+        date = pc.strftime(pc.cast(date, pa.timestamp("ms"), safe=False), "%Y-%m-%d")
+    if pa.types.is_time(time.type):
+        time = pc.cast(time, pa.string())
+    return pc.binary_join_element_wise(as_text(date), as_text(time), " ")
 
 
 def epoch_stamps(seconds: np.ndarray) -> pa.Array:
     """Epoch seconds as ``timestamp[ms, UTC]``, rounded to the millisecond."""
     millis = np.round(seconds * 1000.0).astype(np.int64)
     return pa.array(millis, pa.int64()).cast(TIME_TYPE)
-
-
-def _from_stamps(stamps, rows, column, kind, problems) -> Times:
-    if kind == "seconds":
-        problems.add_rows("bad-time", "a timestamp in a log timed in seconds", rows, column)
-        return Times(stamps, np.zeros(len(stamps)), np.zeros(len(stamps), bool), kind)
-    good = np.asarray(pc.is_valid(stamps))
-    if not good.all():
-        where = np.flatnonzero(~good)
-        problems.add_rows(
-            "bad-time", "a time that is not ISO 8601 or a number", rows[where], column
-        )
-    millis = pc.fill_null(pc.cast(stamps, pa.int64()), 0).to_numpy(zero_copy_only=False)
-    return Times(stamps, millis / 1000.0, good, "timestamp")
-
-
-def _from_numbers(numbers, rows, column, kind, problems) -> Times:
-    values = numbers.to_numpy(zero_copy_only=False)
-    good = np.isfinite(values)
-    if kind is None and good.any():
-        kind = "timestamp" if np.nanmedian(values[good]) > EPOCH_THRESHOLD else "seconds"
-    if not good.all():
-        where = np.flatnonzero(~good)
-        problems.add_rows("bad-time", "a blank time", rows[where], column)
-    if kind == "timestamp":
-        return Times(epoch_stamps(np.where(good, values, 0.0)), values, good, kind)
-    return Times(pa.array(values, pa.float64()), values, good, kind)

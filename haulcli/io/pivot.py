@@ -18,7 +18,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from haulcli.io.chunk import Chunk
-from haulcli.io.columns import OPTIONAL_CHANNELS, PRESSURE_UNITS
+from haulcli.io.columns import CHANNEL_KIND, OPTIONAL_CHANNELS, UNITS
 from haulcli.io.convert import epoch_stamps
 from haulcli.io.plan import field_channel
 from haulcli.io.validation import Problems, ReadError
@@ -41,17 +41,23 @@ class LongFields:
         The plan's columns: ``field``, and ``name`` where the log names its machine.
     machine : str, optional
         The machine to read in a log of several.
-    option_units : str, optional
-        The ``--units`` option, for fields whose name states no unit.
+    option_units : str or mapping, optional
+        The ``--units`` option (a pressure unit, or kind to unit), for fields whose name
+        states no unit.
     units : dict
         Position to unit, filled in as the fields are met (the reader's own dict).
+    channel_units : dict, optional
+        Speed and payload to unit, filled in likewise.
     """
 
-    def __init__(self, columns: Mapping[str, str], machine, option_units, units: dict):
+    def __init__(
+        self, columns: Mapping[str, str], machine, option_units, units: dict, channel_units=None
+    ):
         self.columns = columns
         self.machine = machine
         self.option_units = option_units
         self.units = units
+        self.channel_units = channel_units if channel_units is not None else {}
         self.fields: dict[str, str | None] = {}
         """Every field name met, to its channel (None: not read)."""
         self.machines: set = set()
@@ -67,10 +73,10 @@ class LongFields:
         """
         if "name" in self.columns:
             names = _text(batch.column(self.columns["name"]))
-            self.machines.update(pc.unique(names).to_pylist())
+            self.machines.update(n for n in pc.unique(names).to_pylist() if n)
             if self.machine is not None:
-                keep = pc.equal(names, self.machine)
-                batch, rows = batch.filter(keep), rows[np.asarray(keep)]
+                keep = pc.fill_null(pc.equal(names, self.machine), False)
+                batch, rows = batch.filter(keep), rows[np.asarray(keep, bool)]
             elif len(self.machines) > 1:
                 raise ReadError(
                     "unreadable",
@@ -79,7 +85,7 @@ class LongFields:
                 )
         fields = _text(batch.column(self.columns["field"]))
         for name in pc.unique(fields).to_pylist():
-            if name not in self.fields:
+            if name not in self.fields and name is not None:
                 self.fields[name] = self._channel(name)
         channels = pd.Series(fields.to_numpy(zero_copy_only=False), dtype=object).map(self.fields)
         known = channels.notna().to_numpy()
@@ -91,16 +97,22 @@ class LongFields:
         channel, unit = field_channel(name, self.option_units)
         if channel in POSITIONS:
             self.units.setdefault(channel, unit)
+        elif unit is not None:
+            self.channel_units.setdefault(channel, unit)
         return channel
 
     def frame(self, channels: pd.Series, seconds, values, text, rows, good) -> pd.DataFrame:
-        """The usable samples (``good`` times) as a frame, values in kPa for pressures."""
-        factor = channels.map({c: PRESSURE_UNITS[u] for c, u in self.units.items()})
+        """The usable samples (``good`` times) as a frame: pressures in kPa, speed in km/h,
+        payload in t."""
+        units = {**self.units, **self.channel_units}
+        factor = channels.map({c: UNITS[CHANNEL_KIND[c]][u] for c, u in units.items()})
+        with np.errstate(over="ignore"):  # a huge value in psi is an infinite one in kPa
+            values = values * factor.fillna(1.0).to_numpy()
         frame = pd.DataFrame(
             {
                 "seconds": seconds,
                 "channel": channels.to_numpy(),
-                "value": values * factor.fillna(1.0).to_numpy(),
+                "value": values,
                 "text": text,
                 "row": rows,
             }
@@ -108,15 +120,16 @@ class LongFields:
         self.optional.update(set(frame["channel"].unique()) & set(OPTIONAL_CHANNELS))
         return frame
 
-    def check(self) -> None:
-        """Raise ReadError unless every position had a field."""
+    def check(self) -> list[str]:
+        """The positions without a field; ReadError when no position has one."""
         missing = [c for c in POSITIONS if c not in self.units]
-        if missing:
+        if len(missing) == len(POSITIONS):
             raise ReadError(
                 "missing-column",
                 f"no {', '.join(missing)} field in the long log "
                 f"(fields read: {', '.join(sorted(self.fields)) or 'none'})",
             )
+        return missing
 
 
 def complete_seconds(frames: Iterable[pd.DataFrame]) -> Iterator[pd.DataFrame]:
@@ -144,6 +157,7 @@ def pivot(
     optional: Collection[str],
     problems: Problems,
     time_column: str,
+    absent: Collection[str] = (),
 ) -> Chunk:
     """One row per second from a sample frame (seconds, channel, value, text, row).
 
@@ -177,4 +191,4 @@ def pivot(
     pressure = {c: table[:, i] for i, c in enumerate(CHANNELS) if c in POSITIONS}
     text = {c: flags[:, i] for i, c in enumerate(CHANNELS) if c in POSITIONS}
     extra = {c: table[:, CHANNELS.index(c)] for c in OPTIONAL_CHANNELS if c in optional}
-    return Chunk(time, seconds, first, pressure, text, extra)
+    return Chunk(time, seconds, first, pressure, text, extra, frozenset(absent))

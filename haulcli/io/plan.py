@@ -8,20 +8,32 @@ Problems that stop the reading are raised as :class:`~haulcli.io.validation.Read
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 
 from haulcli.errors import HaulError, UsageError
-from haulcli.io.columns import OPTIONAL_CHANNELS, PRESSURE_UNITS, fold
+from haulcli.io.columns import (
+    CHANNEL_KIND,
+    OPTIONAL_CHANNELS,
+    PRESSURE_UNITS,
+    UNIT_ALIASES,
+    UNITS,
+    fold,
+    stated_unit,
+    unit_of,
+    words,
+)
 from haulcli.io.validation import ReadError
 from haulcli.profiles import POSITIONS
 
 #: Channels ``--map`` may name, as spelled in the output.
 MAPPABLE = (*POSITIONS, "time", "date", *OPTIONAL_CHANNELS)
-#: Channels each layout cannot do without.
-NEEDED = {"wide": ("time", *POSITIONS), "long": ("time", "field", "value")}
+#: Channels each layout cannot do without (a wide log needs one position at least).
+NEEDED = {"wide": ("time",), "long": ("time", "field", "value")}
 #: Unit of a pressure whose header and ``--units`` state none.
 DEFAULT_UNIT = "kpa"
+#: Units of the other channels whose header and ``--units`` state none.
+DEFAULT_UNITS = {"pressure": DEFAULT_UNIT, "speed": "km/h", "payload": "t"}
 
 
 @dataclass(frozen=True)
@@ -41,7 +53,15 @@ class ColumnPlan:
     ignored: tuple[str, ...]
     """Columns read as no channel, in header order."""
     option_units: str | None = None
-    """The ``--units`` option, lower case."""
+    """The ``--units`` option's pressure unit, lower case."""
+    missing: tuple[str, ...] = ()
+    """Positions without a column (wide layout): read as blank, analysed without."""
+    channel_units: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+    """The unit of speed and payload, where the log has them (wide layout)."""
+    time_unit: str | None = None
+    """What the time's header states: ``s``, ``ms`` or ``utc``; None: nothing."""
+    options: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+    """Every ``--units`` option: kind (pressure, speed, payload) to unit."""
 
     @property
     def read(self) -> list[str]:
@@ -70,12 +90,57 @@ def parse_column_map(pairs: list[str] | None) -> dict[str, str]:
     return mapping
 
 
-def units_option(units: str | None) -> str | None:
-    """The ``--units`` option checked and in lower case (None when not given)."""
-    option = units.lower() if units else None
-    if option and option not in PRESSURE_UNITS:
-        raise UsageError(f"--units {units!r}: expected one of {', '.join(PRESSURE_UNITS)}")
-    return option
+#: What ``--units`` takes, for messages.
+UNITS_HELP = (
+    "a pressure unit (kpa, psi, bar, mpa) or CHANNEL=UNIT: pressure=psi, "
+    "speed=km/h|mph|m/s, payload=t|tons|long-tons|kg"
+)
+
+
+def unit_option(value: str) -> tuple[str, str]:
+    """One ``--units`` value as (kind, unit): ``psi``, ``speed=mph``, ``payload=tons``.
+
+    Raises UsageError for anything else, listing what is taken.
+    """
+    key, sep, unit = str(value).strip().partition("=")
+    kind = key.strip().lower() if sep else "pressure"
+    spelled = "".join(words(unit if sep else key))
+    if kind in CHANNEL_KIND and CHANNEL_KIND[kind] == "pressure":
+        kind = "pressure"  # LF=psi reads as pressure=psi
+    if kind not in UNITS:
+        raise UsageError(f"--units {value!r}: expected {UNITS_HELP}")
+    found = UNIT_ALIASES[kind].get(spelled) or (spelled if spelled in UNITS[kind] else None)
+    if found is None:
+        known = ", ".join(UNITS[kind])
+        raise UsageError(f"--units {value!r}: {kind} units are {known} (expected {UNITS_HELP})")
+    return kind, found
+
+
+def unit_options(units) -> dict[str, str]:
+    """Every ``--units`` value (a string, several, or a mapping) as kind to unit."""
+    if not units:
+        return {}
+    if isinstance(units, Mapping):
+        units = [f"{k}={v}" for k, v in units.items()]
+    elif isinstance(units, str):
+        units = [units]
+    options: dict[str, str] = {}
+    for value in units:
+        kind, unit = unit_option(value)
+        if options.get(kind, unit) != unit:
+            raise UsageError(f"--units: two {kind} units given ({options[kind]} and {unit})")
+        options[kind] = unit
+    return options
+
+
+def units_option(units) -> str | None:
+    """The ``--units`` option's pressure unit, checked and in lower case (None: not given)."""
+    if isinstance(units, str) and "=" not in units:
+        option = units.lower()
+        if option not in PRESSURE_UNITS:
+            raise UsageError(f"--units {units!r}: expected one of {', '.join(PRESSURE_UNITS)}")
+        return option
+    return unit_options(units).get("pressure")
 
 
 def looks_long(headers: Sequence[str]) -> bool:
@@ -86,49 +151,61 @@ def looks_long(headers: Sequence[str]) -> bool:
 
 def pressure_unit(channel: str, stated: str | None, option: str | None) -> str:
     """The unit of a pressure: as its header states, else ``--units``, else kPa."""
+    return channel_unit(channel, stated, option)
+
+
+def channel_unit(channel: str, stated: str | None, option: str | None) -> str:
+    """A channel's unit: as its header states, else ``--units``, else the default."""
     if stated and option and stated != option:
         raise ReadError("unit", f"{channel}: the header says {stated} but --units says {option}")
-    return stated or option or DEFAULT_UNIT
+    return stated or option or DEFAULT_UNITS[CHANNEL_KIND[channel]]
 
 
-def field_channel(name: str, option: str | None) -> tuple[str | None, str | None]:
-    """A long log's field name as (channel, unit); (None, None) for a field not read."""
-    channel, stated = fold(name)
-    if channel in POSITIONS:
-        return channel, pressure_unit(channel, stated, option)
+def header_unit(channel: str, header: str) -> str | None:
+    """The unit ``header`` states for ``channel``; ReadError (``unit``) if it is unknown."""
+    stated = stated_unit(header)
+    unit, known = unit_of(channel, stated)
+    if not known:
+        kind = CHANNEL_KIND[channel]
+        raise ReadError(
+            "unit",
+            f"{header}: unknown {kind} unit {stated!r} (haulcli converts "
+            f"{', '.join(UNITS[kind])}); rename the column or give --units {kind}=UNIT",
+            stated,
+            header,
+        )
+    if channel in POSITIONS and unit is None:
+        unit = fold(header)[1]
+    return unit
+
+
+def field_channel(name: str, option) -> tuple[str | None, str | None]:
+    """A long log's field name as (channel, unit); (None, None) for a field not read.
+
+    ``option`` is the ``--units`` pressure unit, or every ``--units`` option by kind.
+    """
+    options = option if isinstance(option, Mapping) else {"pressure": option}
+    channel, _ = fold(name)
+    if channel in POSITIONS or channel in ("speed", "payload"):
+        unit = header_unit(channel, name)
+        return channel, channel_unit(channel, unit, options.get(CHANNEL_KIND[channel]))
     if channel in OPTIONAL_CHANNELS:
         return channel, None
     return None, None
 
 
-def resolve(
-    headers: Sequence[str], column_map: Mapping[str, str] | None = None, units: str | None = None
-) -> ColumnPlan:
-    """Map headers to channels: aliases, then ``--map``; units; refuse what is missing.
-
-    Raises
-    ------
-    ReadError
-        A mapped column that is not there, two columns for one channel, a needed channel
-        without a column (all ``missing-column``), or a header unit contradicting
-        ``--units`` (``unit``).
-    """
-    option = units_option(units)
-    column_map = dict(column_map or {})
-    layout = "long" if looks_long(headers) else "wide"
+def _found(headers: Sequence[str], column_map: Mapping[str, str]):
+    """Channel to the columns that fold to it (``--map`` first), and the ignored ones."""
     found: dict[str, list[str]] = {}
-    stated: dict[str, str] = {}
     ignored: list[str] = []
     for header in headers:
-        channel, unit = fold(header)
+        channel, _ = fold(header)
         if channel in column_map:
             continue  # --map decides this channel
         if channel is None:
             ignored.append(header)
             continue
         found.setdefault(channel, []).append(header)
-        if unit:
-            stated[header] = unit
     for channel, column in column_map.items():
         if column not in headers:
             raise ReadError(
@@ -138,9 +215,6 @@ def resolve(
         found[channel] = [column]
         if column in ignored:
             ignored.remove(column)
-        unit = fold(column)[1]
-        if unit:
-            stated[column] = unit
     for channel, columns in found.items():
         if len(columns) > 1:
             raise ReadError(
@@ -148,7 +222,32 @@ def resolve(
                 f"{len(columns)} columns read as {channel}: "
                 f"{', '.join(columns)}; pick one with --map {channel}=COLUMN",
             )
+    return found, ignored
+
+
+def resolve(
+    headers: Sequence[str], column_map: Mapping[str, str] | None = None, units=None
+) -> ColumnPlan:
+    """Map headers to channels: aliases, then ``--map``; units; refuse what is missing.
+
+    ``units`` is the ``--units`` option: a pressure unit, or values such as ``speed=mph``
+    (see :func:`unit_options`). A wide log missing some positions is read without them
+    (:attr:`ColumnPlan.missing`); one without any is refused.
+
+    Raises
+    ------
+    ReadError
+        A mapped column that is not there, two columns for one channel, a needed channel
+        without a column (all ``missing-column``), a header unit contradicting
+        ``--units`` or one haulcli does not convert, on a channel it reads (``unit``).
+    """
+    options = unit_options(units)
+    column_map = dict(column_map or {})
+    layout = "long" if looks_long(headers) else "wide"
+    found, ignored = _found(headers, column_map)
     missing = [c for c in NEEDED[layout] if c not in found]
+    if layout == "wide" and not set(POSITIONS) & set(found):
+        missing += list(POSITIONS)
     if missing:
         raise ReadError(
             "missing-column",
@@ -156,9 +255,22 @@ def resolve(
             f"(columns: {', '.join(headers)}); name them with --map CHANNEL=COLUMN",
         )
     columns = {c: found[c][0] for c in found if c != "name" or layout == "long"}
-    plan_units = {}
+    plan_units, channel_units = {}, {}
     if layout == "wide":
-        plan_units = {p: pressure_unit(p, stated.get(columns[p]), option) for p in POSITIONS}
+        for channel in (*POSITIONS, "speed", "payload"):
+            if channel in columns:
+                stated = header_unit(channel, columns[channel])
+                unit = channel_unit(channel, stated, options.get(CHANNEL_KIND[channel]))
+                (plan_units if channel in POSITIONS else channel_units)[channel] = unit
+    time_unit = header_unit("time", columns["time"])
     return ColumnPlan(
-        layout, MappingProxyType(columns), MappingProxyType(plan_units), tuple(ignored), option
+        layout,
+        MappingProxyType(columns),
+        MappingProxyType(plan_units),
+        tuple(ignored),
+        options.get("pressure"),
+        tuple(p for p in POSITIONS if p not in columns) if layout == "wide" else (),
+        MappingProxyType(channel_units),
+        time_unit,
+        MappingProxyType(options),
     )

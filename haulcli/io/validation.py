@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 
 from haulcli.errors import HaulError
 from haulcli.io.columns import PRESSURE_UNITS
@@ -39,21 +40,41 @@ RATE_BAND_S = (0.9, 1.1)
 RATE_MIN_STEPS = 3
 #: A step longer than this leaves seconds missing (a gap). [s]
 GAP_STEP_S = 1.5
+#: Plausible values of the optional channels: ground speed [km/h], on-board payload [t]
+#: (a little below zero where the empty scale drifts), cycle counter [-]. Outside, the
+#: value is dropped (``implausible-channel``).
+PLAUSIBLE_CHANNELS = {"speed": (0.0, 150.0), "payload": (-50.0, 2000.0), "cycle": (-1e9, 1e9)}
+
+#: Default share of a position's samples (or of the lines' times) that may be unusable
+#: before the log is taken as mostly bad and stopped (``--max-bad-fraction``).
+MAX_BAD_FRACTION = 0.5
+#: The truck profile's empty and loaded strut pressures, widened by these factors, hold
+#: a log's typical pressure; outside, the unit is suspect.
+PROFILE_BAND = (0.5, 2.0)
 
 #: Every kind of problem, its severity and what it means, in report order.
 KINDS = {
     "unreadable": ("error", "the file cannot be read as a log"),
     "empty": ("error", "the file holds no data rows"),
-    "missing-column": ("error", "a pressure or time column is missing"),
-    "unit": ("error", "the pressure unit is unknown, contradictory or implausible"),
-    "sample-rate": ("error", "the log is not sampled once a second"),
-    "text-in-number": ("error", "text in a numeric column"),
-    "bad-time": ("error", "a time that cannot be read"),
+    "missing-column": ("error", "the time column or every pressure column is missing"),
+    "unit": ("error", "the unit is unknown, contradictory or implausible"),
+    "sample-rate": ("error", "the log is sampled faster than once a second (see --resample)"),
+    "bad-time": ("error", "the time column cannot be read (format, range, all equal)"),
     "time-backwards": ("error", "time goes backwards"),
+    "mostly-bad": ("error", "more of a position's samples unusable than --max-bad-fraction"),
+    "missing-strut": ("warning", "a strut pressure column is missing (analysed without it)"),
+    "text-column": ("warning", "a numeric column stored as text (read as numbers)"),
+    "timezone": ("warning", "times without a time zone, read as UTC (see --timezone)"),
+    "implausible-unit": ("warning", "pressures far from what the truck profile implies"),
+    "encoding": ("warning", "bytes that are not text in the file's encoding (replaced)"),
+    "skipped-sheet": ("warning", "a workbook sheet without the log's columns (skipped)"),
+    "text-in-number": ("warning", "text, an Excel error or a unit in a numeric cell (dropped)"),
+    "unreadable-time": ("warning", "a line whose time cannot be read or is out of range (dropped)"),
     "truncated-line": ("warning", "a line with too few or too many fields (dropped)"),
     "missing-sample": ("warning", "a blank or NaN pressure sample (dropped)"),
     "non-positive": ("warning", "a zero or negative pressure (dropped)"),
     "implausible": ("warning", f"a pressure outside {_PLAUSIBLE_TEXT} (dropped)"),
+    "implausible-channel": ("warning", "a speed, payload or cycle value out of range (dropped)"),
     "duplicate-time": ("warning", "a repeated timestamp (the repeat is dropped)"),
     "gap": ("warning", "missing seconds between two samples"),
 }
@@ -63,16 +84,19 @@ LISTED_PER_KIND = 50
 
 
 class ReadError(HaulError):
-    """A problem that stops reading a log: its kind (a key of ``KINDS``) and message.
+    """A problem that stops reading a log: its kind (a key of ``KINDS``), message, and
+    the offending value and column where there is one.
 
     Raised by the pure parts of the readers; the reader records it in its
     :class:`Problems` and raises it on with the file name in front.
     """
 
-    def __init__(self, kind: str, message: str):
+    def __init__(self, kind: str, message: str, value=None, column: str | None = None):
         super().__init__(message)
         self.kind = kind
         self.message = message
+        self.value = value
+        self.column = column
 
 
 @dataclass(frozen=True)
@@ -123,6 +147,10 @@ class Problems:
             )
         self.counts[kind] += count
 
+    def room(self, kind: str) -> int:
+        """How many more problems of ``kind`` are listed one by one."""
+        return LISTED_PER_KIND - self.counts[kind]
+
     def add_rows(self, kind: str, message: str, rows, column=None, values=None):
         """Record one problem per row in ``rows`` (an array of row numbers)."""
         rows = list(rows)
@@ -155,12 +183,21 @@ class Problems:
         """Counts for every kind, in report order (zeros included), for the summary."""
         return {kind: int(self.counts.get(kind, 0)) for kind in KINDS}
 
-    def shift_rows(self, mapping) -> None:
-        """Renumber listed rows with ``mapping(row) -> row`` (used for CSV line numbers)."""
-        self._listed = [
-            p if p.row is None else Problem(**{**p.as_dict(), "row": mapping(p.row)})
-            for p in self._listed
-        ]
+    def shift_rows(self, mapping, sheet=None) -> None:
+        """Renumber listed rows with ``mapping(row) -> row`` (used for CSV line numbers).
+
+        ``sheet(row)``, where given, names the workbook sheet of a data row; the problem's
+        column becomes ``SHEET!COLUMN``.
+        """
+        listed = []
+        for p in self._listed:
+            if p.row is not None:
+                column = p.column
+                if sheet is not None:
+                    column = f"{sheet(p.row)}!{column or ''}"
+                p = Problem(**{**p.as_dict(), "row": mapping(p.row), "column": column})
+            listed.append(p)
+        self._listed = listed
 
 
 @dataclass
@@ -175,46 +212,97 @@ class Screened:
     """Models with memory restart at this row (first row, or after a long gap)."""
 
 
+def time_values(time: pa.Array) -> list[str]:
+    """Times as text for a problem's value, whatever their range."""
+    try:
+        return [str(v) for v in time.to_pylist()]
+    except (OverflowError, ValueError):  # beyond what Python's datetime holds
+        return pc.cast(time, pa.string()).to_pylist()
+
+
+def expected_pressures(truck) -> dict[str, tuple[float, float]]:
+    """Per position, the strut pressures of the truck profile's empty and loaded truck at
+    rest: the band a log's typical pressure falls in when its unit is right. [kPa]"""
+    band = {}
+    for position in POSITIONS:
+        strut = truck.strut(position)
+        empty = strut.empty_pressure_kpa or strut.reference_pressure_kpa
+        band[position] = (float(empty), float(strut.force_1g_kn / strut.cylinder_area_m2))
+    return band
+
+
 class Screen:
     """Row-level checks of canonical chunks, carrying the previous time across chunks.
 
-    Finds repeated timestamps, time going backwards, gaps, a sample rate other than
-    1 Hz, blank, zero, negative and implausible pressures, and (at :meth:`finish`) a
-    pressure unit that does not fit the numbers.
+    Finds repeated timestamps, time going backwards, gaps (judged against the log's own
+    sample step, so a 0.5 Hz log is not one long gap), a log sampled faster than 1 Hz,
+    blank, zero, negative and implausible pressures, and (at :meth:`finish`) a log that is
+    mostly bad, one whose times are all equal, and a pressure unit that does not fit the
+    numbers. Positions the log has no column for (``chunk.absent``) are not screened.
+
+    Parameters
+    ----------
+    problems : Problems
+        Where problems are recorded.
+    max_gap : float
+        Models with memory restart after a step longer than this. [s]
+    columns : dict, optional
+        Channel to the log's column name, for the problems.
+    max_bad_fraction : float
+        Share of a position's samples, or of the lines' times, that may be unusable
+        before the log stops (``mostly-bad``).
     """
 
-    def __init__(self, problems: Problems, max_gap: float = 5.0, columns: dict | None = None):
+    def __init__(
+        self,
+        problems: Problems,
+        max_gap: float = 5.0,
+        columns: dict | None = None,
+        max_bad_fraction: float = MAX_BAD_FRACTION,
+    ):
         self.problems = problems
         self.max_gap = max_gap
+        self.max_bad_fraction = max_bad_fraction
         self.columns = {"time": "time", **{p: p for p in POSITIONS}, **(columns or {})}
         self.time_column = self.columns["time"]
         self.last_seconds: float | None = None
+        self.first_time: str | None = None
         self.rate_checked = False
+        self.step_s = 1.0
+        """The log's typical step between samples (1 until it is known). [s]"""
         self.samples = dict.fromkeys(POSITIONS, 0)
         self.dropped = dict.fromkeys(POSITIONS, 0)
         self.below_floor = dict.fromkeys(POSITIONS, 0)
         self.positive_values = {p: [] for p in POSITIONS}
+        self.absent: set[str] = set()
         self.rows = 0
+        self.repeats = 0
+        self.backwards = 0
         self.gaps = 0
         self.missing_seconds = 0.0
 
     def __call__(self, chunk) -> Screened:
         seconds = chunk.seconds
+        self.absent.update(getattr(chunk, "absent", ()))
         last = np.nan if self.last_seconds is None else self.last_seconds
         raw_step = np.diff(np.concatenate(([last], seconds)))
         repeat = raw_step == 0
         backwards = raw_step < 0
         rows = chunk.row
+        if self.first_time is None and len(chunk):
+            self.first_time = time_values(chunk.time[:1])[0]
         if repeat.any():
+            self.repeats += int(repeat.sum())
             self.problems.add_rows(
                 "duplicate-time",
                 "a repeated timestamp (the repeat is dropped)",
                 rows[repeat],
                 self.time_column,
-                [str(v) for v in chunk.time.filter(pa.array(repeat)).to_pylist()],
+                time_values(chunk.time.filter(pa.array(repeat))[:LISTED_PER_KIND]),
             )
         if backwards.any():
             where = np.flatnonzero(backwards)
+            self.backwards += len(where)
             self.problems.add_rows(
                 "time-backwards",
                 "time goes backwards from the row before",
@@ -225,37 +313,79 @@ class Screen:
         keep = ~(repeat | backwards)
         kept_seconds = seconds[keep]
         step_kept = np.diff(np.concatenate(([last], kept_seconds)))
-        if not self.rate_checked and np.isfinite(step_kept).sum() >= RATE_MIN_STEPS:
-            self.rate_checked = True
-            typical = float(np.median(step_kept[np.isfinite(step_kept)]))
-            low, high = RATE_BAND_S
-            if not low <= typical <= high:
-                self.problems.add(
-                    "sample-rate",
-                    f"samples are {typical:g} s apart; haulcli reads "
-                    "1 Hz logs: resample to one sample a second",
-                    column=self.time_column,
-                    value=typical,
-                )
-        gap = step_kept > GAP_STEP_S
-        if gap.any():
-            where = np.flatnonzero(gap)
-            self.problems.add_rows(
-                "gap",
-                "seconds missing before this row",
-                rows[keep][where],
-                self.time_column,
-                [f"{s - 1:g} s missing" for s in step_kept[where]],
-            )
-            self.gaps += int(gap.sum())
-            self.missing_seconds += float((step_kept[gap] - 1).sum())
+        self._rate(step_kept)
+        self._gaps(step_kept, rows[keep])
         restart = np.zeros(len(seconds), bool)
         restart[keep] = ~(step_kept <= self.max_gap)  # NaN (first row) restarts too
         if kept_seconds.size:
             self.last_seconds = float(kept_seconds[-1])
         self.rows += int(keep.sum())
-        valid = {p: self._pressures(p, chunk, keep) for p in chunk.pressure}
+        self._channels(chunk, keep)
+        valid = {}
+        for p in chunk.pressure:
+            if p in self.absent:
+                valid[p] = np.zeros(len(seconds), bool)
+            else:
+                valid[p] = self._pressures(p, chunk, keep)
         return Screened(keep, valid, restart)
+
+    def _rate(self, step_kept: np.ndarray) -> None:
+        """From the first steps: the log's own step; refused when faster than 1 Hz."""
+        steps = step_kept[np.isfinite(step_kept) & (step_kept > 0)]
+        if self.rate_checked or steps.size < RATE_MIN_STEPS:
+            return
+        self.rate_checked = True
+        typical = float(np.median(steps))
+        low, high = RATE_BAND_S
+        if typical < low:
+            self.problems.add(
+                "sample-rate",
+                f"samples are {typical:.3g} s apart ({1 / typical:.3g} Hz); haulcli reads one "
+                "sample a second: pass --resample mean, max or last to reduce it to 1 Hz",
+                column=self.time_column,
+                value=f"{typical:.6g}",
+            )
+        elif typical > high:
+            self.step_s = typical  # a slower log is analysed at its own times
+
+    def _gaps(self, step_kept: np.ndarray, rows: np.ndarray) -> None:
+        gap = step_kept > GAP_STEP_S * self.step_s
+        if not gap.any():
+            return
+        where = np.flatnonzero(gap)
+        missing = step_kept[where] - self.step_s
+        self.problems.add_rows(
+            "gap",
+            "seconds missing before this row",
+            rows[where],
+            self.time_column,
+            [f"{s:g} s missing" for s in missing[:LISTED_PER_KIND]],
+        )
+        self.gaps += int(gap.sum())
+        self.missing_seconds += float(missing.sum())
+
+    def _channels(self, chunk, keep) -> None:
+        """Speed, payload and cycle values out of range (or infinite): reported and made
+        NaN in the chunk, so nothing downstream counts them."""
+        share = max(LISTED_PER_KIND // max(len(chunk.optional), 1), 1)  # each channel listed
+        unlisted = 0
+        for channel, values in chunk.optional.items():
+            low, high = PLAUSIBLE_CHANNELS.get(channel, (-np.inf, np.inf))
+            bad = ~np.isnan(values) & ~((values >= low) & (values <= high))
+            if not bad.any():
+                continue
+            where = np.flatnonzero(bad & keep)
+            self.problems.add_rows(
+                "implausible-channel",
+                f"a {channel} outside {low:g} to {high:g} (dropped)",
+                chunk.row[where[:share]],
+                self.columns.get(channel, channel),
+                values[where[:share]],
+            )
+            unlisted += max(len(where) - share, 0)
+            chunk.optional[channel] = np.where(bad, np.nan, values)
+        if unlisted:
+            self.problems.counts["implausible-channel"] += unlisted
 
     def _pressures(self, position, chunk, keep):
         values, rows = chunk.pressure[position], chunk.row
@@ -286,14 +416,64 @@ class Screen:
         self.dropped[position] += int(keep.sum() - valid.sum())
         return valid
 
-    def finish(self, units: dict) -> None:
-        """File-level checks once every chunk has been screened: is the unit plausible?"""
+    def finish(self, units: dict, expected: dict | None = None) -> None:
+        """File-level checks once every chunk has been screened: is the log mostly bad,
+        are its times all one, is the unit plausible?
+
+        ``expected`` maps positions to the (empty, loaded) pressures the truck profile
+        implies (:func:`expected_pressures`); without it only the floor check is made.
+        """
+        self._mostly_bad()
+        flagged = self._unit_floor(units)
+        if expected:
+            for position, band in expected.items():
+                if position not in flagged and position not in self.absent:
+                    self._unit_band(position, units.get(position) or "kpa", band)
+
+    def _mostly_bad(self) -> None:
+        limit = self.max_bad_fraction
+        unreadable = self.problems.counts.get("unreadable-time", 0)
+        lines = self.rows + self.repeats + self.backwards + unreadable
+        if self.rows == 1 and self.repeats:
+            self.problems.add(
+                "bad-time",
+                f"all {lines - unreadable} usable times are the same ({self.first_time}): "
+                "no usable seconds",
+                column=self.time_column,
+                value=self.first_time,
+            )
+        elif lines and (lines - self.rows) / lines > limit:
+            share = (lines - self.rows) / lines
+            self.problems.add(
+                "mostly-bad",
+                f"{share:.0%} of the lines have no usable time (unreadable, repeated or "
+                f"backwards), more than --max-bad-fraction {limit:g} allows",
+                column=self.time_column,
+                value=f"{share:.3g}",
+            )
+        for position in POSITIONS:
+            if position in self.absent or not self.rows:
+                continue
+            share = self.dropped[position] / self.rows
+            if share > limit:
+                self.problems.add(
+                    "mostly-bad",
+                    f"{share:.0%} of the {position} samples are unusable (blank, text, zero "
+                    f"or implausible), more than --max-bad-fraction {limit:g} allows",
+                    column=self.columns[position],
+                    value=f"{share:.3g}",
+                )
+
+    def _unit_floor(self, units: dict) -> set[str]:
+        """A unit that leaves many pressures below any loaded strut's: refused."""
+        flagged = set()
         for position, count in self.samples.items():
             if not count or self.below_floor[position] / count <= UNIT_FLOOR_SHARE:
                 continue
+            flagged.add(position)
             values = np.concatenate(self.positive_values[position])
-            median = float(np.median(values))
-            unit = units.get(position, "kpa")
+            median = float(np.percentile(values, 50, method="lower"))
+            unit = units.get(position) or "kpa"
             hint = ""
             raw = median / PRESSURE_UNITS[unit]
             for name, factor in PRESSURE_UNITS.items():
@@ -309,3 +489,42 @@ class Screen:
                 column=position,
                 value=median,
             )
+        return flagged
+
+    def _unit_band(self, position: str, unit: str, band: tuple[float, float]) -> None:
+        """Pressures far outside the profile's empty-to-loaded band: a warning naming the
+        unit that would bring them in. The log's low pressures (10th percentile) are held
+        against the empty truck's, its high ones (90th) against the loaded truck's; only
+        plausible samples count, unless most are implausible (a unit far off)."""
+        values = np.concatenate([v for v in self.positive_values[position] if v.size] or [[]])
+        values = values[np.isfinite(values)]
+        plausible = values[(values >= PLAUSIBLE_KPA[0]) & (values <= PLAUSIBLE_KPA[1])]
+        if plausible.size >= values.size / 2:  # stray samples do not decide; a wrong unit does
+            values = plausible
+        if not values.size:
+            return
+        low, high = np.percentile(values, [10, 90])
+        floor, ceiling = band[0] * PROFILE_BAND[0], band[1] * PROFILE_BAND[1]
+        if low >= floor and high <= ceiling:
+            return
+        raw_low, raw_high = low / PRESSURE_UNITS[unit], high / PRESSURE_UNITS[unit]
+        with np.errstate(over="ignore"):
+            likely = [
+                n
+                for n, f in PRESSURE_UNITS.items()
+                if n != unit and raw_low * f >= floor and raw_high * f <= ceiling
+            ]
+        hint = (
+            f": it looks like {likely[0]} read as {unit} (pass --units {likely[0]})"
+            if likely
+            else ": check the unit"
+        )
+        side = "below" if low < floor else "above"
+        self.problems.add(
+            "implausible-unit",
+            f"the {position} pressures, {low:.0f}-{high:.0f} kPa as read in {unit} (10th to "
+            f"90th percentile), are far {side} the {band[0]:.0f}-{band[1]:.0f} kPa the truck "
+            f"profile's empty and loaded truck imply{hint}",
+            column=self.columns[position],
+            value=f"{low:.6g}-{high:.6g}",
+        )

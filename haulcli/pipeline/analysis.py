@@ -3,9 +3,9 @@
 Data flows one way: a reader yields canonical chunks, the screen checks them, and
 :class:`Analysis` sends each chunk through the model chain (:mod:`haulcli.chain`) for
 every position, hands the results to the pieces that remember across chunks (oil-sand
-ground state, event tracker, extremes, haul cycles) and, unless asked not to,
-builds the chunk's rows of the per-second table (one row per second per position,
-ordered by time then LF, RF, LR, RR). Nothing here reads or writes files.
+ground state, event tracker, extremes, haul cycles, the figures' envelopes) and,
+unless asked not to, builds the chunk's rows of the per-second table (one row per
+second per position, ordered by time then LF, RF, LR, RR). Nothing here reads or writes files.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from haulcli import __version__, chain, contract
 from haulcli.errors import UsageError
 from haulcli.models import suspension
 from haulcli.pipeline.cycles import CycleTracker, balance
+from haulcli.pipeline.envelopes import Envelopes
 from haulcli.pipeline.events import EventTracker
 from haulcli.pipeline.ground import STANDING_SPEED, GroundState
 from haulcli.pipeline.summary import Extremes
@@ -112,6 +113,7 @@ class Analysis:
         self.extremes = {p: Extremes(self.oilsand, bands) for p in POSITIONS}
         self.events = EventTracker()
         self.cycles = CycleTracker(truck, has_speed, options.target_payload)
+        self.envelopes = Envelopes(truck, time_kind, self.oilsand)
         self._restart_flags = 0
         self.first_seconds = np.nan
         self.last_seconds = np.nan
@@ -141,6 +143,7 @@ class Analysis:
             per_position[position] = values
             self._statistics(position, values, valid, seconds, chunk)
         self._cycles(chunk, kept, per_position)
+        self.envelopes.update(seconds, kept, screened.valid, per_position)
         return self._table(chunk, screened, per_position) if table else None
 
     def _cycles(self, chunk, kept, per_position) -> None:

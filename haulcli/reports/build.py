@@ -52,11 +52,7 @@ class Image:
 
 
 def envelopes_path(paths: LogOutputs) -> Path:
-    return paths.folder / f"{paths.stem}.envelopes.parquet"
-
-
-def html_path(paths: LogOutputs) -> Path:
-    return paths.folder / f"{paths.stem}.report.html"
+    return paths.envelopes
 
 
 def figure_name(stem: str, key: str) -> str:
@@ -214,7 +210,7 @@ def write_log_report(
         target = out / f"{paths.stem}.report.html"
         write_text(target, render_log(summary, images, truck, ground, rows, notes, env))
         written.append(target)
-    if markdown:
+    if markdown and ok:
         from haulcli.reports.markdown import render
 
         shown = [(i.name, i.alt) for i in images] if png else []
@@ -274,7 +270,7 @@ def report_folder(folder, out=None) -> dict:
         target = out / path.parent.relative_to(folder)
         files = write_log_report(paths, target, summary=summary)
         done.append((path, files))
-        reports[path.relative_to(folder).as_posix()] = (target / f"{paths.stem}.report.html")
+        reports[path.relative_to(folder).as_posix()] = target / f"{paths.stem}.report.html"
     fleet_files = []
     if fleet.is_dir():
         fleet_files = write_fleet_report(fleet, out, folder, reports)

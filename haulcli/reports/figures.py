@@ -147,8 +147,13 @@ def _figure(
 class _Clock:
     """How a log's times are drawn: UTC dates, or seconds (hours on a long log)."""
 
+    #: The times matplotlib can draw as dates (years 1 to 9999). [s]
+    DRAWABLE = (-62_135_596_800.0, 253_402_300_799.0)
+
     def __init__(self, time_kind: str, first: float, last: float):
-        self.dates = time_kind == "timestamp"
+        low, high = self.DRAWABLE
+        self.stamps = time_kind == "timestamp"
+        self.dates = self.stamps and low < first <= last < high
         span = (last - first) if np.isfinite(last - first) else 0.0
         self.scale = 3600.0 if not self.dates and span > 3 * 3600 else 1.0
 
@@ -174,13 +179,15 @@ class _Clock:
             if label:
                 ax.set_xlabel("time (UTC)")
         elif label:
-            ax.set_xlabel("time [h]" if self.scale == 3600.0 else "time [s]")
+            unit = "h" if self.scale == 3600.0 else "s"
+            since = " since 1970-01-01 UTC" if self.stamps else ""
+            ax.set_xlabel(f"time [{unit}{since}]")
 
     def text(self, seconds: float) -> str:
-        if not self.dates:
+        if not self.stamps:
             return f"{seconds:g} s"
-        stamp = dt.datetime.fromtimestamp(round(seconds, 3), UTC)
-        return stamp.strftime("%Y-%m-%d %H:%M:%S UTC")
+        stamp = np.datetime64(int(round(seconds)), "s").astype(str)
+        return stamp.replace("T", " ") + " UTC"
 
 
 def _gapped(seconds, step: float, *arrays):
@@ -269,7 +276,7 @@ def _no_data(ax, text: str) -> None:
 def struts(env) -> Figure:
     """Strut pressure and available stroke of each position over the log: min–max bands
     and means, the bottoming threshold, and the bins with bottoming seconds marked."""
-    fig, axes = _figure(10.5, 9.5, 4, 2, top=0.95, bottom=1.05, sharex=True)
+    fig, axes = _figure(10.5, 9.5, 4, 2, top=0.95, bottom=1.05, hspace=0.45, sharex=True)
     clock = _Clock(env.time_kind, env.first, env.last)
     total = int(env.bottoming.sum())
     for k, p in enumerate(POSITIONS):
@@ -296,16 +303,7 @@ def struts(env) -> Figure:
             note = f"{seconds} s bottoming"
         else:
             note = "no bottoming"
-        ax_s.text(
-            0.995,
-            0.96,
-            note,
-            transform=ax_s.transAxes,
-            ha="right",
-            va="top",
-            fontsize=8,
-            color=ALARM if hit.any() else "0.3",
-        )
+        ax_s.set_title(note, loc="right", fontsize=8, color=ALARM if hit.any() else "0.3")
         ax_p.set_ylabel(f"{p} pressure [MPa]")
         ax_s.set_ylabel(f"{p} stroke [m]")
         ax_s.set_ylim(bottom=0)
@@ -332,7 +330,7 @@ def struts(env) -> Figure:
 @_styled
 def tires(env, rated_load_kn: float | None = None) -> Figure:
     """Tire deflection and g-level of each position over the log, with the rated load."""
-    fig, axes = _figure(10.5, 9.5, 4, 2, top=0.95, bottom=1.05, sharex=True)
+    fig, axes = _figure(10.5, 9.5, 4, 2, top=0.95, bottom=1.05, hspace=0.45, sharex=True)
     clock = _Clock(env.time_kind, env.first, env.last)
     for k, p in enumerate(POSITIONS):
         ax_d, ax_g = axes[k]
@@ -552,6 +550,8 @@ def cycles(
     fig, axes = _figure(10.5, 10.0, 4, 1, top=0.95, bottom=0.6, right=2.3, hspace=0.45, sharex=True)
     axes = axes[:, 0]
     number = _values(rows, "cycle")
+    many = len(rows) > 60
+    size = 6.0 if len(rows) <= 60 else 3.0 if len(rows) <= 400 else 1.5
     partial = np.array([bool(r.get("partial")) for r in rows])
     payload = _values(rows, "payload_t")
     ax = axes[0]
@@ -565,7 +565,7 @@ def cycles(
                     payload[chosen],
                     ls="none",
                     marker="o",
-                    ms=6,
+                    ms=size,
                     mfc=face,
                     mec=color,
                     label=f"load {verdict.replace('_', ' ')} %{what}"
@@ -579,8 +579,8 @@ def cycles(
             onboard,
             ls="none",
             marker="_",
-            ms=12,
-            mew=1.5,
+            ms=2 * size,
+            mew=1.5 if not many else 0.8,
             color="0.3",
             label="on-board payload",
         )
@@ -602,7 +602,15 @@ def cycles(
         ("front_share", "#1f77b4", ideal_front, "front share"),
         ("left_share", "#ff7f0e", ideal_left, "left share"),
     ):
-        ax.plot(number, _values(rows, key), ls="none", marker="s", ms=5, color=color, label=label)
+        ax.plot(
+            number,
+            _values(rows, key),
+            ls="none",
+            marker="s",
+            ms=size * 0.8,
+            color=color,
+            label=label,
+        )
         if ideal is not None:
             ax.axhline(ideal, color=color, ls="--", lw=0.9, label=f"ideal {ideal:.3g}")
     ax.set_ylabel("share of load [-]")
@@ -613,7 +621,15 @@ def cycles(
         ("peak_rack_kn", "#17becf", "peak rack"),
         ("peak_pitch_kn", "#e377c2", "peak pitch"),
     ):
-        ax.plot(number, _values(rows, key), ls="none", marker="D", ms=4, color=color, label=label)
+        ax.plot(
+            number,
+            _values(rows, key),
+            ls="none",
+            marker="D",
+            ms=size * 0.7,
+            color=color,
+            label=label,
+        )
     ax.axhline(0.0, color="0.3", lw=0.8)
     ax.set_ylabel("peak force [kN]")
     ax.set_title("frame: rack (LF+RR)−(RF+LR) and pitch (LF+RF)−(LR+RR)")
@@ -623,9 +639,9 @@ def cycles(
         ax.plot(
             number,
             _values(rows, f"min_stroke_m_{p}"),
-            ls="-",
+            ls="none" if many else "-",
             marker="o",
-            ms=3,
+            ms=min(size, 3.0),
             color=COLORS[p],
             lw=0.7,
             label=p,
@@ -748,8 +764,9 @@ def fleet_bottoming(per_truck: dict, meta: dict) -> Figure:
         )
         ax.set_ylabel("bottoming [s]")
         ax.set_xlabel("truck")
+        ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     _title(fig, "Bottoming seconds per truck and position", meta=meta)
-    _legend(fig, _position_handles())
+    _legend(fig, [Patch(color=COLORS[p], label=f"{p} {NAMES[p]}") for p in POSITIONS])
     return fig
 
 
@@ -793,6 +810,8 @@ def fleet_empty_stroke(rows: list[dict], meta: dict, threshold_m: float | None =
     )
     if len(handles) > 12:
         handles = handles[:12] + [Line2D([], [], color="none", label=f"+{len(trucks) - 12}")]
+    if threshold_m is not None:
+        handles.append(Line2D([], [], color=ALARM, ls="--", label=f"bottoming {threshold_m:g} m"))
     _legend(fig, handles, ncols=min(len(handles), 7) or 1)
     return fig
 

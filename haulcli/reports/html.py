@@ -89,6 +89,19 @@ def number(value, fmt: str = "{:g}") -> str:
         return str(value)
 
 
+#: The 10/10/20 clauses a set of loads can fail, in words.
+CLAUSE_WORDS = {
+    "mean_over_target": "mean payload over the target",
+    "over_110_above_10_percent": "more than 10 % of loads over 110 %",
+    "load_over_120": "a load over 120 %",
+}
+
+
+def clauses(failed) -> str:
+    """The failed clauses of a 10/10/20 verdict, in words."""
+    return "; ".join(CLAUSE_WORDS.get(c, c) for c in failed or [])
+
+
 def data_uri(png: bytes) -> str:
     return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
 
@@ -107,6 +120,7 @@ def environment():
         keep_trailing_newline=True,
     )
     env.filters["num"] = number
+    env.filters["clauses"] = clauses
     env.filters["data_uri"] = data_uri
     return env
 
@@ -131,8 +145,9 @@ def _truck(truck) -> dict | None:
             "description": truck.tire.description,
             "rows": _profile_rows(truck.tire, TIRE_FIELDS),
         },
-        "strut_headers": [f"{label}" + (f" [{unit}]" if unit else "") for _, label, unit in
-                          STRUT_FIELDS],
+        "strut_headers": [
+            f"{label}" + (f" [{unit}]" if unit else "") for _, label, unit in STRUT_FIELDS
+        ],
         "struts": [
             (p, [number(getattr(truck.strut(p), key)) for key, _, _ in STRUT_FIELDS])
             for p in POSITIONS
@@ -151,16 +166,16 @@ def _ground(params: dict, ground) -> dict:
     rows = []
     if ground is not None:
         for key, label, unit in GROUND_FIELDS:
-            value = number(getattr(ground, key))
-            parameter, _, rest = key.rpartition("_mpa")
-            low = high = None
-            if key.endswith(("_mpa", "_mpa_s")):
-                base, unit_key = (key[: -len("_mpa_s")], "mpa_s") if key.endswith("_mpa_s") else (
-                    key[: -len("_mpa")], "mpa")
-                low = getattr(ground, f"{base}_low_{unit_key}", None)
-                high = getattr(ground, f"{base}_high_{unit_key}", None)
-            band = f"{number(low)}–{number(high)}" if low is not None and high is not None else ""
-            rows.append((label, value, unit, band))
+            band = ""
+            for suffix in ("_mpa_s", "_mpa"):
+                if key.endswith(suffix):
+                    base = key[: -len(suffix)]
+                    low = getattr(ground, f"{base}_low{suffix}", None)
+                    high = getattr(ground, f"{base}_high{suffix}", None)
+                    if low is not None and high is not None:
+                        band = f"{number(low)}–{number(high)}"
+                    break
+            rows.append((label, number(getattr(ground, key)), unit, band))
     return {
         "kind": "oilsand",
         "name": params.get("ground_profile"),
@@ -246,9 +261,7 @@ def _cycles(summary: dict, rows: list[dict]) -> dict | None:
             for r in shown
         ],
         "more": len(rows) - len(shown),
-        "struts": [
-            (p, entry) for p, entry in (section.get("struts") or {}).items()
-        ],
+        "struts": [(p, entry) for p, entry in (section.get("struts") or {}).items()],
         "badly_placed": section.get("badly_placed") or [],
         "tkph": section.get("tkph") or {},
     }
@@ -257,7 +270,7 @@ def _cycles(summary: dict, rows: list[dict]) -> dict | None:
 def render_log(summary, images, truck=None, ground=None, rows=(), notes=(), env=None) -> str:
     """The HTML report of one log."""
     params = summary.get("parameters") or {}
-    source = summary["input"]
+    source = {"first": None, "last": None, **summary["input"]}
     events = summary.get("events") or {"count": 0, "worst": []}
     context = {
         "file": source["file"],
@@ -289,19 +302,87 @@ def _version() -> str:
 # -- the fleet ---------------------------------------------------------------------------
 
 
+#: Columns of a fleet's logs table the report shows (a table without one shows "–").
+FLEET_LOG_KEYS = (
+    "log",
+    "truck_id",
+    "status",
+    "message",
+    "first",
+    "last",
+    "seconds",
+    "gaps",
+    "cycles",
+    "loads",
+    "mean_payload_t",
+    "policy",
+    *(f"bottoming_seconds_{p}" for p in POSITIONS),
+)
+FLEET_POLICY_KEYS = (
+    "truck_id",
+    "logs",
+    "cycles",
+    "loads",
+    "mean_t",
+    "mean_percent",
+    "over_110",
+    "over_120",
+    "verdict",
+)
+FLEET_STRUT_KEYS = (
+    "truck_id",
+    "position",
+    "state",
+    "cycles",
+    "charge_ratio",
+    "first_empty_stroke_m",
+    "last_empty_stroke_m",
+    "empty_stroke_change_m",
+    "empty_stroke_trend_m_per_day",
+)
+
+
+def _rows(rows, keys) -> list[dict]:
+    return [{key: row.get(key) for key in keys} for row in rows]
+
+
 def render_fleet(tables: dict, policy: dict, images, links: dict) -> str:
     """The HTML report of a fleet: its verdict, a row per log (linked to its report),
     strut flags, the per-truck policy and the fleet figures."""
     summary = tables["summary"] or {}
+    counts = summary.get("logs") or {}
+    struts = _rows(tables["struts"], FLEET_STRUT_KEYS)
     context = {
-        "summary": summary,
+        "facts": {
+            "trucks": summary.get("trucks"),
+            "seconds": summary.get("seconds"),
+            "cycles": summary.get("cycles"),
+            "ok": counts.get("ok"),
+            "failed": counts.get("failed"),
+            "error": counts.get("error"),
+        },
         "version": summary.get("haulcli_version") or _version(),
-        "policy": policy,
-        "trucks": [r for r in tables["policy"] if r.get("scope") == "truck"],
-        "logs": tables["logs"],
+        "policy": {
+            key: policy.get(key)
+            for key in (
+                "loads",
+                "target_t",
+                "mean_t",
+                "mean_percent",
+                "over_110",
+                "over_120",
+                "over_110_share",
+                "verdict",
+            )
+        }
+        | {"failed": list(policy.get("failed") or [])},
+        "trucks": _rows(
+            [r for r in tables["policy"] if r.get("scope") == "truck"], FLEET_POLICY_KEYS
+        ),
+        "logs": _rows(tables["logs"], FLEET_LOG_KEYS),
         "links": links,
-        "struts": tables["struts"],
-        "flagged": [r for r in tables["struts"] if r.get("state") not in (None, "ok")],
+        "struts": struts,
+        "flagged": [r for r in struts if r["state"] not in (None, "ok")],
         "images": images,
         "positions": POSITIONS,
     }

@@ -11,8 +11,15 @@ def _table(headers: list[str], rows: list[list[str]]) -> list[str]:
     return lines
 
 
-def render(summary: dict, figure: str | None = None) -> str:
-    """The report as Markdown text; ``figure`` is a PNG beside it to embed."""
+def _value(value) -> str:
+    return "-" if value is None else f"`{value}`"
+
+
+def render(summary: dict, figure: str | None = None, figures=()) -> str:
+    """The report as Markdown text; ``figures`` are (file name, alternative text) of the
+    PNGs beside it to embed (``figure``: one file, shown as stroke and pressure)."""
+    figures = list(figures) or ([(figure, "stroke and pressure over time")] if figure else [])
+    figure = figures[0][0] if figures else None
     source, params, quality = summary["input"], summary["parameters"], summary["quality"]
     lines = [
         f"# haulcli report: {source['file']}",
@@ -32,7 +39,7 @@ def render(summary: dict, figure: str | None = None) -> str:
         ]
         lines += _table(headers, rows) + [""]
     if figure:
-        lines += [f"![stroke and pressure over time]({figure})", ""]
+        lines += [f"![{figures[0][1]}]({figure})", ""]
     events = summary["events"]["worst"]
     count = summary["events"]["count"]
     lines += ["## Bottoming-out events", ""]
@@ -55,7 +62,11 @@ def render(summary: dict, figure: str | None = None) -> str:
             rows,
         )
         if count > len(events):
-            lines += ["", f"The {len(events)} deepest of {count}; the events file has them all."]
+            lines += [
+                "",
+                f"The {len(events)} deepest of {count}, deepest first; the events file has "
+                "them all.",
+            ]
         lines.append("")
     lines += [
         "## Data quality",
@@ -72,5 +83,9 @@ def render(summary: dict, figure: str | None = None) -> str:
     if any(dropped.values()):
         lines += ["Dropped samples: " + ", ".join(f"{p} {n}" for p, n in dropped.items()), ""]
     lines += ["## Parameters", ""]
-    lines += _table(["parameter", "value"], [[k, f"`{v}`"] for k, v in params.items()]) + [""]
+    lines += _table(["parameter", "value"], [[k, _value(v)] for k, v in params.items()]) + [""]
+    if len(figures) > 1:
+        lines += ["## Figures", ""]
+        for name, alt in figures[1:]:
+            lines += [f"![{alt}]({name})", ""]
     return "\n".join(lines)

@@ -1,0 +1,60 @@
+"""``haulcli report``: HTML and Markdown reports redrawn from outputs already written."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from haulcli.cli._common import console, err_console, user_errors
+from haulcli.cli._options import Quiet
+
+OutputsFolder = Annotated[
+    Path,
+    typer.Argument(
+        help="The --out folder of analyze or batch (every <stem>.summary.json below it, and "
+        "fleet/ if there is one).",
+        show_default=False,
+    ),
+]
+ReportFolder = Annotated[
+    Path | None,
+    typer.Option(
+        "--out",
+        "-o",
+        help="Folder for the reports (default: beside the outputs), mirroring the folders "
+        "below the outputs folder.",
+    ),
+]
+
+
+def report(outputs: OutputsFolder, out: ReportFolder = None, quiet: Quiet = False) -> None:
+    """Write <stem>.report.html (self-contained: the figures inside), <stem>.report.md and
+    the figures as PNG for every log in an output folder, and fleet.report.html for a
+    batch's fleet, from the summaries, envelopes and fleet tables: the model is not run
+    again.
+
+    Exit code 0: written; 1: some summaries could not be read; 2: not an output folder.
+    """
+    from haulcli.jobs import check_out_folder
+    from haulcli.reports.build import report_folder
+
+    with user_errors(code=2):
+        if out is not None:
+            check_out_folder(out)
+        done = report_folder(outputs, out)
+    for message in done["skipped"]:
+        err_console.print(f"[yellow]Skipped:[/] {message}", highlight=False)
+    if not quiet:
+        for _, files in done["logs"]:
+            html = [f for f in files if f.name.endswith(".report.html")]
+            console.print(
+                f"wrote {html[0] if html else files[0]} ({len(files)} files)", highlight=False
+            )
+        if done["fleet"]:
+            console.print(
+                f"wrote {done['fleet'][-1]} ({len(done['fleet'])} files)", highlight=False
+            )
+    if done["skipped"]:
+        raise typer.Exit(code=1)

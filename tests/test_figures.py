@@ -1,0 +1,234 @@
+"""The figures as objects: panels, labels with units, series, thresholds, time axes;
+drawn from envelopes at any log length; the same bytes on every run."""
+
+from __future__ import annotations
+
+import matplotlib as mpl
+import matplotlib.dates as mdates
+import numpy as np
+import pytest
+from matplotlib.collections import Collection
+from matplotlib.image import AxesImage
+from matplotlib.lines import Line2D
+from test_envelopes import START, TRUCK, feed, pressures
+
+from haulcli.profiles import POSITIONS
+from haulcli.reports import figures
+
+#: Most points any one artist of a figure may hold.
+MOST_POINTS = 5000
+
+
+@pytest.fixture(scope="module")
+def env():
+    n = 6000
+    seconds = START + np.arange(n, dtype=float)
+    return feed(seconds, pressures(n)).with_meta(log="truck7.csv")
+
+
+@pytest.fixture(scope="module")
+def calm():
+    """A log without bottoming."""
+    n = 600
+    seconds = START + np.arange(n, dtype=float)
+    return feed(seconds, pressures(n, potholes=())).with_meta(log="calm.csv")
+
+
+def _texts(fig) -> str:
+    return " ".join(t.get_text() for t in fig.findobj(mpl.text.Text))
+
+
+def _hlines(ax, y) -> list[Line2D]:
+    return [
+        line
+        for line in ax.get_lines()
+        if len(line.get_ydata()) == 2 and np.allclose(np.asarray(line.get_ydata(), float), y)
+    ]
+
+
+def _points(artist) -> int:
+    if isinstance(artist, Line2D):
+        return len(artist.get_xdata())
+    if isinstance(artist, Collection):
+        return sum(len(p.vertices) for p in artist.get_paths())
+    return 0
+
+
+def test_struts_panels_labels_threshold_and_time_axis(env):
+    fig = figures.struts(env)
+    axes = np.array(fig.axes).reshape(4, 2)
+    for k, p in enumerate(POSITIONS):
+        pressure, stroke = axes[k]
+        assert pressure.get_ylabel() == f"{p} pressure [MPa]"
+        assert stroke.get_ylabel() == f"{p} stroke [m]"
+        assert len([line for line in stroke.get_lines() if line.get_label() == "_mean"]) == 1
+        assert len(_hlines(stroke, 0.025)) == 1  # the bottoming threshold
+        assert len(pressure.collections) == 1  # the min–max band
+    assert axes[-1, 0].get_xlabel() == "time (UTC)"
+    assert isinstance(axes[-1, 0].xaxis.get_major_formatter(), mdates.ConciseDateFormatter)
+    text = _texts(fig)
+    assert "truck7.csv" in text and "cat-797b" in text and "UTC" in text
+    marks = [line for line in axes[3, 1].get_lines() if line.get_marker() == "v"]
+    assert len(marks) == 1 and len(marks[0].get_xdata()) == 1  # the RR pothole's bin
+    assert "1 s bottoming" in text and "no bottoming" in text  # RR hit, the others not
+
+
+def test_a_log_without_bottoming_says_so(calm):
+    fig = figures.struts(calm)
+    assert not [line for ax in fig.axes for line in ax.get_lines() if line.get_marker() == "v"]
+    titles = [ax.get_title(loc="right") for ax in np.array(fig.axes).reshape(4, 2)[:, 1]]
+    assert titles == ["no bottoming"] * 4
+    assert "bottoming (none)" in _texts(fig)
+    fig = figures.worst_seconds(calm)
+    assert "Smallest stroke (no bottoming)" in _texts(fig)
+
+
+def test_tires_rated_load_and_units(env):
+    fig = figures.tires(env, 1040.0)
+    axes = np.array(fig.axes).reshape(4, 2)
+    for k, p in enumerate(POSITIONS):
+        assert axes[k, 0].get_ylabel() == f"{p} deflection [m]"
+        assert axes[k, 1].get_ylabel() == f"{p} g-level [-]"
+        assert len(_hlines(axes[k, 1], 1.0)) == 1
+    assert "rated load (1 g = 1040 kN a tire)" in _texts(fig)
+
+
+def test_oilsand_sinkage_strain_parts_and_rut():
+    from haulcli import chain
+    from haulcli.pipeline import envelopes
+
+    n = 400
+    acc = envelopes.Envelopes(TRUCK, "timestamp", oilsand=True)
+    seconds = START + np.arange(n, dtype=float)
+    values = {}
+    rng = np.random.default_rng(0)
+    for k, p in enumerate(POSITIONS):
+        v = chain.rigid_ground(pressures(n)[:, k], TRUCK.strut(p), TRUCK)
+        for name, _ in envelopes.OILSAND_CHANNELS:
+            v[name] = rng.uniform(0, 0.01, n)
+        values[p] = v
+    acc.update(seconds, np.ones(n, bool), {p: np.ones(n, bool) for p in POSITIONS}, values)
+    fig = figures.oilsand(acc.result())
+    axes = np.array(fig.axes).reshape(3, 4)
+    assert [ax.get_ylabel() for ax in axes[:, 0]] == [
+        "sinkage [m]",
+        "ground strain [-]",
+        "rut depth [m]",
+    ]
+    for ax in axes[1]:
+        assert len(ax.get_lines()) == 3  # elastic, delayed, permanent
+    assert "elastic strain" in _texts(fig) and "permanent strain" in _texts(fig)
+
+
+def test_stroke_against_deflection_has_the_model_curve_and_the_density(env):
+    fig = figures.stroke_deflection(env, TRUCK)
+    panels = [ax for ax in fig.axes if ax.get_xlabel() == "tire deflection [m]"]
+    assert len(panels) == 4
+    for ax in panels:
+        assert ax.get_ylabel() == "available stroke [m]"
+        assert len([i for i in ax.get_children() if isinstance(i, AxesImage)]) == 1
+        curve = [line for line in ax.get_lines() if len(line.get_xdata()) > 2]
+        assert len(curve) == 1
+        assert np.all(np.diff(curve[0].get_ydata()) < 0)  # stroke falls as the tire deflects
+        assert len(_hlines(ax, 0.025)) == 1
+
+
+def test_worst_seconds_are_drawn_at_one_hertz(env):
+    fig = figures.worst_seconds(env, 1040.0)
+    lines = [line for line in fig.findobj(Line2D) if line.get_label() in POSITIONS]
+    assert lines and all(len(line.get_xdata()) == 181 for line in lines)
+    assert "Deepest bottoming: RR" in _texts(fig)
+
+
+def test_cycles_payload_lines_and_per_position_strokes():
+    rows = []
+    for n in range(6):
+        row = {
+            "cycle": n,
+            "partial": n == 0,
+            "payload_t": 300.0 + 20 * n,
+            "onboard_payload_t": 300.0,
+            "policy": "ok" if n < 4 else "over_110",
+            "front_share": 0.34,
+            "left_share": 0.5,
+            "peak_rack_kn": 100.0,
+            "peak_pitch_kn": -800.0,
+        }
+        row |= {f"min_stroke_m_{p}": 0.05 for p in POSITIONS}
+        rows.append(row)
+    fig = figures.cycles(rows, {"log": "x.csv", "truck": "cat-797b"}, 345.0, 0.025, 1 / 3, 0.5)
+    payload, shares, frame, strokes = fig.axes
+    for share in (1.0, 1.1, 1.2):
+        assert len(_hlines(payload, share * 345.0)) == 1
+    assert payload.get_ylabel() == "payload [t]" and frame.get_ylabel() == "peak force [kN]"
+    assert len([line for line in strokes.get_lines() if line.get_label() in POSITIONS]) == 4
+    assert strokes.get_xlabel() == "haul cycle"
+    for ax in fig.axes:
+        assert ax.get_legend() is not None  # outside, on the right
+
+
+def test_a_two_million_second_log_is_drawn_from_envelopes():
+    n = 2_000_000
+    seconds = START + np.arange(n, dtype=float)
+    rng = np.random.default_rng(2)
+    pressure = np.array([12000.0, 11500.0, 17000.0, 16000.0]) + rng.normal(0, 500, (n, 4))
+    pressure[1_234_567, 2] = 27500.0
+    env = feed(seconds, pressure, chunk=1 << 16).with_meta(log="long.parquet")
+    for fig in (figures.struts(env), figures.tires(env), figures.worst_seconds(env)):
+        largest = max(_points(a) for a in fig.findobj(lambda a: isinstance(a, Line2D | Collection)))
+        assert largest <= MOST_POINTS, largest
+    assert "20 min bins" in _texts(figures.struts(env))
+
+
+def test_times_past_the_year_9999_are_drawn_as_seconds():
+    seconds = 3.1e11 + np.arange(300, dtype=float)  # a fuzzed log in the year 11793
+    env = feed(seconds, pressures(len(seconds)))
+    for fig in (figures.struts(env), figures.worst_seconds(env)):
+        figures.save(fig)
+        assert fig.axes[-1].get_xlabel() == "time [s since 1970-01-01 UTC]"
+
+
+def test_seconds_logs_have_a_time_axis_in_hours():
+    seconds = np.arange(0, 20000, dtype=float)
+    env = feed(seconds, pressures(len(seconds)), kind="seconds")
+    fig = figures.struts(env)
+    assert fig.axes[-1].get_xlabel() == "time [h]"
+
+
+def test_fleet_figures():
+    fig = figures.fleet_payload(
+        [330.0, 350.0, 390.0, 420.0],
+        {
+            "loads": 4,
+            "target_t": 345.0,
+            "mean_percent": 108.0,
+            "over_110_share": 0.5,
+            "over_120": 1,
+            "verdict": "fail",
+        },
+        {"log": "fleet of 2 logs"},
+    )
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "payload [t]" and ax.get_ylabel() == "loads"
+    assert {line.get_label() for line in ax.get_lines()} == {"target", "110 %", "120 %"}
+    assert "FAIL" in _texts(fig) and "10/10/20 over 4 loads" in _texts(fig)
+    fig = figures.fleet_bottoming({"t1": {"LR": 3}, "t2": {"RR": 1}}, {"log": "fleet"})
+    assert len(fig.axes[0].patches) == 8 and fig.axes[0].get_ylabel() == "bottoming [s]"
+    rows = [
+        {"truck_id": t, "start": f"2024-03-0{d}T06:00:00Z", "empty_stroke_m_LR": 0.12 - 0.01 * d}
+        for t in ("t1", "t2")
+        for d in (4, 5, 6)
+    ]
+    fig = figures.fleet_empty_stroke(rows, {"log": "fleet"}, 0.025)
+    assert [ax.get_ylabel() for ax in fig.axes] == ["empty stroke [m]"] * 4
+    assert len(fig.axes[2].get_lines()) == 2 + 1  # a line a truck and the threshold
+
+
+def test_saved_bytes_are_the_same_whatever_the_callers_style(env):
+    first = figures.save(figures.tires(env))
+    with mpl.rc_context({"lines.linewidth": 4.0, "font.size": 20, "axes.grid": False}):
+        second = figures.save(figures.tires(env))
+    assert first == second
+    assert b"matplotlib" not in first.lower() and first[:8] == b"\x89PNG\r\n\x1a\n"
+    svg = figures.save(figures.tires(env), fmt="svg")
+    assert svg == figures.save(figures.tires(env), fmt="svg") and b"<dc:date>" not in svg

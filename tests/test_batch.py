@@ -302,3 +302,21 @@ def test_per_second_tables_on_request_are_part_of_up_to_date(run, tmp_path):
     (out / "flat.seconds.csv").unlink()  # a table the options ask for is missing: redone
     again = run("batch", logs, "--out", out, "--seconds", "csv")
     assert "1 analyzed, 0 up to date" in again.stdout
+
+
+def test_batch_report_writes_the_log_and_fleet_reports(tmp_path):
+    from typer.testing import CliRunner
+
+    from haulcli.cli import app
+
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    (logs / "cycle.csv").write_bytes((SAMPLES / "cycle.csv").read_bytes())
+    out = tmp_path / "out"
+    result = CliRunner().invoke(
+        app, ["batch", str(logs), "--out", str(out), "--report", "-q", "--jobs", "1"]
+    )
+    assert result.exit_code == 0, result.output
+    fleet = (out / "fleet.report.html").read_text(encoding="utf-8")
+    assert "cycle.report.html" in fleet and "<img" in fleet
+    assert "<html" in (out / "cycle.report.html").read_text(encoding="utf-8")

@@ -194,6 +194,16 @@ def _policy_table(rows: list[dict]) -> Table:
     return table
 
 
+BatchReport = Annotated[
+    bool,
+    typer.Option(
+        "--report",
+        help="Also write a self-contained HTML report of every log and of the fleet "
+        "(as haulcli report does on the outputs).",
+    ),
+]
+
+
 def batch(
     inputs: Inputs,
     out: OutFolder,
@@ -216,6 +226,7 @@ def batch(
     machine: Machine = None,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
     strict: Strict = False,
+    report: BatchReport = False,
     quiet: Quiet = False,
     as_json: Json = False,
 ) -> None:
@@ -268,6 +279,10 @@ def batch(
             )
             raise
     tables = work.write_fleet(results)
+    if report:
+        from haulcli.reports.build import report_folder
+
+        report_folder(out)
     wall = time.monotonic() - start
     failed = [r for r in results if r["status"] in ("failed", "error")]
     if failed:

@@ -842,11 +842,15 @@ def _time_form(array: pa.Array, form: str) -> pa.Array:
     """A timestamp column rewritten as text in one of the CSV time forms."""
     if not pa.types.is_timestamp(array.type):
         return array
-    stamps = array.to_pylist()
-    t0 = next((t for t in stamps if t is not None), None)
-    if t0 is None:
-        return array
-    return pa.array([None if t is None else TIME_FORMS[form](t, t0) for t in stamps])
+    try:
+        micros = pc.cast(array, pa.timestamp("us"), safe=False).cast(pa.int64()).to_pylist()
+        stamps = [None if m is None else EPOCH + timedelta(microseconds=m) for m in micros]
+        t0 = next((t for t in stamps if t is not None), None)
+        if t0 is None:
+            return array
+        return pa.array([None if t is None else TIME_FORMS[form](t, t0) for t in stamps])
+    except (pa.ArrowException, ValueError, OverflowError):
+        reject()
 
 
 def apply_parquet_edit(table: pa.Table, edit) -> pa.Table:
@@ -880,7 +884,7 @@ def apply_parquet_edit(table: pa.Table, edit) -> pa.Table:
     if kind == "shuffle":
         order = list(range(n))
         random.Random(arg).shuffle(order[: col * 50 + 2])
-        return table.take(pa.array(order))
+        return table.take(pa.array(order, pa.int64()))
     if kind == "time":
         return table.set_column(c, name, _time_form(array, arg))
     return table
@@ -1114,3 +1118,19 @@ def test_check_json_still_says_why_it_failed_on_stderr(tmp_path):
     assert result.exit_code == 1
     assert _strict_json(result.stdout)["quality"]["status"] == "failed"
     assert "errors would stop the analysis" in result.stderr
+
+
+def test_an_unexpected_error_in_check_names_the_log(tmp_path, monkeypatch):
+    # Found by the fuzz tests: the guard's line for an error check did not expect said
+    # "internal error:" without the log it was reading.
+    import haulcli.jobs
+
+    def broken(path, *args, **kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(haulcli.jobs, "check_log", broken)
+    log = tmp_path / "log.csv"
+    log.write_bytes(CYCLE)
+    result = invoke(["check", log])
+    assert result.exit_code == 1
+    assert f"internal error on {log}: RuntimeError: boom" in " ".join(result.stderr.split())

@@ -300,7 +300,10 @@ def check(
             delimiter=delimiter, decimal=decimal, sheet=sheet,
         )  # fmt: skip
         files = find_logs(logs, machine)
-    results = [check_log(path, read, max_gap) for path in files]
+    results = []
+    for path in files:
+        current["file"] = path  # named by the guard should something unexpected happen
+        results.append(check_log(path, read, max_gap))
     for result in results:
         if as_json:
             if result.failed:  # the problems are in the JSON; stderr still says why exit 1

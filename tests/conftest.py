@@ -10,12 +10,12 @@ from typer.testing import CliRunner
 from haulcli.cli import app
 
 # Hypothesis profiles. "suite", loaded by default (make test): derandomized, so every run
-# tries the same cases and CI is reproducible; the fuzz tests (tests/test_fuzz.py) run
-# their share of its max_examples, a few dozen each. "fuzz" (make fuzz, or
-# --hypothesis-profile fuzz): random cases, HAULCLI_FUZZ_EXAMPLES times as many as the
-# suite's 100 per share (2000 when unset), failures kept in .hypothesis/ to replay.
-# A fuzz case runs whole commands: no deadline, slow or large data is expected, and no
-# explain phase (it reruns a failing case hundreds of times).
+# tries the same cases and CI is reproducible, with hypothesis's max_examples of 100; each
+# fuzz test (tests/test_fuzz.py) runs its share of that, a few dozen cases. "fuzz" (make
+# fuzz, or --hypothesis-profile fuzz): random cases, max_examples HAULCLI_FUZZ_EXAMPLES
+# (2000 when unset), so 20 times the suite's cases; failures kept in .hypothesis/ and
+# replayed first on the next run. A fuzz case runs whole commands: no deadline, slow or
+# large data is expected, and no explain phase (it reruns a failing case hundreds of times).
 _FUZZ_CASES = {
     "deadline": None,
     "phases": [p for p in Phase if p is not Phase.explain],

@@ -180,11 +180,16 @@ def test_bad_inputs_each_get_one_clear_message(run, tmp_path):
     wide_log(tmp_path / "text.csv", [9000.0, 9000.0, ["15000", "ERR", "15000"], 15000.0], n=3)
     data = (SAMPLES / "cycle_parquet.parquet").read_bytes()
     (tmp_path / "cut.parquet").write_bytes(data[:-200])
+    # A byte of a column's name in the footer that is not UTF-8 (pyarrow raises
+    # UnicodeDecodeError reading the column paths; found by make fuzz).
+    at = data.index(b"Payload")
+    (tmp_path / "name.parquet").write_bytes(data[:at] + b"\xff" + data[at + 1 :])
     (tmp_path / "empty.csv").write_text("")
     expected = {
         "psi.csv": "it looks like psi: pass --units psi",
         "missing.csv": "no RR column: the log is analysed without RR",
         "cut.parquet": "not a readable Parquet file (truncated or corrupt?)",
+        "name.parquet": "not a readable Parquet file (truncated or corrupt?)",
         "empty.csv": "the file is empty",
     }
     for name, message in expected.items():

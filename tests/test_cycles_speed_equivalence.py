@@ -11,8 +11,7 @@ from numpy.testing import assert_array_equal
 from haulcli import synth
 from haulcli.io import readers
 from haulcli.jobs import ReadOptions, analyze_log
-from haulcli.pipeline import Options
-from haulcli.pipeline import cycles as C
+from haulcli.pipeline import Options, grouped, states
 from haulcli.profiles import load_truck
 
 RNG = np.random.default_rng(20240304)
@@ -24,7 +23,7 @@ def _grouped(lengths, width=4, nan=0.05, decimals=None):
     if decimals is not None:
         values = values.round(decimals)  # ties, as a logged channel has
     values[RNG.random(values.shape) < nan] = np.nan
-    return values, C._Cycles.spans(np.asarray(lengths))
+    return values, grouped.Cycles.spans(np.asarray(lengths))
 
 
 def _each(values, cycles):
@@ -67,7 +66,7 @@ def test_one_channel_means_add_as_numpy_adds_one_cycle(lengths):
 @pytest.mark.parametrize("lengths", LENGTHS)
 def test_medians_and_their_deviations(lengths):
     values, cycles = _grouped(lengths, nan=0.0, decimals=0)
-    median, deviation = C._medians(values, cycles)
+    median, deviation = grouped._medians(values, cycles)
     for k, part in enumerate(_each(values, cycles)):
         middle = np.median(part, axis=0)
         assert_array_equal(median[k], middle)
@@ -76,8 +75,8 @@ def test_medians_and_their_deviations(lengths):
 
 def test_medians_of_cycles_without_seconds_are_blank():
     values = RNG.normal(size=(4, 9))
-    cycles = C._Cycles(np.array([1, 1, 1, 3, 3, 3, 3, 3, 3]), 5)
-    median, deviation = C._medians(values, cycles)
+    cycles = grouped.Cycles(np.array([1, 1, 1, 3, 3, 3, 3, 3, 3]), 5)
+    median, deviation = grouped._medians(values, cycles)
     assert np.isnan(median[[0, 2, 4]]).all() and np.isnan(deviation[[0, 2, 4]]).all()
     assert_array_equal(median[1], np.median(values[:, :3], axis=1))
     assert_array_equal(median[3], np.median(values[:, 3:], axis=1))
@@ -110,12 +109,12 @@ def test_rolling_median_and_maximum(n):
         half = window // 2
         padded = np.pad(values, (half, window - 1 - half), mode="edge")
         windows = np.lib.stride_tricks.sliding_window_view(padded, window)
-        assert_array_equal(C._rolling_median(values, window), np.median(windows, axis=1))
+        assert_array_equal(states._rolling_median(values, window), np.median(windows, axis=1))
     for window in (1, 2, 3, 16, 17):
         half = window // 2
         padded = np.pad(values, (half, window - 1 - half), mode="edge")
         windows = np.lib.stride_tricks.sliding_window_view(padded, window)
-        assert_array_equal(C._rolling_max(values, window), np.max(windows, axis=1))
+        assert_array_equal(states._rolling_max(values, window), np.max(windows, axis=1))
 
 
 def test_states_of_cycles_together_are_those_of_each_cycle():
@@ -127,14 +126,14 @@ def test_states_of_cycles_together_are_those_of_each_cycle():
     total = np.tile(level, 2) + RNG.normal(0, 5, n)
     speed = np.where(np.arange(n) % 1500 > 1000, 30.0, 0.0)
     empty = float(sum(truck.strut(p).empty_force_kn for p in ("LF", "RF", "LR", "RR")))
-    seg = C.segment(total, None, speed, empty, truck.target_payload_t * 9.81)
+    seg = states.segment(total, None, speed, empty, truck.target_payload_t * 9.81)
     starts = np.array([0, 400, 1100, 1500, 2600])
     ends = np.r_[starts[1:], n]
     loading = np.array([False, True, True, False, True])
-    codes, length = C.labels(seg, starts, ends, loading)
-    assert set(codes.tolist()) > {C.LOADING, C.TRAVEL_LOADED}
+    codes, length = states.labels(seg, starts, ends, loading)
+    assert set(codes.tolist()) > {states.LOADING, states.TRAVEL_LOADED}
     for i, (a, b) in enumerate(zip(starts, ends, strict=True)):
-        alone, own = C.labels(seg, starts[i : i + 1], ends[i : i + 1], loading[i : i + 1])
+        alone, own = states.labels(seg, starts[i : i + 1], ends[i : i + 1], loading[i : i + 1])
         assert_array_equal(codes[a:b], alone)
         assert length[i] == own[0]
 

@@ -360,6 +360,8 @@ def column_edits():
 def apply_column_edit(data: bytes, edit) -> bytes:
     kind, col, arg = edit
     rows, ends = _rows(data)
+    if not rows:
+        return data
     width = len(rows[0])
     c = col % width
     if kind == "rename":
@@ -576,8 +578,8 @@ def apply_time_edit(data: bytes, edit) -> bytes:
             rows[r][0] = arg.encode("utf-8", "surrogatepass")
             break
         t = _parse(rows[r][0])
-        if t is not None:
-            rows[r][0] = TIME_FORMS[arg](t, t0).encode()
+        with contextlib.suppress(OverflowError, ValueError):  # past year 9999: as it was
+            rows[r][0] = TIME_FORMS[arg](t, t0).encode() if t is not None else rows[r][0]
     return _join(rows, ends)
 
 

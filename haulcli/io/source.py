@@ -375,7 +375,7 @@ class Source:
     def _parquet_headers(self) -> list[str]:
         try:
             self._parquet = pq.ParquetFile(self.path)
-        except (pa.ArrowException, OSError) as exc:
+        except (pa.ArrowException, OSError, UnicodeError) as exc:  # a name's bytes cut
             raise ReadError(
                 "unreadable", f"not a readable Parquet file (truncated or corrupt?): {exc}"
             ) from exc
@@ -430,7 +430,7 @@ class Source:
         if self.format == "parquet":
             try:
                 yield from self._parquet.iter_batches(batch_size=batch_rows, columns=columns)
-            except (pa.ArrowException, OSError) as exc:
+            except (pa.ArrowException, OSError, UnicodeError) as exc:
                 raise ReadError(
                     "unreadable", f"the Parquet file is truncated or corrupt: {exc}"
                 ) from exc

@@ -1,0 +1,222 @@
+"""Which state of a haul cycle each second of a log is in, from the strut forces and the
+ground speed (or, without a speed channel, the road's fluctuation of the strut pressures).
+
+Pure functions over a stretch of seconds: :func:`segment` finds the load level, the moving
+seconds, the loader passes and where the truck was emptied; :func:`labels` gives each
+second of back-to-back cycles its state code (:data:`STATES`). Every quantity of a second
+depends on at most a few dozen seconds around it (see ``MARGIN`` in
+:mod:`haulcli.pipeline.cycles`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from haulcli.contract import CYCLE_STATES
+from haulcli.pipeline.ground import STANDING_SPEED
+
+#: The states, in the order of their codes.
+STATES = CYCLE_STATES
+STOPPED_EMPTY, LOADING, TRAVEL_LOADED, STOPPED_LOADED, DUMPING, TRAVEL_EMPTY = range(6)
+
+#: Moving runs shorter than this count as standing (repositioning under the loader). [s]
+MIN_MOVE_S = 8
+#: Median window of the load level (total strut force). [s]
+LEVEL_WINDOW = 5
+#: Median window of the road-induced fluctuation, without a speed channel. [s]
+FLUCTUATION_WINDOW = 21
+#: Mean second-to-second strut-pressure change above which the truck travels. [kPa]
+TRAVEL_FLUCTUATION_KPA = 120.0
+#: Half the span over which a pass's step up is measured. [s]
+STEP_LAG = 3
+#: Smallest pass, as a fraction of the target payload's weight. [-]
+PASS_STEP = 0.08
+#: Two passes are at least this far apart. [s]
+PASS_GAP_S = 8
+#: Level below the empty truck plus this fraction of the target payload: empty. [-]
+EMPTY_FRACTION = 0.1
+#: Level above the empty truck plus this fraction of the target payload: loaded. [-]
+LOADED_FRACTION = 0.5
+#: A fall faster than this fraction of the target payload's weight a second: dumping. [1/s]
+DUMP_RATE = 0.02
+
+
+@dataclass
+class Segments:
+    """What the segmentation finds over the buffer (indices into it)."""
+
+    level: np.ndarray
+    moving: np.ndarray
+    empty: np.ndarray
+    loaded: np.ndarray
+    falling: np.ndarray
+    passes: np.ndarray
+    dump_ends: np.ndarray
+
+
+def _runs(flag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end (exclusive) indices of the runs of equal values of ``flag``."""
+    change = np.flatnonzero(np.diff(flag.astype(np.int8))) + 1
+    return np.r_[0, change], np.r_[change, len(flag)]
+
+
+def _drop_short(flag: np.ndarray, shortest: int) -> np.ndarray:
+    """``flag`` with its runs of True shorter than ``shortest`` set False."""
+    if not len(flag):
+        return flag
+    starts, ends = _runs(flag)
+    short = flag[starts] & (ends - starts < shortest)
+    return flag & ~np.repeat(short, ends - starts)
+
+
+def fill(values: np.ndarray, last: np.ndarray) -> np.ndarray:
+    """Forward-fill NaN along each row (rows × seconds), starting from ``last`` (one
+    value per row)."""
+    if not np.isnan(values).any():
+        return values
+    stacked = np.concatenate([last[:, None], values], axis=1)
+    index = np.where(np.isnan(stacked), 0, np.arange(stacked.shape[1]))
+    np.maximum.accumulate(index, axis=1, out=index)
+    return np.take_along_axis(stacked, index, axis=1)[:, 1:]
+
+
+def segment(total, pressure, speed, empty_kn: float, weight_kn: float) -> Segments:
+    """Load level, moving seconds, passes and dump ends over a stretch of a log.
+
+    Parameters
+    ----------
+    total : ndarray
+        Total strut force, gaps filled. [kN]
+    pressure : ndarray or None
+        Strut pressures (n, 4), gaps filled; used for travel without speed. [kPa]
+    speed : ndarray or None
+        Ground speed, gaps filled; None: travel from the road's fluctuation. [km/h]
+    empty_kn : float
+        Total strut force of the empty truck. [kN]
+    weight_kn : float
+        Weight of the truck's nominal payload. [kN]
+
+    Returns
+    -------
+    Segments
+        The load level [kN], moving, empty and loaded seconds, fast falls, the passes and
+        the seconds where the truck became empty after carrying a load (indices).
+    """
+    n = len(total)
+    level = _rolling_median(total, LEVEL_WINDOW)
+    if speed is not None:
+        moving = speed >= STANDING_SPEED
+    else:
+        change = np.abs(np.diff(pressure, axis=0, prepend=pressure[:1])).mean(axis=1)
+        moving = _rolling_median(change, FLUCTUATION_WINDOW) > TRAVEL_FLUCTUATION_KPA
+    moving = _drop_short(moving, MIN_MOVE_S)
+    empty = level < empty_kn + EMPTY_FRACTION * weight_kn
+    loaded = level > empty_kn + LOADED_FRACTION * weight_kn
+    passes = np.array([], dtype=int)
+    if n > 2 * STEP_LAG + 1:
+        padded = np.pad(level, STEP_LAG, mode="edge")
+        step = padded[2 * STEP_LAG :] - padded[: -2 * STEP_LAG]
+        peak = _rolling_max(step, 2 * PASS_GAP_S + 1)
+        found = np.flatnonzero((step >= PASS_STEP * weight_kn) & (step == peak))
+        found = found[np.r_[True, np.diff(found) > PASS_GAP_S]] if len(found) else found
+        passes = _pass_seconds(total, found)
+        passes = passes[~moving[passes]]
+    padded = np.pad(level, 1, mode="edge")
+    falling = ~moving & ((padded[2:] - padded[:-2]) / 2 < -DUMP_RATE * weight_kn)
+    starts, _ = _runs(empty)
+    had_load = np.add.reduceat(loaded.astype(np.int64), starts) > 0 if n else np.array([])
+    became = np.flatnonzero(empty[starts][1:] & had_load[:-1]) + 1
+    return Segments(level, moving, empty, loaded, falling, passes, starts[became])
+
+
+def _padded(values: np.ndarray, window: int) -> np.ndarray:
+    """``values`` with the ends repeated outward for a centred window."""
+    half = window // 2
+    return np.pad(values, (half, window - 1 - half), mode="edge")
+
+
+def _rolling_median(values: np.ndarray, window: int) -> np.ndarray:
+    """The median over a centred window (odd) of each value (the ends repeated outward)."""
+    if not len(values):
+        return values
+    padded = _padded(values, window)
+    if window != 5:
+        return np.median(np.lib.stride_tricks.sliding_window_view(padded, window), axis=1)
+    # The middle of five by a sorting network: the same value, without sorting windows.
+    n = len(values)
+    a, b, c, d, e = (padded[i : i + n] for i in range(5))
+    a, b = np.minimum(a, b), np.maximum(a, b)
+    d, e = np.minimum(d, e), np.maximum(d, e)
+    d = np.maximum(a, d)
+    b = np.minimum(b, e)
+    b, c = np.minimum(b, c), np.maximum(b, c)
+    return np.maximum(b, np.minimum(c, d))
+
+
+def _rolling_max(values: np.ndarray, window: int) -> np.ndarray:
+    """The largest value over a centred window of each value (the ends repeated
+    outward), from maxima over spans doubling in length."""
+    if not len(values):
+        return values
+    padded = _padded(values, window)
+    n, span, top = len(values), 1, padded
+    while 2 * span <= window:
+        top = np.maximum(top[:-span], top[span:])
+        span *= 2
+    return np.maximum(top[:n], top[window - span : window - span + n])
+
+
+def _pass_seconds(total: np.ndarray, found: np.ndarray) -> np.ndarray:
+    """The steepest second of each step found: when the bucket landed."""
+    if not len(found):
+        return found
+    rise = np.diff(total, prepend=total[:1])
+    padded = np.pad(rise, STEP_LAG, mode="constant", constant_values=-np.inf)
+    windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * STEP_LAG + 1)[found]
+    return np.unique(found - STEP_LAG + np.argmax(windows, axis=1))
+
+
+def labels(
+    seg: Segments, starts: np.ndarray, ends: np.ndarray, loading: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """State codes of the buffer seconds of cycles that follow one another, and the length
+    of each one's loading.
+
+    Cycle ``i`` runs over buffer seconds ``starts[i]``..``ends[i]`` (``ends[i]`` is
+    ``starts[i + 1]``); the codes cover ``starts[0]``..``ends[-1]``. ``loading[i]``: the
+    cycle begins with a loading (its first pass at its start), which lasts until the
+    truck moves off carrying load. Dumping runs, within one stop of a cycle after its
+    loading, from the first to the last second of fast fall.
+    """
+    a, b = int(starts[0]), int(ends[-1])
+    first, last = starts - a, ends - a
+    moving, carrying = seg.moving[a:b], ~seg.empty[a:b]
+    kinds = np.array([STOPPED_EMPTY, STOPPED_LOADED, TRAVEL_EMPTY, TRAVEL_LOADED], np.int8)
+    codes = kinds[2 * moving.view(np.int8) + carrying.view(np.int8)]
+    away = np.append(np.flatnonzero(moving & carrying), b - a)
+    moved = away[np.searchsorted(away, first)]
+    length = np.where(loading, np.minimum(moved, last) - first, 0)
+    in_loading = np.repeat(
+        np.tile([True, False], len(first)), np.column_stack([length, last - first - length]).ravel()
+    )
+    codes[in_loading] = LOADING
+    falling = seg.falling[a:b] & ~in_loading
+    codes[_between(falling, ~moving, first)] = DUMPING
+    return codes, length
+
+
+def _between(marks: np.ndarray, within: np.ndarray, breaks: np.ndarray) -> np.ndarray:
+    """In each run of ``within``, the seconds from its first to its last marked second; a
+    run is also cut where a new cycle begins (at ``breaks``, which hold 0)."""
+    out = np.zeros(len(marks) + 1, dtype=np.int64)
+    index = np.flatnonzero(marks & within)
+    if not len(index):
+        return out[:-1] > 0
+    starts = np.union1d(_runs(within)[0], breaks)
+    run = np.searchsorted(starts, index, side="right") - 1
+    new = np.r_[True, run[1:] != run[:-1]]
+    np.add.at(out, index[new], 1)
+    np.add.at(out, index[np.r_[new[1:], True]] + 1, -1)
+    return np.cumsum(out)[:-1] > 0

@@ -250,11 +250,11 @@ def _analyzed(analysis, info, quality, problems, paths, outputs) -> contract.Sum
 
 def _envelopes(analysis: Analysis, info: contract.InputInfo, target: Path) -> None:
     """The envelopes the figures are drawn from, so reports never re-run the model."""
-    from haulcli.pipeline import envelopes
+    from haulcli.pipeline import envelope_file
 
     log = "stdin" if info["file"] == "-" else Path(info["file"]).name
     data = analysis.envelopes.result().with_meta(log=log, haulcli_version=__version__)
-    envelopes.write(data, target)
+    envelope_file.write(data, target)
 
 
 def _metadata(analysis: Analysis, info: contract.InputInfo) -> dict[str, str]:

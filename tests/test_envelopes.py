@@ -9,7 +9,7 @@ import pytest
 from helpers import SAMPLES
 
 from haulcli import chain
-from haulcli.pipeline import envelopes
+from haulcli.pipeline import envelope_file, envelopes
 from haulcli.profiles import POSITIONS, load_truck
 
 TRUCK = load_truck()
@@ -140,8 +140,8 @@ def test_written_and_read_back_unchanged(tmp_path):
     n = 4000
     seconds = START + np.arange(n, dtype=float)
     env = feed(seconds, pressures(n)).with_meta(log="x.csv")
-    envelopes.write(env, tmp_path / "x.envelopes.parquet")
-    back = envelopes.read(tmp_path / "x.envelopes.parquet")
+    envelope_file.write(env, tmp_path / "x.envelopes.parquet")
+    back = envelope_file.read(tmp_path / "x.envelopes.parquet")
     assert_same(env, back)
     assert back.meta == {"truck": "cat-797b", "log": "x.csv"}
 
@@ -152,8 +152,8 @@ def test_seconds_logs_and_an_empty_log(tmp_path):
     assert env.time_kind == "seconds" and env.width_s == 1 and env.start[0] == 0.0
     empty = feed(seconds, np.full((100, 4), np.nan), kind="seconds")
     assert empty.empty and not empty.windows
-    envelopes.write(empty, tmp_path / "e.parquet")
-    assert envelopes.read(tmp_path / "e.parquet").empty
+    envelope_file.write(empty, tmp_path / "e.parquet")
+    assert envelope_file.read(tmp_path / "e.parquet").empty
 
 
 def test_analyze_writes_envelopes_with_or_without_the_seconds_table(run, tmp_path):
@@ -164,7 +164,7 @@ def test_analyze_writes_envelopes_with_or_without_the_seconds_table(run, tmp_pat
         assert result.exit_code == 0, result.output
     a = (tmp_path / "parquet" / "cycle.envelopes.parquet").read_bytes()
     assert a == (tmp_path / "none" / "cycle.envelopes.parquet").read_bytes()
-    env = envelopes.read(tmp_path / "none" / "cycle.envelopes.parquet")
+    env = envelope_file.read(tmp_path / "none" / "cycle.envelopes.parquet")
     summary = json.loads((tmp_path / "none" / "cycle.summary.json").read_text())
     for k, p in enumerate(POSITIONS):
         entry = summary["positions"][p]

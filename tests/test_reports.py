@@ -22,7 +22,7 @@ import pytest
 from test_envelopes import START, feed, pressures
 
 from haulcli.contract import LogOutputs
-from haulcli.pipeline import envelopes
+from haulcli.pipeline import envelope_file
 from haulcli.profiles import POSITIONS
 from haulcli.reports import build, html
 
@@ -193,7 +193,7 @@ def write_outputs(folder: Path, stem="truck7", bottoming=True, cycles=True) -> L
     paths.summary.write_text(json.dumps(summary), encoding="utf-8")
     seconds = START + np.arange(3000, dtype=float)
     env = feed(seconds, pressures(3000, potholes=(0.5,) if bottoming else ()))
-    envelopes.write(env, build.envelopes_path(paths))
+    envelope_file.write(env, build.envelopes_path(paths))
     return paths
 
 

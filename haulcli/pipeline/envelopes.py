@@ -18,13 +18,13 @@ and keeps, in memory that does not grow with the log:
 
 Means are sums of fixed-point integers, minima and maxima are exact, and the worst second
 is the first one of the log to reach the extreme, so where the log is cut into chunks
-never changes a bin, a cell or a window. :func:`write` and :func:`read` keep the result
-beside the other outputs (``<stem>.envelopes.parquet``) so reports can be redrawn later.
+never changes a bin, a cell or a window. :mod:`haulcli.pipeline.envelope_file` keeps the
+result beside the other outputs (``<stem>.envelopes.parquet``) so reports can be redrawn
+later.
 """
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -60,10 +60,6 @@ WINDOWS = (("min_stroke", "stroke_m", False), ("max_g_level", "g_level", True))
 HISTOGRAM_CELLS = 80
 #: Highest pressure of the model curve and of the histogram's range. [kPa]
 CURVE_MAX_KPA = 35000.0
-#: Version of the envelopes file's layout.
-FORMAT_VERSION = 1
-#: Parquet key-value metadata key holding the description of the file.
-METADATA_KEY = b"haulcli.envelopes"
 
 
 def width_for(first: float, last: float) -> int:
@@ -210,8 +206,7 @@ class Envelopes:
         self.grids = {p: grid_for(truck, p) for p in POSITIONS}
         cells = HISTOGRAM_CELLS * HISTOGRAM_CELLS
         self._histograms = {p: np.zeros(cells, dtype=np.int64) for p in POSITIONS}
-        self._worst = {name: _Worst(name, ch, largest) for name, ch, largest in WINDOWS}
-        self._tail: tuple | None = None
+        self._windows = _Windows(self.channels)
 
     # -- feeding -----------------------------------------------------------------------
 
@@ -259,7 +254,7 @@ class Envelopes:
                 finite = np.isfinite(stroke) & np.isfinite(deflection)
                 stroke, deflection = stroke[finite], deflection[finite]
             self._histogram(p, stroke, deflection)
-        self._windows(seconds, usable, ok, values, extremes)
+        self._windows.update(seconds, usable, ok, values, extremes)
 
     def _index(self, times: np.ndarray) -> np.ndarray:
         return np.floor(times / self.width).astype(np.int64) - self._base
@@ -329,35 +324,6 @@ class Envelopes:
             setattr(self, name, merged)
         self.width, self._base = width, base
 
-    def _frame(self, seconds, rows, ok, values) -> tuple:
-        """Seconds and channels (seconds × positions, NaN where unusable) of some rows."""
-        index = np.flatnonzero(rows)
-        frame = {}
-        for name in self.channels:
-            frame[name] = np.stack(
-                [
-                    np.where(ok[p][index], _floats(values[p][name])[index], np.nan)
-                    for p in POSITIONS
-                ],
-                axis=1,
-            )
-        return seconds[index], frame
-
-    def _windows(self, seconds, usable, ok, values, extremes) -> None:
-        previous = self._tail
-        for worst in self._worst.values():
-            found = worst.candidate(seconds, ok, values, extremes)
-            if found is not None:
-                near = usable & (np.abs(seconds - worst.at) <= WINDOW_HALF_S)
-                worst.start(_join(previous, self._frame(seconds, near, ok, values)))
-            elif worst.open_until(seconds[usable][0]):
-                near = usable & (seconds <= worst.at + WINDOW_HALF_S)
-                worst.extend(self._frame(seconds, near, ok, values))
-        # The seconds a window opening in a later chunk may reach back to.
-        cut = seconds[usable][-1] - WINDOW_HALF_S
-        recent = self._frame(seconds, usable & (seconds >= cut), ok, values)
-        self._tail = _since(_join(previous, recent), cut)
-
     # -- the result --------------------------------------------------------------------
 
     def result(self) -> EnvelopeData:
@@ -394,7 +360,7 @@ class Envelopes:
             bottoming=self._bottoming[used].reshape(-1, n).copy(),
             grids=dict(self.grids),
             histograms={p: h.reshape(cells, cells).copy() for p, h in self._histograms.items()},
-            windows={name: w.window() for name, w in self._worst.items() if w.position is not None},
+            windows=self._windows.result(),
             meta={"truck": self.truck.name},
         )
 
@@ -483,236 +449,46 @@ class _Worst:
         )
 
 
-# -- the file ------------------------------------------------------------------------------
+class _Windows:
+    """The full 1 Hz seconds around the worst seconds of the log (:data:`WINDOWS`)."""
 
+    def __init__(self, channels: tuple):
+        self.channels = channels
+        self._worst = {name: _Worst(name, ch, largest) for name, ch, largest in WINDOWS}
+        self._tail: tuple | None = None
 
-def _stat_columns(channels) -> list[str]:
-    return [f"{c}_{kind}" for c in channels for kind in ("min", "mean", "max")]
-
-
-def table(data: EnvelopeData):
-    """The envelopes as one Arrow table (long: a row per bin, window second or histogram
-    cell and position) with a description in its schema metadata; see docs/outputs.md."""
-    import pyarrow as pa
-
-    kinds = ("min", "mean", "max")
-    parts = []  # (section, window, position index, seconds, width, samples, bottoming, stats)
-    i, k = np.nonzero(data.samples)
-    parts.append(
-        (
-            "envelope",
-            None,
-            k,
-            data.start[i],
-            np.full(len(i), float(data.width_s)),
-            data.samples[i, k],
-            data.bottoming[i, k],
-            {f"{c}_{kind}": data.stats[c][kind][i, k] for c in data.channels for kind in kinds},
-        )
-    )
-    for w in data.windows.values():
-        i, k = np.nonzero(np.isfinite(w.values["pressure_kpa"]))
-        stroke = w.values["stroke_m"][i, k]
-        parts.append(
-            (
-                "window",
-                w.name,
-                k,
-                w.seconds[i],
-                np.ones(len(i)),
-                np.ones(len(i), dtype=np.int64),
-                (stroke < data.threshold_m).astype(np.int64),
-                {f"{c}_{kind}": w.values[c][i, k] for c in data.channels for kind in kinds},
-            )
-        )
-    for k, p in enumerate(POSITIONS):
-        grid, counts = data.grids[p], data.histograms[p]
-        se, de = grid.stroke_edges, grid.deflection_edges
-        i, j = np.nonzero(counts)
-        bounds = {
-            "stroke_m_min": se[i],
-            "stroke_m_max": se[i + 1],
-            "tire_deflection_m_min": de[j],
-            "tire_deflection_m_max": de[j + 1],
-        }
-        n = len(i)
-        parts.append(
-            (
-                "histogram",
-                None,
-                np.full(n, k),
-                np.full(n, np.nan),
-                np.full(n, np.nan),
-                counts[i, j],
-                np.zeros(n, dtype=np.int64),
-                bounds,
-            )
-        )
-
-    def joined(column):
-        return np.concatenate([np.asarray(part[column]) for part in parts])
-
-    sizes = [len(part[2]) for part in parts]
-    seconds = joined(3).astype(float)
-    missing = np.isnan(seconds)
-    if data.time_kind == "timestamp":
-        ms = np.rint(np.where(missing, 0.0, seconds) * 1000).astype(np.int64)
-        time = pa.array(ms, pa.timestamp("ms", tz="UTC"), mask=missing)
-    else:
-        time = pa.array(seconds, pa.float64(), mask=missing)
-    stats = {}
-    for c in data.channels:
-        for kind in kinds:
-            key = f"{c}_{kind}"
-            stats[key] = np.concatenate(
+    def _frame(self, seconds, rows, ok, values) -> tuple:
+        """Seconds and channels (seconds × positions, NaN where unusable) of some rows."""
+        index = np.flatnonzero(rows)
+        frame = {}
+        for name in self.channels:
+            frame[name] = np.stack(
                 [
-                    np.asarray(part[7].get(key, np.full(n, np.nan)), dtype=float)
-                    for part, n in zip(parts, sizes, strict=True)
-                ]
+                    np.where(ok[p][index], _floats(values[p][name])[index], np.nan)
+                    for p in POSITIONS
+                ],
+                axis=1,
             )
-    columns = {
-        "section": pa.array(np.repeat([part[0] for part in parts], sizes), pa.string()),
-        "window": pa.array(
-            [part[1] for part, n in zip(parts, sizes, strict=True) for _ in range(n)], pa.string()
-        ),
-        "position": pa.array(np.array(POSITIONS)[joined(2).astype(np.int64)], pa.string()),
-        "time": time,
-        "seconds": pa.array(seconds, pa.float64(), mask=missing),
-        "width_s": pa.array(joined(4).astype(float), pa.float64()),
-        "samples": pa.array(joined(5).astype(np.int64), pa.int64()),
-        "bottoming_s": pa.array(joined(6).astype(np.int64), pa.int64()),
-        **{key: pa.array(values, pa.float64()) for key, values in stats.items()},
-    }
-    description = {
-        "format_version": FORMAT_VERSION,
-        "time_kind": data.time_kind,
-        "width_s": data.width_s,
-        "first": data.first,
-        "last": data.last,
-        "oilsand": data.oilsand,
-        "channels": list(data.channels),
-        "bottoming_threshold_m": data.threshold_m,
-        "grids": {
-            p: {
-                "stroke_max_m": g.stroke_max_m,
-                "deflection_max_m": g.deflection_max_m,
-                "cells": g.cells,
-            }
-            for p, g in data.grids.items()
-        },
-        "windows": {
-            name: {
-                "channel": w.channel,
-                "position": w.position,
-                "at": w.at,
-                "value": w.value,
-                "half_s": WINDOW_HALF_S,
-            }
-            for name, w in data.windows.items()
-        },
-        "meta": data.meta,
-    }
-    schema = pa.schema([(key, array.type) for key, array in columns.items()]).with_metadata(
-        {METADATA_KEY: json.dumps(description, sort_keys=True)}
-    )
-    return pa.Table.from_arrays(list(columns.values()), schema=schema)
+        return seconds[index], frame
 
+    def update(self, seconds, usable, ok, values, extremes) -> None:
+        """Follow a chunk (``usable`` rows, ``ok`` per position, the chain's ``values``,
+        each position's ``extremes``): open a window at a new worst second, extend an open
+        one, keep the seconds a later window may reach back to."""
+        previous = self._tail
+        for worst in self._worst.values():
+            found = worst.candidate(seconds, ok, values, extremes)
+            if found is not None:
+                near = usable & (np.abs(seconds - worst.at) <= WINDOW_HALF_S)
+                worst.start(_join(previous, self._frame(seconds, near, ok, values)))
+            elif worst.open_until(seconds[usable][0]):
+                near = usable & (seconds <= worst.at + WINDOW_HALF_S)
+                worst.extend(self._frame(seconds, near, ok, values))
+        # The seconds a window opening in a later chunk may reach back to.
+        cut = seconds[usable][-1] - WINDOW_HALF_S
+        recent = self._frame(seconds, usable & (seconds >= cut), ok, values)
+        self._tail = _since(_join(previous, recent), cut)
 
-def write(data: EnvelopeData, path) -> None:
-    """Write the envelopes as Parquet at ``path`` (a temporary of the output set)."""
-    import pyarrow.parquet as pq
-
-    pq.write_table(table(data), path, compression="zstd")
-
-
-def read(path) -> EnvelopeData:
-    """Read envelopes written by :func:`write`."""
-    import pyarrow.parquet as pq
-
-    from haulcli.errors import HaulError
-
-    try:
-        arrow = pq.read_table(path)
-    except (OSError, ValueError) as exc:
-        raise HaulError(f"{path}: not an envelopes file ({exc})") from None
-    raw = (arrow.schema.metadata or {}).get(METADATA_KEY)
-    if raw is None:
-        raise HaulError(f"{path}: not an envelopes file (no haulcli.envelopes metadata)")
-    info = json.loads(raw)
-    if info.get("format_version") != FORMAT_VERSION:
-        raise HaulError(
-            f"{path}: envelopes format {info.get('format_version')}, this haulcli reads "
-            f"{FORMAT_VERSION}: run analyze again"
-        )
-    channels = tuple(info["channels"])
-    columns = {
-        name: arrow.column(name).to_numpy(zero_copy_only=False)
-        for name in arrow.column_names
-        if name != "time"
-    }
-    section = columns["section"]
-    position = np.array([POSITIONS.index(p) for p in columns["position"]], dtype=np.int64)
-    n = len(POSITIONS)
-
-    rows = np.flatnonzero(section == "envelope")
-    start = np.unique(columns["seconds"][rows])
-    at = np.searchsorted(start, columns["seconds"][rows])
-    samples = np.zeros((len(start), n), dtype=np.int64)
-    bottoming = np.zeros((len(start), n), dtype=np.int64)
-    samples[at, position[rows]] = columns["samples"][rows]
-    bottoming[at, position[rows]] = columns["bottoming_s"][rows]
-    stats = {}
-    for c in channels:
-        stats[c] = {}
-        for kind in ("min", "mean", "max"):
-            grid = np.full((len(start), n), np.nan)
-            grid[at, position[rows]] = columns[f"{c}_{kind}"][rows]
-            stats[c][kind] = grid
-
-    windows = {}
-    for name, w in info["windows"].items():
-        rows = np.flatnonzero((section == "window") & (columns["window"] == name))
-        seconds = np.unique(columns["seconds"][rows])
-        at = np.searchsorted(seconds, columns["seconds"][rows])
-        values = {}
-        for c in channels:
-            grid = np.full((len(seconds), n), np.nan)
-            grid[at, position[rows]] = columns[f"{c}_mean"][rows]
-            values[c] = grid
-        windows[name] = Window(
-            name, w["channel"], w["position"], w["at"], w["value"], seconds, values
-        )
-
-    grids = {
-        p: Grid(g["stroke_max_m"], g["deflection_max_m"], g["cells"])
-        for p, g in info["grids"].items()
-    }
-    histograms = {}
-    for k, p in enumerate(POSITIONS):
-        grid = grids[p]
-        rows = np.flatnonzero((section == "histogram") & (position == k))
-        counts = np.zeros((grid.cells, grid.cells), dtype=np.int64)
-        i = np.rint(columns["stroke_m_min"][rows] / grid.stroke_max_m * grid.cells).astype(int)
-        j = np.rint(
-            columns["tire_deflection_m_min"][rows] / grid.deflection_max_m * grid.cells
-        ).astype(int)
-        counts[i, j] = columns["samples"][rows]
-        histograms[p] = counts
-
-    return EnvelopeData(
-        time_kind=info["time_kind"],
-        width_s=int(info["width_s"]),
-        first=float(info["first"]),
-        last=float(info["last"]),
-        oilsand=bool(info["oilsand"]),
-        channels=channels,
-        threshold_m=float(info["bottoming_threshold_m"]),
-        start=start,
-        stats=stats,
-        samples=samples,
-        bottoming=bottoming,
-        grids=grids,
-        histograms=histograms,
-        windows=windows,
-        meta=info.get("meta", {}),
-    )
+    def result(self) -> dict:
+        """The windows opened so far, by name."""
+        return {name: w.window() for name, w in self._worst.items() if w.position is not None}

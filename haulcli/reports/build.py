@@ -129,13 +129,13 @@ def profiles(summary: dict):
 
 def read_envelopes(paths: LogOutputs):
     """The log's envelopes, or None where there is no readable envelopes file."""
-    from haulcli.pipeline import envelopes
+    from haulcli.pipeline import envelope_file
 
     path = envelopes_path(paths)
     if not path.is_file():
         return None
     try:
-        return envelopes.read(path)
+        return envelope_file.read(path)
     except HaulError:
         return None
 

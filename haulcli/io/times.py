@@ -4,9 +4,9 @@ A log's times may be typed (Parquet or workbook timestamps and dates), numbers (
 seconds, milliseconds, microseconds or nanoseconds, told apart by their size; seconds
 from the start; Excel serial days) or text (ISO 8601 with or without an offset, day-first
 ``04.03.2024 06:00:00``, month-first ``03/04/2024 06:00:00 AM``, or any ``--time-format``).
-:class:`TimeReader` decides which from the first cells that are usable
-(:class:`~haulcli.io.time_forms.TimeForm`, batch after batch while the cells leave it open, such as
-dates whose day is never above 12) and reads every batch the same way. A cell that
+:class:`~haulcli.io.time_forms.TimeForm` decides which from the first cells that are
+usable, batch after batch while the cells leave it open (dates whose day is never above
+12), and :class:`TimeReader` reads every batch the same way. A cell that
 cannot be read that way, or a time before 1990 or after 2100, costs its line: it is
 reported with its value (``unreadable-time``). Times without a zone are taken in
 ``--timezone``, or as UTC with one warning (``timezone``).

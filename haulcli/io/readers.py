@@ -11,46 +11,34 @@ for bad data except a log that cannot be read at all.
 The parts, each with one job: :mod:`~haulcli.io.source` reads the file (and
 :mod:`~haulcli.io.workbook` a workbook), :mod:`~haulcli.io.plan` names each column's
 channel and unit, :mod:`~haulcli.io.convert` turns cells into numbers,
-:mod:`~haulcli.io.times` reads the times, :mod:`~haulcli.io.pivot` pivots the long
-layout and :mod:`~haulcli.io.rate` reduces a fast log to 1 Hz. :class:`LogReader` runs
-them in order.
+:mod:`~haulcli.io.times` reads the times, :mod:`~haulcli.io.canonical` converts each
+batch, :mod:`~haulcli.io.pivot` pivots the long layout and :mod:`~haulcli.io.rate`
+reduces a fast log to 1 Hz. :class:`LogReader` runs them in order.
 """
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Iterator
 from typing import NoReturn
 
 import numpy as np
-import pandas as pd
-import pyarrow as pa
 
 from haulcli.errors import HaulError, UsageError
-from haulcli.io import convert, plan, rate
-from haulcli.io.chunk import TIME_TYPE, Chunk, select
-from haulcli.io.columns import CHANNEL_KIND, OPTIONAL_CHANNELS, UNITS
+from haulcli.io import plan, rate
+from haulcli.io.canonical import BatchConverter
+from haulcli.io.chunk import TIME_TYPE, Chunk
+from haulcli.io.columns import OPTIONAL_CHANNELS
 from haulcli.io.pivot import LongFields, complete_seconds, pivot
 from haulcli.io.plan import parse_column_map
 from haulcli.io.source import Source
-from haulcli.io.times import TimeOptions, TimeReader, check_time_format, zone
+from haulcli.io.times import TimeOptions, check_time_format, zone
 from haulcli.io.validation import Problems, ReadError
-from haulcli.profiles import POSITIONS
 
 __all__ = ["TIME_TYPE", "Chunk", "LogReader", "parse_column_map"]
 
 #: Rows per chunk for Parquet; CSV blocks of this many bytes hold about as many rows.
 BATCH_ROWS = 1 << 16
 CSV_BLOCK_BYTES = 1 << 22
-#: Batches looked at to decide how times are written (while no cell tells, such as a
-#: day-month order no day above 12 settles) before the reading is refused.
-LOOKAHEAD_BATCHES = 16
-
-
-def _scaled(values: np.ndarray, factor: float) -> np.ndarray:
-    """Values in another unit; a huge one becomes an infinite one, silently."""
-    with np.errstate(over="ignore"):
-        return values * factor
 
 
 def check_resample(method: str | None) -> None:
@@ -141,8 +129,6 @@ class LogReader:
         self.ignored: list[str] = list(self.plan.ignored)
         self.missing: list[str] = list(self.plan.missing)
         """Positions the log has no column for: read as blank, analysed without."""
-        self.time_kind: str | None = None
-        """``timestamp`` or ``seconds`` from opening on; None when no time is usable."""
         self.rate_hz: float | None = None
         """The log's sample rate as read (before any ``--resample``); None: too short."""
         self.resample = resample
@@ -150,16 +136,18 @@ class LogReader:
         time_options = TimeOptions(
             timezone, time_format, dayfirst, self._source.decimal, self.plan.time_unit
         )
-        self._timer = TimeReader(self.columns["time"], time_options, problems)
         self._long = None
         if self.layout == "long":
             self._long = LongFields(self.columns, machine, options, self.units, self.channel_units)
-        self._warned_text: set[str] = set()
-        self._report_missing()
+        self._batches = BatchConverter(
+            self.plan, self.units, self.channel_units, time_options, problems,
+            self.format, self._source.decimal, self.missing, self._long,
+        )  # fmt: skip
+        _report_missing(self.problems, self.missing)
         self._converted = self._convert()
         self._error: HaulError | None = None
         self._ahead = self._peek()
-        self._rate()
+        self.rate_hz = _rate_of(self._ahead, self._long is not None)
 
     def _fail(self, error: ReadError) -> NoReturn:
         self.problems.add(error.kind, error.message, column=error.column, value=error.value)
@@ -172,21 +160,17 @@ class LogReader:
             self._finished = True
             self._source.finish(self.problems)
 
-    def _report_missing(self) -> None:
-        for position in self.missing:
-            self.problems.add(
-                "missing-strut",
-                f"no {position} column: the log is analysed without {position} (name a column "
-                f"for it with --map {position}=COLUMN)",
-                column=position,
-            )
-
     @property
     def channels(self) -> list[str]:
         """The optional channels (speed, payload, cycle) this log has."""
         if self._long is None:
             return list(self.plan.channels)
         return [c for c in OPTIONAL_CHANNELS if c in self._long.optional]
+
+    @property
+    def time_kind(self) -> str | None:
+        """``timestamp`` or ``seconds`` from opening on; None when no time is usable."""
+        return self._batches.time_kind
 
     @property
     def has_speed(self) -> bool:
@@ -208,25 +192,9 @@ class LogReader:
             if len(chunk):
                 usable += len(chunk)
                 yield chunk
-        skipped = self._source.skipped.count
-        if self.rows_read == 0 and skipped:
-            self._fail(
-                ReadError(
-                    "empty",
-                    f"every data line ({skipped}) has another number of fields than the "
-                    f"header's {len(self.headers)}: another delimiter? (see --delimiter)",
-                )
-            )
-        if self.rows_read == 0:
-            self._fail(ReadError("empty", "the file holds a header but no data rows"))
-        if self.time_kind is None or not usable:
-            self._fail(
-                ReadError(
-                    "bad-time",
-                    f"no line has a usable time in column {self.columns['time']!r}",
-                    column=self.columns["time"],
-                )
-            )
+        error = _ending_error(self, usable)
+        if error is not None:
+            self._fail(error)
         self._finish_source()
 
     def _peek(self) -> list:
@@ -240,18 +208,6 @@ class LogReader:
         except HaulError as exc:
             self._error = exc  # recorded; raised when chunks() reaches it
         return ahead
-
-    def _rate(self) -> None:
-        """The sample rate from the first pieces read."""
-        if not self._ahead:
-            return
-        if self._long is None:
-            seconds = np.concatenate([c.seconds for c in self._ahead])
-        else:
-            seconds = np.concatenate([f["seconds"].to_numpy() for f in self._ahead])
-        step = rate.typical_step(seconds)
-        if step is not None and step > 0:
-            self.rate_hz = float(f"{1.0 / step:.4g}")
 
     def _pieces(self) -> Iterator:
         while self._ahead:
@@ -273,7 +229,7 @@ class LogReader:
                 items.append(self._long.select(batch, rows))
         if self._long is not None:  # read whole: every field is known before converting
             self.missing = self._long.check() if self.rows_read else []
-            self._report_missing()
+            _report_missing(self.problems, self.missing)
             met = set(self._long.fields.values()) & set(OPTIONAL_CHANNELS)
             self._long.optional.update(met)
             yield from items
@@ -281,69 +237,9 @@ class LogReader:
     def _convert(self) -> Iterator:
         """Each batch converted: a chunk (wide layout) or a sample frame (long)."""
         try:
-            raw = self._raw()
-            ahead = []
-            for item in raw:
-                ahead.append(item)
-                if self._timer.learn(self._time_array(item[0])):
-                    break
-                if len(ahead) >= LOOKAHEAD_BATCHES:
-                    break
-            self._timer.settle()
-            for item in itertools.chain(ahead, raw):
-                yield self._wide(*item[:2]) if self._long is None else self._frame(*item)
+            yield from self._batches.convert(self._raw())
         except ReadError as exc:
             self._fail(exc)
-
-    def _time_array(self, batch: pa.RecordBatch) -> pa.Array:
-        time = batch.column(self.columns["time"])
-        if "date" in self.columns and self._long is None:
-            time = convert.join_date(batch.column(self.columns["date"]), time)
-        return time
-
-    def _times(self, batch: pa.RecordBatch, rows: np.ndarray):
-        times = self._timer(self._time_array(batch), rows)
-        if times.kind is not None:
-            self.time_kind = times.kind
-        return times
-
-    def _numbers(self, batch: pa.RecordBatch, rows: np.ndarray, channel: str):
-        column = self.columns[channel]
-        array = batch.column(column)
-        if self.format == "parquet" and column not in self._warned_text:
-            self._warned_text.add(column)
-            if convert.is_text(array) or pa.types.is_dictionary(array.type):
-                self.problems.add(
-                    "text-column",
-                    f"{column} holds numbers stored as text; read as numbers",
-                    column=column,
-                    value=str(array.type),
-                )
-        return convert.numbers(array, rows, column, self.problems, self._source.decimal)
-
-    def _wide(self, batch: pa.RecordBatch, rows: np.ndarray) -> Chunk:
-        times = self._times(batch, rows)
-        pressure, text = {}, {}
-        for position in POSITIONS:
-            if position in self.missing:
-                pressure[position] = np.full(batch.num_rows, np.nan)
-                text[position] = np.zeros(batch.num_rows, bool)
-                continue
-            values, text[position] = self._numbers(batch, rows, position)
-            pressure[position] = _scaled(values, UNITS["pressure"][self.units[position]])
-        optional = {}
-        for channel in self.plan.channels:
-            values = self._numbers(batch, rows, channel)[0]
-            unit = self.channel_units.get(channel)
-            optional[channel] = _scaled(values, UNITS[CHANNEL_KIND[channel]][unit] if unit else 1)
-        absent = frozenset(self.missing)
-        chunk = Chunk(times.time, times.seconds, rows, pressure, text, optional, absent)
-        return select(chunk, times.good)
-
-    def _frame(self, batch: pa.RecordBatch, rows: np.ndarray, channels) -> pd.DataFrame:
-        times = self._times(batch, rows)
-        values, text = self._numbers(batch, rows, "value")
-        return self._long.frame(channels, times.seconds, values, text, rows, times.good)
 
     def _pivoted(self, frames) -> Iterator[Chunk]:
         time_column = self.columns["time"]
@@ -363,3 +259,43 @@ class LogReader:
     def close(self) -> None:
         self._converted.close()
         self._source.close()
+
+
+def _report_missing(problems: Problems, missing: list[str]) -> None:
+    for position in missing:
+        problems.add(
+            "missing-strut",
+            f"no {position} column: the log is analysed without {position} (name a column "
+            f"for it with --map {position}=COLUMN)",
+            column=position,
+        )
+
+
+def _rate_of(pieces: list, long: bool) -> float | None:
+    """The sample rate of the first pieces read (chunks, or a long log's frames). [Hz]"""
+    if not pieces:
+        return None
+    if long:
+        seconds = np.concatenate([f["seconds"].to_numpy() for f in pieces])
+    else:
+        seconds = np.concatenate([c.seconds for c in pieces])
+    step = rate.typical_step(seconds)
+    return float(f"{1.0 / step:.4g}") if step is not None and step > 0 else None
+
+
+def _ending_error(reader: LogReader, usable: int) -> ReadError | None:
+    """What stops a log once read whole (``usable`` rows with a usable time), if
+    anything: no data rows, every line of another width, no usable time."""
+    skipped = reader._source.skipped.count
+    if reader.rows_read == 0 and skipped:
+        return ReadError(
+            "empty",
+            f"every data line ({skipped}) has another number of fields than the "
+            f"header's {len(reader.headers)}: another delimiter? (see --delimiter)",
+        )
+    if reader.rows_read == 0:
+        return ReadError("empty", "the file holds a header but no data rows")
+    if reader.time_kind is None or not usable:
+        time = reader.columns["time"]
+        return ReadError("bad-time", f"no line has a usable time in column {time!r}", column=time)
+    return None

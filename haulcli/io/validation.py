@@ -17,23 +17,10 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from haulcli.errors import HaulError
-from haulcli.io.columns import PRESSURE_UNITS
+from haulcli.io.unit_check import PLAUSIBLE_KPA, PressureTally, expected_pressures
 from haulcli.profiles import POSITIONS
 
-#: Per-sample plausibility band for a strut pressure. [kPa]
-PLAUSIBLE_KPA = (300.0, 80000.0)
 _PLAUSIBLE_TEXT = f"{PLAUSIBLE_KPA[0]:g}-{PLAUSIBLE_KPA[1]:g} kPa"
-#: A truck on its wheels never has this little in a strut; a log with many samples below
-#: it is in another unit. [kPa]
-UNIT_FLOOR_KPA = 1000.0
-#: Share of samples below ``UNIT_FLOOR_KPA`` above which the unit is refused.
-UNIT_FLOOR_SHARE = 0.2
-#: A typical loaded-strut pressure falls in this band; a unit that brings the median into
-#: it is the one suggested. [kPa]
-UNIT_HINT_KPA = (1500.0, 40000.0)
-#: Positive pressures kept per position for the unit check: chunks, and rows per chunk.
-UNIT_SAMPLE_CHUNKS = 20
-UNIT_SAMPLE_ROWS = 5000
 #: Accepted typical step between samples: a 1 Hz log, give or take. [s]
 RATE_BAND_S = (0.9, 1.1)
 #: Steps between samples from which the rate is judged.
@@ -48,10 +35,6 @@ PLAUSIBLE_CHANNELS = {"speed": (0.0, 150.0), "payload": (-50.0, 2000.0), "cycle"
 #: Default share of a position's samples (or of the lines' times) that may be unusable
 #: before the log is taken as mostly bad and stopped (``--max-bad-fraction``).
 MAX_BAD_FRACTION = 0.5
-#: The truck profile's empty and loaded strut pressures, widened by these factors, hold
-#: a log's typical pressure; outside, the unit is suspect.
-PROFILE_BAND = (0.5, 2.0)
-
 #: Every kind of problem, its severity and what it means, in report order.
 KINDS = {
     "unreadable": ("error", "the file cannot be read as a log"),
@@ -220,17 +203,6 @@ def time_values(time: pa.Array) -> list[str]:
         return pc.cast(time, pa.string()).to_pylist()
 
 
-def expected_pressures(truck) -> dict[str, tuple[float, float]]:
-    """Per position, the strut pressures of the truck profile's empty and loaded truck at
-    rest: the band a log's typical pressure falls in when its unit is right. [kPa]"""
-    band = {}
-    for position in POSITIONS:
-        strut = truck.strut(position)
-        empty = strut.empty_pressure_kpa or strut.reference_pressure_kpa
-        band[position] = (float(empty), float(strut.force_1g_kn / strut.cylinder_area_m2))
-    return band
-
-
 class Screen:
     """Row-level checks of canonical chunks, carrying the previous time across chunks.
 
@@ -270,16 +242,18 @@ class Screen:
         self.rate_checked = False
         self.step_s = 1.0
         """The log's typical step between samples (1 until it is known). [s]"""
-        self.samples = dict.fromkeys(POSITIONS, 0)
-        self.dropped = dict.fromkeys(POSITIONS, 0)
-        self.below_floor = dict.fromkeys(POSITIONS, 0)
-        self.positive_values = {p: [] for p in POSITIONS}
+        self.pressures = PressureTally()
         self.absent: set[str] = set()
         self.rows = 0
         self.repeats = 0
         self.backwards = 0
         self.gaps = 0
         self.missing_seconds = 0.0
+
+    @property
+    def dropped(self) -> dict:
+        """Per position, the kept rows whose sample is not usable."""
+        return self.pressures.dropped
 
     def __call__(self, chunk) -> Screened:
         seconds = chunk.seconds
@@ -320,7 +294,7 @@ class Screen:
         if kept_seconds.size:
             self.last_seconds = float(kept_seconds[-1])
         self.rows += int(keep.sum())
-        self._channels(chunk, keep)
+        screen_channels(chunk, keep, self.problems, self.columns)
         valid = {}
         for p in chunk.pressure:
             if p in self.absent:
@@ -364,29 +338,6 @@ class Screen:
         self.gaps += int(gap.sum())
         self.missing_seconds += float(missing.sum())
 
-    def _channels(self, chunk, keep) -> None:
-        """Speed, payload and cycle values out of range (or infinite): reported and made
-        NaN in the chunk, so nothing downstream counts them."""
-        share = max(LISTED_PER_KIND // max(len(chunk.optional), 1), 1)  # each channel listed
-        unlisted = 0
-        for channel, values in chunk.optional.items():
-            low, high = PLAUSIBLE_CHANNELS.get(channel, (-np.inf, np.inf))
-            bad = ~np.isnan(values) & ~((values >= low) & (values <= high))
-            if not bad.any():
-                continue
-            where = np.flatnonzero(bad & keep)
-            self.problems.add_rows(
-                "implausible-channel",
-                f"a {channel} outside {low:g} to {high:g} (dropped)",
-                chunk.row[where[:share]],
-                self.columns.get(channel, channel),
-                values[where[:share]],
-            )
-            unlisted += max(len(where) - share, 0)
-            chunk.optional[channel] = np.where(bad, np.nan, values)
-        if unlisted:
-            self.problems.counts["implausible-channel"] += unlisted
-
     def _pressures(self, position, chunk, keep):
         values, rows = chunk.pressure[position], chunk.row
         column = self.columns[position]
@@ -407,13 +358,8 @@ class Screen:
             column,
             values[where],
         )
-        positive = keep & (values > 0)
-        self.below_floor[position] += int((values[positive] < UNIT_FLOOR_KPA).sum())
-        if len(self.positive_values[position]) < UNIT_SAMPLE_CHUNKS:
-            self.positive_values[position].append(values[positive][:UNIT_SAMPLE_ROWS])
         valid = keep & (values >= low) & (values <= high)
-        self.samples[position] += int(positive.sum())
-        self.dropped[position] += int(keep.sum() - valid.sum())
+        self.pressures.add(position, values, keep, valid)
         return valid
 
     def finish(self, units: dict, expected: dict | None = None) -> None:
@@ -421,14 +367,11 @@ class Screen:
         are its times all one, is the unit plausible?
 
         ``expected`` maps positions to the (empty, loaded) pressures the truck profile
-        implies (:func:`expected_pressures`); without it only the floor check is made.
+        implies (:func:`~haulcli.io.unit_check.expected_pressures`); without it only the
+        floor check is made.
         """
         self._mostly_bad()
-        flagged = self._unit_floor(units)
-        if expected:
-            for position, band in expected.items():
-                if position not in flagged and position not in self.absent:
-                    self._unit_band(position, units.get(position) or "kpa", band)
+        self.pressures.check_units(self.problems, units, expected, self.columns, self.absent)
 
     def _mostly_bad(self) -> None:
         limit = self.max_bad_fraction
@@ -454,7 +397,7 @@ class Screen:
         for position in POSITIONS:
             if position in self.absent or not self.rows:
                 continue
-            share = self.dropped[position] / self.rows
+            share = self.pressures.dropped[position] / self.rows
             if share > limit:
                 self.problems.add(
                     "mostly-bad",
@@ -464,67 +407,36 @@ class Screen:
                     value=f"{share:.3g}",
                 )
 
-    def _unit_floor(self, units: dict) -> set[str]:
-        """A unit that leaves many pressures below any loaded strut's: refused."""
-        flagged = set()
-        for position, count in self.samples.items():
-            if not count or self.below_floor[position] / count <= UNIT_FLOOR_SHARE:
-                continue
-            flagged.add(position)
-            values = np.concatenate(self.positive_values[position])
-            median = float(np.percentile(values, 50, method="lower"))
-            unit = units.get(position) or "kpa"
-            hint = ""
-            raw = median / PRESSURE_UNITS[unit]
-            for name, factor in PRESSURE_UNITS.items():
-                if name != unit and UNIT_HINT_KPA[0] <= raw * factor <= UNIT_HINT_KPA[1]:
-                    hint = f"; it looks like {name}: pass --units {name}"
-                    break
-            share = self.below_floor[position] / count
-            self.problems.add(
-                "unit",
-                f"{share:.0%} of the pressures are below {UNIT_FLOOR_KPA:g} kPa "
-                f"as read in {unit} (median {median:g} kPa), too low for a loaded strut"
-                f"{hint}",
-                column=position,
-                value=median,
-            )
-        return flagged
 
-    def _unit_band(self, position: str, unit: str, band: tuple[float, float]) -> None:
-        """Pressures far outside the profile's empty-to-loaded band: a warning naming the
-        unit that would bring them in. The log's low pressures (10th percentile) are held
-        against the empty truck's, its high ones (90th) against the loaded truck's; only
-        plausible samples count, unless most are implausible (a unit far off)."""
-        values = np.concatenate([v for v in self.positive_values[position] if v.size] or [[]])
-        values = values[np.isfinite(values)]
-        plausible = values[(values >= PLAUSIBLE_KPA[0]) & (values <= PLAUSIBLE_KPA[1])]
-        if plausible.size >= values.size / 2:  # stray samples do not decide; a wrong unit does
-            values = plausible
-        if not values.size:
-            return
-        low, high = np.percentile(values, [10, 90])
-        floor, ceiling = band[0] * PROFILE_BAND[0], band[1] * PROFILE_BAND[1]
-        if low >= floor and high <= ceiling:
-            return
-        raw_low, raw_high = low / PRESSURE_UNITS[unit], high / PRESSURE_UNITS[unit]
-        with np.errstate(over="ignore"):
-            likely = [
-                n
-                for n, f in PRESSURE_UNITS.items()
-                if n != unit and raw_low * f >= floor and raw_high * f <= ceiling
-            ]
-        hint = (
-            f": it looks like {likely[0]} read as {unit} (pass --units {likely[0]})"
-            if likely
-            else ": check the unit"
+def screen_channels(chunk, keep: np.ndarray, problems: Problems, columns: dict) -> None:
+    """Speed, payload and cycle values out of range (or infinite) in the ``keep`` rows of
+    a chunk: reported and made NaN in the chunk, so nothing downstream counts them."""
+    share = max(LISTED_PER_KIND // max(len(chunk.optional), 1), 1)  # each channel listed
+    unlisted = 0
+    for channel, values in chunk.optional.items():
+        low, high = PLAUSIBLE_CHANNELS.get(channel, (-np.inf, np.inf))
+        bad = ~np.isnan(values) & ~((values >= low) & (values <= high))
+        if not bad.any():
+            continue
+        where = np.flatnonzero(bad & keep)
+        problems.add_rows(
+            "implausible-channel",
+            f"a {channel} outside {low:g} to {high:g} (dropped)",
+            chunk.row[where[:share]],
+            columns.get(channel, channel),
+            values[where[:share]],
         )
-        side = "below" if low < floor else "above"
-        self.problems.add(
-            "implausible-unit",
-            f"the {position} pressures, {low:.0f}-{high:.0f} kPa as read in {unit} (10th to "
-            f"90th percentile), are far {side} the {band[0]:.0f}-{band[1]:.0f} kPa the truck "
-            f"profile's empty and loaded truck imply{hint}",
-            column=self.columns[position],
-            value=f"{low:.6g}-{high:.6g}",
-        )
+        unlisted += max(len(where) - share, 0)
+        chunk.optional[channel] = np.where(bad, np.nan, values)
+    if unlisted:
+        problems.counts["implausible-channel"] += unlisted
+
+
+__all__ = [
+    "MAX_BAD_FRACTION",
+    "PLAUSIBLE_KPA",
+    "Problems",
+    "ReadError",
+    "Screen",
+    "expected_pressures",
+]

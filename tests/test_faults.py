@@ -24,9 +24,11 @@ CYCLE = str(SAMPLES / "cycle.csv")
 
 @pytest.fixture(scope="module")
 def long_log(tmp_path_factory):
-    """A log long enough that a signal lands while it is being analyzed."""
+    """A log long enough that a signal lands while it is being analyzed: about 9 s of
+    work here, its temporary seen after about 1.5 s, so a test process that a loaded
+    machine holds back for a few seconds still signals a run in progress."""
     path = tmp_path_factory.mktemp("long") / "long.parquet"
-    synth.write(path, 1, 3, seconds=400_000)
+    synth.write(path, 1, 3, seconds=1_000_000)
     return path
 
 

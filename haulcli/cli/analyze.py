@@ -212,7 +212,7 @@ def analyze(
     Exit code 0: analyzed (warnings allowed); 1: the data stopped the analysis of at least
     one log (the others are still analyzed); 2: a usage error.
     """
-    from haulcli.jobs import add_extras, analyze_log, check_out_folder, find_logs
+    from haulcli.jobs import check_out_folder, find_logs
     from haulcli.pipeline import Options
 
     mode = ground_mode.value if ground_mode is not None else None
@@ -231,35 +231,11 @@ def analyze(
     results, unwritten = [], 0
     for path in files:
         current["file"] = path
-        try:
-            with _progress(path, quiet or as_json) as advance:
-                result = analyze_log(path, out, profile, options, read, fmt, advance)
-        except UsageError as exc:  # an option that does not fit this log (no speed channel)
-            err_console.print(f"[bold red]Error:[/] {escape(f'{path}: {exc}')}", highlight=False)
-            raise typer.Exit(code=2) from None
-        except OSError as exc:  # a full disk, a mount gone read-only: this log's set is gone
-            reason = exc.strerror or str(exc)
-            err_console.print(
-                f"[bold red]Error:[/] {escape(path)}: cannot write its outputs in "
-                f"{escape(str(out))} ({escape(reason)}); "
-                "nothing of this log was written",
-                highlight=False,
-            )
+        result = _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as_json)
+        if result is None:
             unwritten += 1
             continue
-        if not result.failed:
-            add_extras(result, LogOutputs.of(path, out, fmt, machine), plot, report)
         results.append(result)
-        _report(result, quiet)
-        if not quiet and not as_json and not result.failed:
-            for table in positions_tables(result.summary):
-                console.print(table)
-            cycles = cycles_table(result.summary)
-            if cycles is not None:
-                console.print(cycles)
-            console.print(quality_line(result.summary), highlight=False)
-            wrote = ", ".join(str(p) for p in result.outputs)
-            console.print(f"wrote {escape(wrote)}", highlight=False)
     if len(results) > 1 and not quiet and not as_json:
         console.print(batch_table(results))
     if as_json:
@@ -267,6 +243,41 @@ def analyze(
         print_json(summaries[0] if len(summaries) == 1 else summaries)
     if unwritten or any(r.failed for r in results):
         raise typer.Exit(code=1)
+
+
+def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as_json):
+    """Analyze one log of the command and say what came of it; None where its outputs
+    could not be written (said on stderr; the other logs go on)."""
+    from haulcli.jobs import add_extras, analyze_log
+
+    try:
+        with _progress(path, quiet or as_json) as advance:
+            result = analyze_log(path, out, profile, options, read, fmt, advance)
+    except UsageError as exc:  # an option that does not fit this log (no speed channel)
+        err_console.print(f"[bold red]Error:[/] {escape(f'{path}: {exc}')}", highlight=False)
+        raise typer.Exit(code=2) from None
+    except OSError as exc:  # a full disk, a mount gone read-only: this log's set is gone
+        reason = exc.strerror or str(exc)
+        err_console.print(
+            f"[bold red]Error:[/] {escape(path)}: cannot write its outputs in "
+            f"{escape(str(out))} ({escape(reason)}); "
+            "nothing of this log was written",
+            highlight=False,
+        )
+        return None
+    if not result.failed:
+        add_extras(result, LogOutputs.of(path, out, fmt, read.machine), plot, report)
+    _report(result, quiet)
+    if not quiet and not as_json and not result.failed:
+        for table in positions_tables(result.summary):
+            console.print(table)
+        cycles = cycles_table(result.summary)
+        if cycles is not None:
+            console.print(cycles)
+        console.print(quality_line(result.summary), highlight=False)
+        wrote = ", ".join(str(p) for p in result.outputs)
+        console.print(f"wrote {escape(wrote)}", highlight=False)
+    return result
 
 
 def check(

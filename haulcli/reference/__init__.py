@@ -84,6 +84,7 @@ def _tire_checks(table: str, filename: str, base: Tire, tolerance: float, relati
 
 
 def _field_checks():
+    """Table 3.3: the CAT 797B rear tire at 1 g, the thesis's model against the field."""
     truck = load_truck("cat-797b")
     rows = {r["description"]: r for r in _rows("table_3_3_cat797b_field.csv")}
     field, thesis = rows["field"], rows["thesis_model"]
@@ -127,6 +128,11 @@ def _field_checks():
         0.0005,
         False,
     )
+
+
+def _strut_checks():
+    """The strut figures the thesis prints in its text and Table 7.1."""
+    truck = load_truck("cat-797b")
     rear, front = truck.strut("LR"), truck.strut("LF")
     # 1 − 0.025/0.152 = 0.8355; the thesis prints 83.4 %: 0.002.
     yield Check(
@@ -183,4 +189,5 @@ def validation_checks() -> list[Check]:
     )
     checks += _tire_checks("3.2", "table_3_2_tire_285m.csv", load_tire("30-00r51"), 0.03, True)
     checks += _field_checks()
+    checks += _strut_checks()
     return checks

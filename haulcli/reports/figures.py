@@ -550,11 +550,28 @@ def cycles(
     fig, axes = _figure(10.5, 10.0, 4, 1, top=0.95, bottom=0.6, right=2.3, hspace=0.45, sharex=True)
     axes = axes[:, 0]
     number = _values(rows, "cycle")
-    many = len(rows) > 60
     size = 6.0 if len(rows) <= 60 else 3.0 if len(rows) <= 400 else 1.5
+    _payload_panel(axes[0], rows, number, size, target_t)
+    _shares_panel(axes[1], rows, number, size, ideal_front, ideal_left)
+    _frame_panel(axes[2], rows, number, size)
+    _strokes_panel(axes[3], rows, number, size, threshold_m)
+    for ax in axes:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    _title(
+        fig,
+        "Haul cycles",
+        meta=meta,
+        note=f"{len(rows)} cycles; hollow markers: partial cycles (the log began or ended "
+        "inside them)",
+    )
+    return fig
+
+
+def _payload_panel(ax, rows: list[dict], number, size: float, target_t: float) -> None:
+    """Each cycle's payload, coloured by its verdict, against the 10/10/20 lines."""
+    many = len(rows) > 60
     partial = np.array([bool(r.get("partial")) for r in rows])
     payload = _values(rows, "payload_t")
-    ax = axes[0]
     for verdict, color in VERDICT_COLORS.items():
         pick = np.array([r.get("policy") == verdict for r in rows])
         for part, face, what in ((~partial, color, ""), (partial, "none", ", partial")):
@@ -597,7 +614,9 @@ def cycles(
     ax.set_ylabel("payload [t]")
     ax.set_title("payload against the 10/10/20 policy")
 
-    ax = axes[1]
+
+def _shares_panel(ax, rows, number, size, ideal_front, ideal_left) -> None:
+    """Front and left shares of the loaded strut force, with the ideal ones."""
     for key, color, ideal, label in (
         ("front_share", "#1f77b4", ideal_front, "front share"),
         ("left_share", "#ff7f0e", ideal_left, "left share"),
@@ -616,7 +635,9 @@ def cycles(
     ax.set_ylabel("share of load [-]")
     ax.set_title("load placement: front and left shares of the loaded strut force")
 
-    ax = axes[2]
+
+def _frame_panel(ax, rows, number, size) -> None:
+    """Each cycle's peak rack and pitch."""
     for key, color, label in (
         ("peak_rack_kn", "#17becf", "peak rack"),
         ("peak_pitch_kn", "#e377c2", "peak pitch"),
@@ -634,7 +655,10 @@ def cycles(
     ax.set_ylabel("peak force [kN]")
     ax.set_title("frame: rack (LF+RR)−(RF+LR) and pitch (LF+RF)−(LR+RR)")
 
-    ax = axes[3]
+
+def _strokes_panel(ax, rows, number, size, threshold_m) -> None:
+    """Each position's smallest available stroke in the cycle, with the bottoming line."""
+    many = len(rows) > 60
     for p in POSITIONS:
         ax.plot(
             number,
@@ -654,16 +678,6 @@ def cycles(
     ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     if len(number) and np.isfinite(number).any():
         ax.set_xlim(np.nanmin(number) - 0.6, np.nanmax(number) + 0.6)
-    for ax in axes:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    _title(
-        fig,
-        "Haul cycles",
-        meta=meta,
-        note=f"{len(rows)} cycles; hollow markers: partial cycles (the log began or ended "
-        "inside them)",
-    )
-    return fig
 
 
 # -- the fleet ---------------------------------------------------------------------------

@@ -11,7 +11,8 @@ from numpy.testing import assert_array_equal
 from haulcli import synth
 from haulcli.io import readers
 from haulcli.jobs import ReadOptions, analyze_log
-from haulcli.pipeline import Options, grouped, states
+from haulcli.pipeline import Options
+from haulcli.pipeline.cycles import grouped, states
 from haulcli.profiles import load_truck
 
 RNG = np.random.default_rng(20240304)

@@ -10,15 +10,10 @@ profile's empty-to-loaded band (:data:`PROFILE_BAND`) are a warning
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from haulcli.io.columns import PRESSURE_UNITS
 from haulcli.profiles import POSITIONS
-
-if TYPE_CHECKING:
-    from haulcli.io.validation import Problems
 
 #: Per-sample plausibility band for a strut pressure. [kPa]
 PLAUSIBLE_KPA = (300.0, 80000.0)
@@ -70,18 +65,20 @@ class PressureTally:
         self.dropped[position] += int(keep.sum() - valid.sum())
 
     def check_units(
-        self, problems: Problems, units: dict, expected: dict | None, columns: dict, absent
+        self, problems, units: dict, expected: dict | None, columns: dict, absent
     ) -> None:
-        """Both unit checks (``units``: each position's unit as read; ``expected``: the
-        profile's bands, :func:`expected_pressures`, or None for the floor check alone;
-        ``columns``: the log's column names; ``absent``: positions without a column)."""
+        """Both unit checks, their problems added to ``problems`` (a
+        :class:`~haulcli.io.validation.Problems`). ``units``: each position's unit as
+        read; ``expected``: the profile's bands (:func:`expected_pressures`), or None for
+        the floor check alone; ``columns``: the log's column names; ``absent``: positions
+        without a column."""
         flagged = self._unit_floor(problems, units)
         for position, band in (expected or {}).items():
             if position not in flagged and position not in absent:
                 unit = units.get(position) or "kpa"
                 self._unit_band(problems, position, unit, band, columns[position])
 
-    def _unit_floor(self, problems: Problems, units: dict) -> set[str]:
+    def _unit_floor(self, problems, units: dict) -> set[str]:
         """A unit that leaves many pressures below any loaded strut's: refused."""
         flagged = set()
         for position, count in self.samples.items():
@@ -108,9 +105,7 @@ class PressureTally:
             )
         return flagged
 
-    def _unit_band(
-        self, problems: Problems, position: str, unit: str, band: tuple, column: str
-    ) -> None:
+    def _unit_band(self, problems, position: str, unit: str, band: tuple, column: str) -> None:
         """Pressures far outside the profile's empty-to-loaded band: a warning naming the
         unit that would bring them in. The log's low pressures (10th percentile) are held
         against the empty truck's, its high ones (90th) against the loaded truck's; only

@@ -3,7 +3,7 @@
 :class:`Extremes` keeps each position's extremes (and when they happened) and its
 bottoming and topping-out seconds. It merges chunks exactly, so where a log is cut never
 changes its summary, and its memory does not grow with the number of seconds. The
-per-cycle statistics are the haul cycles' (:mod:`haulcli.pipeline.cycles`).
+per-cycle statistics are the haul cycles' (:mod:`haulcli.pipeline.cycles.tracker`).
 """
 
 from __future__ import annotations

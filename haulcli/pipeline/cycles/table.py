@@ -11,8 +11,8 @@ import numpy as np
 
 from haulcli.contract import CYCLE_COLUMNS, format_time
 from haulcli.pipeline import policy
-from haulcli.pipeline.grouped import stat
-from haulcli.pipeline.states import STATES
+from haulcli.pipeline.cycles.grouped import stat
+from haulcli.pipeline.cycles.states import STATES
 from haulcli.profiles import POSITIONS, Truck
 
 #: Columns of ``<stem>.cycles.csv``, in order.

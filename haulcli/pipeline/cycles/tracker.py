@@ -1,22 +1,4 @@
-"""Haul cycles found in the log itself, chunk by chunk: states, passes, payload, balance.
-
-Every second of a log is put in one of the states a payload system uses (stopped empty,
-loading, travelling loaded, stopped loaded, dumping, travelling empty) from the ground
-speed and the strut forces, or from the forces alone when the log has no speed channel:
-loading shows as steps up while standing, dumping as a fast fall, travel as the road's
-fluctuation. A cycle runs from the first pass of one loading to the first pass of the
-next; the seconds before the first loading and after the last are partial cycles.
-
-For each cycle :class:`CycleTracker` reports the seconds in each state, the loader
-passes, the payload from the struts ``Σ(F − F_empty)/g`` read over the loaded travel, the
-load's placement (front and left shares, rack, pitch, bias), per position the smallest
-and the empty-truck stroke, bottoming seconds, largest g-level and the tire's TKPH, and
-the evidence the strut-health judgement uses (:mod:`haulcli.pipeline.policy`).
-
-The rooms: :mod:`~haulcli.pipeline.states` labels the seconds, this module finds where
-cycles begin and end as the chunks arrive, :mod:`~haulcli.pipeline.measure` measures the
-cycles (with the reductions of :mod:`~haulcli.pipeline.grouped`) and
-:mod:`~haulcli.pipeline.cycle_table` keeps them and writes their rows and summary.
+"""Where haul cycles begin and end, found as the chunks arrive (:class:`CycleTracker`).
 
 The tracker keeps only the seconds since the current cycle began (and a margin before
 it), so its memory does not grow with the log; every quantity it computes from a second
@@ -31,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from haulcli.models import suspension
-from haulcli.pipeline.cycle_table import COLUMNS, CycleTable
-from haulcli.pipeline.measure import CycleMeasure, balance
-from haulcli.pipeline.states import Segments, fill, segment
+from haulcli.pipeline.cycles.measure import CycleMeasure, balance
+from haulcli.pipeline.cycles.states import Segments, fill, segment
+from haulcli.pipeline.cycles.table import COLUMNS, CycleTable
 from haulcli.profiles import POSITIONS, Truck
 
 __all__ = ["COLUMNS", "MARGIN", "MAX_CYCLE_S", "CycleTracker", "balance"]

@@ -3,7 +3,7 @@ the struts and the on-board channel, the load's placement, per position the stro
 bottoming, g-level and TKPH, and the strut-health evidence.
 
 :class:`CycleMeasure` measures the cycles a scan of :class:`~haulcli.pipeline.cycles.
-CycleTracker` closes, all of them at once (see :mod:`haulcli.pipeline.grouped`).
+tracker.CycleTracker` closes, all of them at once (see :mod:`haulcli.pipeline.cycles.grouped`).
 """
 
 from __future__ import annotations
@@ -12,9 +12,8 @@ import numpy as np
 
 from haulcli.models import suspension
 from haulcli.pipeline import policy
-from haulcli.pipeline.cycle_table import NUMBERS, TEXT
-from haulcli.pipeline.grouped import Cycles, all_finite, finite, pick, spreads
-from haulcli.pipeline.states import (
+from haulcli.pipeline.cycles.grouped import Cycles, all_finite, finite, pick, spreads
+from haulcli.pipeline.cycles.states import (
     STATES,
     STOPPED_EMPTY,
     TRAVEL_EMPTY,
@@ -22,6 +21,7 @@ from haulcli.pipeline.states import (
     Segments,
     labels,
 )
+from haulcli.pipeline.cycles.table import NUMBERS, TEXT
 from haulcli.profiles import POSITIONS, Truck
 
 #: Empty travel needed for a cycle's own empty reference. [s]
@@ -92,7 +92,7 @@ class CycleMeasure:
     def measure(
         self, buffer: dict, seg: Segments, spans: list[tuple]
     ) -> tuple[np.ndarray, list[tuple]]:
-        """The numbers (cycles × :data:`~haulcli.pipeline.cycle_table.NUMBERS`) and the
+        """The numbers (cycles × :data:`~haulcli.pipeline.cycles.table.NUMBERS`) and the
         words of back-to-back cycles of the tracker's ``buffer`` (``spans``: buffer start,
         end, partial, loading, number of each; ``seg`` its segmentation)."""
         starts, ends, partial, loading, number = (np.array(c) for c in zip(*spans, strict=True))

@@ -5,7 +5,7 @@ Pure functions over a stretch of seconds: :func:`segment` finds the load level, 
 seconds, the loader passes and where the truck was emptied; :func:`labels` gives each
 second of back-to-back cycles its state code (:data:`STATES`). Every quantity of a second
 depends on at most a few dozen seconds around it (see ``MARGIN`` in
-:mod:`haulcli.pipeline.cycles`).
+:mod:`haulcli.pipeline.cycles.tracker`).
 """
 
 from __future__ import annotations

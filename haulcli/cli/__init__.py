@@ -64,10 +64,3 @@ app.command("sample")(guarded(sample.sample))
 app.command("simulate")(guarded(simulate.simulate))
 app.command("validate-model")(guarded(validate.validate_model))
 app.command("calibrate-ground")(guarded(calibrate.calibrate_ground))
-
-
-def main() -> None:
-    """Console-script entry point (see :mod:`haulcli.__main__`)."""
-    from haulcli.__main__ import main as entry
-
-    entry()

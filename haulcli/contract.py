@@ -561,3 +561,40 @@ def summary(
         out["cycles"] = cycles
     out["problems"] = problems
     return out
+
+
+def csv_cell(text: str | None):
+    """A cell of an output CSV as the summary holds it: None (blank), bool, int, float
+    or text."""
+    if text is None or text == "":
+        return None
+    if text in ("True", "False"):
+        return text == "True"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def cycle_rows(summary: dict, cycles_file=None) -> list[dict]:
+    """A log's cycle rows as dicts keyed by :data:`CYCLE_COLUMNS`: from its summary's
+    cycles section (rows as dicts, or as lists in the order of its ``columns``), else
+    from ``<stem>.cycles.csv`` at ``cycles_file`` ([] where it cannot be read)."""
+    section = summary.get("cycles") or {}
+    rows = section.get("rows")
+    if rows is None and cycles_file is not None:
+        import csv
+
+        try:
+            with open(cycles_file, newline="", encoding="utf-8") as fh:
+                return [{k: csv_cell(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+        except OSError:
+            return []
+    if not rows:
+        return []
+    if isinstance(rows[0], dict):
+        return rows
+    columns = section.get("columns") or CYCLE_COLUMNS
+    return [dict(zip(columns, row, strict=True)) for row in rows]

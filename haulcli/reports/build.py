@@ -61,36 +61,6 @@ def figure_name(stem: str, key: str) -> str:
     return f"{stem}.png" if key == LOG_FIGURES[0][0] else f"{stem}.{key}.png"
 
 
-def cycle_rows(summary: dict, cycles_file: Path | None = None) -> list[dict]:
-    """A log's cycle rows as dicts: from the summary (rows as dicts, or lists in the
-    order of its ``columns``), else from ``<stem>.cycles.csv``."""
-    section = summary.get("cycles") or {}
-    rows = section.get("rows")
-    if rows is None and cycles_file is not None and Path(cycles_file).is_file():
-        with open(cycles_file, newline="", encoding="utf-8") as fh:
-            return [{k: _cell(v) for k, v in row.items()} for row in csv.DictReader(fh)]
-    if not rows:
-        return []
-    if isinstance(rows[0], dict):
-        return rows
-    columns = section.get("columns") or contract.CYCLE_COLUMNS
-    return [dict(zip(columns, row, strict=True)) for row in rows]
-
-
-def _cell(text: str):
-    """A CSV cell as the summary would hold it: None, bool, int, float or text."""
-    if text is None or text == "":
-        return None
-    if text in ("True", "False"):
-        return text == "True"
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return text
-
-
 def profiles(summary: dict):
     """The truck and ground profiles a summary names, read again, with a note each when
     one cannot be read or differs from the one analyzed (then None or the one read)."""
@@ -195,7 +165,7 @@ def write_log_report(
             "no envelopes file beside the outputs: the figures over time need analyze to be "
             "run again with this haulcli"
         )
-    rows = cycle_rows(summary, paths.cycles) if ok else []
+    rows = contract.cycle_rows(summary, paths.cycles) if ok else []
     images = log_images(summary, env, truck, rows, paths.stem) if ok and (html or png) else []
     written = []
     if png:
@@ -284,7 +254,7 @@ def _read_csv(path: Path) -> list[dict]:
     if not path.is_file():
         return []
     with open(path, newline="", encoding="utf-8") as fh:
-        return [{k: _cell(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+        return [{k: contract.csv_cell(v) for k, v in row.items()} for row in csv.DictReader(fh)]
 
 
 def read_fleet(fleet: Path) -> dict:

@@ -6,7 +6,8 @@ outputs under ``--out`` (mirroring the folders the logs were found in). :func:`r
 does that for one :class:`Job` and returns a small dict, so the same function runs in
 this process, in a process pool or on a dask.distributed cluster. It first checks
 whether the log's outputs are up to date (same input bytes, haulcli version and
-parameters) and skips it if they are.
+parameters, same read options: units, column map, times, delimiters ...) and skips it
+if they are.
 
 The fleet tables are made afterwards from the logs' summaries on disk, in an order that
 depends only on the logs (truck, first time, log), so they are the same byte for byte
@@ -40,7 +41,7 @@ import numpy as np
 from haulcli import __version__, contract
 from haulcli.contract import LogOutputs
 from haulcli.errors import HaulError, UsageError
-from haulcli.io.writers import OutputSet, dumps_json, rows_csv
+from haulcli.io.writers import OutputSet, dumps_json, remove_stale, rows_csv
 from haulcli.profiles import POSITIONS, Truck
 
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
@@ -52,7 +53,7 @@ FLEET_FOLDER = "fleet"
 #: The fleet tables, in the order they are listed.
 FLEET_FILES = ("cycles.parquet", "logs.csv", "policy.csv", "struts.csv", "summary.json")
 #: Bumped whenever a column of a fleet table or a key of the fleet summary changes.
-FLEET_SCHEMA_VERSION = 1
+FLEET_SCHEMA_VERSION = 2
 #: Executors :func:`run` knows.
 EXECUTORS = ("process", "dask")
 #: Jobs kept queued per worker: enough to keep every worker busy, few enough that a
@@ -82,12 +83,17 @@ class Found:
 
 
 def _is_log(path: Path) -> bool:
-    from haulcli.jobs import LOG_SUFFIXES
+    from haulcli.jobs import is_log_file
 
+    return is_log_file(path) and not _is_fleet_table(path)
+
+
+def _is_fleet_table(path: Path) -> bool:
+    """Whether a file is a fleet table of a batch (another run's ``--out`` below a folder)."""
     return (
-        path.suffix.lower() in LOG_SUFFIXES
-        and not path.name.startswith(".")
-        and not contract.is_output(path.name)
+        path.parent.name == FLEET_FOLDER
+        and path.name in FLEET_FILES
+        and (path.parent / "summary.json").is_file()
     )
 
 
@@ -122,10 +128,11 @@ def discover(
 ) -> tuple[list[Found], list[str]]:
     """The logs of folders (recursively), glob patterns and files, in argument order.
 
-    A folder gives the CSV and Parquet files below it (never haulcli's own outputs,
-    hidden files or anything in ``--out``); each log's outputs go to the same folder
-    below ``out`` as the log is below the argument (a file's go to ``out`` itself). A
-    file reached twice is taken once.
+    A folder gives the CSV, Parquet and Excel (``.xlsx``) files below it, as
+    :func:`haulcli.jobs.find_logs` takes them from a folder (never haulcli's own outputs
+    or fleet tables, hidden files or anything in ``--out``); each log's outputs go to the
+    same folder below ``out`` as the log is below the argument (a file's go to ``out``
+    itself). A file reached twice is taken once.
 
     Returns
     -------
@@ -139,6 +146,8 @@ def discover(
     HaulError
         A folder or pattern holds no log; two logs would write the same outputs.
     """
+    from haulcli.jobs import LOG_KINDS
+
     out = Path(out)
     prune = {out.resolve(), (out / FLEET_FOLDER).resolve()}
     found: list[Found] = []
@@ -151,7 +160,7 @@ def discover(
         if path.is_dir():
             root, files = path, _walk(path, prune, notes)
             if not files:
-                raise HaulError(f"{arg}: no .csv or .parquet logs in this folder or below it")
+                raise HaulError(f"{arg}: no {LOG_KINDS} logs in this folder or below it")
         elif path.exists():
             root, files = path.parent, [path]
         elif _GLOB_CHARS.search(arg):
@@ -163,7 +172,7 @@ def discover(
                 elif _is_log(m) and not any(p in prune for p in m.resolve().parents):
                     files.append(m)
             if not files:
-                raise HaulError(f"{arg}: no .csv or .parquet logs match this pattern")
+                raise HaulError(f"{arg}: no {LOG_KINDS} logs match this pattern")
         else:
             raise UsageError(f"{arg}: no such file, folder or matching pattern")
         for file in files:
@@ -342,6 +351,9 @@ def run_one(job: Job) -> dict:
 
 
 def _error(job: Job, message: str) -> dict:
+    """Nothing of the log was written: its outputs of an earlier run go too, so the folder
+    never mixes two runs."""
+    remove_stale(job.outputs.data_files())
     return {"status": "error", "message": message, "truck_id": _truck_id_of_name(job)}
 
 
@@ -366,6 +378,34 @@ def parameters(truck: Truck, options: Options) -> dict:
     return json.loads(dumps_json(made))
 
 
+#: The flag of each read option, for messages.
+READ_FLAGS = {
+    "units": "--units",
+    "column_map": "--map",
+    "machine": "--machine",
+    "strict": "--strict",
+    "max_bad_fraction": "--max-bad-fraction",
+    "timezone": "--timezone",
+    "time_format": "--time-format",
+    "dayfirst": "--dayfirst/--monthfirst",
+    "resample": "--resample",
+    "delimiter": "--delimiter",
+    "decimal": "--decimal",
+    "sheet": "--sheet",
+}
+
+
+def changed_read_options(recorded: dict, read: ReadOptions) -> list[str]:
+    """The flags of the read options that differ from ``recorded`` (a fleet summary's
+    ``options.read``; an option it lacks, from a haulcli that had not got it, was left
+    at its default), but ``--strict``: it changes a log only where it has warnings."""
+    from haulcli.jobs import ReadOptions
+
+    now = _graded_alike(read.record())
+    then = _graded_alike(ReadOptions().record() | recorded)
+    return [READ_FLAGS.get(k, k) for k in dict.fromkeys([*now, *then]) if now.get(k) != then.get(k)]
+
+
 def _read_summary(path: Path) -> dict | None:
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
@@ -386,13 +426,20 @@ def _strict_as_recorded(summary: dict, strict: bool) -> bool:
     return True
 
 
+def _graded_alike(record: dict) -> dict:
+    """Read options but ``strict`` (:func:`_strict_as_recorded` judges it)."""
+    return {k: v for k, v in record.items() if k != "strict"}
+
+
 def up_to_date(job: Job) -> dict | None:
     """The log's summary if its outputs are up to date, else None.
 
     Up to date: the summary says the analysis finished, with this haulcli's schema, the
     job's parameters (haulcli version included) and grading (``--strict``); every table
     the job writes is there; and the input's bytes hash as the summary records. A log
-    the data stopped is never up to date: it is tried again.
+    the data stopped is never up to date: it is tried again. The summary records the
+    read options the log was read with (``input.read``): they must be the job's (but
+    ``--strict``, which only grades).
     """
     paths = job.outputs
     summary = _read_summary(paths.summary)
@@ -402,6 +449,11 @@ def up_to_date(job: Job) -> dict | None:
     if quality.get("status") != "ok" or summary.get("parameters") != job.parameters:
         return None
     if not _strict_as_recorded(summary, job.read.strict):
+        return None
+    recorded = (summary.get("input") or {}).get("read")
+    if not isinstance(recorded, dict) or _graded_alike(recorded) != _graded_alike(
+        job.read.record()
+    ):
         return None
     needed = [paths.events]
     if job.fmt != "none":
@@ -909,13 +961,13 @@ class Batch:
         pattern = truck_id_pattern(truck_id_from)
         found, notes = discover(inputs, out, read.machine)
         batch = cls(Path(out), found, truck, options, read, fmt, force, pattern, notes)
-        previous = _read_summary(batch.fleet_folder / "summary.json")
-        recorded = (previous or {}).get("options", {}).get("read")
-        if not force and recorded is not None and recorded != batch.record()["read"]:
-            batch.force = True
+        fleet = _read_summary(batch.fleet_folder / "summary.json") or {}
+        recorded = (fleet.get("options") or {}).get("read")
+        changed = changed_read_options(recorded, read) if isinstance(recorded, dict) else []
+        if changed and not force:  # each log's summary says so too (up_to_date)
             batch.redo_reason = (
-                "the read options (--units, --map, --machine, --strict) differ from the last "
-                "run into this folder: every log is analyzed again"
+                f"the read options ({', '.join(changed)}) differ from the last run into "
+                "this folder: its logs are analyzed again"
             )
         return batch
 
@@ -948,17 +1000,11 @@ class Batch:
 
     def record(self) -> dict:
         """The options of this batch, as the fleet summary records them."""
-        read = self.read
         return json.loads(
             dumps_json(
                 {
                     "parameters": self.parameters,
-                    "read": {
-                        "units": read.units,
-                        "column_map": dict(sorted(read.column_map.items())),
-                        "machine": read.machine,
-                        "strict": read.strict,
-                    },
+                    "read": self.read.record(),
                     "seconds": self.fmt,
                     "truck_id_from": self.truck_id_from,
                 }

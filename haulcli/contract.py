@@ -18,7 +18,7 @@ from typing import Any, TypedDict
 import numpy as np
 
 #: Bumped whenever a key of the summary is added, renamed or changes meaning.
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 
 #: Per-second table, rigid-ground columns after ``time`` and ``position``, in order.
 RIGID_COLUMNS = (
@@ -379,6 +379,8 @@ class InputInfo(TypedDict, total=False):
     rate_hz: float | None
     first: Any
     last: Any
+    read: dict[str, Any]
+    """The read options the log was read with, every one (``--units`` ... ``--sheet``)."""
 
 
 #: How the outputs were made, so any of them can be traced back (``pass``: which pass

@@ -10,18 +10,21 @@ folder never mixes two runs.
 from __future__ import annotations
 
 import contextlib
+import json
 import os
+import re
 import tempfile
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from haulcli import __version__, contract
 from haulcli.contract import EVENT_COLUMNS, LogOutputs
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.readers import LogReader
+from haulcli.io.source import EXCEL_SUFFIXES, PARQUET_SUFFIXES
 from haulcli.io.validation import MAX_BAD_FRACTION, Problems, Screen, expected_pressures
-from haulcli.io.writers import OutputSet, TableWriter, remove_stale, rows_csv
+from haulcli.io.writers import OutputSet, TableWriter, dumps_json, remove_stale, rows_csv
 from haulcli.pipeline import Analysis, Options
 from haulcli.profiles import POSITIONS, Truck
 
@@ -60,6 +63,16 @@ class ReadOptions:
             raise UsageError(
                 f"--max-bad-fraction {self.max_bad_fraction:g}: a share between 0 and 1"
             )
+
+    def record(self) -> dict:
+        """Every read option as a log's summary records it (``input.read``) and a batch
+        compares it: JSON values, the column map sorted, the delimiter as its character."""
+        from haulcli.io.source import delimiter_option
+
+        record = {f.name: getattr(self, f.name) for f in fields(self)}
+        record["column_map"] = dict(sorted(self.column_map.items()))
+        record["delimiter"] = delimiter_option(self.delimiter)
+        return json.loads(dumps_json(record))
 
     def reader_options(self) -> dict:
         """The keyword options of :class:`~haulcli.io.readers.LogReader`."""
@@ -192,6 +205,7 @@ def analyze_log(
     result = Result(path, problems)
     reader = _open(path, read, problems)
     info = _input(reader, path)
+    info["read"] = read.record()
     screen = analysis = None
     with OutputSet() as outputs:
         if reader is not None:
@@ -300,8 +314,23 @@ def _run(reader, screen, truck, options, paths, info, outputs, progress) -> Anal
     return analysis
 
 
-#: File endings read as logs when a folder is expanded.
-LOG_SUFFIXES = (".csv", ".parquet", ".pq", ".xlsx")
+#: File endings read as logs when a folder is expanded: every kind the readers open.
+LOG_SUFFIXES = (".csv", *PARQUET_SUFFIXES, *EXCEL_SUFFIXES)
+#: The kinds of log a folder is searched for, as messages name them.
+LOG_KINDS = ".csv, .parquet or Excel (.xlsx, .xls, .ods ...)"
+
+
+def is_log_file(path: Path) -> bool:
+    """Whether a file met in a folder is taken for a log: a kind the readers open, and
+    not hidden, an Excel lock file (``~$name.xlsx``) or an output of haulcli's own (of
+    analyze or simulate)."""
+    name = path.name
+    return (
+        path.suffix.lower() in LOG_SUFFIXES
+        and not name.startswith((".", "~$"))
+        and not contract.is_output(name)
+        and not (name == "simulate.timeseries.csv" or re.fullmatch(r"sweep_\w+\.csv", name))
+    )
 
 
 def find_logs(logs: list[str], machine: str | None = None) -> list[str]:
@@ -316,13 +345,9 @@ def find_logs(logs: list[str], machine: str | None = None) -> list[str]:
         if log != "-" and not os.access(path, os.R_OK):
             raise UsageError(f"{log}: not readable (permission denied)")
         if log != "-" and path.is_dir():
-            found = sorted(
-                str(p)
-                for p in path.iterdir()
-                if p.suffix.lower() in LOG_SUFFIXES and not contract.is_output(p.name)
-            )
+            found = sorted(str(p) for p in path.iterdir() if p.is_file() and is_log_file(p))
             if not found:
-                raise HaulError(f"{log}: no .csv or .parquet logs in this folder")
+                raise HaulError(f"{log}: no {LOG_KINDS} logs in this folder")
             files += found
         else:
             files.append(log)

@@ -77,7 +77,7 @@ DEFAULT_MAX_BAD_FRACTION = 0.5
 Logs = Annotated[
     list[str],
     typer.Argument(
-        help="Log files (CSV, Parquet or Excel workbooks), folders of CSV and Parquet logs, "
+        help="Log files (CSV, Parquet or Excel workbooks), folders of such logs, "
         "or - for CSV on stdin."
     ),
 ]

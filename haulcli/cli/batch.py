@@ -22,16 +22,25 @@ from rich.table import Table
 from haulcli.cli._common import console, err_console, print_json, user_errors
 from haulcli.cli._guard import Stopped
 from haulcli.cli._options import (
+    DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
     DEFAULT_TRUCK,
     ColumnMap,
+    DayFirst,
+    DecimalMark,
+    Delimiter,
     Ground,
     Json,
     Machine,
+    MaxBadFraction,
     MaxGap,
     Quiet,
+    Resample,
+    Sheet,
     Strict,
     TableFormat,
+    TimeFormat,
+    Timezone,
     TruckName,
     Units,
 )
@@ -64,7 +73,8 @@ Inputs = Annotated[
     list[str],
     typer.Argument(
         metavar="DIR|GLOB|FILE...",
-        help="Folders (searched recursively), glob patterns or log files, CSV or Parquet.",
+        help="Folders (searched recursively), glob patterns or log files: CSV, Parquet or "
+        "Excel workbooks (.xlsx).",
     ),
 ]
 Jobs = Annotated[
@@ -226,6 +236,14 @@ def batch(
     machine: Machine = None,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
     strict: Strict = False,
+    max_bad_fraction: MaxBadFraction = DEFAULT_MAX_BAD_FRACTION,
+    timezone: Timezone = None,
+    time_format: TimeFormat = None,
+    dayfirst: DayFirst = None,
+    resample: Resample = None,
+    delimiter: Delimiter = None,
+    decimal: DecimalMark = None,
+    sheet: Sheet = None,
     report: BatchReport = False,
     quiet: Quiet = False,
     as_json: Json = False,
@@ -235,9 +253,9 @@ def batch(
     logs.csv, policy.csv, struts.csv and summary.json.
 
     A re-run skips the logs whose outputs are up to date (same input bytes, haulcli version
-    and options); --force redoes them. Exit code 0: every log analyzed; 1: at least one log
-    could not be (the others are); 2: a usage error; 130/143: interrupted (finished logs
-    are kept and a re-run picks up where it stopped).
+    and options, the read options included); --force redoes them. Exit code 0: every log
+    analyzed; 1: at least one log could not be (the others are); 2: a usage error;
+    130/143: interrupted (finished logs are kept and a re-run picks up where it stopped).
     """
     from haulcli import batch as fleet
 
@@ -245,39 +263,19 @@ def batch(
     workers = jobs or fleet.cpu_count()
     with user_errors(code=2):
         fleet.check_executor(executor.value, scheduler)
+    read = {
+        "max_bad_fraction": max_bad_fraction, "timezone": timezone, "time_format": time_format,
+        "dayfirst": dayfirst, "resample": resample, "delimiter": delimiter, "decimal": decimal,
+        "sheet": sheet,
+    }  # fmt: skip
     # The workers (or the cluster) start while the logs are found and checked.
     with fleet.start_executor(executor.value, workers, scheduler) as runner:
         work = _plan(
             inputs, out, force, truck_id_from, seconds, truck, ground, ground_mode, passes,
             target_payload, balance, ground_profile, bands, units, column_map, machine,
-            max_gap, strict,
+            max_gap, strict, read,
         )  # fmt: skip
-        for note in work.notes:
-            err_console.print(f"[yellow]Warning:[/] {note}", highlight=False)
-        if work.redo_reason and not quiet and not as_json:
-            console.print(work.redo_reason, highlight=False)
-        sizes = {f.path: _size(f.path) for f in work.found}
-        finished = []
-        try:
-            with _progress(len(sizes), sum(sizes.values()), quiet or as_json) as advance:
-
-                def on_result(result: dict) -> None:
-                    finished.append(result)
-                    if advance is not None:
-                        advance(result, sizes.get(result["file"], 0))
-                    if result["status"] in ("failed", "error"):
-                        _say_failure(result)
-
-                with user_errors(code=2):  # a cluster that cannot be reached
-                    results = work.run(runner, on_result)
-        except (KeyboardInterrupt, Stopped):
-            done = sum(r["status"] in ("ok", "skipped", "failed") for r in finished)
-            err_console.print(
-                f"{done} of {len(sizes)} logs were done before the stop; the same command "
-                "goes on from there",
-                highlight=False,
-            )
-            raise
+        results = _run(work, runner, quiet or as_json)
     tables = work.write_fleet(results)
     if report:
         from haulcli.reports.build import report_folder
@@ -298,9 +296,10 @@ def batch(
 def _plan(
     inputs, out, force, truck_id_from, seconds, truck, ground, ground_mode, passes,
     target_payload, balance, ground_profile, bands, units, column_map, machine, max_gap,
-    strict,
+    strict, read,
 ):  # fmt: skip
-    """The batch from the options, as analyze builds its options (usage errors: exit 2)."""
+    """The batch from the options, as analyze builds its options (usage errors: exit 2);
+    ``read`` the reading options beyond units, column map, machine and strict."""
     from haulcli import batch as fleet
     from haulcli.jobs import check_out_folder
     from haulcli.pipeline import Options
@@ -310,12 +309,43 @@ def _plan(
         profile = load_truck(truck)
         soil = load_ground(ground_profile) if ground_profile else None
         options = Options(ground.value, mode, passes, max_gap, target_payload, balance, soil, bands)
-        read = _read_options(units, column_map, machine, strict)
+        read_options = _read_options(units, column_map, machine, strict, **read)
         work = fleet.Batch.plan(
-            inputs, out, profile, options, read, seconds.value, force, truck_id_from
+            inputs, out, profile, options, read_options, seconds.value, force, truck_id_from
         )
         check_out_folder(out)
     return work
+
+
+def _run(work, runner, silent: bool) -> list[dict]:
+    """Run the batch on the runner: its notes and why it redoes every log first, the
+    progress bar and each failure as it comes, a line on how far it got when stopped."""
+    for note in work.notes:
+        err_console.print(f"[yellow]Warning:[/] {note}", highlight=False)
+    if work.redo_reason and not silent:
+        console.print(work.redo_reason, highlight=False)
+    sizes = {f.path: _size(f.path) for f in work.found}
+    finished = []
+    try:
+        with _progress(len(sizes), sum(sizes.values()), silent) as advance:
+
+            def on_result(result: dict) -> None:
+                finished.append(result)
+                if advance is not None:
+                    advance(result, sizes.get(result["file"], 0))
+                if result["status"] in ("failed", "error"):
+                    _say_failure(result)
+
+            with user_errors(code=2):  # a cluster that cannot be reached
+                return work.run(runner, on_result)
+    except (KeyboardInterrupt, Stopped):
+        done = sum(r["status"] in ("ok", "skipped", "failed") for r in finished)
+        err_console.print(
+            f"{done} of {len(sizes)} logs were done before the stop; the same command "
+            "goes on from there",
+            highlight=False,
+        )
+        raise
 
 
 def _print_run(work, results, tables, wall, workers, executor, scheduler) -> None:

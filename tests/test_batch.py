@@ -16,6 +16,7 @@ import pytest
 from helpers import SAMPLES, wide_log
 
 from haulcli import batch, synth
+from haulcli.errors import HaulError
 
 ROOT = Path(__file__).resolve().parents[1]
 FLEET = ("cycles.parquet", "logs.csv", "policy.csv", "struts.csv", "summary.json")
@@ -95,7 +96,7 @@ def test_discovery_takes_patterns_and_refuses_clashing_outputs(logs, tmp_path):
         "north/T03_2024-03-04.csv",
     ]
     shutil.copy(logs / "T02_2024-03-04.parquet", logs / "T02_2024-03-04.csv")
-    with pytest.raises(batch.HaulError, match="would write the same outputs"):
+    with pytest.raises(HaulError, match="would write the same outputs"):
         batch.discover([str(logs)], tmp_path / "out")
 
 

@@ -14,7 +14,8 @@ import pytest
 from helpers import SAMPLES, wide_log
 from test_read_workbook import write_xlsx
 
-from haulcli import batch
+from haulcli import batch, contract
+from haulcli.errors import HaulError
 from haulcli.jobs import ReadOptions, find_logs
 
 CLEAN = pd.read_csv(SAMPLES / "cycle.csv")
@@ -88,7 +89,7 @@ def test_batch_reads_a_log_as_analyze_does_with_the_same_read_options(run, semic
     assert summary["input"]["last"] == "2024-03-04T13:16:39Z"
     assert summary["quality"] == expected["quality"]
     assert summary["positions"] == expected["positions"]
-    rows = batch.cycle_rows(summary)
+    rows = contract.cycle_rows(summary)
     assert rows and rows[0]["start"].startswith("2024-03-04T13:")
 
 
@@ -245,7 +246,7 @@ def test_resampling_is_read_as_analyze_does_and_part_of_up_to_date(run, tmp_path
 
 def _stop_after(monkeypatch, logs: int) -> None:
     """Stop the next batch (as Ctrl-C does) once it has analyzed ``logs`` logs."""
-    real, calls = batch.run_one, []
+    real, calls = batch.worker.run_one, []
 
     def run_one(job):
         if len(calls) == logs:
@@ -253,7 +254,7 @@ def _stop_after(monkeypatch, logs: int) -> None:
         calls.append(job.log)
         return real(job)
 
-    monkeypatch.setattr(batch, "run_one", run_one)
+    monkeypatch.setattr(batch.worker, "run_one", run_one)
 
 
 def test_a_stopped_run_with_changed_read_options_is_not_taken_for_the_old_one(
@@ -383,7 +384,7 @@ def test_discovery_never_takes_outputs_of_haulcli_for_logs(run, tmp_path):
     assert [f.log for f in found] == ["cycle.csv"]
     found, _ = batch.discover([str(logs / "**" / "*.*")], tmp_path / "new")
     assert [f.log for f in found] == ["cycle.csv"]
-    with pytest.raises(batch.HaulError, match=r"no .csv, .parquet or Excel \(.xlsx, .xls"):
+    with pytest.raises(HaulError, match=r"no .csv, .parquet or Excel \(.xlsx, .xls"):
         batch.discover([str(old / "fleet")], tmp_path / "new")
 
 

@@ -1,0 +1,45 @@
+"""A fleet's logs in one run: discovery, the per-file work, resumability, executors and
+the fleet tables.
+
+The rooms:
+
+- :mod:`~haulcli.batch.discovery`: which files are the logs, where their outputs go;
+- :mod:`~haulcli.batch.worker`: one log, the unit of work (:func:`run_one`), whether its
+  outputs are up to date, its truck id;
+- :mod:`~haulcli.batch.executors`: this process, a process pool or a dask cluster, each
+  stopping cleanly;
+- :mod:`~haulcli.batch.plan`: the batch as a whole (:class:`Batch`);
+- :mod:`~haulcli.batch.fleet`: the fleet tables made from the logs' summaries.
+
+The fleet tables depend only on the logs, so they are the same byte for byte whichever
+executor ran, with however many workers, and whether a log was analyzed now or skipped
+as up to date.
+"""
+
+from haulcli.batch import worker
+from haulcli.batch.discovery import Found, discover
+from haulcli.batch.executors import EXECUTORS, check_executor, cpu_count, run, start_executor
+from haulcli.batch.fleet import FLEET_FILES, FLEET_FOLDER, FLEET_SCHEMA_VERSION, log_seconds
+from haulcli.batch.plan import Batch
+from haulcli.batch.worker import READ_FLAGS, Job, parameters, run_one, up_to_date
+
+__all__ = [
+    "EXECUTORS",
+    "FLEET_FILES",
+    "FLEET_FOLDER",
+    "FLEET_SCHEMA_VERSION",
+    "READ_FLAGS",
+    "Batch",
+    "Found",
+    "Job",
+    "check_executor",
+    "cpu_count",
+    "discover",
+    "log_seconds",
+    "parameters",
+    "run",
+    "run_one",
+    "start_executor",
+    "up_to_date",
+    "worker",
+]

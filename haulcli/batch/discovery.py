@@ -1,0 +1,161 @@
+"""Which files of folders, patterns and paths are a batch's logs, and where each one's
+outputs go below ``--out`` (mirroring the folders the logs were found in)."""
+
+from __future__ import annotations
+
+import glob
+import os
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path, PurePosixPath
+from typing import TYPE_CHECKING
+
+from haulcli.batch.fleet import FLEET_FILES, FLEET_FOLDER
+from haulcli.contract import LogOutputs
+from haulcli.errors import HaulError, UsageError
+
+if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
+    pass
+
+_GLOB_CHARS = re.compile(r"[*?\[]")
+
+
+# -- discovery ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Found:
+    """One log found: where it is, its name in the fleet tables, where its outputs go."""
+
+    path: str
+    """The file as found (the argument's folder joined with the path below it)."""
+    log: str
+    """The path below the folder it was found in (``/``-separated): the fleet key."""
+    folder: str
+    """Its output folder: ``--out`` joined with the log's folder below the argument's."""
+
+
+def _is_log(path: Path) -> bool:
+    from haulcli.jobs import is_log_file
+
+    return is_log_file(path) and not _is_fleet_table(path)
+
+
+def _is_fleet_table(path: Path) -> bool:
+    """Whether a file is a fleet table of a batch (another run's ``--out`` below a folder)."""
+    return (
+        path.parent.name == FLEET_FOLDER
+        and path.name in FLEET_FILES
+        and (path.parent / "summary.json").is_file()
+    )
+
+
+def _walk(folder: Path, prune: set[Path], notes: list[str]) -> list[Path]:
+    """Every log below ``folder`` (hidden folders and ``prune`` left out), sorted."""
+
+    def unreadable(exc: OSError) -> None:
+        notes.append(f"{exc.filename}: cannot list this folder ({exc.strerror}); skipped")
+
+    files = []
+    for top, folders, names in os.walk(folder, onerror=unreadable):
+        here = Path(top)
+        folders[:] = sorted(
+            d for d in folders if not d.startswith(".") and (here / d).resolve() not in prune
+        )
+        files += [here / n for n in sorted(names) if _is_log(here / n)]
+    return files
+
+
+def _glob_root(pattern: str) -> Path:
+    """The folder of a pattern before its first wildcard (the root its matches mirror)."""
+    parts = []
+    for part in Path(pattern).parts:
+        if _GLOB_CHARS.search(part):
+            break
+        parts.append(part)
+    return Path(*parts) if parts else Path(".")
+
+
+def discover(
+    inputs: Iterable[str], out, machine: str | None = None
+) -> tuple[list[Found], list[str]]:
+    """The logs of folders (recursively), glob patterns and files, in argument order.
+
+    A folder gives the CSV, Parquet and Excel (``.xlsx``) files below it, as
+    :func:`haulcli.jobs.find_logs` takes them from a folder (never haulcli's own outputs
+    or fleet tables, hidden files or anything in ``--out``); each log's outputs go to the
+    same folder below ``out`` as the log is below the argument (a file's go to ``out``
+    itself). A file reached twice is taken once.
+
+    Returns
+    -------
+    (list of Found, list of str)
+        The logs, and notes on folders that could not be listed.
+
+    Raises
+    ------
+    UsageError
+        An argument is neither a file, a folder nor a pattern matching any; or stdin.
+    HaulError
+        A folder or pattern holds no log; two logs would write the same outputs.
+    """
+    from haulcli.jobs import LOG_KINDS
+
+    out = Path(out)
+    prune = {out.resolve(), (out / FLEET_FOLDER).resolve()}
+    found: list[Found] = []
+    seen: set[Path] = set()
+    notes: list[str] = []
+    for arg in inputs:
+        path = Path(arg)
+        if arg == "-":
+            raise UsageError("batch reads log files: - (stdin) is for haulcli analyze")
+        if path.is_dir():
+            root, files = path, _walk(path, prune, notes)
+            if not files:
+                raise HaulError(f"{arg}: no {LOG_KINDS} logs in this folder or below it")
+        elif path.exists():
+            root, files = path.parent, [path]
+        elif _GLOB_CHARS.search(arg):
+            root, files = _glob_root(arg), []
+            for match in sorted(glob.glob(arg, recursive=True)):
+                m = Path(match)
+                if m.is_dir():
+                    files += _walk(m, prune, notes)
+                elif _is_log(m) and not any(p in prune for p in m.resolve().parents):
+                    files.append(m)
+            if not files:
+                raise HaulError(f"{arg}: no {LOG_KINDS} logs match this pattern")
+        else:
+            raise UsageError(f"{arg}: no such file, folder or matching pattern")
+        for file in files:
+            key = file.resolve()
+            if key in seen:
+                continue
+            seen.add(key)
+            below = PurePosixPath(file.relative_to(root).as_posix())
+            folder = out.joinpath(*below.parent.parts)
+            found.append(Found(str(file), str(below), str(folder)))
+    _refuse_clashes(found, out, machine)
+    return found, notes
+
+
+def _refuse_clashes(found: list[Found], out: Path, machine: str | None) -> None:
+    fleet = out / FLEET_FOLDER
+    stems: dict[tuple[str, str], str] = {}
+    for f in found:
+        if Path(f.folder) == fleet:
+            raise HaulError(
+                f"{f.path}: its outputs would go to {fleet}, the folder of the fleet tables; "
+                "rename its folder or give the folder above it"
+            )
+        outputs = LogOutputs.of(f.path, f.folder, machine=machine)
+        key = (f.folder, outputs.stem)
+        if key in stems:
+            raise HaulError(
+                f"{stems[key]} and {f.path} would write the same outputs "
+                f"({Path(f.folder) / outputs.stem}.*): rename one, or batch them into "
+                "different --out folders"
+            )
+        stems[key] = f.path

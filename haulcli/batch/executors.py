@@ -1,0 +1,420 @@
+"""Where the jobs run: this process, a process pool on every core, or a dask.distributed
+cluster; each stops cleanly on Ctrl-C and SIGTERM, keeping the logs that finished."""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import multiprocessing
+import os
+import signal
+import threading
+import time
+import uuid
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from haulcli.batch import worker
+from haulcli.batch.worker import Job, name_truck_id, worker_start
+from haulcli.errors import UsageError
+
+if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
+    pass
+
+#: Executors :func:`run` knows.
+EXECUTORS = ("process", "dask")
+#: Jobs kept queued per worker: enough to keep every worker busy, few enough that a
+#: stop has little to cancel and a cluster's scheduler never holds a year of tasks.
+QUEUED_PER_WORKER = 2
+#: Seconds the workers are given to stop at their next chunk before they are killed.
+STOP_TIMEOUT_S = 30.0
+
+
+# -- executors ---------------------------------------------------------------------------
+
+
+def cpu_count() -> int:
+    """CPUs this process may run on (the default number of workers)."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def check_executor(executor: str, scheduler: str | None) -> None:
+    """Refuse an executor that cannot run here, before any work is done.
+
+    Raises
+    ------
+    UsageError
+        An unknown executor; ``--scheduler`` without dask; dask not installed.
+    """
+    if executor not in EXECUTORS:
+        raise UsageError(f"--executor {executor!r}: expected {' or '.join(EXECUTORS)}")
+    if scheduler and executor != "dask":
+        raise UsageError("--scheduler is the address of a dask cluster: add --executor dask")
+    if executor == "dask":
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise UsageError(
+                "--executor dask needs dask.distributed: pip install 'haulcli[dask]'"
+            ) from None
+
+
+def run(
+    jobs: list[Job],
+    workers: int = 1,
+    executor: str = "process",
+    scheduler: str | None = None,
+    on_result: Callable[[dict], None] | None = None,
+) -> list[dict]:
+    """Run :func:`~haulcli.batch.worker.run_one` over the jobs on a new
+    :func:`start_executor`; return the results in the jobs' order (see
+    :meth:`Runner.run`)."""
+    with start_executor(executor, workers, scheduler) as runner:
+        return runner.run(jobs, on_result)
+
+
+@contextlib.contextmanager
+def start_executor(kind: str = "process", workers: int = 1, scheduler: str | None = None):
+    """An executor, started now so that its start-up overlaps finding the logs; closed
+    (its workers and any cluster it started stopped) when the block is left.
+
+    ``process``: with one worker this process itself, else a pool of ``workers``
+    processes (forkserver where the platform has it, else spawn). ``dask``: the
+    dask.distributed cluster at ``scheduler``, or a ``LocalCluster`` of ``workers``
+    single-threaded processes without one.
+
+    Raises
+    ------
+    UsageError
+        See :func:`check_executor`; a scheduler that cannot be reached (when first used).
+    """
+    check_executor(kind, scheduler)
+    if kind == "dask":
+        runner: Runner = _Dask(workers, scheduler)
+    elif workers <= 1:
+        runner = Runner()
+    else:
+        runner = _Pool(workers)
+    try:
+        yield runner
+    finally:
+        with _signals_held():
+            runner.close()
+        runner.release()
+
+
+class Runner:
+    """Runs :func:`~haulcli.batch.worker.run_one` over jobs; this one in this process,
+    one job after another."""
+
+    def run(self, jobs: list[Job], on_result: Callable[[dict], None] | None = None) -> list[dict]:
+        """The results of the jobs, in the jobs' order; ``on_result`` is called with each
+        as it comes in (in the order they finish).
+
+        When the run is interrupted (Ctrl-C, SIGTERM) the workers are told to stop, each
+        abandons its log at the next chunk (removing its temporaries), finished logs keep
+        their outputs, and the interruption is raised again once they have stopped.
+        """
+        results: list[dict | None] = [None] * len(jobs)
+
+        def done(index: int, result: dict) -> None:
+            results[index] = result
+            if on_result is not None:
+                on_result(result)
+
+        try:
+            self._run(jobs, done)
+        finally:
+            unfinished = [job for job, result in zip(jobs, results, strict=True) if result is None]
+            with _signals_held():
+                sweep(unfinished)
+        return results  # type: ignore[return-value]
+
+    def _run(self, jobs: list[Job], done) -> None:
+        for index, job in enumerate(jobs):
+            done(index, worker.run_one(job))
+
+    def close(self) -> None:
+        """Stop the workers (and a cluster this runner started)."""
+
+    def release(self) -> None:
+        """Give back what the runner held while it started (Ctrl-C, for a LocalCluster)."""
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Ctrl-C and SIGTERM wait while the workers are being stopped (main thread only)."""
+    names = [n for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    try:
+        saved = {n: signal.signal(getattr(signal, n), signal.SIG_IGN) for n in names}
+    except ValueError:  # not the main thread: nothing to hold
+        yield
+        return
+    try:
+        yield
+    finally:
+        for name, handler in saved.items():
+            signal.signal(getattr(signal, name), handler)
+
+
+#: Modules a worker loads before its first log (the forkserver's, a dask worker's).
+_PRELOAD = ["haulcli.batch.worker", "haulcli.jobs", "haulcli.pipeline"]
+
+
+def _context():
+    """Forkserver where the platform has it (workers forked from a server that has
+    haulcli loaded: fast to start, nothing inherited), else spawn. The server is
+    started at once: it loads haulcli while this process finds the logs."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    from multiprocessing import forkserver
+
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(_PRELOAD)
+    forkserver.ensure_running()
+    return context
+
+
+def _died(job: Job, exc: BaseException) -> dict:
+    return {
+        "log": job.log,
+        "file": job.path,
+        "status": "error",
+        "message": f"the worker analyzing it died ({type(exc).__name__}: {exc})",
+        "reason": None,
+        "seconds": 0,
+        "truck_id": name_truck_id(job),
+        "first": None,
+    }
+
+
+class _Pool(Runner):
+    """A process pool kept a few jobs ahead of its workers.
+
+    A broken pool (a worker killed, say out of memory) is replaced; the jobs it held are
+    tried once more, and a job that breaks a pool a second time is reported.
+    """
+
+    def __init__(self, workers: int):
+        self.workers = workers
+        self.context = _context()
+        self.pool: ProcessPoolExecutor | None = None
+        self.retry: list[tuple[int, Job]] = []
+        self.retried: set[int] = set()
+
+    def _new(self, workers: int) -> ProcessPoolExecutor:
+        threads = max(cpu_count() // workers, 1)
+        return ProcessPoolExecutor(
+            workers, self.context, initializer=worker_start, initargs=(threads,)
+        )
+
+    def _run(self, jobs: list[Job], done) -> None:
+        if len(jobs) <= 1:
+            return super()._run(jobs, done)
+        workers = self.pool_size = min(self.workers, len(jobs))
+        self.pool = self._new(workers)
+        queue: Iterator[tuple[int, Job]] = iter(enumerate(jobs))
+        pending: dict = {}
+        try:
+            self._fill(queue, pending)
+            while pending:
+                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                broken = []
+                for future in finished:
+                    item = pending.pop(future)
+                    try:
+                        done(item[0], future.result())
+                    except BrokenProcessPool as exc:
+                        broken.append((item, exc))
+                if broken:
+                    self._renew(pending, broken, done)
+                self._fill(queue, pending)
+        except BaseException:
+            self._stop(pending)
+            raise
+
+    def _fill(self, queue, pending) -> None:
+        while len(pending) < QUEUED_PER_WORKER * self.pool_size:
+            item = self.retry.pop(0) if self.retry else next(queue, None)
+            if item is None:
+                return
+            pending[self.pool.submit(worker.run_one, item[1])] = item
+
+    def _renew(self, pending, broken, done) -> None:
+        """After a worker died: a fresh pool, and the jobs the broken one held again."""
+        broken += [(item, BrokenProcessPool("the pool broke")) for item in pending.values()]
+        pending.clear()
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        self.pool = self._new(self.pool_size)
+        for (index, job), exc in sorted(broken, key=lambda b: b[0][0]):
+            if index in self.retried:
+                done(index, _died(job, exc))
+            else:
+                self.retried.add(index)
+                self.retry.append((index, job))
+
+    def _stop(self, pending) -> None:
+        """SIGTERM to every worker (each stops at its next chunk), then wait for them;
+        kill any that has not stopped in :data:`STOP_TIMEOUT_S`."""
+        with _signals_held():
+            for future in pending:
+                future.cancel()
+            processes = list((getattr(self.pool, "_processes", None) or {}).values())
+            for process in processes:
+                with contextlib.suppress(Exception):
+                    process.terminate()
+            deadline = time.monotonic() + STOP_TIMEOUT_S
+            with contextlib.suppress(Exception):
+                wait(pending, timeout=STOP_TIMEOUT_S)
+            with contextlib.suppress(Exception):
+                self.pool.shutdown(wait=False, cancel_futures=True)
+            for process in processes:
+                with contextlib.suppress(Exception):
+                    process.join(max(deadline - time.monotonic(), 0.1))
+                    if process.is_alive():
+                        process.kill()
+                        process.join(5)
+            self.pool = None
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=True)
+            self.pool = None
+
+
+class _Dask(Runner):
+    """A dask.distributed client, connected (or its LocalCluster started) in a thread
+    while this process finds the logs; tasks kept a few ahead of the cluster's threads."""
+
+    def __init__(self, workers: int, scheduler: str | None):
+        self.workers, self.scheduler = max(workers, 1), scheduler
+        self.client = self.cluster = self.error = None
+        # A LocalCluster's worker processes inherit Ctrl-C ignored, as a pool's workers
+        # ignore it: Ctrl-C at a terminal reaches every process of the group, and this
+        # process stops the workers itself. Ctrl-C waits until the cluster is up.
+        self.held = None
+        if not scheduler and threading.current_thread() is threading.main_thread():
+            self.held = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        self.thread = threading.Thread(target=self._connect, name="haulcli-dask", daemon=True)
+        self.thread.start()
+
+    def release(self) -> None:
+        if self.held is not None:
+            signal.signal(signal.SIGINT, self.held)
+            self.held = None
+
+    def _connect(self) -> None:
+        import logging
+
+        try:
+            import dask
+            import distributed
+
+            logging.getLogger("distributed").setLevel(logging.ERROR)
+            if self.scheduler:
+                self.client = distributed.Client(self.scheduler, timeout="20s")
+                return
+            # The nanny's default MALLOC_TRIM_THRESHOLD_ makes every large array a fresh
+            # mapping: measured a third more CPU per log. The statistical profiler feeds
+            # the dashboard, which is off; it would only take the GIL from the work.
+            config = {
+                "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                "distributed.worker.profile.enabled": False,
+            }
+            with dask.config.set(config):
+                self.cluster = distributed.LocalCluster(
+                    n_workers=self.workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                    preload=_PRELOAD,
+                )
+            self.client = distributed.Client(self.cluster)
+        except Exception as exc:  # reported when the client is first needed
+            self.error = exc
+
+    def _ready(self):
+        self.thread.join()
+        self.release()
+        if self.client is None:
+            where = f"--scheduler {self.scheduler}" if self.scheduler else "a local dask cluster"
+            raise UsageError(f"{where}: cannot connect ({self.error})")
+        return self.client
+
+    def _run(self, jobs: list[Job], done) -> None:
+        import distributed
+
+        client = self._ready()
+        name = f"haulcli-stop-{uuid.uuid4().hex}"
+        stop = distributed.Event(name, client=client)
+        queue = iter(enumerate(jobs))
+        pending: dict[str, tuple[int, Job]] = {}
+        running = distributed.as_completed()
+
+        def submit() -> None:
+            item = next(queue, None)
+            if item is None:
+                return
+            index, job = item
+            task = dataclasses.replace(job, stop_event=name)
+            future = client.submit(worker.run_one, task, key=f"{name}-{index}", pure=False)
+            pending[future.key] = item
+            running.add(future)
+
+        try:
+            threads = max(sum(client.nthreads().values()), 1)
+            for _ in range(QUEUED_PER_WORKER * threads):
+                submit()
+            for future in running:
+                index, job = pending.pop(future.key)
+                try:
+                    result = future.result()
+                except Exception as exc:  # the worker died (KilledWorker), say
+                    result = _died(job, exc)
+                done(index, result)
+                submit()
+        except BaseException:
+            with _signals_held():
+                stop.set()  # running tasks stop at their next chunk, queued ones at once
+                with contextlib.suppress(Exception):
+                    distributed.wait(list(running.futures), timeout=STOP_TIMEOUT_S)
+            raise
+
+    def close(self) -> None:
+        self.thread.join()
+        for part in (self.client, self.cluster):
+            if part is not None:
+                with contextlib.suppress(Exception):
+                    part.close()
+        self.client = self.cluster = None
+
+
+def sweep(jobs: Iterable[Job]) -> int:
+    """Remove temporaries of these logs' outputs a killed worker may have left; return
+    how many were removed."""
+    wanted: dict[Path, set[str]] = {}
+    for job in jobs:
+        names = {p.name for p in job.outputs.data_files()}
+        wanted.setdefault(Path(job.folder), set()).update(names)
+    removed = 0
+    for folder, names in wanted.items():
+        try:
+            entries = os.listdir(folder)
+        except OSError:
+            continue
+        for entry in entries:
+            if not (entry.startswith(".") and entry.endswith(".tmp")):
+                continue
+            target = entry[1 : -len(".tmp")].rpartition(".")[0]
+            if target in names:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(folder / entry)
+                    removed += 1
+    return removed

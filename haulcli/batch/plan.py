@@ -1,0 +1,141 @@
+"""The batch as a whole: its logs found, their jobs, the run, and the fleet tables written
+from the results (:class:`Batch`)."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from haulcli.batch.discovery import Found, discover
+from haulcli.batch.executors import Runner
+from haulcli.batch.fleet import FLEET_FOLDER, write_fleet
+from haulcli.batch.worker import (
+    Job,
+    changed_read_options,
+    parameters,
+    read_summary,
+    truck_id_pattern,
+)
+from haulcli.errors import UsageError
+from haulcli.io.writers import dumps_json
+from haulcli.profiles import Truck
+
+if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
+    from haulcli.jobs import ReadOptions
+    from haulcli.pipeline import Options
+
+# -- the batch: jobs in, fleet tables out --------------------------------------------------
+
+
+@dataclass
+class Batch:
+    """One batch: the logs found, how to analyze them, and where.
+
+    Build it with :meth:`plan`; :meth:`run` analyzes (or skips) every log and
+    :meth:`write_fleet` writes the fleet tables from the logs' summaries.
+    """
+
+    out: Path
+    found: list[Found]
+    truck: Truck
+    options: Options
+    read: ReadOptions
+    fmt: str = "none"
+    force: bool = False
+    truck_id_from: str | None = None
+    notes: list[str] = dataclasses.field(default_factory=list)
+    redo_reason: str | None = None
+    """Why every log is analyzed again although ``force`` was not given, if it is."""
+
+    @classmethod
+    def plan(
+        cls,
+        inputs: Iterable[str],
+        out,
+        truck: Truck,
+        options: Options,
+        read: ReadOptions,
+        fmt: str = "none",
+        force: bool = False,
+        truck_id_from: str | None = None,
+    ) -> Batch:
+        """Find the logs and settle how each is analyzed (nothing is written)."""
+        if fmt not in ("parquet", "csv", "none"):
+            raise UsageError(f"--seconds {fmt!r}: expected parquet, csv or none")
+        pattern = truck_id_pattern(truck_id_from)
+        found, notes = discover(inputs, out, read.machine)
+        batch = cls(Path(out), found, truck, options, read, fmt, force, pattern, notes)
+        fleet = read_summary(batch.fleet_folder / "summary.json") or {}
+        recorded = (fleet.get("options") or {}).get("read")
+        changed = changed_read_options(recorded, read) if isinstance(recorded, dict) else []
+        if changed and not force:  # each log's summary says so too (up_to_date)
+            batch.redo_reason = (
+                f"the read options ({', '.join(changed)}) differ from the last run into "
+                "this folder: its logs are analyzed again"
+            )
+        return batch
+
+    @property
+    def fleet_folder(self) -> Path:
+        return self.out / FLEET_FOLDER
+
+    @functools.cached_property
+    def parameters(self) -> dict:
+        """The parameters every log's summary has when up to date."""
+        return parameters(self.truck, self.options)
+
+    def jobs(self) -> list[Job]:
+        """One job per log, in the order found."""
+        return [
+            Job(
+                f.path,
+                f.log,
+                f.folder,
+                self.truck,
+                self.options,
+                self.read,
+                self.fmt,
+                self.parameters,
+                self.force,
+                self.truck_id_from,
+            )
+            for f in self.found
+        ]
+
+    def record(self) -> dict:
+        """The options of this batch, as the fleet summary records them."""
+        return json.loads(
+            dumps_json(
+                {
+                    "parameters": self.parameters,
+                    "read": self.read.record(),
+                    "seconds": self.fmt,
+                    "truck_id_from": self.truck_id_from,
+                }
+            )
+        )
+
+    def run(
+        self, runner: Runner | None = None, on_result: Callable[[dict], None] | None = None
+    ) -> list[dict]:
+        """Analyze every log not up to date on ``runner`` (:func:`start_executor`; this
+        process without one); the results in found order (see :meth:`Runner.run`)."""
+        return (runner or Runner()).run(self.jobs(), on_result)
+
+    def write_fleet(self, results: list[dict]) -> dict:
+        """Write the fleet tables into ``<out>/fleet/`` (all five appear together) from
+        the results of :meth:`run` and the logs' outputs; return the fleet summary, and
+        the rows of ``policy.csv`` and ``struts.csv`` (see :func:`write_fleet`)."""
+        return write_fleet(
+            self.fleet_folder,
+            results,
+            self.jobs(),
+            self.truck.strut_band,
+            self.parameters.get("target_payload_t"),
+            self.record(),
+        )

@@ -1,0 +1,358 @@
+"""One log, the unit of work: :func:`run_one` analyzes a :class:`Job` with
+:func:`haulcli.jobs.analyze_log` into its outputs and returns a small dict, so the same
+function runs in this process, in a process pool or on a dask.distributed cluster. It
+first checks whether the log's outputs are up to date (same input bytes, haulcli version,
+parameters and read options) and skips it if they are; a log's truck id comes from its
+machine, its name or its stem."""
+
+from __future__ import annotations
+
+import json
+import re
+import signal
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from haulcli import contract
+from haulcli.contract import LogOutputs
+from haulcli.errors import HaulError, UsageError
+from haulcli.io.writers import dumps_json, remove_stale
+from haulcli.profiles import Truck
+
+if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
+    from haulcli.jobs import ReadOptions
+    from haulcli.pipeline import Options
+
+#: Seconds between two looks at the stop flag of a dask run from inside a task.
+STOP_POLL_S = 1.0
+
+
+# -- one log: the work of a worker --------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Job:
+    """Everything a worker needs for one log (picklable: plain data and dataclasses)."""
+
+    path: str
+    log: str
+    folder: str
+    truck: Truck
+    options: Options
+    read: ReadOptions
+    fmt: str = "none"
+    parameters: dict | None = None
+    """The summary's ``parameters`` an up-to-date analysis has (:func:`parameters`)."""
+    force: bool = False
+    truck_id_from: str | None = None
+    stop_event: str | None = None
+    """Name of the dask.distributed Event a dask run sets to stop its tasks."""
+
+    @property
+    def outputs(self) -> LogOutputs:
+        return LogOutputs.of(self.path, self.folder, self.fmt, self.read.machine)
+
+
+class _Stopping(BaseException):
+    """The run is being stopped: abandon this log (its temporaries are removed)."""
+
+
+#: Set in a pool worker by SIGTERM: the log being analyzed stops at its next chunk.
+_STOP = {"now": False}
+
+
+def worker_start(threads: int = 0) -> None:
+    """A pool worker's first act: stop on SIGTERM at the next chunk, leave Ctrl-C to the
+    main process (which stops the workers itself); with ``threads``, the threads pyarrow
+    may use (the CPUs shared out among the workers)."""
+    if threads:
+        import pyarrow as pa
+
+        pa.set_cpu_count(threads)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _worker_stop)
+
+
+def _worker_stop(_signum, _frame) -> None:
+    _STOP["now"] = True
+
+
+def _stop_check(job: Job) -> Callable[[], bool]:
+    """A function telling whether this run is being stopped (cheap to call per chunk)."""
+    if job.stop_event is None:
+        return lambda: _STOP["now"]
+    from distributed import Event
+
+    event, last = Event(job.stop_event), [-STOP_POLL_S]
+
+    def asked() -> bool:
+        now = time.monotonic()
+        if now - last[0] < STOP_POLL_S:
+            return False
+        last[0] = now
+        return event.is_set()
+
+    return asked
+
+
+def _raising(asked: Callable[[], bool]) -> Callable[[int], None]:
+    def progress(_rows: int) -> None:
+        if asked():
+            raise _Stopping
+
+    return progress
+
+
+def run_one(job: Job) -> dict:
+    """Analyze one log into its outputs, or skip it when they are up to date.
+
+    Never raises for the log's data, an option that does not fit it or a failed write:
+    the returned dict says what happened. Keys: ``log``, ``file``, ``status``
+    (``ok``, ``failed``: the data stopped the analysis, ``error``: nothing written,
+    ``skipped``: up to date, ``stopped``: the run is being stopped), ``message`` and
+    ``reason`` (for failed and error), ``seconds`` (of the log), ``truck_id`` and
+    ``first`` (the log's first time, as its summary gives it).
+    """
+    result = {
+        "log": job.log,
+        "file": job.path,
+        "status": "stopped",
+        "message": None,
+        "reason": None,
+        "seconds": 0,
+        "truck_id": None,
+        "first": None,
+    }
+    asked = _stop_check(job)
+    if asked():
+        return result
+    if not job.force:
+        summary = up_to_date(job)
+        if summary is not None:
+            seconds = summary["quality"].get("seconds", 0)
+            return result | {
+                "status": "skipped",
+                "seconds": seconds,
+                "truck_id": truck_id(job, summary),
+                "first": summary["input"].get("first"),
+            }
+    from haulcli.jobs import analyze_log
+
+    try:
+        done = analyze_log(
+            job.path, Path(job.folder), job.truck, job.options, job.read, job.fmt, _raising(asked)
+        )
+    except _Stopping:
+        return result
+    except UsageError as exc:  # an option that does not fit this log (no speed channel)
+        return result | _error(job, str(exc))
+    except OSError as exc:  # a full disk, a mount gone read-only: this log's set is gone
+        reason = exc.strerror or str(exc)
+        message = f"cannot write its outputs in {job.folder} ({reason}); nothing of it was written"
+        return result | _error(job, message)
+    except Exception as exc:  # a bug: reported for this log, the others go on
+        return result | _error(job, f"internal error: {type(exc).__name__}: {exc}")
+    summary = done.summary
+    quality = summary["quality"]
+    result |= {
+        "seconds": quality.get("seconds", 0),
+        "truck_id": truck_id(job, summary),
+        "first": summary["input"].get("first"),
+    }
+    if done.failed:
+        return result | {
+            "status": "failed",
+            "message": f"the data stopped the analysis ({done.problems.errors} errors)",
+            "reason": first_error(summary),
+        }
+    return result | {"status": "ok"}
+
+
+def _error(job: Job, message: str) -> dict:
+    """Nothing of the log was written: its outputs of an earlier run go too, so the folder
+    never mixes two runs."""
+    remove_stale(job.outputs.data_files())
+    return {"status": "error", "message": message, "truck_id": name_truck_id(job)}
+
+
+def first_error(summary: dict) -> str | None:
+    """The first error-level problem of a summary, as ``kind: message``."""
+    for problem in summary.get("problems") or []:
+        if problem.get("severity") == "error":
+            where = f" (row {problem['row']})" if problem.get("row") is not None else ""
+            return f"{problem['kind']}: {problem['message']}{where}"
+    return None
+
+
+# -- resumability ------------------------------------------------------------------------
+
+
+def parameters(truck: Truck, options: Options) -> dict:
+    """The ``parameters`` section a log's summary has when analyzed with these options
+    by this haulcli (as read back from the JSON)."""
+    from haulcli.pipeline import Analysis
+
+    made = Analysis(truck, options, "timestamp", has_speed=True).parameters()
+    return json.loads(dumps_json(made))
+
+
+#: The flag of each read option, for messages.
+READ_FLAGS = {
+    "units": "--units",
+    "column_map": "--map",
+    "machine": "--machine",
+    "strict": "--strict",
+    "max_bad_fraction": "--max-bad-fraction",
+    "timezone": "--timezone",
+    "time_format": "--time-format",
+    "dayfirst": "--dayfirst/--monthfirst",
+    "resample": "--resample",
+    "delimiter": "--delimiter",
+    "decimal": "--decimal",
+    "sheet": "--sheet",
+}
+
+
+def changed_read_options(recorded: dict, read: ReadOptions) -> list[str]:
+    """The flags of the read options that differ from ``recorded`` (a fleet summary's
+    ``options.read``; an option it lacks, from a haulcli that had not got it, was left
+    at its default), but ``--strict``: it changes a log only where it has warnings."""
+    from haulcli.jobs import ReadOptions
+
+    now = _graded_alike(read.record())
+    then = _graded_alike(ReadOptions().record() | recorded)
+    return [READ_FLAGS.get(k, k) for k in dict.fromkeys([*now, *then]) if now.get(k) != then.get(k)]
+
+
+def read_summary(path: Path) -> dict | None:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def _strict_as_recorded(summary: dict, strict: bool) -> bool:
+    """Whether the summary's problems were graded as ``strict`` grades them (a log
+    without warning-level problems is graded alike either way)."""
+    from haulcli.io.validation import KINDS
+
+    for problem in summary.get("problems") or []:
+        if KINDS.get(problem.get("kind"), ("error",))[0] == "warning":
+            if (problem.get("severity") == "error") != strict:
+                return False
+    return True
+
+
+def _graded_alike(record: dict) -> dict:
+    """Read options but ``strict`` (:func:`_strict_as_recorded` judges it)."""
+    return {k: v for k, v in record.items() if k != "strict"}
+
+
+def up_to_date(job: Job) -> dict | None:
+    """The log's summary if its outputs are up to date, else None.
+
+    Up to date: the summary says the analysis finished, with this haulcli's schema, the
+    job's parameters (haulcli version included) and grading (``--strict``); every table
+    the job writes is there; and the input's bytes hash as the summary records. A log
+    the data stopped is never up to date: it is tried again. The summary records the
+    read options the log was read with (``input.read``): they must be the job's (but
+    ``--strict``, which only grades).
+    """
+    paths = job.outputs
+    summary = read_summary(paths.summary)
+    if summary is None or summary.get("schema_version") != contract.SCHEMA_VERSION:
+        return None
+    quality = summary.get("quality") or {}
+    if quality.get("status") != "ok" or summary.get("parameters") != job.parameters:
+        return None
+    if not _strict_as_recorded(summary, job.read.strict):
+        return None
+    recorded = (summary.get("input") or {}).get("read")
+    if not isinstance(recorded, dict) or _graded_alike(recorded) != _graded_alike(
+        job.read.record()
+    ):
+        return None
+    needed = [paths.events]
+    if job.fmt != "none":
+        needed.append(paths.seconds)
+    if quality.get("cycles"):
+        needed.append(paths.cycles)
+    if not all(p.exists() for p in needed):
+        return None
+    recorded = (summary.get("input") or {}).get("content_hash")
+    if recorded is None or recorded != contract.file_hash(job.path):  # the costly check, last
+        return None
+    return summary
+
+
+# -- truck id ----------------------------------------------------------------------------
+
+
+def truck_id(job: Job, summary: dict) -> str:
+    """The truck of a log: the machine a long export names, else the first group of
+    ``--truck-id-from`` on the file name, else the file's stem."""
+    info = summary.get("input") or {}
+    column = (info.get("columns") or {}).get("name")
+    if info.get("layout") == "long" and column:
+        name = job.read.machine or _first_machine(job.path, column)
+        if name:
+            return name
+    return name_truck_id(job)
+
+
+def name_truck_id(job: Job) -> str:
+    name = Path(job.path).name
+    if job.truck_id_from:
+        match = re.search(job.truck_id_from, name)
+        if match and match.group(1):
+            return match.group(1)
+    return Path(job.path).stem
+
+
+def _first_machine(path: str, column: str) -> str | None:
+    """The first machine name in a long export's name column."""
+    import pyarrow as pa
+
+    from haulcli.io.source import Source
+
+    try:
+        source = Source(path)
+    except HaulError:
+        return None
+    try:
+        for batch in source.batches([column], 4096, 1 << 16):
+            for value in batch.column(0).to_pylist():
+                if value is not None and str(value).strip():
+                    return str(value).strip()
+    except (HaulError, pa.ArrowException, OSError):
+        return None
+    finally:
+        source.close()
+    return None
+
+
+def truck_id_pattern(pattern: str | None) -> str | None:
+    """Check a ``--truck-id-from`` pattern: a regular expression with a group.
+
+    Raises
+    ------
+    UsageError
+        It is not a regular expression, or has no group to take the id from.
+    """
+    if pattern is None:
+        return None
+    try:
+        compiled = re.compile(pattern)
+    except re.error as exc:
+        raise UsageError(f"--truck-id-from {pattern!r}: not a regular expression ({exc})") from None
+    if compiled.groups < 1:
+        raise UsageError(
+            f"--truck-id-from {pattern!r}: put the truck id in a group, e.g. '^(T\\d+)_'"
+        )
+    return pattern

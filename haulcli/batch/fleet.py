@@ -16,6 +16,7 @@ import numpy as np
 from haulcli import __version__, contract
 from haulcli.batch.worker import Job, first_error, name_truck_id, read_summary
 from haulcli.io.writers import OutputSet, rows_csv
+from haulcli.pipeline.policy import POLICY_KEYS
 from haulcli.profiles import POSITIONS
 
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
@@ -58,21 +59,7 @@ LOG_COLUMNS = (
     "content_hash",
 )
 #: Columns of ``fleet/policy.csv``: the 10/10/20 policy per truck, then the fleet's.
-POLICY_COLUMNS = (
-    "scope",
-    "truck_id",
-    "logs",
-    "cycles",
-    "loads",
-    "target_t",
-    "mean_t",
-    "mean_percent",
-    "over_110",
-    "over_120",
-    "over_110_share",
-    "verdict",
-    "failed",
-)
+POLICY_COLUMNS = ("scope", "truck_id", "logs", "cycles", *POLICY_KEYS)
 #: Columns of ``fleet/struts.csv``: strut health and the empty-stroke trend per truck
 #: and position, over the truck's cycles in time order.
 STRUT_COLUMNS = (

@@ -52,6 +52,20 @@ def verdict(payload_t: float | None, target_t: float) -> str | None:
     return "over_110" if payload_t > 1.1 * target_t else "ok"
 
 
+#: The keys of :func:`payload_policy`'s verdict, in order.
+POLICY_KEYS = (
+    "loads",
+    "target_t",
+    "mean_t",
+    "mean_percent",
+    "over_110",
+    "over_120",
+    "over_110_share",
+    "verdict",
+    "failed",
+)
+
+
 def payload_policy(payloads: Iterable, target_t: float) -> dict:
     """The 10/10/20 policy over a set of loads (one log's or a fleet's).
 

@@ -12,6 +12,7 @@ import base64
 import functools
 from pathlib import Path
 
+from haulcli.pipeline.policy import POLICY_KEYS
 from haulcli.profiles import POSITIONS
 from haulcli.reports.fields import field_groups
 
@@ -362,19 +363,7 @@ def render_fleet(tables: dict, policy: dict, images, links: dict) -> str:
             "error": counts.get("error"),
         },
         "version": summary.get("haulcli_version") or _version(),
-        "policy": {
-            key: policy.get(key)
-            for key in (
-                "loads",
-                "target_t",
-                "mean_t",
-                "mean_percent",
-                "over_110",
-                "over_120",
-                "over_110_share",
-                "verdict",
-            )
-        }
+        "policy": {key: policy.get(key) for key in POLICY_KEYS}
         | {"failed": list(policy.get("failed") or [])},
         "trucks": _rows(
             [r for r in tables["policy"] if r.get("scope") == "truck"], FLEET_POLICY_KEYS

@@ -54,6 +54,28 @@ _POINT_NUMBER = re.compile(r"^[-+]?\d+\.\d+$")
 _THOUSANDS_ONLY = re.compile(r"^[-+]?\d{1,3}(\.\d{3})+$")
 
 
+def valid_text(batch: pa.RecordBatch) -> pa.RecordBatch:
+    """A Parquet batch whose text columns hold only UTF-8: Parquet does not check its
+    strings, so a corrupt byte is read as it is; here it becomes U+FFFD, and the cell
+    then fails to read as a time or a number and costs only itself."""
+    columns = list(batch.columns)
+    for i, column in enumerate(columns):
+        kind = column.type.value_type if pa.types.is_dictionary(column.type) else column.type
+        if not (pa.types.is_string(kind) or pa.types.is_large_string(kind)):
+            continue
+        try:
+            column.validate(full=True)
+        except pa.ArrowInvalid:
+            if pa.types.is_dictionary(column.type):
+                column = column.dictionary_decode()
+            raw = column.cast(pa.large_binary() if pa.types.is_large_string(kind) else pa.binary())
+            text = [None if v is None else v.decode("utf-8", "replace") for v in raw.to_pylist()]
+            columns[i] = pa.array(text, kind)
+    if all(c is d for c, d in zip(columns, batch.columns, strict=True)):
+        return batch
+    return pa.RecordBatch.from_arrays(columns, names=batch.schema.names)
+
+
 def is_parquet(path: Path) -> bool:
     """A Parquet file, by its name or its magic bytes."""
     if path.suffix.lower() in PARQUET_SUFFIXES:
@@ -429,7 +451,8 @@ class Source:
         """
         if self.format == "parquet":
             try:
-                yield from self._parquet.iter_batches(batch_size=batch_rows, columns=columns)
+                for batch in self._parquet.iter_batches(batch_size=batch_rows, columns=columns):
+                    yield valid_text(batch)
             except (pa.ArrowException, OSError, UnicodeError) as exc:
                 raise ReadError(
                     "unreadable", f"the Parquet file is truncated or corrupt: {exc}"

@@ -117,6 +117,29 @@ def test_an_unusable_out_is_a_usage_error_before_any_work(tmp_path, out, message
     assert "Traceback" not in result.output
 
 
+def test_a_folder_in_the_way_of_an_output_costs_that_log_alone(tmp_path):
+    """One output's name taken by a folder: analyze says nothing of the log was written
+    and leaves nothing of it; batch reports that log, goes on and writes the fleet."""
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    for name in ("a.csv", "b.csv"):
+        (logs / name).write_bytes((SAMPLES / "cycle.csv").read_bytes())
+    for command in ("analyze", "batch"):
+        out = tmp_path / command
+        (out / "a.cycles.csv").mkdir(parents=True)
+        result = CliRunner().invoke(app, [command, str(logs), "--out", str(out), "-q"])
+        assert result.exit_code == 1, result.output
+        assert "Traceback" not in result.output and "internal error" not in result.output
+        names = sorted(p.name for p in out.iterdir())
+        assert [n for n in names if n.startswith("a.")] == ["a.cycles.csv"], names
+        assert "b.summary.json" in names and "b.cycles.csv" in names
+        assert not [p for p in out.rglob("*") if p.name.startswith(".")]
+        assert f"{logs / 'a.csv'}: cannot write its outputs in {out} (Is a directory: " in (
+            result.stderr.replace("\n", " ")
+        )
+    assert (tmp_path / "batch" / "fleet" / "summary.json").is_file()
+
+
 def test_a_read_only_out_is_refused(tmp_path, monkeypatch):
     out = tmp_path / "ro"
     out.mkdir()

@@ -46,3 +46,51 @@ def test_json_is_stable_and_nan_is_null():
     assert dumps_json({"b": float("nan"), "a": [1.5, float("inf")]}) == (
         '{\n  "b": null,\n  "a": [\n    1.5,\n    null\n  ]\n}\n'
     )
+
+
+def _old_set(folder):
+    for name in ("log.seconds.csv", "log.events.csv", "log.summary.json"):
+        (folder / name).write_text(f"old {name}\n")
+
+
+def test_a_rename_failing_mid_commit_puts_the_old_set_back(tmp_path, monkeypatch):
+    """All or none: the second rename fails (a mount gone read-only): the first new file
+    is taken back and every old file is where it was."""
+    import os
+
+    _old_set(tmp_path)
+    real, placed = os.replace, []
+
+    def replace(src, dst):
+        if not str(dst).endswith(".tmp"):  # a new file onto its target
+            placed.append(dst)
+            if len(placed) == 2:
+                raise OSError(30, "Read-only file system")
+        return real(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with pytest.raises(OSError, match="Read-only"), OutputSet() as outputs:
+        for name in ("log.seconds.csv", "log.events.csv", "log.summary.json"):
+            outputs.text(tmp_path / name, f"new {name}\n")
+        outputs.commit()
+    monkeypatch.undo()
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["log.events.csv", "log.seconds.csv", "log.summary.json"]
+    for name in names:
+        assert (tmp_path / name).read_text() == f"old {name}\n"
+
+
+def test_a_folder_in_the_way_of_an_output_moves_nothing(tmp_path):
+    _old_set(tmp_path)
+    (tmp_path / "log.cycles.csv").mkdir()
+    with pytest.raises(IsADirectoryError, match="log.cycles.csv"), OutputSet() as outputs:
+        for name in ("log.seconds.csv", "log.events.csv", "log.cycles.csv"):
+            outputs.text(tmp_path / name, "new\n")
+        outputs.commit()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "log.cycles.csv",
+        "log.events.csv",
+        "log.seconds.csv",
+        "log.summary.json",
+    ]
+    assert (tmp_path / "log.seconds.csv").read_text() == "old log.seconds.csv\n"

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 from haulcli import contract
 from haulcli.contract import LogOutputs
 from haulcli.errors import HaulError, UsageError
-from haulcli.io.writers import dumps_json, remove_stale
+from haulcli.io.writers import dumps_json, os_reason, remove_stale
 from haulcli.profiles import Truck
 
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
@@ -152,7 +152,7 @@ def run_one(job: Job) -> dict:
     except UsageError as exc:  # an option that does not fit this log (no speed channel)
         return result | _error(job, str(exc))
     except OSError as exc:  # a full disk, a mount gone read-only: this log's set is gone
-        reason = exc.strerror or str(exc)
+        reason = os_reason(exc)
         message = f"cannot write its outputs in {job.folder} ({reason}); nothing of it was written"
         return result | _error(job, message)
     except Exception as exc:  # a bug: reported for this log, the others go on

@@ -46,6 +46,7 @@ from haulcli.cli._report import (
 )
 from haulcli.contract import LogOutputs
 from haulcli.errors import HaulError, UsageError
+from haulcli.io.writers import os_reason
 from haulcli.profiles import load_ground, load_truck
 
 if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
@@ -257,7 +258,7 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
         err_console.print(f"[bold red]Error:[/] {escape(f'{path}: {exc}')}", highlight=False)
         raise typer.Exit(code=2) from None
     except OSError as exc:  # a full disk, a mount gone read-only: this log's set is gone
-        reason = exc.strerror or str(exc)
+        reason = os_reason(exc)
         err_console.print(
             f"[bold red]Error:[/] {escape(path)}: cannot write its outputs in "
             f"{escape(str(out))} ({escape(reason)}); "

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import io
 import json
 import os
@@ -168,9 +169,34 @@ class OutputSet:
         return [target for _, target in self._pending]
 
     def commit(self) -> None:
-        for tmp, target in self._pending:
-            os.chmod(tmp, _MODE)
-            os.replace(tmp, target)
+        """Rename every temporary onto its target, all or none: the targets there before
+        are moved aside first and put back if any rename fails (a target that became a
+        folder, a mount gone read-only), so the folder holds either the whole new set or
+        the old one."""
+        for _, target in self._pending:  # a folder in the way: nothing is moved at all
+            if target.is_dir() and not target.is_symlink():
+                raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(target))
+        aside: list[tuple[Path, Path]] = []  # (target, where its old file waits)
+        done: list[Path] = []
+        try:
+            for tmp, target in self._pending:
+                os.chmod(tmp, _MODE)
+                if target.exists() or target.is_symlink():
+                    old = target.with_name(f".{target.name}.{os.getpid()}.old.tmp")
+                    os.replace(target, old)
+                    aside.append((target, old))
+            for tmp, target in self._pending:
+                os.replace(tmp, target)
+                done.append(target)
+        except BaseException:
+            for target in done:
+                _remove(target)
+            for target, old in aside:
+                with contextlib.suppress(OSError):
+                    os.replace(old, target)
+            raise
+        for _, old in aside:
+            _remove(old)
         self._pending = []
 
     def discard(self) -> None:
@@ -183,7 +209,21 @@ class OutputSet:
         return False
 
 
+def os_reason(exc: OSError) -> str:
+    """The OS's reason for a failed write, with the file it names: ``Is a directory:
+    log.cycles.csv``. Temporaries are named by their target."""
+    reason = exc.strerror or str(exc)
+    if exc.filename:
+        name = Path(exc.filename).name
+        if name.startswith(".") and name.endswith(".tmp"):  # .<target>.<random>.tmp
+            name = name[1:].rsplit(".", 2)[0]
+        reason += f": {name}"
+    return reason
+
+
 def remove_stale(paths) -> None:
-    """Remove a log's outputs of an earlier run (so a folder never mixes two runs)."""
+    """Remove a log's outputs of an earlier run (so a folder never mixes two runs); a path
+    that cannot be removed (a folder by that name, no permission) is left as it is."""
     for path in paths:
-        _remove(path)
+        with contextlib.suppress(OSError):
+            _remove(path)

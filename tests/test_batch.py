@@ -222,6 +222,9 @@ def test_an_interrupted_batch_leaves_no_partial_file_and_resumes(
     assert _leftovers(out) == []
     done = sorted(out.rglob("*.summary.json"))
     assert 0 < len(done) < 24
+    # The count said is what was kept (a finished log whose result was still on its way
+    # back from a worker included).
+    assert f"{len(done)} of 24 logs were done before the stop".encode() in stderr
     for summary in done:
         assert json.loads(summary.read_text())["quality"]["status"] == "ok"
         assert summary.with_name(summary.name.replace("summary.json", "events.csv")).exists()

@@ -3,6 +3,7 @@ from the results (:class:`Batch`)."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import json
@@ -119,6 +120,16 @@ class Batch:
                 }
             )
         )
+
+    def written_since(self, started: float) -> set[str]:
+        """The logs whose summary was written at or after ``started`` (``time.time()``),
+        however the run ended: a stopped run's finished logs."""
+        written = set()
+        for job in self.jobs():
+            with contextlib.suppress(OSError):
+                if job.outputs.summary.stat().st_mtime >= started - 1.0:
+                    written.add(job.path)
+        return written
 
     def run(
         self, runner: Runner | None = None, on_result: Callable[[dict], None] | None = None

@@ -325,7 +325,7 @@ def _run(work, runner, silent: bool) -> list[dict]:
     if work.redo_reason and not silent:
         console.print(work.redo_reason, highlight=False)
     sizes = {f.path: _size(f.path) for f in work.found}
-    finished = []
+    finished, started = [], time.time()
     try:
         with _progress(len(sizes), sum(sizes.values()), silent) as advance:
 
@@ -339,7 +339,9 @@ def _run(work, runner, silent: bool) -> list[dict]:
             with user_errors(code=2):  # a cluster that cannot be reached
                 return work.run(runner, on_result)
     except (KeyboardInterrupt, Stopped):
-        done = sum(r["status"] in ("ok", "skipped", "failed") for r in finished)
+        # Logs a worker finished whose result had not come back yet count too.
+        done = {r["file"] for r in finished if r["status"] in ("ok", "skipped", "failed")}
+        done = len(done | work.written_since(started))
         err_console.print(
             f"{done} of {len(sizes)} logs were done before the stop; the same command "
             "goes on from there",

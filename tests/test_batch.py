@@ -273,6 +273,9 @@ def test_the_fleet_policy_fails_on_a_set_built_to_fail(run, logs, tmp_path):
     assert policy["T01"]["verdict"] == "fail"
     assert "load_over_120" in policy["T01"]["failed"].split(";")
     assert policy["T02"]["verdict"] == policy["T03"]["verdict"] == "pass"
+    loads = policy["fleet"]["loads"]
+    assert f"over {loads} loads of 3 trucks (3 in the fleet)" in " ".join(result.stdout.split())
+
     assert policy["fleet"]["verdict"] == "fail"
     loads = sum(int(policy[t]["loads"]) for t in ("T01", "T02", "T03"))
     assert int(policy["fleet"]["loads"]) == loads
@@ -288,6 +291,13 @@ def test_the_fleet_policy_fails_on_a_set_built_to_fail(run, logs, tmp_path):
     assert cycles.column_names[:4] == ["log", "truck_id", "date", "cycle"]
     assert set(cycles.column("date").to_pylist()) <= {"2024-03-04", "2024-03-05"}
     assert cycles.num_rows == summary["cycles"]
+
+
+def test_the_fleet_verdict_counts_only_trucks_with_loads(run, logs, tmp_path):
+    (logs / "T09_broken.csv").write_text("ReadTime,LF\n")  # a truck whose only log fails
+    result = run("batch", logs, "--out", tmp_path / "out", "--truck-id-from", r"^(T\d+)_")
+    assert result.exit_code == 1, result.output
+    assert "loads of 3 trucks (4 in the fleet)" in " ".join(result.stdout.split())
 
 
 def test_per_second_tables_on_request_are_part_of_up_to_date(run, tmp_path):

@@ -350,6 +350,12 @@ def _run(work, runner, silent: bool) -> list[dict]:
         raise
 
 
+def _loaded_trucks(rows: list[dict]) -> int:
+    """The trucks whose loads the fleet's verdict is over (a truck whose every log failed
+    has none)."""
+    return sum(1 for r in rows if r["scope"] == "truck" and r["loads"])
+
+
 def _print_run(work, results, tables, wall, workers, executor, scheduler) -> None:
     from haulcli import batch as fleet
 
@@ -381,7 +387,8 @@ def _print_run(work, results, tables, wall, workers, executor, scheduler) -> Non
     console.print(
         f"fleet 10/10/20 verdict: {verdict or 'no loads'}"
         + (f" ({failed})" if failed else "")
-        + f" over {summary['loads']} loads of {summary['trucks']} trucks",
+        + f" over {summary['loads']} loads of {_loaded_trucks(tables['policy'])} trucks"
+        + (f" ({summary['trucks']} in the fleet)" if summary["trucks"] else ""),
         highlight=False,
     )
     for flag in summary["struts_flagged"]:

@@ -430,8 +430,11 @@ class Source:
         self.delimiter, self.decimal = sniff_dialect(sample, delimiter, decimal)
         headers = [h.strip() for h in next(csv.reader([lines[at]], delimiter=self.delimiter))]
         if len(headers) < 2:
+            forced = f" split at --delimiter {delimiter!r}" if delimiter else ""
+            hint = ": another delimiter? (leave --delimiter out to sniff it)" if delimiter else ""
             raise ReadError(
-                "unreadable", f"not a CSV log: the first line has one field ({lines[at][:60]!r})"
+                "unreadable",
+                f"not a CSV log: the first line{forced} has one field ({lines[at][:60]!r}){hint}",
             )
         self._names = _unique(headers, self._extra_field(sample, len(headers)))
         return headers

@@ -133,3 +133,15 @@ def test_over_charged_when_the_long_column_also_carries_too_much():
 def test_too_few_cycles_give_no_state():
     health = strut_health(_rows(0.5, cycles=2), 0.2)
     assert {e["state"] for e in health.values()} == {None}
+
+
+def test_the_empty_stroke_ends_are_the_cycles_that_have_one():
+    """A partial last cycle has a charge ratio but no empty travel: the last empty stroke
+    is the latest cycle's that has one (the per-log report showed a dash)."""
+    rows = _rows(1.0)
+    for k, row in enumerate(rows):
+        row["empty_stroke_m_LR"] = 0.12 - 0.01 * k
+    rows[0]["empty_stroke_m_LR"] = rows[-1]["empty_stroke_m_LR"] = None
+    lr = strut_health(rows, 0.2)["LR"]
+    assert lr["first_empty_stroke_m"] == pytest.approx(0.11)
+    assert lr["last_empty_stroke_m"] == pytest.approx(0.08)

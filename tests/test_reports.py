@@ -626,3 +626,5 @@ def test_reports_render_in_a_real_browser(fleet):
 def test_number_cells():
     assert html.number(None) == "–" and html.number(float("nan")) == "–"
     assert html.number(0.12345, "{:.3f}") == "0.123" and html.number(True) == "yes"
+    assert html.number(2_000_000) == html.number(2e6) == "2,000,000"  # never 2e+06
+    assert html.number(2012920.4) == "2,012,920" and html.number(123.456789) == "123.457"

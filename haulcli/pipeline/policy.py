@@ -230,7 +230,9 @@ def _evidence(rows: list[dict], p: str, band: float) -> dict:
         values = [r[f"{key}_{p}"] for r in have if _finite(r.get(f"{key}_{p}"))]
         return float(np.median(values)) if values else None
 
-    strokes = [r.get(f"empty_stroke_m_{p}") for r in have]
+    # The first and last cycle with an empty stroke (a partial cycle at the log's end
+    # may have none).
+    strokes = [v for v in (r.get(f"empty_stroke_m_{p}") for r in have) if _finite(v)]
     return {
         "state": None,
         "cycles": len(have),

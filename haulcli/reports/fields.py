@@ -1,4 +1,5 @@
-"""The per-position summary fields that reports show: one list for every renderer."""
+"""The per-position summary fields that reports show, one list for every renderer, and how
+a number is shown in them."""
 
 from __future__ import annotations
 
@@ -53,3 +54,23 @@ def field_groups(summary: dict) -> list[tuple[str, tuple[Field, ...]]]:
     if summary["parameters"]["ground"] == "oilsand":
         groups.append(("oil sand", OILSAND_FIELDS))
     return groups
+
+
+def number(value, fmt: str | None = None) -> str:
+    """A value for a table cell: ``–`` for None or NaN, else formatted with ``fmt``; by
+    default whole numbers with thousands separators (``2,000,000``, never ``2e+06``) and
+    others to six significant digits."""
+    if value is None or (isinstance(value, float) and value != value):
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if fmt is None:
+        if isinstance(value, int) or (isinstance(value, float) and value.is_integer()):
+            return f"{int(value):,}" if abs(value) < 1e15 else f"{value:g}"
+        if isinstance(value, float):
+            return f"{value:,.0f}" if 1e5 <= abs(value) < 1e15 else f"{value:.6g}"
+        fmt = "{}"
+    try:
+        return fmt.format(value)
+    except (ValueError, TypeError):
+        return str(value)

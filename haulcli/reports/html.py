@@ -14,7 +14,7 @@ from pathlib import Path
 
 from haulcli.pipeline.policy import POLICY_KEYS
 from haulcli.profiles import POSITIONS
-from haulcli.reports.fields import field_groups
+from haulcli.reports.fields import field_groups, number
 
 #: Cycles listed in a log's report; the cycles file has them all.
 CYCLES_SHOWN = 200
@@ -76,18 +76,6 @@ GROUND_FIELDS = (
     ("c_settled", "oil-sand constant C, settled", "-"),
     ("settled_cycle", "loading at which C settles", "-"),
 )
-
-
-def number(value, fmt: str = "{:g}") -> str:
-    """A value for a table cell: ``–`` for None or NaN, else formatted."""
-    if value is None or (isinstance(value, float) and value != value):
-        return "–"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    try:
-        return fmt.format(value)
-    except (ValueError, TypeError):
-        return str(value)
 
 
 #: The 10/10/20 clauses a set of loads can fail, in words.

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from haulcli.reports.fields import field_groups
+from haulcli.reports.fields import field_groups, number
 
 
 def _table(headers: list[str], rows: list[list[str]]) -> list[str]:
@@ -73,7 +73,7 @@ def render(summary: dict, figure: str | None = None, figures=()) -> str:
         "",
         f"Status **{quality['status']}**: {quality['errors']} errors, "
         f"{quality['warnings']} warnings; {quality.get('gaps', 0)} gaps "
-        f"({quality.get('missing_seconds', 0):g} seconds missing).",
+        f"({number(quality.get('missing_seconds', 0))} seconds missing).",
         "",
     ]
     counts = [[kind, str(n)] for kind, n in quality["problems"].items() if n]

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 from helpers import SAMPLES, wide_log
 
 import haulcli.profiles
@@ -283,3 +284,27 @@ def test_topping_out_with_a_full_extension_stroke(run, tmp_path):
     # Empty, the rear struts stand near 2800-3000 kPa: 0.115-0.12 m of stroke.
     assert positions["LR"]["topping_out_seconds"] > 0
     assert "topping_out_seconds" not in positions["LF"]
+
+
+@pytest.mark.parametrize("command", ["analyze", "check"])
+def test_quiet_prints_only_the_errors(run, tmp_path, command):
+    """--quiet: "nothing but errors". A log with an error and warnings lists the error
+    alone; a log with warnings only says nothing."""
+    psi = np.r_[np.full(60, 420.0), np.full(40, 2500.0)]
+    blanks = psi.copy()
+    blanks[[3, 7]] = np.nan  # two warnings (a blank pressure)
+    wide_log(tmp_path / "psi.csv", [blanks, psi, psi, psi], n=100)
+    out = ["--out", tmp_path / "out"] if command == "analyze" else []
+    result = run(command, tmp_path / "psi.csv", *out, "-q")
+    assert result.exit_code == 1, result.output
+    assert "unit" in result.stderr and "it looks like psi" in result.stderr
+    assert "missing-sample" not in result.stderr and "warning" not in result.stderr
+    assert result.stdout == ""
+    loud = run(command, tmp_path / "psi.csv", *out)
+    assert "missing-sample" in loud.stderr
+    blank = blanks.copy()
+    blank[blank == 420.0] = 9000.0
+    wide_log(tmp_path / "ok.csv", [blank, 9000.0, 15000.0, 15000.0], n=100)
+    result = run(command, tmp_path / "ok.csv", *out, "-q")
+    assert result.exit_code == 0, result.output
+    assert result.stdout == "" and result.stderr == ""

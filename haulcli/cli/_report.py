@@ -96,8 +96,9 @@ def quality_line(summary: dict) -> str:
     )
 
 
-def problems_table(problems: Problems) -> Table:
-    """Every listed problem of one log (the title names the file): row, column, what, value."""
+def problems_table(problems: Problems, errors_only: bool = False) -> Table:
+    """Every listed problem of one log (the title names the file): row, column, what,
+    value; with ``errors_only`` (``--quiet``) only those that stopped it."""
     table = Table(
         "row",
         "column",
@@ -107,7 +108,8 @@ def problems_table(problems: Problems) -> Table:
         "value",
         title=f"Problems in {escape(problems.file)}",
     )
-    for p in problems.listed:  # column names, messages and values come from the log: no markup
+    shown = [p for p in problems.listed if p.severity == "error" or not errors_only]
+    for p in shown:  # column names, messages and values come from the log: no markup
         style = "red" if p.severity == "error" else "yellow"
         table.add_row(
             "-" if p.row is None else str(p.row),
@@ -117,8 +119,8 @@ def problems_table(problems: Problems) -> Table:
             escape(p.message),
             escape(p.value or ""),
         )
-    listed = len(problems.listed)
-    total = sum(problems.counts.values())
+    listed = len(shown)
+    total = problems.errors if errors_only else sum(problems.counts.values())
     if total > listed:
         table.caption = f"{listed} of {total} problems listed; the summary counts them all by kind"
     return table

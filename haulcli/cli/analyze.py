@@ -167,7 +167,7 @@ def _seconds_format(seconds: TableFormat, table_format: TableFormat | None) -> s
 
 def _report(result: Result, quiet: bool) -> None:
     if result.problems.listed and (not quiet or result.failed):
-        err_console.print(problems_table(result.problems))
+        err_console.print(problems_table(result.problems, errors_only=quiet))
     if result.failed:
         err_console.print(
             f"[bold red]Error:[/] {escape(result.file)}: the data stopped the analysis "
@@ -325,8 +325,8 @@ def check(
                     highlight=False,
                 )
             continue
-        if result.problems.listed:
-            err_console.print(problems_table(result.problems))
+        if result.problems.listed and (not quiet or result.failed):
+            err_console.print(problems_table(result.problems, errors_only=quiet))
         if not quiet:
             line = f"{result.file}: {quality_line(result.summary)}"
             console.print(escape(line), highlight=False)

@@ -20,10 +20,14 @@ def test_profiles_list_and_show(run):
     assert result.exit_code == 0 and "0.762" in result.stdout
 
 
-def test_profiles_show_unknown_is_one_line_and_exit_1(run):
+def test_profiles_show_unknown_is_one_line_and_exit_2(run):
+    """A usage error, as --truck komatsu-930 is for analyze; every kind of profile named."""
     result = run("profiles", "show", "komatsu-930")
-    assert result.exit_code == 1
-    assert "unknown truck profile 'komatsu-930'; known trucks: cat-797b" in result.stderr
+    assert result.exit_code == 2
+    assert "unknown profile 'komatsu-930'; known trucks: cat-797b; tires: 30-00r51" in (
+        result.stderr
+    )
+    assert "grounds: oilsand-11pct-bitumen" in result.stderr
     assert "Traceback" not in result.output
 
 
@@ -31,7 +35,7 @@ def test_profiles_show_bad_file(run, tmp_path):
     path = tmp_path / "t.toml"
     path.write_text('name = "x"\n')
     result = run("profiles", "show", path)
-    assert result.exit_code == 1 and result.stdout == ""
+    assert result.exit_code == 2 and result.stdout == ""  # as for analyze --truck t.toml
     assert "positions: missing" in result.stderr and "tire: missing" in result.stderr
 
 

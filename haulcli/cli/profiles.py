@@ -10,6 +10,7 @@ import typer
 from rich.table import Table
 
 from haulcli.cli._common import console, user_errors
+from haulcli.errors import UsageError
 from haulcli.profiles import (
     Ground,
     Tire,
@@ -110,8 +111,19 @@ def _tire_rows(table: Table, tire: Tire, prefix: str = "") -> None:
 
 @app.command("show")
 def show(name: ProfileName) -> None:
-    """Print every parameter of a truck or tire profile with its unit."""
-    with user_errors():
+    """Print every parameter of a truck, tire or ground profile with its unit.
+
+    Exit code 0; 2 for a name that is no profile.
+    """
+    with user_errors(code=2):
+        known = [*available_trucks(), *available_tires(), *available_grounds()]
+        is_file = Path(name).suffix.lower() == ".toml"
+        if name not in known and not is_file:
+            raise UsageError(
+                f"unknown profile {name!r}; known trucks: {', '.join(available_trucks())}; "
+                f"tires: {', '.join(available_tires())}; grounds: "
+                f"{', '.join(available_grounds())}"
+            )
         if name in available_grounds() or _is_ground_file(name):
             ground = load_ground(name)
             console.print(_ground_table(ground))

@@ -102,6 +102,11 @@ def test_without_the_time_zone_the_same_log_reads_as_utc(run, semicolons, tmp_pa
     zone = [p for p in summary["problems"] if p["kind"] == "timezone"]
     assert [p["severity"] for p in zone] == ["warning"]
     assert "the times carry no time zone and are read as UTC" in zone[0]["message"]
+    # The run's report names the log with warnings; a run with --timezone has none.
+    result = _batch(run, semicolons, out, "--delimiter", ";", "--decimal", ",", "--force")
+    assert "1 analyzed logs have warnings" in result.stdout and "euro.csv" in result.stdout
+    result = _batch(run, semicolons, out, *EURO)
+    assert "have warnings" not in result.stdout
 
 
 def test_dayfirst_and_monthfirst_read_dates_apart(run, tmp_path):

@@ -191,6 +191,7 @@ def _died(job: Job, exc: BaseException) -> dict:
         "seconds": 0,
         "truck_id": name_truck_id(job),
         "first": None,
+        "warnings": 0,
     }
 
 

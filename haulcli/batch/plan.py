@@ -127,7 +127,7 @@ class Batch:
         written = set()
         for job in self.jobs():
             with contextlib.suppress(OSError):
-                if job.outputs.summary.stat().st_mtime >= started - 1.0:
+                if job.outputs.summary.stat().st_mtime >= started:
                     written.add(job.path)
         return written
 

@@ -115,8 +115,9 @@ def run_one(job: Job) -> dict:
     the returned dict says what happened. Keys: ``log``, ``file``, ``status``
     (``ok``, ``failed``: the data stopped the analysis, ``error``: nothing written,
     ``skipped``: up to date, ``stopped``: the run is being stopped), ``message`` and
-    ``reason`` (for failed and error), ``seconds`` (of the log), ``truck_id`` and
-    ``first`` (the log's first time, as its summary gives it).
+    ``reason`` (for failed and error), ``seconds`` (of the log), ``truck_id``,
+    ``first`` (the log's first time, as its summary gives it) and ``warnings`` (the
+    warning-level problems its summary counts).
     """
     result = {
         "log": job.log,
@@ -127,6 +128,7 @@ def run_one(job: Job) -> dict:
         "seconds": 0,
         "truck_id": None,
         "first": None,
+        "warnings": 0,
     }
     asked = _stop_check(job)
     if asked():
@@ -140,6 +142,7 @@ def run_one(job: Job) -> dict:
                 "seconds": seconds,
                 "truck_id": truck_id(job, summary),
                 "first": summary["input"].get("first"),
+                "warnings": summary["quality"].get("warnings", 0),
             }
     from haulcli.jobs import analyze_log
 
@@ -163,6 +166,7 @@ def run_one(job: Job) -> dict:
         "seconds": quality.get("seconds", 0),
         "truck_id": truck_id(job, summary),
         "first": summary["input"].get("first"),
+        "warnings": quality.get("warnings", 0),
     }
     if done.failed:
         return result | {

@@ -60,6 +60,8 @@ from haulcli.profiles import load_ground, load_truck
 
 #: Trucks shown in the terminal's policy table (then the fleet's row); policy.csv has all.
 TRUCKS_SHOWN = 40
+#: Logs with warnings named after a run (the rest counted).
+WARNED_SHOWN = 5
 
 
 class Executor(StrEnum):
@@ -379,6 +381,15 @@ def _print_run(work, results, tables, wall, workers, executor, scheduler) -> Non
         console.print(
             f"skipped {counts['skipped']} logs already up to date (same input, haulcli version "
             "and options; --force redoes them)",
+            highlight=False,
+        )
+    warned = [r["log"] for r in results if r["status"] in ("ok", "skipped") and r["warnings"]]
+    if warned:
+        more = f" and {len(warned) - WARNED_SHOWN} more" if len(warned) > WARNED_SHOWN else ""
+        console.print(
+            f"[yellow]{len(warned)} analyzed logs have warnings[/] (dropped samples, times "
+            f"read as UTC ...; each summary lists them, fleet/logs.csv counts them): "
+            f"{', '.join(warned[:WARNED_SHOWN])}{more}",
             highlight=False,
         )
     console.print(_policy_table(tables["policy"]))

@@ -153,11 +153,11 @@ def _show_run(setup: sim.Setup, outcome: sim.Outcome, road: sim.Road, out: Path,
     write_json(out / "simulate.summary.json", summary)
     from haulcli.reports.plots import plot_response
 
-    plot_response(outcome.table, out / "simulate.png", setup.threshold, road.description)
+    title = f"{setup.position} at {setup.model.force:.0f} kN, {road.description}"
+    plot_response(outcome.table, out / "simulate.png", setup.threshold, title)
     if as_json:
         print_json(summary)
         return
-    title = f"{setup.position} at {setup.model.force:.0f} kN, {road.description}"
     table = Table("quantity", "value", title=title)
     for key, value in outcome.peaks.items():
         table.add_row(

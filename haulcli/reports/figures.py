@@ -396,11 +396,13 @@ def oilsand(env) -> Figure:
     for ax in axes[-1]:
         clock.axis(ax)
     _title(fig, "Oil sand: sinkage, ground strain and rut depth", env)
+    binned = env.width_s > 1  # at one second a bin's min, mean and max are one value
     handles = [
-        Line2D([], [], color=color, lw=1.6, label=f"{label} strain (mean)")
+        Line2D([], [], color=color, lw=1.6, label=f"{label} strain" + (" (mean)" * binned))
         for _, label, color in STRAIN_PARTS
     ]
-    handles.append(Patch(color="0.3", alpha=0.3, label="min–max band"))
+    if binned:
+        handles.append(Patch(color="0.3", alpha=0.3, label="min–max band"))
     _legend(fig, handles)
     return fig
 
@@ -440,7 +442,10 @@ def stroke_deflection(env, truck=None) -> Figure:
         ax.set_ylabel("available stroke [m]")
         ax.grid(alpha=0.25)
     if image is not None:
-        bar = fig.colorbar(image, ax=list(axes), shrink=0.8, pad=0.01)
+        # In the right margin, clear of the right panels' tick labels.
+        width, height = fig.get_size_inches()
+        cax = fig.add_axes([1 - 1.0 / width, 0.2, 0.14 / width, 0.6])
+        bar = fig.colorbar(image, cax=cax)
         bar.set_label("seconds of the log in the cell")
     note = "the model on rigid ground; shading: how many seconds of the log sit there"
     if truck is None:
@@ -670,7 +675,9 @@ def _strokes_panel(ax, rows, number, size, threshold_m) -> None:
             lw=0.7,
             label=p,
         )
-    ax.axhline(threshold_m, color=ALARM, ls="--", lw=1.0, label=f"bottoming {threshold_m:g} m")
+    ax.axhline(
+        threshold_m, color=ALARM, ls="--", lw=1.0, zorder=1.5, label=f"bottoming {threshold_m:g} m"
+    )  # under the points, so a cycle that bottomed shows
     ax.set_ylim(bottom=0)
     ax.set_ylabel("min stroke [m]")
     ax.set_title("smallest available stroke in the cycle")

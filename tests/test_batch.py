@@ -334,3 +334,10 @@ def test_batch_report_writes_the_log_and_fleet_reports(tmp_path):
     fleet = (out / "fleet.report.html").read_text(encoding="utf-8")
     assert "cycle.report.html" in fleet and "<img" in fleet
     assert "<html" in (out / "cycle.report.html").read_text(encoding="utf-8")
+    # A re-run that skips the log leaves its report as it was; --force redoes both.
+    made = (out / "cycle.report.html").stat().st_mtime_ns
+    args = ["batch", str(logs), "--out", str(out), "--report", "-q", "--jobs", "1"]
+    assert CliRunner().invoke(app, args).exit_code == 0
+    assert (out / "cycle.report.html").stat().st_mtime_ns == made
+    assert CliRunner().invoke(app, [*args, "--force"]).exit_code == 0
+    assert (out / "cycle.report.html").stat().st_mtime_ns > made

@@ -282,7 +282,7 @@ def batch(
     if report:
         from haulcli.reports.build import report_folder
 
-        report_folder(out)
+        report_folder(out, only_stale=True)  # the reports of skipped logs stand
     wall = time.monotonic() - start
     failed = [r for r in results if r["status"] in ("failed", "error")]
     if failed:

@@ -210,11 +210,26 @@ def outputs_of(summary_path: Path) -> LogOutputs:
     return LogOutputs(summary_path.parent, stem)
 
 
-def report_folder(folder, out=None) -> dict:
-    """Reports of every log in an analyze or batch output folder (and of the fleet when
-    it has ``fleet/``), into ``out`` (default the folder itself, mirrored below it).
+def _report_is_current(paths: LogOutputs, target: Path) -> bool:
+    """Whether a log's HTML report in ``target`` is newer than every output it is drawn
+    from (summary, envelopes, cycles)."""
+    report = target / f"{paths.stem}.report.html"
+    try:
+        made = report.stat().st_mtime
+    except OSError:
+        return False
+    sources = [paths.summary, paths.envelopes, paths.cycles]
+    return all(made >= p.stat().st_mtime for p in sources if p.exists())
 
-    Returns ``{"logs": [(summary path, [files])], "fleet": [files], "skipped": [...]}``.
+
+def report_folder(folder, out=None, only_stale: bool = False) -> dict:
+    """Reports of every log in an analyze or batch output folder (and of the fleet when
+    it has ``fleet/``), into ``out`` (default the folder itself, mirrored below it); with
+    ``only_stale``, a log whose report is newer than its outputs is left as it is (a
+    batch re-run that skipped it).
+
+    Returns ``{"logs": [(summary path, [files])], "fleet": [files], "skipped": [...],
+    "current": [summary paths left as they were]}``.
     """
     folder = Path(folder)
     out = Path(out) if out is not None else folder
@@ -226,7 +241,7 @@ def report_folder(folder, out=None) -> dict:
         raise HaulError(
             f"{folder}: no <stem>.summary.json below it: give the --out folder of analyze or batch"
         )
-    done, skipped, reports = [], [], {}
+    done, skipped, current, reports = [], [], [], {}
     for path in summaries:
         try:
             summary = json.loads(path.read_text(encoding="utf-8"))
@@ -238,13 +253,16 @@ def report_folder(folder, out=None) -> dict:
             continue
         paths = outputs_of(path)
         target = out / path.parent.relative_to(folder)
+        reports[path.relative_to(folder).as_posix()] = target / f"{paths.stem}.report.html"
+        if only_stale and _report_is_current(paths, target):
+            current.append(path)
+            continue
         files = write_log_report(paths, target, summary=summary)
         done.append((path, files))
-        reports[path.relative_to(folder).as_posix()] = target / f"{paths.stem}.report.html"
     fleet_files = []
     if fleet.is_dir():
         fleet_files = write_fleet_report(fleet, out, folder, reports)
-    return {"logs": done, "fleet": fleet_files, "skipped": skipped}
+    return {"logs": done, "fleet": fleet_files, "skipped": skipped, "current": current}
 
 
 # -- the fleet ------------------------------------------------------------------------------

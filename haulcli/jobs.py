@@ -391,8 +391,10 @@ def check_out_folder(out) -> Path:
     try:
         out.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=".haulcli-write-test.", dir=out)
-        os.close(fd)
-        os.unlink(probe)
+        try:
+            os.close(fd)
+        finally:
+            os.unlink(probe)
     except OSError as exc:
         reason = exc.strerror or str(exc)
         raise UsageError(f"--out {out}: cannot write there ({reason})") from None

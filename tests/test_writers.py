@@ -94,3 +94,24 @@ def test_a_folder_in_the_way_of_an_output_moves_nothing(tmp_path):
         "log.summary.json",
     ]
     assert (tmp_path / "log.seconds.csv").read_text() == "old log.seconds.csv\n"
+
+
+def test_a_signal_just_after_a_temporary_is_made_leaves_nothing(tmp_path, monkeypatch):
+    """The temporary is named for removal before it is made: Ctrl-C landing right after
+    the file appears (where a signal test sends it) leaves no hidden file (found by the
+    signal tests on a loaded machine)."""
+    import os
+
+    real = os.open
+
+    def then_interrupted(*args, **kwargs):
+        real(*args, **kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "open", then_interrupted)
+    with pytest.raises(KeyboardInterrupt), OutputSet() as outputs:
+        outputs.path(tmp_path / "log.seconds.parquet")
+    with pytest.raises(KeyboardInterrupt), atomic_path(tmp_path / "log.summary.json"):
+        pass
+    monkeypatch.undo()
+    assert list(tmp_path.iterdir()) == []

@@ -13,7 +13,7 @@ import errno
 import io
 import json
 import os
-import tempfile
+import secrets
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -41,11 +41,16 @@ def _file_mode() -> int:
 _MODE = _file_mode()
 
 
-def _temporary(target: Path) -> Path:
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
-    return Path(tmp)
+def _temporary_name(target: Path) -> Path:
+    """A new hidden name beside ``target`` for its temporary: ``.<name>.<random>.tmp``."""
+    return target.with_name(f".{target.name}.{secrets.token_hex(4)}.tmp")
+
+
+def _create(tmp: Path) -> None:
+    """Create the (new, empty) temporary. Called after its name is registered for
+    removal, so a signal landing at any point leaves nothing behind."""
+    tmp.parent.mkdir(parents=True, exist_ok=True)
+    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
 
 
 def _remove(path) -> None:
@@ -61,8 +66,9 @@ def atomic_path(target):
     left as it was.
     """
     target = Path(target)
-    tmp = _temporary(target)
+    tmp = _temporary_name(target)
     try:
+        _create(tmp)
         yield tmp
         os.chmod(tmp, _MODE)
         os.replace(tmp, target)
@@ -154,8 +160,9 @@ class OutputSet:
         return self
 
     def path(self, target) -> Path:
-        tmp = _temporary(Path(target))
-        self._pending.append((tmp, Path(target)))
+        tmp = _temporary_name(Path(target))
+        self._pending.append((tmp, Path(target)))  # first: discard() removes it whatever
+        _create(tmp)
         return tmp
 
     def text(self, target, text: str) -> None:

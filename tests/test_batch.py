@@ -130,7 +130,7 @@ def test_bad_logs_are_named_and_the_others_are_analyzed(run, logs, tmp_path):
     result = run("batch", logs, "--out", out, "--jobs", "2")
     assert result.exit_code == 1, result.output
     for name in ("north/corrupt.parquet", "empty.csv", "north/header_only.csv"):
-        assert f"Error: {logs / name}: the data stopped the analysis (1 errors)" in result.stderr
+        assert f"Error: {logs / name}: the data stopped the analysis (1 error)" in result.stderr
     assert "Logs not analyzed" in result.stderr
     assert "the file is empty" in result.stderr
     assert "the file holds a header but no data rows" in result.stderr

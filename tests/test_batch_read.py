@@ -104,7 +104,7 @@ def test_without_the_time_zone_the_same_log_reads_as_utc(run, semicolons, tmp_pa
     assert "the times carry no time zone and are read as UTC" in zone[0]["message"]
     # The run's report names the log with warnings; a run with --timezone has none.
     result = _batch(run, semicolons, out, "--delimiter", ";", "--decimal", ",", "--force")
-    assert "1 analyzed logs have warnings" in result.stdout and "euro.csv" in result.stdout
+    assert "1 analyzed log has warnings" in result.stdout and "euro.csv" in result.stdout
     result = _batch(run, semicolons, out, *EURO)
     assert "have warnings" not in result.stdout
 
@@ -120,7 +120,7 @@ def test_dayfirst_and_monthfirst_read_dates_apart(run, tmp_path):
     result = _batch(run, logs, out, "--timezone", "UTC", "--monthfirst")
     assert result.exit_code == 0, result.output
     assert "the read options (--dayfirst/--monthfirst) differ" in result.stdout
-    assert "1 logs: 1 analyzed, 0 up to date" in result.stdout
+    assert "1 log: 1 analyzed, 0 up to date" in result.stdout
     assert _summary(out, "dates")["input"]["first"] == "2024-04-03T06:00:00Z"
 
 
@@ -153,13 +153,13 @@ def test_the_same_read_options_skip_however_they_are_spelt(run, semicolons, tmp_
     out = tmp_path / "out"
     first = _batch(run, semicolons, out, *EURO)
     assert first.exit_code == 0, first.output
-    assert "1 logs: 1 analyzed, 0 up to date" in first.stdout
+    assert "1 log: 1 analyzed, 0 up to date" in first.stdout
     stamp = (out / "euro.summary.json").stat().st_mtime_ns
     tables = (out / "fleet" / "summary.json").read_bytes()
     again = _batch(run, semicolons, out, "--timezone", "America/Edmonton",
                    "--delimiter", "semicolon", "--decimal", ",")  # fmt: skip
     assert again.exit_code == 0, again.output
-    assert "1 logs: 0 analyzed, 1 up to date" in again.stdout
+    assert "1 log: 0 analyzed, 1 up to date" in again.stdout
     assert "differ from the last run" not in again.stdout
     assert (out / "euro.summary.json").stat().st_mtime_ns == stamp
     assert (out / "fleet" / "summary.json").read_bytes() == tables
@@ -198,13 +198,13 @@ def test_strict_redoes_only_the_logs_it_grades_otherwise(run, semicolons, tmp_pa
     assert _batch(run, semicolons, out, "-q", *EURO).exit_code == 0  # no warning
     result = _batch(run, semicolons, out, *EURO, "--strict")
     assert "differ from the last run" not in result.stdout
-    assert "1 logs: 0 analyzed, 1 up to date" in result.stdout
+    assert "1 log: 0 analyzed, 1 up to date" in result.stdout
     # Without --timezone the log has a warning (times without a zone): --strict regrades it.
     zoneless = [a for a in EURO if a not in ("--timezone", "America/Edmonton")]
     assert _batch(run, semicolons, out, "-q", *zoneless).exit_code == 0
     result = _batch(run, semicolons, out, *zoneless, "--strict")
     assert result.exit_code == 1, result.output
-    assert "1 logs: 0 analyzed, 0 up to date, 1 not analyzed" in result.stdout
+    assert "1 log: 0 analyzed, 0 up to date, 1 not analyzed" in result.stdout
     assert _summary(out, "euro")["quality"]["status"] == "failed"
 
 
@@ -219,11 +219,11 @@ def test_a_fleet_summary_of_an_older_haulcli_records_fewer_read_options(run, sem
     older = json.dumps(fleet)
     (out / "fleet" / "summary.json").write_text(older, encoding="utf-8")
     result = _batch(run, semicolons, out)
-    assert "1 logs: 0 analyzed, 1 up to date" in result.stdout  # defaults, as recorded
+    assert "1 log: 0 analyzed, 1 up to date" in result.stdout  # defaults, as recorded
     (out / "fleet" / "summary.json").write_text(older, encoding="utf-8")
     result = _batch(run, semicolons, out, "--delimiter", ";", "--decimal", ",")
     assert "the read options (--delimiter, --decimal) differ" in result.stdout
-    assert "1 logs: 1 analyzed, 0 up to date" in result.stdout
+    assert "1 log: 1 analyzed, 0 up to date" in result.stdout
 
 
 def test_resampling_is_read_as_analyze_does_and_part_of_up_to_date(run, tmp_path):
@@ -237,7 +237,7 @@ def test_resampling_is_read_as_analyze_does_and_part_of_up_to_date(run, tmp_path
     for method, first in (("mean", 9005.0), ("max", 9010.0)):
         result = _batch(run, logs, out, "--seconds", "csv", "--resample", method)
         assert result.exit_code == 0, result.output
-        assert "1 logs: 1 analyzed, 0 up to date" in result.stdout
+        assert "1 log: 1 analyzed, 0 up to date" in result.stdout
         args = ("--seconds", "csv", "--resample", method, "-q")
         assert run("analyze", logs / "fast.csv", "--out", alone, *args).exit_code == 0
         seconds = pd.read_csv(out / "fast.seconds.csv")
@@ -246,7 +246,7 @@ def test_resampling_is_read_as_analyze_does_and_part_of_up_to_date(run, tmp_path
         assert len(lf) == 30 and lf[0] == pytest.approx(first)
     assert _fleet(out)["options"]["read"]["resample"] == "max"
     again = _batch(run, logs, out, "--seconds", "csv", "--resample", "max")
-    assert "1 logs: 0 analyzed, 1 up to date" in again.stdout
+    assert "1 log: 0 analyzed, 1 up to date" in again.stdout
 
 
 def _stop_after(monkeypatch, logs: int) -> None:

@@ -121,7 +121,7 @@ def test_check_table_and_clean_logs(run):
 def test_analyze_faulty_stops_with_the_report(run, tmp_path):
     result = run("analyze", SAMPLES / "cycle_faulty.csv", "--out", tmp_path)
     assert result.exit_code == 1
-    assert "the data stopped the analysis (1 errors)" in result.stderr
+    assert "the data stopped the analysis (1 error)" in result.stderr
     assert "Traceback" not in result.output
     assert [p.name for p in tmp_path.iterdir()] == ["cycle_faulty.summary.json"]
 

@@ -77,7 +77,7 @@ def test_a_mostly_bad_position_stops_the_log(run, tmp_path):
         "60% of the LR samples are unusable (blank, text, zero or implausible), more than "
         "--max-bad-fraction 0.5 allows"
     ) in result.stderr
-    assert "the data stopped the analysis (1 errors)" in result.stderr
+    assert "the data stopped the analysis (1 error)" in result.stderr
     result = run("analyze", tmp_path / "bad.csv", "--out", tmp_path / "o", "-q",
                  "--max-bad-fraction", "0.7")  # fmt: skip
     assert result.exit_code == 0, result.output

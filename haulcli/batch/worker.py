@@ -169,9 +169,10 @@ def run_one(job: Job) -> dict:
         "warnings": quality.get("warnings", 0),
     }
     if done.failed:
+        errors = done.problems.errors
         return result | {
             "status": "failed",
-            "message": f"the data stopped the analysis ({done.problems.errors} errors)",
+            "message": f"the data stopped the analysis ({errors} error{'s' * (errors != 1)})",
             "reason": first_error(summary),
         }
     return result | {"status": "ok"}

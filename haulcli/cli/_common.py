@@ -26,6 +26,11 @@ def user_errors(code: int = 1):
         raise typer.Exit(code=code) from None
 
 
+def plural(count: int, noun: str) -> str:
+    """``1 error``, ``2 errors``: a count and its noun (plural with an s)."""
+    return f"{count} {noun}{'' if count == 1 else 's'}"
+
+
 def print_json(data) -> None:
     """JSON to stdout, stable key order as given, NaN as null, for machines."""
     sys.stdout.write(dumps_json(data))

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 from rich.markup import escape
 from rich.table import Table
 
+from haulcli.cli._common import plural
 from haulcli.reports.fields import field_groups
 
 if TYPE_CHECKING:
@@ -92,7 +93,8 @@ def quality_line(summary: dict) -> str:
     dropped = sum(q.get("dropped_samples", {}).values())
     return (
         f"{q.get('seconds', 0)} seconds, {q.get('gaps', 0)} gaps, {dropped} samples dropped; "
-        f"{q['errors']} errors, {q['warnings']} warnings" + (f" ({counts})" if counts else "")
+        f"{plural(q['errors'], 'error')}, {plural(q['warnings'], 'warning')}"
+        + (f" ({counts})" if counts else "")
     )
 
 

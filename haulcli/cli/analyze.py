@@ -10,7 +10,7 @@ import typer
 from rich.markup import escape
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-from haulcli.cli._common import console, err_console, print_json, user_errors
+from haulcli.cli._common import console, err_console, plural, print_json, user_errors
 from haulcli.cli._guard import current
 from haulcli.cli._options import (
     DEFAULT_MAX_BAD_FRACTION,
@@ -171,7 +171,7 @@ def _report(result: Result, quiet: bool) -> None:
     if result.failed:
         err_console.print(
             f"[bold red]Error:[/] {escape(result.file)}: the data stopped the analysis "
-            f"({result.problems.errors} errors)",
+            f"({plural(result.problems.errors, 'error')})",
             highlight=False,
         )
 
@@ -320,8 +320,9 @@ def check(
         if as_json:
             if result.failed:  # the problems are in the JSON; stderr still says why exit 1
                 err_console.print(
-                    f"[bold red]Error:[/] {escape(result.file)}: {result.problems.errors} errors "
-                    "would stop the analysis (listed in the JSON)",
+                    f"[bold red]Error:[/] {escape(result.file)}: "
+                    f"{plural(result.problems.errors, 'error')} would stop the analysis "
+                    "(listed in the JSON)",
                     highlight=False,
                 )
             continue

@@ -19,7 +19,7 @@ from rich.progress import (
 )
 from rich.table import Table
 
-from haulcli.cli._common import console, err_console, print_json, user_errors
+from haulcli.cli._common import console, err_console, plural, print_json, user_errors
 from haulcli.cli._guard import Stopped
 from haulcli.cli._options import (
     DEFAULT_MAX_BAD_FRACTION,
@@ -373,21 +373,22 @@ def _print_run(work, results, tables, wall, workers, executor, scheduler) -> Non
     )
     rate = f" ({analyzed / max(wall, 1e-9):,.0f} log-s/s, {where})" if analyzed else ""
     console.print(
-        f"{len(results)} logs: {counts['ok']} analyzed, {counts['skipped']} up to date, "
+        f"{plural(len(results), 'log')}: {counts['ok']} analyzed, {counts['skipped']} up to date, "
         f"{bad} not analyzed; {analyzed:,} log-seconds in {wall:.1f} s{rate}",
         highlight=False,
     )
     if counts["skipped"]:
         console.print(
-            f"skipped {counts['skipped']} logs already up to date (same input, haulcli version "
-            "and options; --force redoes them)",
+            f"skipped {plural(counts['skipped'], 'log')} already up to date (same input, "
+            "haulcli version and options; --force redoes them)",
             highlight=False,
         )
     warned = [r["log"] for r in results if r["status"] in ("ok", "skipped") and r["warnings"]]
     if warned:
         more = f" and {len(warned) - WARNED_SHOWN} more" if len(warned) > WARNED_SHOWN else ""
         console.print(
-            f"[yellow]{len(warned)} analyzed logs have warnings[/] (dropped samples, times "
+            f"[yellow]{plural(len(warned), 'analyzed log')} "
+            f"{'has' if len(warned) == 1 else 'have'} warnings[/] (dropped samples, times "
             f"read as UTC ...; each summary lists them, fleet/logs.csv counts them): "
             f"{', '.join(warned[:WARNED_SHOWN])}{more}",
             highlight=False,

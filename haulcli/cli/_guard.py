@@ -11,6 +11,7 @@ traceback is shown only with ``--debug``.
 from __future__ import annotations
 
 import functools
+import inspect
 import signal
 import sys
 import threading
@@ -60,8 +61,19 @@ def interrupted(signum: int) -> typer.Exit:
     return typer.Exit(code=128 + signum)
 
 
+def reflowed(doc: str | None) -> str | None:
+    """A command's docstring with each paragraph on one line, for ``--help`` to wrap at the
+    terminal's width (typer keeps a docstring's own line breaks after its first
+    paragraph, which breaks sentences mid-line on a wide terminal)."""
+    if doc is None:
+        return None
+    paragraphs = inspect.cleandoc(doc).split("\n\n")
+    return "\n\n".join(" ".join(line.strip() for line in p.splitlines()) for p in paragraphs)
+
+
 def guarded(command):
-    """Run a command so that nothing but a clear line and an exit code comes out."""
+    """Run a command so that nothing but a clear line and an exit code comes out (its
+    docstring reflowed for ``--help``)."""
 
     @functools.wraps(command)
     def run(*args, **kwargs):
@@ -88,6 +100,7 @@ def guarded(command):
         finally:
             current["file"] = None
 
+    run.__doc__ = reflowed(command.__doc__)
     return run
 
 

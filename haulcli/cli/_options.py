@@ -77,6 +77,7 @@ DEFAULT_MAX_BAD_FRACTION = 0.5
 Logs = Annotated[
     list[str],
     typer.Argument(
+        metavar="LOG",
         help="Log files (CSV, Parquet or Excel workbooks), folders of such logs, "
         "or - for CSV on stdin."
     ),

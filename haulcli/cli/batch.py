@@ -74,7 +74,7 @@ class Executor(StrEnum):
 Inputs = Annotated[
     list[str],
     typer.Argument(
-        metavar="DIR|GLOB|FILE...",
+        metavar="DIR|GLOB|FILE",
         help="Folders (searched recursively), glob patterns or log files: CSV, Parquet or "
         "Excel workbooks (.xlsx).",
     ),

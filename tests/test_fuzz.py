@@ -1119,7 +1119,7 @@ def test_check_json_still_says_why_it_failed_on_stderr(tmp_path):
     result = ends_cleanly(["check", log, "--json"])
     assert result.exit_code == 1
     assert _strict_json(result.stdout)["quality"]["status"] == "failed"
-    assert "errors would stop the analysis" in result.stderr
+    assert "1 error would stop the analysis (listed in the JSON)" in result.stderr
 
 
 def test_an_unexpected_error_in_check_names_the_log(tmp_path, monkeypatch):

@@ -56,7 +56,10 @@ def test_the_dialect_can_be_forced(run, tmp_path):
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout)["quality"]["seconds"] == 1000
     result = run("check", tmp_path / "d.csv", "--delimiter", ",")
-    assert result.exit_code == 1 and "not a CSV log: the first line has one field" in result.stderr
+    assert result.exit_code == 1
+    message = " ".join(result.stderr.split())  # the problems table wraps it
+    assert "not a CSV log: the first line split at --delimiter ',' has one field" in message
+    assert "another delimiter? (leave --delimiter out to sniff it)" in message
     result = run("check", tmp_path / "d.csv", "--decimal", ".", "--json")
     data = json.loads(result.stdout)
     assert result.exit_code == 1 and data["quality"]["problems"]["text-in-number"] > 1000

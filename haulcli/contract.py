@@ -583,10 +583,11 @@ def csv_cell(text: str | None):
 def cycle_rows(summary: dict, cycles_file=None) -> list[dict]:
     """A log's cycle rows as dicts keyed by :data:`CYCLE_COLUMNS`: from its summary's
     cycles section (rows as dicts, or as lists in the order of its ``columns``), else
-    from ``<stem>.cycles.csv`` at ``cycles_file`` ([] where it cannot be read)."""
+    from ``<stem>.cycles.csv`` at ``cycles_file`` when the summary counts cycles ([] where
+    it cannot be read: never a stale file beside a log that found none)."""
     section = summary.get("cycles") or {}
     rows = section.get("rows")
-    if rows is None and cycles_file is not None:
+    if rows is None and cycles_file is not None and section.get("count"):
         import csv
 
         try:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import re
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -24,7 +23,7 @@ from haulcli.errors import HaulError, UsageError
 from haulcli.io.readers import LogReader
 from haulcli.io.source import EXCEL_SUFFIXES, PARQUET_SUFFIXES
 from haulcli.io.validation import MAX_BAD_FRACTION, Problems, Screen, expected_pressures
-from haulcli.io.writers import OutputSet, TableWriter, dumps_json, remove_stale, rows_csv
+from haulcli.io.writers import OutputSet, TableWriter, dumps_json, rows_csv
 from haulcli.pipeline import Analysis, Options
 from haulcli.profiles import POSITIONS, Truck
 
@@ -66,11 +65,14 @@ class ReadOptions:
 
     def record(self) -> dict:
         """Every read option as a log's summary records it (``input.read``) and a batch
-        compares it: JSON values, the column map sorted, the delimiter as its character."""
+        compares it: JSON values, the units and the column map sorted, the delimiter as
+        its character."""
         from haulcli.io.source import delimiter_option
 
         record = {f.name: getattr(self, f.name) for f in fields(self)}
         record["column_map"] = dict(sorted(self.column_map.items()))
+        if isinstance(self.units, list | tuple):  # --units psi --units speed=mph, any order
+            record["units"] = sorted(self.units)
         record["delimiter"] = delimiter_option(self.delimiter)
         return json.loads(dumps_json(record))
 
@@ -224,7 +226,8 @@ def analyze_log(
         if analysis is None:
             summary = contract.summary(info, quality, _problems(problems))
             outputs.discard()
-            remove_stale(paths.data_files())
+            for stale in paths.data_files():  # with the commit: the failed summary alone
+                outputs.remove(stale)
         else:
             summary = _analyzed(analysis, info, quality, problems, paths, outputs)
         outputs.json(paths.summary, summary)
@@ -250,7 +253,7 @@ def _analyzed(analysis, info, quality, problems, paths, outputs) -> contract.Sum
         rows = analysis.cycles.iter_rows(analysis.time_kind)
         outputs.text(paths.cycles, rows_csv(rows, contract.CYCLE_COLUMNS))
     else:
-        remove_stale([paths.cycles])
+        outputs.remove(paths.cycles)
     return contract.summary(
         info,
         quality,
@@ -323,14 +326,23 @@ LOG_KINDS = ".csv, .parquet or Excel (.xlsx, .xls, .ods ...)"
 def is_log_file(path: Path) -> bool:
     """Whether a file met in a folder is taken for a log: a kind the readers open, and
     not hidden, an Excel lock file (``~$name.xlsx``) or an output of haulcli's own (of
-    analyze or simulate)."""
+    analyze, or of simulate: :func:`_simulation_output`)."""
     name = path.name
     return (
         path.suffix.lower() in LOG_SUFFIXES
         and not name.startswith((".", "~$"))
         and not contract.is_output(name)
-        and not (name == "simulate.timeseries.csv" or re.fullmatch(r"sweep_\w+\.csv", name))
+        and not _simulation_output(path)
     )
+
+
+def _simulation_output(path: Path) -> bool:
+    """A table ``haulcli simulate`` wrote: ``simulate.timeseries.csv`` beside its
+    ``simulate.summary.json``, ``sweep_<x>.csv`` beside its ``sweep_<x>.json`` (so a log
+    a user named ``sweep_T01.csv`` is still a log)."""
+    if path.name == "simulate.timeseries.csv":
+        return path.with_name("simulate.summary.json").is_file()
+    return path.name.startswith("sweep_") and path.with_suffix(".json").is_file()
 
 
 def find_logs(logs: list[str], machine: str | None = None) -> list[str]:

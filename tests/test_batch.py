@@ -341,3 +341,39 @@ def test_batch_report_writes_the_log_and_fleet_reports(tmp_path):
     assert (out / "cycle.report.html").stat().st_mtime_ns == made
     assert CliRunner().invoke(app, [*args, "--force"]).exit_code == 0
     assert (out / "cycle.report.html").stat().st_mtime_ns > made
+    # A log analyzed again without --force (its bytes changed) gets a new report too, and
+    # a missing Markdown report is made again.
+    made = (out / "cycle.report.html").stat().st_mtime_ns
+    (logs / "cycle.csv").write_bytes((SAMPLES / "cycle.csv").read_bytes()[:-200])
+    assert CliRunner().invoke(app, args).exit_code == 0
+    assert (out / "cycle.report.html").stat().st_mtime_ns > made
+    (out / "cycle.report.md").unlink()
+    assert CliRunner().invoke(app, args).exit_code == 0
+    assert (out / "cycle.report.md").is_file()
+
+
+def test_a_sweep_puts_back_what_a_killed_commit_moved_aside(tmp_path):
+    """A worker killed between moving a log's old files aside and renaming the new ones
+    in: the next run's sweep puts an old file back where its target is missing, and
+    removes the leftovers where it is not."""
+    from haulcli.batch.executors import sweep
+    from haulcli.io.writers import aside_name
+    from haulcli.jobs import ReadOptions
+    from haulcli.pipeline import Options
+    from haulcli.profiles import load_truck
+
+    plan = batch.Batch.plan(
+        [str(SAMPLES / "cycle.csv")], tmp_path, load_truck("cat-797b"), Options(), ReadOptions()
+    )
+    jobs = plan.jobs()
+    paths = jobs[0].outputs
+    aside_name(paths.summary).write_text("old summary\n")  # its target is missing
+    paths.events.write_text("new events\n")
+    aside_name(paths.events).write_text("old events\n")  # its target is there
+    (tmp_path / f".{paths.cycles.name}.1a2b3c4d.tmp").write_text("half\n")
+    assert sweep(jobs) == 3
+    assert paths.summary.read_text() == "old summary\n"
+    assert paths.events.read_text() == "new events\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        [paths.summary.name, paths.events.name]
+    )

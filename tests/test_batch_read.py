@@ -166,6 +166,15 @@ def test_the_same_read_options_skip_however_they_are_spelt(run, semicolons, tmp_
     assert _fleet(out)["options"]["read"]["delimiter"] == ";"
 
 
+def test_the_units_skip_in_any_order(run, semicolons, tmp_path):
+    out = tmp_path / "out"
+    units = ("--units", "kpa", "--units", "speed=km/h")
+    assert _batch(run, semicolons, out, "-q", *EURO, *units).exit_code == 0
+    again = _batch(run, semicolons, out, *EURO, *units[2:], *units[:2])
+    assert "1 log: 0 analyzed, 1 up to date" in again.stdout
+    assert _summary(out, "euro")["input"]["read"]["units"] == ["kpa", "speed=km/h"]
+
+
 @pytest.mark.parametrize(
     ("changed", "flag", "first"),
     [
@@ -316,22 +325,27 @@ def test_a_stopped_first_run_resumes_and_knows_its_read_options(
     assert _summary(other, "euro")["input"]["first"] == "2024-03-04T06:00:00Z"
 
 
-def test_a_log_that_errors_in_a_changed_run_loses_its_old_outputs(run, tmp_path):
+def test_a_log_that_errors_in_a_changed_run_keeps_its_old_set(run, tmp_path):
+    """Nothing of it written now: its earlier outputs stand, a whole set that says how it
+    was made, and the fleet tables leave it out."""
     logs = tmp_path / "logs"
     logs.mkdir()
     wide_log(logs / "nospeed.csv", n=30)
     (logs / "cycle.csv").write_bytes((SAMPLES / "cycle.csv").read_bytes())
     out = tmp_path / "out"
     assert _batch(run, logs, out, "-q").exit_code == 0
-    assert (out / "nospeed.summary.json").exists()
+    before = (out / "nospeed.summary.json").read_bytes()
     # On oil sand a log without a speed channel needs --ground-mode: an error for it.
     result = _batch(run, logs, out, "--ground", "oilsand", "--units", "kpa")
     assert result.exit_code == 1, result.output
     assert "the read options (--units) differ" in result.stdout
     no_speed = f"Error: {logs / 'nospeed.csv'}: the log has no ground-speed channel"
     assert no_speed in result.stderr
-    assert not (out / "nospeed.summary.json").exists()  # read with other options: gone
+    assert (out / "nospeed.summary.json").read_bytes() == before
+    assert _summary(out, "nospeed")["parameters"]["ground"] == "rigid"
     assert _summary(out, "cycle")["parameters"]["ground"] == "oilsand"
+    rows = {r["log"]: r for r in pd.read_csv(out / "fleet" / "logs.csv").to_dict("records")}
+    assert rows["nospeed.csv"]["status"] == "error"
 
 
 # -- workbooks and discovery -----------------------------------------------------------------
@@ -397,14 +411,14 @@ def test_a_folder_gives_every_kind_the_readers_open_but_lock_files_and_simulatio
     logs = tmp_path / "logs"
     logs.mkdir()
     for name in ("a.csv", "b.parq", "c.xlsm", "d.ods", "~$c.xlsm", "simulate.timeseries.csv",
-                 "sweep_speed.csv", ".hidden.csv", "notes.txt"):  # fmt: skip
+                 "simulate.summary.json", "sweep_speed.csv", "sweep_speed.json",
+                 "sweep_T01.csv", ".hidden.csv", "notes.txt"):  # fmt: skip
         (logs / name).write_bytes(b"x")
-    expected = ["a.csv", "b.parq", "c.xlsm", "d.ods"]
+    expected = ["a.csv", "b.parq", "c.xlsm", "d.ods", "sweep_T01.csv"]
     found, _ = batch.discover([str(logs)], tmp_path / "out")
     assert sorted(f.log for f in found) == expected
     assert [Path(p).name for p in find_logs([str(logs)])] == expected
-    (logs / "a.csv").unlink()
-    for name in expected[1:]:
+    for name in expected:
         (logs / name).unlink()
     result = run("analyze", logs, "--out", tmp_path / "out")
     assert result.exit_code == 2, result.output  # found before any work

@@ -35,7 +35,7 @@ def test_profiles_show_bad_file(run, tmp_path):
     path = tmp_path / "t.toml"
     path.write_text('name = "x"\n')
     result = run("profiles", "show", path)
-    assert result.exit_code == 2 and result.stdout == ""  # as for analyze --truck t.toml
+    assert result.exit_code == 1 and result.stdout == ""  # a file, but not a valid profile
     assert "positions: missing" in result.stderr and "tire: missing" in result.stderr
 
 

@@ -119,24 +119,29 @@ def test_an_unusable_out_is_a_usage_error_before_any_work(tmp_path, out, message
 
 def test_a_folder_in_the_way_of_an_output_costs_that_log_alone(tmp_path):
     """One output's name taken by a folder: analyze says nothing of the log was written
-    and leaves nothing of it; batch reports that log, goes on and writes the fleet."""
+    and leaves its earlier set as it was; batch reports that log, goes on and writes the
+    fleet."""
     logs = tmp_path / "logs"
     logs.mkdir()
     for name in ("a.csv", "b.csv"):
         (logs / name).write_bytes((SAMPLES / "cycle.csv").read_bytes())
     for command in ("analyze", "batch"):
         out = tmp_path / command
-        (out / "a.cycles.csv").mkdir(parents=True)
-        result = CliRunner().invoke(app, [command, str(logs), "--out", str(out), "-q"])
+        first = CliRunner().invoke(app, [command, str(logs), "--out", str(out), "-q"])
+        assert first.exit_code == 0, first.output
+        before = {p.name: p.read_bytes() for p in out.glob("a.*")}
+        (out / "a.seconds.csv").mkdir()  # this run's per-second table cannot go there
+        args = [command, str(logs), "--out", str(out), "-q", "--seconds", "csv", "--force"]
+        result = CliRunner().invoke(app, args[:-1] if command == "analyze" else args)
         assert result.exit_code == 1, result.output
         assert "Traceback" not in result.output and "internal error" not in result.output
-        names = sorted(p.name for p in out.iterdir())
-        assert [n for n in names if n.startswith("a.")] == ["a.cycles.csv"], names
-        assert "b.summary.json" in names and "b.cycles.csv" in names
-        assert not [p for p in out.rglob("*") if p.name.startswith(".")]
         assert f"{logs / 'a.csv'}: cannot write its outputs in {out} (Is a directory: " in (
             result.stderr.replace("\n", " ")
         )
+        after = {p.name: p.read_bytes() for p in out.glob("a.*") if p.is_file()}
+        assert after == before  # the earlier set, whole and unchanged
+        assert (out / "b.seconds.csv").is_file() and (out / "b.summary.json").is_file()
+        assert not [p for p in out.rglob("*") if p.name.startswith(".")]
     assert (tmp_path / "batch" / "fleet" / "summary.json").is_file()
 
 

@@ -177,28 +177,40 @@ def test_implausible_speed_payload_and_cycle_values_are_dropped(run, tmp_path):
     assert cycles["max_speed_kmh"].max() < 150 and np.isfinite(cycles["mean_speed_kmh"]).all()
 
 
-@pytest.mark.parametrize("dictionary", [False, True])
-def test_a_corrupt_byte_in_a_parquet_text_column_costs_its_line(run, tmp_path, dictionary):
-    """Parquet does not check its strings: a flipped byte in a text time reached pyarrow's
-    conversions as invalid UTF-8 and ended in a traceback (found by make fuzz)."""
+def test_a_corrupt_byte_in_a_parquet_text_column_costs_its_line(run, tmp_path):
+    """Parquet does not check its plain strings: a flipped byte in a text time reached
+    pyarrow's conversions as invalid UTF-8 and ended in a traceback (found by make
+    fuzz). A dictionary-encoded column's dictionary pyarrow checks itself: the file is
+    then unreadable, said in one line."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     frame = pd.read_csv(SAMPLES / "cycle.csv")  # ReadTime as text
-    table = pa.Table.from_pandas(frame, preserve_index=False)
-    path = tmp_path / "text.parquet"
-    pq.write_table(table, path, compression="none", use_dictionary=dictionary)
-    data = path.read_bytes()
     cell = frame["ReadTime"][5].encode()
-    at = data.index(cell) + len(cell) - 3
-    (tmp_path / "bad.parquet").write_bytes(data[:at] + b"\xff" + data[at + 1 :])
-    result = run("check", tmp_path / "bad.parquet", "--json")
-    assert result.exit_code == 0, result.output
-    data = json.loads(result.stdout)
-    [problem] = [p for p in data["problems"] if p["kind"] == "unreadable-time"]
-    assert problem["row"] == 6 and "\ufffd" in problem["value"]
-    assert data["quality"]["seconds"] == len(frame) - 1
-    table, _ = seconds(run, tmp_path / "bad.parquet", tmp_path / "o")
-    clean, _ = seconds(run, path, tmp_path / "c")
-    lost = clean["time"].drop_duplicates().iloc[5]  # only that second is missing
-    pd.testing.assert_frame_equal(table, clean[clean["time"] != lost].reset_index(drop=True))
+    for dictionary in (False, True):
+        if dictionary:  # read back as dictionary<string> (its schema says so)
+            frame["ReadTime"] = frame["ReadTime"].astype("category")
+        path = tmp_path / f"text{dictionary:d}.parquet"
+        table = pa.Table.from_pandas(frame, preserve_index=False)
+        pq.write_table(table, path, compression="none", use_dictionary=dictionary)
+        kind = pq.ParquetFile(path).schema_arrow.field("ReadTime").type
+        assert pa.types.is_dictionary(kind) == dictionary
+        data = path.read_bytes()
+        at = data.index(cell) + len(cell) - 3
+        bad = tmp_path / f"bad{dictionary:d}.parquet"
+        bad.write_bytes(data[:at] + b"\xff" + data[at + 1 :])
+        result = run("check", bad, "--json")
+        problems = json.loads(result.stdout)["problems"]
+        if dictionary:
+            assert result.exit_code == 1 and "Traceback" not in result.output
+            assert [p["kind"] for p in problems] == ["unreadable"]
+            assert "the Parquet file is truncated or corrupt" in problems[0]["message"]
+            continue
+        assert result.exit_code == 0, result.output
+        [problem] = [p for p in problems if p["kind"] == "unreadable-time"]
+        assert problem["row"] == 6 and "\ufffd" in problem["value"]
+        assert json.loads(result.stdout)["quality"]["seconds"] == len(frame) - 1
+        table, _ = seconds(run, bad, tmp_path / "o")
+        clean, _ = seconds(run, path, tmp_path / "c")
+        lost = clean["time"].drop_duplicates().iloc[5]  # only that second is missing
+        pd.testing.assert_frame_equal(table, clean[clean["time"] != lost].reset_index(drop=True))

@@ -60,6 +60,14 @@ def test_the_dialect_can_be_forced(run, tmp_path):
     message = " ".join(result.stderr.split())  # the problems table wraps it
     assert "not a CSV log: the first line split at --delimiter ',' has one field" in message
     assert "another delimiter? (leave --delimiter out to sniff it)" in message
+    # A sep= line that does not fit says so, and blames no option that was not given.
+    (tmp_path / "sep.csv").write_text("sep=|\na;b;c\n1;2;3\n")
+    result = run("check", tmp_path / "sep.csv", "--json")
+    [problem] = json.loads(result.stdout)["problems"]
+    assert result.exit_code == 1 and "--delimiter" not in problem["message"]
+    assert problem["message"] == (
+        "not a CSV log: the first line split at '|' (its sep= line) has one field ('a;b;c')"
+    )
     result = run("check", tmp_path / "d.csv", "--decimal", ".", "--json")
     data = json.loads(result.stdout)
     assert result.exit_code == 1 and data["quality"]["problems"]["text-in-number"] > 1000

@@ -115,3 +115,40 @@ def test_a_signal_just_after_a_temporary_is_made_leaves_nothing(tmp_path, monkey
         pass
     monkeypatch.undo()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_removed_output_comes_back_when_the_commit_fails(tmp_path, monkeypatch):
+    """An earlier run's cycles file that this set removes is removed with the commit, not
+    before: when the commit fails, it is there again (all or none)."""
+    import os
+
+    _old_set(tmp_path)
+    (tmp_path / "log.cycles.csv").write_text("old cycles\n")
+    real = os.replace
+
+    def replace(src, dst):
+        if str(src).endswith(".tmp") and "old-" not in str(src) and "summary" in str(dst):
+            raise OSError(28, "No space left on device")
+        return real(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with pytest.raises(OSError, match="No space"), OutputSet() as outputs:
+        outputs.text(tmp_path / "log.events.csv", "new\n")
+        outputs.remove(tmp_path / "log.cycles.csv")
+        outputs.text(tmp_path / "log.summary.json", "new\n")
+        outputs.commit()
+    monkeypatch.undo()
+    assert (tmp_path / "log.cycles.csv").read_text() == "old cycles\n"
+    assert (tmp_path / "log.events.csv").read_text() == "old log.events.csv\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "log.cycles.csv",
+        "log.events.csv",
+        "log.seconds.csv",
+        "log.summary.json",
+    ]
+    with OutputSet() as outputs:  # and with a commit that succeeds, it goes
+        outputs.remove(tmp_path / "log.cycles.csv")
+        outputs.text(tmp_path / "log.summary.json", "new\n")
+        outputs.commit()
+    assert not (tmp_path / "log.cycles.csv").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]

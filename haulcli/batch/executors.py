@@ -128,6 +128,7 @@ class Runner:
             if on_result is not None:
                 on_result(result)
 
+        sweep(jobs)  # what a process killed outright (OOM, SIGKILL) may have left
         try:
             self._run(jobs, done)
         finally:
@@ -398,8 +399,9 @@ class _Dask(Runner):
 
 
 def sweep(jobs: Iterable[Job]) -> int:
-    """Remove temporaries of these logs' outputs a killed worker may have left; return
-    how many were removed."""
+    """Remove temporaries of these logs' outputs a killed worker may have left (an old
+    file it had moved aside goes back where its target is missing); return how many
+    were removed or put back."""
     wanted: dict[Path, set[str]] = {}
     for job in jobs:
         names = {p.name for p in job.outputs.data_files()}
@@ -413,9 +415,13 @@ def sweep(jobs: Iterable[Job]) -> int:
         for entry in entries:
             if not (entry.startswith(".") and entry.endswith(".tmp")):
                 continue
-            target = entry[1 : -len(".tmp")].rpartition(".")[0]
-            if target in names:
-                with contextlib.suppress(FileNotFoundError):
+            target, _, token = entry[1 : -len(".tmp")].rpartition(".")
+            if target not in names:
+                continue
+            with contextlib.suppress(FileNotFoundError):
+                if token.startswith("old-") and not (folder / target).exists():
+                    os.replace(folder / entry, folder / target)  # the commit never ended
+                else:
                     os.unlink(folder / entry)
-                    removed += 1
+                removed += 1
     return removed

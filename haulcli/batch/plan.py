@@ -3,7 +3,6 @@ from the results (:class:`Batch`)."""
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import functools
 import json
@@ -121,15 +120,22 @@ class Batch:
             )
         )
 
-    def written_since(self, started: float) -> set[str]:
-        """The logs whose summary was written at or after ``started`` (``time.time()``),
-        however the run ended: a stopped run's finished logs."""
-        written = set()
+    def summary_stamps(self) -> dict[str, int | None]:
+        """Each log's summary's modification time (ns), None where it has none yet: taken
+        before a run, for :meth:`written_since`."""
+        stamps: dict[str, int | None] = {}
         for job in self.jobs():
-            with contextlib.suppress(OSError):
-                if job.outputs.summary.stat().st_mtime >= started:
-                    written.add(job.path)
-        return written
+            try:
+                stamps[job.path] = job.outputs.summary.stat().st_mtime_ns
+            except OSError:
+                stamps[job.path] = None
+        return stamps
+
+    def written_since(self, stamps: dict[str, int | None]) -> set[str]:
+        """The logs whose summary was written after ``stamps`` (:meth:`summary_stamps`)
+        were taken, however the run ended: a stopped run's finished logs. No clock is
+        compared, so a file system's clock or its mtime resolution does not matter."""
+        return {path for path, stamp in self.summary_stamps().items() if stamp != stamps.get(path)}
 
     def run(
         self, runner: Runner | None = None, on_result: Callable[[dict], None] | None = None

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 from haulcli import contract
 from haulcli.contract import LogOutputs
 from haulcli.errors import HaulError, UsageError
-from haulcli.io.writers import dumps_json, os_reason, remove_stale
+from haulcli.io.writers import dumps_json, os_reason
 from haulcli.profiles import Truck
 
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
@@ -179,9 +179,8 @@ def run_one(job: Job) -> dict:
 
 
 def _error(job: Job, message: str) -> dict:
-    """Nothing of the log was written: its outputs of an earlier run go too, so the folder
-    never mixes two runs."""
-    remove_stale(job.outputs.data_files())
+    """Nothing of the log was written: its outputs of an earlier run stand as they were,
+    a whole set (an earlier good result is not lost to a full disk)."""
     return {"status": "error", "message": message, "truck_id": name_truck_id(job)}
 
 

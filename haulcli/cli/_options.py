@@ -79,7 +79,7 @@ Logs = Annotated[
     typer.Argument(
         metavar="LOG",
         help="Log files (CSV, Parquet or Excel workbooks), folders of such logs, "
-        "or - for CSV on stdin."
+        "or - for CSV on stdin.",
     ),
 ]
 TruckName = Annotated[str, typer.Option("--truck", help="Truck profile name or TOML file.")]

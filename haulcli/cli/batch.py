@@ -211,7 +211,8 @@ BatchReport = Annotated[
     typer.Option(
         "--report",
         help="Also write a self-contained HTML report of every log and of the fleet "
-        "(as haulcli report does on the outputs).",
+        "(as haulcli report does on the outputs); a log skipped as up to date keeps its "
+        "report where that is newer than its outputs.",
     ),
 ]
 
@@ -327,7 +328,7 @@ def _run(work, runner, silent: bool) -> list[dict]:
     if work.redo_reason and not silent:
         console.print(work.redo_reason, highlight=False)
     sizes = {f.path: _size(f.path) for f in work.found}
-    finished, started = [], time.time()
+    finished, stamps = [], work.summary_stamps()
     try:
         with _progress(len(sizes), sum(sizes.values()), silent) as advance:
 
@@ -343,7 +344,7 @@ def _run(work, runner, silent: bool) -> list[dict]:
     except (KeyboardInterrupt, Stopped):
         # Logs a worker finished whose result had not come back yet count too.
         done = {r["file"] for r in finished if r["status"] in ("ok", "skipped", "failed")}
-        done = len(done | work.written_since(started))
+        done = len(done | work.written_since(stamps))
         err_console.print(
             f"{done} of {len(sizes)} logs were done before the stop; the same command "
             "goes on from there",

@@ -113,17 +113,18 @@ def _tire_rows(table: Table, tire: Tire, prefix: str = "") -> None:
 def show(name: ProfileName) -> None:
     """Print every parameter of a truck, tire or ground profile with its unit.
 
-    Exit code 0; 2 for a name that is no profile.
+    Exit code 0; 1 for a profile file that is not valid; 2 for a name that is neither a
+    profile nor a file.
     """
-    with user_errors(code=2):
-        known = [*available_trucks(), *available_tires(), *available_grounds()]
-        is_file = Path(name).suffix.lower() == ".toml"
-        if name not in known and not is_file:
+    known = [*available_trucks(), *available_tires(), *available_grounds()]
+    if name not in known and not Path(name).is_file():
+        with user_errors(code=2):
             raise UsageError(
                 f"unknown profile {name!r}; known trucks: {', '.join(available_trucks())}; "
                 f"tires: {', '.join(available_tires())}; grounds: "
                 f"{', '.join(available_grounds())}"
             )
+    with user_errors():
         if name in available_grounds() or _is_ground_file(name):
             ground = load_ground(name)
             console.print(_ground_table(ground))

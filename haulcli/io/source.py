@@ -55,22 +55,22 @@ _THOUSANDS_ONLY = re.compile(r"^[-+]?\d{1,3}(\.\d{3})+$")
 
 
 def valid_text(batch: pa.RecordBatch) -> pa.RecordBatch:
-    """A Parquet batch whose text columns hold only UTF-8: Parquet does not check its
-    strings, so a corrupt byte is read as it is; here it becomes U+FFFD, and the cell
-    then fails to read as a time or a number and costs only itself."""
+    """A Parquet batch whose text columns hold only UTF-8: Parquet does not check plain
+    strings, so a corrupt byte is read as it is; here it becomes U+FFFD, and the cell then
+    fails to read as a time or a number and costs only itself. (pyarrow checks a
+    dictionary-encoded column's dictionary itself: a corrupt one makes the file
+    unreadable.)"""
     columns = list(batch.columns)
     for i, column in enumerate(columns):
-        kind = column.type.value_type if pa.types.is_dictionary(column.type) else column.type
-        if not (pa.types.is_string(kind) or pa.types.is_large_string(kind)):
+        if not (pa.types.is_string(column.type) or pa.types.is_large_string(column.type)):
             continue
         try:
             column.validate(full=True)
         except pa.ArrowInvalid:
-            if pa.types.is_dictionary(column.type):
-                column = column.dictionary_decode()
-            raw = column.cast(pa.large_binary() if pa.types.is_large_string(kind) else pa.binary())
-            text = [None if v is None else v.decode("utf-8", "replace") for v in raw.to_pylist()]
-            columns[i] = pa.array(text, kind)
+            binary = pa.large_binary() if pa.types.is_large_string(column.type) else pa.binary()
+            raw = column.cast(binary).to_pylist()
+            text = [None if v is None else v.decode("utf-8", "replace") for v in raw]
+            columns[i] = pa.array(text, column.type)
     if all(c is d for c, d in zip(columns, batch.columns, strict=True)):
         return batch
     return pa.RecordBatch.from_arrays(columns, names=batch.schema.names)
@@ -406,6 +406,7 @@ class Source:
         return list(self._parquet.schema_arrow.names)
 
     def _headers(self, delimiter, decimal) -> list[str]:
+        forced = delimiter  # the option as given (Excel's sep= line may set it below)
         with open(self.path, "rb") as fh:
             head = fh.read(HEAD_BYTES)
         if not head.strip():
@@ -430,11 +431,13 @@ class Source:
         self.delimiter, self.decimal = sniff_dialect(sample, delimiter, decimal)
         headers = [h.strip() for h in next(csv.reader([lines[at]], delimiter=self.delimiter))]
         if len(headers) < 2:
-            forced = f" split at --delimiter {delimiter!r}" if delimiter else ""
-            hint = ": another delimiter? (leave --delimiter out to sniff it)" if delimiter else ""
+            split = f" split at --delimiter {forced!r}" if forced else ""
+            if match and not forced:
+                split = f" split at {delimiter!r} (its sep= line)"
+            hint = ": another delimiter? (leave --delimiter out to sniff it)" if forced else ""
             raise ReadError(
                 "unreadable",
-                f"not a CSV log: the first line{forced} has one field ({lines[at][:60]!r}){hint}",
+                f"not a CSV log: the first line{split} has one field ({lines[at][:60]!r}){hint}",
             )
         self._names = _unique(headers, self._extra_field(sample, len(headers)))
         return headers

@@ -148,13 +148,15 @@ class OutputSet:
     """The outputs of one log, written to temporaries and renamed in together.
 
     Use as a context manager: :meth:`path` gives the temporary for a target,
-    :meth:`text` and :meth:`json` fill one; :meth:`commit` renames them all onto their
-    targets. Leaving the block without a commit (an error, an interruption) removes every
-    temporary and leaves the targets as they were.
+    :meth:`text` and :meth:`json` fill one, :meth:`remove` names an earlier run's output
+    that goes with this set; :meth:`commit` renames them all onto their targets (and
+    removes those named), all or none. Leaving the block without a commit (an error, an
+    interruption) removes every temporary and leaves the targets as they were.
     """
 
     def __init__(self):
         self._pending: list[tuple[Path, Path]] = []
+        self._removed: list[Path] = []
 
     def __enter__(self):
         return self
@@ -171,25 +173,33 @@ class OutputSet:
     def json(self, target, data) -> None:
         self.text(target, dumps_json(data))
 
+    def remove(self, target) -> None:
+        """Remove ``target`` (an earlier run's output this set does not write) with the
+        commit, so the folder never mixes two runs; a folder by that name is left."""
+        self._removed.append(Path(target))
+
     @property
     def targets(self) -> list[Path]:
         return [target for _, target in self._pending]
 
     def commit(self) -> None:
-        """Rename every temporary onto its target, all or none: the targets there before
-        are moved aside first and put back if any rename fails (a target that became a
-        folder, a mount gone read-only), so the folder holds either the whole new set or
-        the old one."""
+        """Rename every temporary onto its target and remove the targets named, all or
+        none: the files there before are moved aside first (``.<name>.old-<pid>.tmp``)
+        and put back if any rename fails (a target that became a folder, a mount gone
+        read-only), so the folder holds either the whole new set or the old one."""
         for _, target in self._pending:  # a folder in the way: nothing is moved at all
             if target.is_dir() and not target.is_symlink():
                 raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(target))
+        replaced = [t for _, t in self._pending]
+        gone = [t for t in self._removed if t not in replaced and not t.is_dir()]
         aside: list[tuple[Path, Path]] = []  # (target, where its old file waits)
         done: list[Path] = []
         try:
-            for tmp, target in self._pending:
+            for tmp, _ in self._pending:
                 os.chmod(tmp, _MODE)
+            for target in [*replaced, *gone]:
                 if target.exists() or target.is_symlink():
-                    old = target.with_name(f".{target.name}.{os.getpid()}.old.tmp")
+                    old = aside_name(target)
                     os.replace(target, old)
                     aside.append((target, old))
             for tmp, target in self._pending:
@@ -203,8 +213,9 @@ class OutputSet:
                     os.replace(old, target)
             raise
         for _, old in aside:
-            _remove(old)
-        self._pending = []
+            with contextlib.suppress(OSError):
+                _remove(old)
+        self._pending, self._removed = [], []
 
     def discard(self) -> None:
         for tmp, _ in self._pending:
@@ -214,6 +225,13 @@ class OutputSet:
     def __exit__(self, *exc):
         self.discard()
         return False
+
+
+def aside_name(target: Path) -> Path:
+    """Where :meth:`OutputSet.commit` keeps a target's old file while it renames the new
+    set in: a temporary name a sweep of the folder recognises (and puts back if a killed
+    process left the target missing)."""
+    return target.with_name(f".{target.name}.old-{os.getpid()}.tmp")
 
 
 def os_reason(exc: OSError) -> str:
@@ -226,11 +244,3 @@ def os_reason(exc: OSError) -> str:
             name = name[1:].rsplit(".", 2)[0]
         reason += f": {name}"
     return reason
-
-
-def remove_stale(paths) -> None:
-    """Remove a log's outputs of an earlier run (so a folder never mixes two runs); a path
-    that cannot be removed (a folder by that name, no permission) is left as it is."""
-    for path in paths:
-        with contextlib.suppress(OSError):
-            _remove(path)

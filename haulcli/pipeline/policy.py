@@ -191,7 +191,9 @@ def strut_health(rows: Iterable[dict], band: float) -> dict:
     dict
         Per position: ``state`` (``ok``, ``under-charged``, ``over-charged``,
         ``collapsed`` or None with too few cycles), ``cycles``, ``cycles_out_of_band``,
-        medians of the three ratios, the first and last charge ratio and empty stroke.
+        medians of the three ratios, the first and last charge ratio (of ``first_cycle``
+        and ``last_cycle``, the cycles with a ratio) and the first and last empty stroke
+        (of the cycles that have one).
     """
     rows = list(rows)
     evidence = {p: _evidence(rows, p, band) for p in POSITIONS}
@@ -230,9 +232,9 @@ def _evidence(rows: list[dict], p: str, band: float) -> dict:
         values = [r[f"{key}_{p}"] for r in have if _finite(r.get(f"{key}_{p}"))]
         return float(np.median(values)) if values else None
 
-    # The first and last cycle with an empty stroke (a partial cycle at the log's end
-    # may have none).
-    strokes = [v for v in (r.get(f"empty_stroke_m_{p}") for r in have) if _finite(v)]
+    # The first and last cycle with an empty stroke, of all the rows (a partial cycle at
+    # the log's end may have none), as the fleet's strut table takes them.
+    strokes = [v for v in (r.get(f"empty_stroke_m_{p}") for r in rows) if _finite(v)]
     return {
         "state": None,
         "cycles": len(have),

@@ -211,11 +211,12 @@ def outputs_of(summary_path: Path) -> LogOutputs:
 
 
 def _report_is_current(paths: LogOutputs, target: Path) -> bool:
-    """Whether a log's HTML report in ``target`` is newer than every output it is drawn
-    from (summary, envelopes, cycles)."""
-    report = target / f"{paths.stem}.report.html"
+    """Whether a log's reports in ``target`` (HTML and Markdown) are both there and newer
+    than every output they are drawn from (summary, envelopes, cycles)."""
     try:
-        made = report.stat().st_mtime
+        made = min(
+            (target / f"{paths.stem}.report.{kind}").stat().st_mtime for kind in ("html", "md")
+        )
     except OSError:
         return False
     sources = [paths.summary, paths.envelopes, paths.cycles]

@@ -218,3 +218,30 @@ def test_a_log_that_became_bad_leaves_only_its_failed_summary(tmp_path):
     result = runner.invoke(app, ["analyze", str(log), "--out", str(out), "--quiet"])
     assert result.exit_code == 1
     assert sorted(p.name for p in out.iterdir()) == ["log.summary.json"]
+
+
+@pytest.mark.parametrize("command", ["analyze", "batch"])
+def test_a_ctrl_c_a_library_swallowed_still_stops_the_run(tmp_path, monkeypatch, command):
+    """pyarrow swallows an exception raised in the Python code it calls while turning a
+    timestamp into Python: a Ctrl-C landing there was lost, and the run went on to exit 0
+    (1 run in about 20 of the signal test, on a loaded machine). The signal is remembered
+    and raised again at the next chunk."""
+    import signal as signals
+
+    from haulcli.cli import _guard
+    from haulcli.io import validation
+
+    real = validation.time_values
+
+    def swallowed(time):
+        _guard.received["signum"] = signals.SIGINT  # what the handler records, then lost
+        return real(time)
+
+    monkeypatch.setattr(validation, "time_values", swallowed)
+    out = tmp_path / "out"
+    args = [command, CYCLE, "--out", str(out)] + (["--jobs", "1"] if command == "batch" else [])
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 130, result.output
+    assert "interrupted (Ctrl-C)" in result.stderr
+    files = [p for p in out.rglob("*") if p.is_file()] if out.exists() else []
+    assert files == []  # nothing of the log: not a half set, not a whole one

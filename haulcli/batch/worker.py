@@ -100,8 +100,17 @@ def _stop_check(job: Job) -> Callable[[], bool]:
     return asked
 
 
+#: Called at every chunk of a log analyzed in this process (the command line sets it to
+#: raise a signal again that a library swallowed); None in a pool worker.
+CHUNK_CHECK: dict[str, Callable[[], None] | None] = {"check": None}
+
+
 def _raising(asked: Callable[[], bool]) -> Callable[[int], None]:
+    check = CHUNK_CHECK["check"]
+
     def progress(_rows: int) -> None:
+        if check is not None:
+            check()
         if asked():
             raise _Stopping
 

@@ -30,17 +30,41 @@ class Stopped(BaseException):
         self.signum = signum
 
 
+#: The last signal received, remembered: a library that swallows the exception a signal
+#: raises in its callbacks (pyarrow does, turning a timestamp into Python) cannot lose it;
+#: the analysis checks it at every chunk (:func:`raise_if_signalled`).
+received: dict = {"signum": None}
+
+
 def _stop(signum, _frame):
+    received["signum"] = signum
     raise Stopped(signum)
 
 
+def _interrupt(signum, _frame):
+    received["signum"] = signum
+    raise KeyboardInterrupt
+
+
+def raise_if_signalled() -> None:
+    """Raise again the interruption of a signal received during this command."""
+    signum = received["signum"]
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    if signum is not None:
+        raise Stopped(signum)
+
+
 def install_signal_handlers() -> None:
-    """SIGTERM and SIGHUP unwind like Ctrl-C does (only possible in the main thread)."""
+    """SIGTERM and SIGHUP unwind like Ctrl-C does, and every one is remembered (only
+    possible in the main thread; a Ctrl-C the process ignores stays ignored)."""
     if threading.current_thread() is not threading.main_thread():
         return
     for name in ("SIGTERM", "SIGHUP"):
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), _stop)
+    if signal.getsignal(signal.SIGINT) in (signal.default_int_handler, _interrupt):
+        signal.signal(signal.SIGINT, _interrupt)
 
 
 def _say(text: str) -> None:
@@ -78,6 +102,7 @@ def guarded(command):
     @functools.wraps(command)
     def run(*args, **kwargs):
         install_signal_handlers()
+        received["signum"] = None
         try:
             return command(*args, **kwargs)
         except (typer.Exit, typer.Abort, SystemExit):

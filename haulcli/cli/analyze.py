@@ -11,7 +11,7 @@ from rich.markup import escape
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
 from haulcli.cli._common import console, err_console, plural, print_json, user_errors
-from haulcli.cli._guard import current
+from haulcli.cli._guard import current, raise_if_signalled
 from haulcli.cli._options import (
     DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
@@ -124,9 +124,10 @@ Balance = Annotated[
 
 @contextlib.contextmanager
 def _progress(path: str, silent: bool):
-    """A rows-done counter on stderr while a log is analyzed, only on a terminal."""
+    """Called at every chunk: a signal a library swallowed is raised again; and a
+    rows-done counter on stderr while a log is analyzed, only on a terminal."""
     if silent or not err_console.is_terminal:
-        yield None
+        yield lambda rows: raise_if_signalled()
         return
     columns = (
         SpinnerColumn(),
@@ -136,7 +137,12 @@ def _progress(path: str, silent: bool):
     )
     with Progress(*columns, console=err_console, transient=True) as bar:
         task = bar.add_task(f"analyzing {path}", total=None)
-        yield lambda rows: bar.advance(task, rows)
+
+        def advance(rows: int) -> None:
+            raise_if_signalled()
+            bar.advance(task, rows)
+
+        yield advance
 
 
 def _read_options(units, column_map, machine, strict, **read) -> ReadOptions:

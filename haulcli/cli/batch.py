@@ -20,7 +20,7 @@ from rich.progress import (
 from rich.table import Table
 
 from haulcli.cli._common import console, err_console, plural, print_json, user_errors
-from haulcli.cli._guard import Stopped
+from haulcli.cli._guard import Stopped, raise_if_signalled
 from haulcli.cli._options import (
     DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
@@ -327,6 +327,9 @@ def _run(work, runner, silent: bool) -> list[dict]:
         err_console.print(f"[yellow]Warning:[/] {note}", highlight=False)
     if work.redo_reason and not silent:
         console.print(work.redo_reason, highlight=False)
+    from haulcli.batch.worker import CHUNK_CHECK
+
+    CHUNK_CHECK["check"] = raise_if_signalled  # the logs this process analyzes itself
     sizes = {f.path: _size(f.path) for f in work.found}
     finished, stamps = [], work.summary_stamps()
     try:

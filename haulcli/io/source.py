@@ -37,6 +37,11 @@ HEAD_BYTES = 1 << 16
 SNIFF_LINES = 50
 #: Lines with a wrong field count whose line numbers are looked up; the rest are counted.
 INVALID_LINES_KEPT = 10_000
+# pyarrow's own Ctrl-C handling (a signal handler swapped in for a long read) loses a
+# SIGINT now and then; Python's handler alone raises KeyboardInterrupt once the read
+# returns to Python, which is every batch.
+pa.enable_signal_handlers(False)
+
 #: Characters of a skipped line quoted in its problem.
 QUOTED_CHARS = 80
 #: Lines with bytes that are not text, listed one by one (the rest are counted).

@@ -3,7 +3,9 @@
 Every command runs inside :func:`guarded`. SIGTERM and SIGHUP become :class:`Stopped`
 (SIGINT is Python's ``KeyboardInterrupt``), so the ``with`` blocks of the writers unwind
 and remove their temporary files; the command then says one line and exits 128 + the
-signal number (130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP). Anything unexpected
+signal number (130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP). Each signal is also
+remembered, and raised again at the next chunk, in case a library swallowed the exception
+it raised (:func:`raise_if_signalled`). Anything unexpected
 becomes one line naming the log being worked on and asking for a bug report; the
 traceback is shown only with ``--debug``.
 """

@@ -51,6 +51,7 @@ from haulcli.profiles import load_ground, load_truck
 
 if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
     from haulcli.jobs import ReadOptions, Result
+    from haulcli.pipeline import Options
 
 OutFolder = Annotated[Path, typer.Option("--out", "-o", help="Folder for the outputs.")]
 Seconds = Annotated[
@@ -145,18 +146,46 @@ def _progress(path: str, silent: bool):
         yield advance
 
 
-def _read_options(units, column_map, machine, strict, **read) -> ReadOptions:
-    """The read options of a command; ``read`` the reading options beyond the first four
-    (max_bad_fraction, timezone, time_format, dayfirst, resample, delimiter, decimal,
-    sheet), choices as typer gives them."""
+def _read_options(params: dict) -> ReadOptions:
+    """The read options of a command from its parameters by name (``dict(locals())`` as
+    its first line): every field of :class:`~haulcli.jobs.ReadOptions` it has, choices as
+    typer gives them."""
+    from dataclasses import fields
+
     from haulcli.io.readers import parse_column_map
     from haulcli.jobs import ReadOptions
 
+    read = {}
+    for name in (f.name for f in fields(ReadOptions)):
+        value = params.get(name)
+        if value is not None:
+            read[name] = value.value if hasattr(value, "value") else value
+    units = params.get("units")
     if units is not None and not isinstance(units, list | tuple):
         units = [units.value if hasattr(units, "value") else units]
-    read = {k: v.value if hasattr(v, "value") else v for k, v in read.items() if v is not None}
-    unit = tuple(units) if units else None
-    return ReadOptions(unit, parse_column_map(column_map), machine, strict, **read)
+    read["units"] = tuple(units) if units else None
+    read["column_map"] = parse_column_map(params.get("column_map"))
+    return ReadOptions(**read)
+
+
+def _analysis_options(params: dict) -> Options:
+    """The analysis options of a command from its parameters by name (as
+    :func:`_read_options`): ground, its mode and profile, pass, max gap, target payload,
+    balance and bands columns."""
+    from haulcli.pipeline import Options
+
+    mode = params["ground_mode"]
+    profile = params["ground_profile"]
+    return Options(
+        params["ground"].value,
+        mode.value if mode is not None else None,
+        params["passes"],
+        params["max_gap"],
+        params["target_payload"],
+        params["balance"],
+        load_ground(profile) if profile else None,
+        params["bands"],
+    )
 
 
 def _seconds_format(seconds: TableFormat, table_format: TableFormat | None) -> str:
@@ -219,20 +248,14 @@ def analyze(
     Exit code 0: analyzed (warnings allowed); 1: the data stopped the analysis of at least
     one log (the others are still analyzed); 2: a usage error.
     """
+    params = dict(locals())
     from haulcli.jobs import check_out_folder, find_logs
-    from haulcli.pipeline import Options
 
-    mode = ground_mode.value if ground_mode is not None else None
     with user_errors(code=2):
         fmt = _seconds_format(seconds, table_format)
         profile = load_truck(truck)
-        soil = load_ground(ground_profile) if ground_profile else None
-        options = Options(ground.value, mode, passes, max_gap, target_payload, balance, soil, bands)
-        read = _read_options(
-            units, column_map, machine, strict, max_bad_fraction=max_bad_fraction,
-            timezone=timezone, time_format=time_format, dayfirst=dayfirst, resample=resample,
-            delimiter=delimiter, decimal=decimal, sheet=sheet,
-        )  # fmt: skip
+        options = _analysis_options(params)
+        read = _read_options(params)
         files = find_logs(logs, machine)
         check_out_folder(out)
     results, unwritten = [], 0
@@ -309,14 +332,11 @@ def check(
 
     Exit code 0: clean or warnings only; 1: errors that would stop the analysis; 2: usage.
     """
+    params = dict(locals())
     from haulcli.jobs import check_log, find_logs
 
     with user_errors(code=2):
-        read = _read_options(
-            units, column_map, machine, strict, max_bad_fraction=max_bad_fraction,
-            timezone=timezone, time_format=time_format, dayfirst=dayfirst, resample=resample,
-            delimiter=delimiter, decimal=decimal, sheet=sheet,
-        )  # fmt: skip
+        read = _read_options(params)
         files = find_logs(logs, machine)
     results = []
     for path in files:

@@ -54,9 +54,10 @@ from haulcli.cli.analyze import (
     Passes,
     Seconds,
     TargetPayload,
+    _analysis_options,
     _read_options,
 )
-from haulcli.profiles import load_ground, load_truck
+from haulcli.profiles import load_truck
 
 #: Trucks shown in the terminal's policy table (then the fleet's row); policy.csv has all.
 TRUCKS_SHOWN = 40
@@ -260,24 +261,16 @@ def batch(
     analyzed; 1: at least one log could not be (the others are); 2: a usage error;
     130/143: interrupted (finished logs are kept and a re-run picks up where it stopped).
     """
+    params = dict(locals())
     from haulcli import batch as fleet
 
     start = time.monotonic()
     workers = jobs or fleet.cpu_count()
     with user_errors(code=2):
         fleet.check_executor(executor.value, scheduler)
-    read = {
-        "max_bad_fraction": max_bad_fraction, "timezone": timezone, "time_format": time_format,
-        "dayfirst": dayfirst, "resample": resample, "delimiter": delimiter, "decimal": decimal,
-        "sheet": sheet,
-    }  # fmt: skip
     # The workers (or the cluster) start while the logs are found and checked.
     with fleet.start_executor(executor.value, workers, scheduler) as runner:
-        work = _plan(
-            inputs, out, force, truck_id_from, seconds, truck, ground, ground_mode, passes,
-            target_payload, balance, ground_profile, bands, units, column_map, machine,
-            max_gap, strict, read,
-        )  # fmt: skip
+        work = _plan(params)
         results = _run(work, runner, quiet or as_json)
     tables = work.write_fleet(results)
     if report:
@@ -296,26 +289,19 @@ def batch(
         raise typer.Exit(code=1)
 
 
-def _plan(
-    inputs, out, force, truck_id_from, seconds, truck, ground, ground_mode, passes,
-    target_payload, balance, ground_profile, bands, units, column_map, machine, max_gap,
-    strict, read,
-):  # fmt: skip
-    """The batch from the options, as analyze builds its options (usage errors: exit 2);
-    ``read`` the reading options beyond units, column map, machine and strict."""
+def _plan(params: dict):
+    """The batch from the command's parameters by name, as analyze builds its options
+    (usage errors: exit 2)."""
     from haulcli import batch as fleet
     from haulcli.jobs import check_out_folder
-    from haulcli.pipeline import Options
 
-    mode = ground_mode.value if ground_mode is not None else None
+    out = params["out"]
     with user_errors(code=2):
-        profile = load_truck(truck)
-        soil = load_ground(ground_profile) if ground_profile else None
-        options = Options(ground.value, mode, passes, max_gap, target_payload, balance, soil, bands)
-        read_options = _read_options(units, column_map, machine, strict, **read)
+        profile = load_truck(params["truck"])
         work = fleet.Batch.plan(
-            inputs, out, profile, options, read_options, seconds.value, force, truck_id_from
-        )
+            params["inputs"], out, profile, _analysis_options(params), _read_options(params),
+            params["seconds"].value, params["force"], params["truck_id_from"],
+        )  # fmt: skip
         check_out_folder(out)
     return work
 

@@ -16,7 +16,7 @@ import numpy as np
 from haulcli import __version__, contract
 from haulcli.batch.worker import Job, first_error, name_truck_id, read_summary
 from haulcli.io.writers import OutputSet, rows_csv
-from haulcli.pipeline.policy import POLICY_KEYS
+from haulcli.pipeline.policy import POLICY_KEYS, finite_number
 from haulcli.profiles import POSITIONS
 
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
@@ -94,12 +94,8 @@ _TEXT_CYCLE_COLUMNS = {
 }
 
 
-def _finite(value) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value)
-
-
 def _total(values) -> float | None:
-    values = [v for v in values if _finite(v)]
+    values = [v for v in values if finite_number(v)]
     return float(sum(values)) if values else None
 
 
@@ -195,7 +191,7 @@ def _log_row(entry: dict) -> dict:
     from haulcli.pipeline import policy
 
     loads = policy.counted_loads(rows)
-    counted = [r for r in rows if (r.get("loading_s") or 0) > 0 and _finite(r.get("payload_t"))]
+    counted = policy.counted_rows(rows)
     status = quality.get("status") or result["status"]
     message = result["message"] if status == "error" else None
     if status == "failed":
@@ -282,7 +278,7 @@ def _strut_rows(tid: str, rows: list[dict], band: float) -> list[dict]:
     out = []
     for p in POSITIONS:
         h = health[p]
-        have = [r for r in rows if _finite(r.get(f"empty_stroke_m_{p}"))]
+        have = [r for r in rows if finite_number(r.get(f"empty_stroke_m_{p}"))]
         strokes = np.array([r[f"empty_stroke_m_{p}"] for r in have], dtype=float)
         days = _days([r.get("start") for r in have])
         out.append(

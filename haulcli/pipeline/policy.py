@@ -26,8 +26,9 @@ COLLAPSED_RATIO = 0.5
 MIN_HEALTH_CYCLES = 3
 
 
-def _finite(value) -> bool:
-    return value is not None and isinstance(value, int | float) and math.isfinite(value)
+def finite_number(value) -> bool:
+    """Whether a cell of a cycle row is a finite number (not None, NaN, text or a bool)."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def verdict(payload_t: float | None, target_t: float) -> str | None:
@@ -45,7 +46,7 @@ def verdict(payload_t: float | None, target_t: float) -> str | None:
     str or None
         ``over_120`` above 120 % of the target, ``over_110`` above 110 %, else ``ok``.
     """
-    if not _finite(payload_t):
+    if not finite_number(payload_t):
         return None
     if payload_t > 1.2 * target_t:
         return "over_120"
@@ -86,7 +87,7 @@ def payload_policy(payloads: Iterable, target_t: float) -> dict:
         ``over_110`` and ``over_120`` (loads above), ``over_110_share`` [-], ``verdict``
         (``pass``, ``fail``, or None without loads) and ``failed`` (the clauses failed).
     """
-    loads = np.array([p for p in payloads if _finite(p)], dtype=float)
+    loads = np.array([p for p in payloads if finite_number(p)], dtype=float)
     out = {"loads": len(loads), "target_t": float(target_t)}
     if not len(loads):
         return out | {
@@ -124,9 +125,12 @@ def counted_loads(rows: Iterable[dict]) -> list[float]:
     A log that begins mid-haul carries the end of a load whose loading the previous log
     holds; counting only cycles with loading seconds counts every load once over a fleet.
     """
-    return [
-        r["payload_t"] for r in rows if (r.get("loading_s") or 0) > 0 and _finite(r["payload_t"])
-    ]
+    return [r["payload_t"] for r in counted_rows(rows)]
+
+
+def counted_rows(rows: Iterable[dict]) -> list[dict]:
+    """The cycle rows whose load :func:`counted_loads` counts."""
+    return [r for r in rows if (r.get("loading_s") or 0) > 0 and finite_number(r.get("payload_t"))]
 
 
 def placement(
@@ -154,7 +158,7 @@ def placement(
         ``ok``; or ``front_heavy``/``rear_heavy`` and ``left_heavy``/``right_heavy``
         joined by ``+``; None without shares.
     """
-    if not (_finite(front_share) and _finite(left_share)):
+    if not (finite_number(front_share) and finite_number(left_share)):
         return None
     flags = []
     if abs(front_share - ideal_front) > front_tolerance:
@@ -225,16 +229,16 @@ def _beyond(evidence: dict, band: float) -> int:
 
 def _evidence(rows: list[dict], p: str, band: float) -> dict:
     """The ratios of one strut over the cycles that have them."""
-    have = [r for r in rows if _finite(r.get(f"charge_ratio_{p}"))]
+    have = [r for r in rows if finite_number(r.get(f"charge_ratio_{p}"))]
     charge = np.array([r[f"charge_ratio_{p}"] for r in have])
 
     def median(key):
-        values = [r[f"{key}_{p}"] for r in have if _finite(r.get(f"{key}_{p}"))]
+        values = [r[f"{key}_{p}"] for r in have if finite_number(r.get(f"{key}_{p}"))]
         return float(np.median(values)) if values else None
 
     # The first and last cycle with an empty stroke, of all the rows (a partial cycle at
     # the log's end may have none), as the fleet's strut table takes them.
-    strokes = [v for v in (r.get(f"empty_stroke_m_{p}") for r in rows) if _finite(v)]
+    strokes = [v for v in (r.get(f"empty_stroke_m_{p}") for r in rows) if finite_number(v)]
     return {
         "state": None,
         "cycles": len(have),

@@ -34,16 +34,18 @@ fuzz: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check haulcli tests benchmarks docs
 	$(BIN)/ruff format --check haulcli tests benchmarks docs
+	$(BIN)/mypy
 
 format: $(STAMP)
 	$(BIN)/ruff format haulcli tests benchmarks docs
 	$(BIN)/ruff check --fix haulcli tests benchmarks docs
 
 samples: $(STAMP)
-	$(BIN)/haulcli sample --seconds 1000 --seed 7 --out sample_logs/cycle.csv
-	$(BIN)/haulcli sample --seconds 1000 --seed 7 --out sample_logs/cycle_parquet.parquet
-	$(BIN)/haulcli sample --seconds 1000 --seed 7 --layout long --out sample_logs/cycle_long.csv
-	$(BIN)/haulcli sample --seconds 1000 --seed 7 --fault all --out sample_logs/cycle_faulty.csv
+	$(BIN)/haulcli sample --duration 1000 --seed 7 --out sample_logs/cycle.csv
+	$(BIN)/haulcli sample --duration 1000 --seed 7 --out sample_logs/cycle_parquet.parquet
+	$(BIN)/haulcli sample --duration 1000 --seed 7 --layout long --out sample_logs/cycle_long.csv
+	$(BIN)/haulcli sample --duration 1000 --seed 7 --fault all --out sample_logs/cycle_faulty.csv
+	$(BIN)/haulcli sample --duration 6000 --seed 7 --layout trend --out sample_logs/cycle_trend.csv
 
 golden: $(STAMP)
 	$(BIN)/python tests/make_golden.py
@@ -57,6 +59,12 @@ bench: $(STAMP)
 .PHONY: bench-dask
 bench-dask: $(STAMP)
 	$(BIN)/python benchmarks/bench_dask.py $(if $(SCHEDULER),--scheduler $(SCHEDULER))
+
+# A re-run of haulcli batch over LOGS short day logs (1000 unless given) of which one
+# changed, against a from-scratch build of the fleet tables (see docs/scaling.md).
+.PHONY: bench-rerun
+bench-rerun: $(STAMP)
+	$(BIN)/python benchmarks/bench_rerun.py $(if $(LOGS),--logs $(LOGS))
 
 docs: $(STAMP)
 	$(BIN)/python docs/make_cli_reference.py

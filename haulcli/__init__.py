@@ -15,12 +15,18 @@ parameters in :mod:`haulcli.profiles`, the per-second pipeline in
 in :mod:`haulcli.api`, and the command line in :mod:`haulcli.cli`.
 """
 
+from typing import TYPE_CHECKING, Any
+
 __version__ = "0.1.0"
 
 __all__ = ["AnalysisError", "Result", "__version__", "analyze", "read_log", "simulate"]
 
+if TYPE_CHECKING:  # what __getattr__ gives, as a type checker is to see it
+    from haulcli import profiles as profiles
+    from haulcli.api import AnalysisError, Result, analyze, read_log, simulate
 
-def __getattr__(name: str):
+
+def __getattr__(name: str) -> Any:
     # The API loads on first use, so ``haulcli --version`` and the command line's start
     # pay nothing for it.
     if name in ("AnalysisError", "Result", "analyze", "read_log", "simulate"):

@@ -27,19 +27,28 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import shutil
 import tempfile
 import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeAlias
 
+from haulcli.contract import DEFAULT_MAX_GAP, LogOutputs, Summary
 from haulcli.errors import HaulError
 
 if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
+    import pandas as pd
+    import polars as pl
     import pyarrow as pa
 
+    from haulcli.jobs import ReadOptions
+    from haulcli.pipeline import Options
     from haulcli.profiles import Ground, Truck
+
+    #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
+    LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
 
 __all__ = ["AnalysisError", "Result", "analyze", "read_log", "simulate"]
 
@@ -68,7 +77,7 @@ class AnalysisError(HaulError):
     dicts with ``file``, ``row``, ``column``, ``severity``, ``kind``, ``message``,
     ``value``), ``summary`` holds what the failed run's summary file holds."""
 
-    def __init__(self, message: str, problems: list[dict], summary: dict):
+    def __init__(self, message: str, problems: list[dict], summary: Summary):
         super().__init__(message)
         self.problems, self.summary = problems, summary
 
@@ -94,6 +103,11 @@ class Result:
     road : pyarrow.Table or None
         What each road segment did to the truck (``<stem>.road.parquet``): a log with
         positions, or ``road=True``; None otherwise.
+    intervals : pyarrow.Table or None
+        A VIMS trend export's interval table (``<stem>.intervals.parquet``: per interval
+        and position, each quantity's exact min and max and its value at the mean
+        pressure; docs/outputs.md, "Trend exports"), whose ``seconds`` is None; None
+        for a log of seconds.
     files : list of pathlib.Path
         The files the analysis wrote, in a temporary folder kept while the result lives;
         :meth:`write` copies them.
@@ -102,13 +116,14 @@ class Result:
     seconds: pa.Table | None
     events: pa.Table
     cycles: pa.Table
-    summary: dict
+    summary: Summary
     problems: list[dict]
     road: pa.Table | None = None
+    intervals: pa.Table | None = None
     files: list[Path] = field(default_factory=list, repr=False)
     _folder: Any = field(default=None, repr=False)
 
-    def write(self, folder) -> list[Path]:
+    def write(self, folder: str | os.PathLike[str]) -> list[Path]:
         """Write the same set of files ``haulcli analyze`` writes into ``folder``
         (created if missing), each one atomically; return their paths."""
         from haulcli.io.writers import atomic_path
@@ -124,7 +139,7 @@ class Result:
         return written
 
 
-def _source_path(source, folder: Path, name: str) -> tuple[str, str]:
+def _source_path(source: LogSource, folder: Path, name: str) -> tuple[str, str]:
     """A path the readers take for ``source``, and the name the summary gives it."""
     if isinstance(source, str | Path):
         return str(source), str(source)
@@ -136,7 +151,7 @@ def _source_path(source, folder: Path, name: str) -> tuple[str, str]:
     return str(path), path.name
 
 
-def _as_arrow(source) -> pa.Table:
+def _as_arrow(source: object) -> pa.Table:
     """A pandas or polars DataFrame, or a pyarrow Table, as a pyarrow Table."""
     import pyarrow as pa
 
@@ -147,9 +162,10 @@ def _as_arrow(source) -> pa.Table:
     try:
         import pandas as pd
     except ImportError:  # pragma: no cover - pandas is a dependency
-        pd = None
-    if pd is not None and isinstance(source, pd.DataFrame):
-        return pa.Table.from_pandas(source, preserve_index=False)
+        pass
+    else:
+        if isinstance(source, pd.DataFrame):
+            return pa.Table.from_pandas(source, preserve_index=False)
     raise HaulError(
         f"source: expected a path, a pandas or polars DataFrame or a pyarrow Table, "
         f"not {type(source).__name__}"
@@ -160,8 +176,8 @@ def _options(
     truck: str | Truck,
     ground: str,
     ground_profile: str | Ground | None,
-    options: dict,
-):
+    options: dict[str, Any],
+) -> tuple[Truck, Options, ReadOptions]:
     """The truck profile, analysis options and read options of a call."""
     from haulcli.jobs import ReadOptions
     from haulcli.pipeline import Options
@@ -187,14 +203,14 @@ def _options(
 
 
 def analyze(
-    source,
+    source: LogSource,
     *,
     truck: str | Truck = "cat-797b",
     ground: str = "rigid",
     ground_profile: str | Ground | None = None,
     seconds: bool = True,
     name: str = "log",
-    **options,
+    **options: Any,
 ) -> Result:
     """Analyze one log as ``haulcli analyze`` does and return its tables and summary.
 
@@ -251,7 +267,7 @@ def analyze(
     summary = json.loads(dumps_json(job.summary))
     if label != path:  # a table source: its summary names it, not the temporary file
         summary["input"]["file"] = label
-        target = next(p for p in out.iterdir() if p.name.endswith(".summary.json"))
+        target = next(p for p in out.iterdir() if p.name.endswith(LogOutputs.SUMMARY))
         target.write_text(dumps_json(summary), encoding="utf-8")
     if job.failed:
         holder.cleanup()
@@ -261,7 +277,7 @@ def analyze(
         )
     files = sorted(p for p in out.iterdir() if p.is_file())
 
-    def table(suffix: str):
+    def table(suffix: str) -> pa.Table | None:
         found = [p for p in files if p.name.endswith(suffix)]
         if not found:
             return None
@@ -270,12 +286,13 @@ def analyze(
         return pacsv.read_csv(found[0])
 
     result = Result(
-        seconds=table(".seconds.parquet") if seconds else None,
-        events=table(".events.csv"),
-        cycles=_cycles(table(".cycles.parquet"), summary),
+        seconds=table(LogOutputs.SECONDS_PARQUET) if seconds else None,
+        events=table(LogOutputs.EVENTS),
+        cycles=_cycles(table(LogOutputs.CYCLES_PARQUET), summary),
         summary=summary,
         problems=summary["problems"],
-        road=table(".road.parquet"),
+        road=table(LogOutputs.ROAD),
+        intervals=table(LogOutputs.INTERVALS),
         files=files,
         _folder=holder,
     )
@@ -283,7 +300,7 @@ def analyze(
     return result
 
 
-def _cycles(found, summary: dict):
+def _cycles(found: pa.Table | None, summary: Summary) -> pa.Table:
     """The cycles table, an empty one of the contract's schema where there is none."""
     if found is not None:
         return found
@@ -292,7 +309,9 @@ def _cycles(found, summary: dict):
     return cycles_schema((summary.get("input") or {}).get("time") or "timestamp").empty_table()
 
 
-def read_log(source, *, max_gap: float = 5.0, **read_options) -> pa.Table:
+def read_log(
+    source: LogSource, *, max_gap: float = DEFAULT_MAX_GAP, **read_options: Any
+) -> pa.Table:
     """A log in the canonical per-second form the analysis reads: ``time``, the strut
     pressures ``LF``, ``RF``, ``LR``, ``RR`` [kPa] and, where the log has them,
     ``speed`` [km/h], ``payload`` [t] and ``cycle``; one row per second the screen
@@ -364,7 +383,7 @@ def simulate(
     length_s: float = 0.25,
     duration_s: float = 3.0,
     thesis_config: bool = False,
-):
+) -> pd.DataFrame:
     """Run the thesis's two-mass model ([7.2]–[7.3]) of one strut over a bump, a pothole
     (``bump_m`` < 0) or a step, and return its response as a pandas DataFrame
     (``time_s``, ``road_m``, ``strut_travel_m``, ``stroke_m``, ``tire_deflection_m``,
@@ -398,16 +417,21 @@ def simulate(
 
     profile = truck if isinstance(truck, Truck) else load_truck(str(truck))
     if strut_force_kn is not None and load_g is not None:
-        raise UsageError("strut_force_kn and load_g: give one static load, not both")
+        raise UsageError(
+            "strut_force_kn and load_g: give one static load, not both", field="strut_force_kn"
+        )
     if position not in profile.struts:
-        raise UsageError(f"position {position!r}: expected one of {', '.join(profile.struts)}")
+        raise UsageError(
+            f"position {position!r}: expected one of {', '.join(profile.struts)}",
+            field="position",
+        )
     force = (
         strut_force_kn
         if strut_force_kn is not None
         else (1.0 if load_g is None else load_g) * profile.strut(position).force_1g_kn
     )
     if bump_m is not None and step_m is not None:
-        raise UsageError("bump_m and step_m: give one road input, not both")
+        raise UsageError("bump_m and step_m: give one road input, not both", field="bump_m")
     if step_m is not None:
         road = simulation.step_road(step_m, start_s, duration_s)
     else:

@@ -19,7 +19,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -160,7 +160,7 @@ class _LogCache:
         except HaulError as exc:
             raise HaulError(f"{path}: cannot read the log: {_without(exc, path)}") from None
         try:
-            self.time_kind, self.has_speed = reader.time_kind, "speed" in reader.channels
+            time_kind, self.has_speed = reader.time_kind, "speed" in reader.channels
             screen = Screen(problems, options.max_gap, reader.columns, read.max_bad_fraction)
             try:
                 self.chunks = [(chunk, screen(chunk)) for chunk in reader.chunks()]
@@ -173,10 +173,14 @@ class _LogCache:
             errors = [p for p in problems.listed if p.severity == "error"]
             first = errors[0].message if errors else "haulcli check lists them"
             raise HaulError(f"{path}: the data stopped the analysis ({first})")
+        if time_kind is None:  # no usable time in the whole log: no chunk came
+            raise HaulError(f"{path}: the data stopped the analysis (no usable time)")
+        self.time_kind: str = time_kind
 
     def values(self, ground: Ground, wanted: list[tuple[float, str]], columns) -> np.ndarray:
         """The model's ``columns`` at each (log seconds, position) in ``wanted``."""
-        options = dataclasses.replace(self.options, ground_profile=ground)
+        # Without the cycle columns every chunk gives its own rows at once.
+        options = dataclasses.replace(self.options, ground_profile=ground, cycle_columns=False)
         analysis = Analysis(self.truck, options, self.time_kind, self.has_speed)
         found = np.full((len(wanted), len(columns)), np.nan)
         index: dict[tuple, list[int]] = {}
@@ -184,6 +188,7 @@ class _LogCache:
             index.setdefault((round(s), p), []).append(i)
         for chunk, screened in self.chunks:
             table = analysis.process(chunk, screened)
+            assert table is not None  # no cycle columns: no row is held back
             seconds = _seconds(table.column("time"))
             positions = table.column("position").to_numpy(zero_copy_only=False)
             for row in np.flatnonzero(np.isin(np.round(seconds), [s for s, _ in index])):
@@ -211,11 +216,12 @@ def _check_identifiable(measurements: list[Measurement], fit: tuple[str, ...]) -
     kinds = {m.kind for m in measurements}
     for name in fit:
         if name not in FITTABLE:
-            raise UsageError(f"--fit {name!r}: expected some of {', '.join(FITTABLE)}")
+            raise UsageError(f"fit {name!r}: expected some of {', '.join(FITTABLE)}", field="fit")
         if not any(name in MEASURED[k] for k in kinds):
             raise UsageError(
-                f"--fit {name}: rut depths (the permanent strain) depend on maxwell_viscosity "
-                "alone; measure ground_strain_total to fit the moduli and kelvin_viscosity"
+                f"fit {name}: rut depths (the permanent strain) depend on maxwell_viscosity "
+                "alone; measure ground_strain_total to fit the moduli and kelvin_viscosity",
+                field="fit",
             )
     if len(measurements) < len(fit) + 1:
         raise UsageError(
@@ -275,7 +281,9 @@ def calibrate(
         return out
 
     def trial(x) -> Ground:
-        changes = {f"{p}_{FITTABLE[p][0]}": float(np.exp(v)) for p, v in zip(fit, x, strict=True)}
+        changes: dict[str, Any] = {
+            f"{p}_{FITTABLE[p][0]}": float(np.exp(v)) for p, v in zip(fit, x, strict=True)
+        }
         return dataclasses.replace(base, **changes)
 
     start = model(base)
@@ -286,10 +294,10 @@ def calibrate(
             f"{m.log}: no usable {m.position} second at {m.time} (measurement line {m.line})"
         )
     _check_stress_spread(caches, wanted, fit, base)
-    x0 = [math.log(getattr(base, f"{p}_{FITTABLE[p][0]}")) for p in fit]
+    guess = [math.log(getattr(base, f"{p}_{FITTABLE[p][0]}")) for p in fit]
     low = [math.log(FITTABLE[p][1][0]) for p in fit]
     high = [math.log(FITTABLE[p][1][1]) for p in fit]
-    x0 = np.clip(x0, np.array(low) + 1e-9, np.array(high) - 1e-9)
+    x0 = np.clip(guess, np.array(low) + 1e-9, np.array(high) - 1e-9)
     result = least_squares(lambda x: model(trial(x)) / measured - 1.0, x0, bounds=(low, high))
     return _report(result, fit, trial, model, measurements, measured, name)
 
@@ -368,7 +376,7 @@ def fit_warnings(parameters: dict, rms_relative: float) -> list[str]:
 
 def _with_bands(ground: Ground, parameters: dict, name: str, count: int) -> Ground:
     """The fitted ground with a band of ±2 standard errors on each fitted parameter."""
-    changes = {"name": name, "source": ""}
+    changes: dict[str, Any] = {"name": name, "source": ""}
     for field, (value, error) in parameters.items():
         stem, _, unit = field.rpartition("_mpa")
         unit = "mpa" + unit

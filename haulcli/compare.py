@@ -65,21 +65,6 @@ def _read_table(path: Path) -> pd.DataFrame:
 _MISSING = ("", "nan", "NaN", "NAN", "null", "None")
 
 
-def _as_numbers(series: pd.Series):
-    """The column as floats if every value is a number or missing (blank or NaN), else
-    None; NaN compares equal to NaN."""
-    if pd.api.types.is_bool_dtype(series) or pd.api.types.is_datetime64_any_dtype(series):
-        return None
-    if pd.api.types.is_numeric_dtype(series):
-        return series.to_numpy(dtype=float)
-    text = series.astype(str).str.strip()
-    missing = text.isin(_MISSING)
-    values = pd.to_numeric(text.where(~missing), errors="coerce")
-    if values.isna().sum() != missing.sum():
-        return None
-    return values.to_numpy(dtype=float)
-
-
 def _as_text(series: pd.Series) -> np.ndarray:
     """The column as text, a missing value (a Parquet null) as the blank CSV has."""
     return series.astype(object).where(series.notna(), "").astype(str).to_numpy()
@@ -172,9 +157,8 @@ def compare_tables(
             continue
         rows = f"{int(bad.sum())} of {len(a)} rows differ"
         if numeric:
-            x, y = a[column], b[column]
-            x = pd.to_numeric(x, errors="coerce").to_numpy(dtype=float)
-            y = pd.to_numeric(y, errors="coerce").to_numpy(dtype=float)
+            x = pd.to_numeric(a[column], errors="coerce").to_numpy(dtype=float)
+            y = pd.to_numeric(b[column], errors="coerce").to_numpy(dtype=float)
             diff = np.where(bad, np.abs(x - y), -1.0)
             worst = int(np.argmax(diff))
             detail = (
@@ -282,10 +266,10 @@ def _cycles_beside(expected: Path, actual: Path) -> list[tuple[Path, Path, str]]
     """Two summaries compared alone bring their logs' cycles (the summary holds no
     cycle's row): the ``<stem>.cycles.parquet`` beside both, else the ``.cycles.csv``;
     none where they are not both there."""
-    suffix = ".summary.json"
+    suffix = LogOutputs.SUMMARY
     if not (expected.name.endswith(suffix) and actual.name.endswith(suffix)):
         return []
-    for kind in (".cycles.parquet", ".cycles.csv"):
+    for kind in (LogOutputs.CYCLES_PARQUET, LogOutputs.CYCLES):
         x, y = (p.with_name(p.name.removesuffix(suffix) + kind) for p in (expected, actual))
         if x.is_file() and y.is_file():
             return [(x, y, y.name)]

@@ -1,9 +1,13 @@
 """The output contract in one place: per-second columns, event rows, file names, summary.
 
 Other tools read what haulcli writes, so everything they rely on is declared here and
-nowhere else: the per-second table's columns and Arrow schema (in contract order), the
-event row, the names of every output file of a log, the summary's typed shape and its
-schema version, and how times are written.
+nowhere else: the strut positions, the per-second table's columns and Arrow schema (in
+contract order) with the type of its times, the event row, the names of every output
+file of a log (:class:`LogOutputs`), of a fleet folder (:class:`FleetOutputs`) and of
+``haulcli simulate`` (:class:`SimulateOutputs`), the summary's typed shape and its schema
+version, how times are written, and the default longest gap between samples. The figures'
+names are the reports' own (:mod:`haulcli.reports.build`). The contract imports nothing
+of haulcli's (but the error it raises), so every layer may import it.
 """
 
 from __future__ import annotations
@@ -11,17 +15,27 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypedDict
+from typing import Any, Required, TypedDict
 
 import numpy as np
 
 #: Bumped whenever a key of the summary is added, renamed or changes meaning (7: the
 #: cycle rows left the summary for ``<stem>.cycles.parquet`` and ``.csv``; the counts
 #: ``badly_placed_cycles`` and ``tkph.over_rated_cycles`` and the ``worst`` cycles came;
-#: 8: the ``fatigue`` block, and the cycles' ``damage_<series>`` and ``eq_range_`` columns).
-SCHEMA_VERSION = 8
+#: 8: the ``fatigue`` block, and the cycles' ``damage_<series>`` and ``eq_range_`` columns;
+#: 9: the trend export's ``resolution`` block and ``<stem>.intervals.parquet``, and the
+#: problem kinds ``trend-row`` and ``trend-missing`` counted in every summary).
+SCHEMA_VERSION = 9
+
+#: The strut positions, in the order of every per-position output: left front, right
+#: front, left rear, right rear.
+POSITIONS = ("LF", "RF", "LR", "RR")
+#: The longest step between two samples that is not a gap (``--max-gap``'s default):
+#: longer, and the screen counts a gap and the pipeline's memories restart. [s]
+DEFAULT_MAX_GAP = 5.0
 
 #: Per-second table, rigid-ground columns after ``time`` and ``position``, in order.
 RIGID_COLUMNS = (
@@ -87,7 +101,7 @@ CYCLE_POSITION_COLUMNS = (
 )
 #: The load series fatigue is counted on (:data:`haulcli.models.fatigue.SERIES`): the
 #: strut forces, then the frame's rack and pitch.
-FATIGUE_SERIES = ("LF", "RF", "LR", "RR", "rack", "pitch")
+FATIGUE_SERIES = (*POSITIONS, "rack", "pitch")
 #: The cycles' fatigue columns (:mod:`haulcli.pipeline.fatigue`): each series' damage on
 #: the truck's S-N curve (a *relative damage index* on an uncalibrated one), then its
 #: equivalent range over the cycle's seconds.
@@ -127,7 +141,7 @@ CYCLE_COLUMNS = (
     "mean_speed_kmh",
     "tkph_over_rated",
     "log_cycle",
-    *(f"{q}_{p}" for q in CYCLE_POSITION_COLUMNS for p in ("LF", "RF", "LR", "RR")),
+    *(f"{q}_{p}" for q in CYCLE_POSITION_COLUMNS for p in POSITIONS),
     *FATIGUE_CYCLE_COLUMNS,
 )
 #: Cycle columns of words (the rest are numbers; ``start`` and ``end`` are times).
@@ -138,7 +152,7 @@ CYCLE_INT_COLUMNS = (
     "passes",
     "log_cycle",
     *(f"{state}_s" for state in CYCLE_STATES),
-    *(f"bottoming_s_{p}" for p in ("LF", "RF", "LR", "RR")),
+    *(f"bottoming_s_{p}" for p in POSITIONS),
 )
 #: Cycles of each kind the summary names in ``cycles.worst`` (the heaviest loads, the
 #: smallest strokes); the cycles file has them all.
@@ -165,7 +179,7 @@ def csv_digits(name: str) -> int | None:
     to :data:`CSV_DAMAGE_SIGNIFICANT` significant digits, :func:`csv_significant`)."""
     if name in ("start", "end") or csv_significant(name) is not None:
         return None
-    base = name[:-3] if name[-3:] in ("_LF", "_RF", "_LR", "_RR") else name
+    base = name[:-3] if name[-3:] in tuple(f"_{p}" for p in POSITIONS) else name
     for suffix, digits in CSV_DIGITS.items():
         if base.endswith(suffix):
             return digits
@@ -210,12 +224,19 @@ def columns(
     return ["time", "position", *RIGID_COLUMNS, *extra, "total_strain", *banded, *after]
 
 
+def time_type(time_kind: str = "timestamp"):
+    """The Arrow type of the times (the per-second ``time``, the cycles' ``start`` and
+    ``end``): ``timestamp[ms, UTC]`` for a timestamped log (``time_kind``
+    ``timestamp``; :data:`TIME_TYPE`), float64 seconds as read for one timed in seconds."""
+    import pyarrow as pa
+
+    return pa.timestamp("ms", tz="UTC") if time_kind == "timestamp" else pa.float64()
+
+
 def __getattr__(name: str):
     # TIME_TYPE is built on first use, so importing the contract does not load pyarrow.
     if name == "TIME_TYPE":
-        import pyarrow as pa
-
-        return pa.timestamp("ms", tz="UTC")
+        return time_type()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
@@ -236,7 +257,7 @@ def schema(
     import pyarrow as pa
 
     types = {
-        "time": pa.timestamp("ms", tz="UTC") if time_kind == "timestamp" else pa.float64(),
+        "time": time_type(time_kind),
         "position": pa.string(),
         "bottoming_out": pa.bool_(),
         "cycle": pa.int64(),
@@ -259,7 +280,7 @@ def cycles_schema(time_kind: str):
     """
     import pyarrow as pa
 
-    time = pa.timestamp("ms", tz="UTC") if time_kind == "timestamp" else pa.float64()
+    time = time_type(time_kind)
     whole, text = set(CYCLE_INT_COLUMNS), set(CYCLE_TEXT_COLUMNS)
 
     def kind(name: str):
@@ -404,10 +425,19 @@ EVENT_COLUMNS = tuple(f.name for f in dataclasses.fields(Event))
 
 
 def worst_events(events: list[dict], n: int = WORST_EVENTS) -> list[dict]:
-    """The ``n`` deepest events (smallest stroke first; then the longest, then earliest)."""
+    """The ``n`` deepest events (smallest stroke first; then the longest, then earliest;
+    a trend export's, whose seconds are unknown, by their duration)."""
     order = sorted(
         range(len(events)),
-        key=lambda i: (events[i]["min_stroke_m"], -events[i]["seconds"], i),
+        key=lambda i: (
+            events[i]["min_stroke_m"],
+            -(
+                events[i]["seconds"]
+                if events[i]["seconds"] is not None
+                else events[i]["duration_s"]
+            ),
+            i,
+        ),
     )
     return [events[i] for i in order[:n]]
 
@@ -424,21 +454,38 @@ class LogOutputs:
     stem: str
     seconds_format: str = "parquet"
 
+    #: The file-name ending of each output, after the stem (a figure's: the reports'
+    #: :func:`haulcli.reports.build.figure_name`).
+    SECONDS_PARQUET = ".seconds.parquet"
+    SECONDS_CSV = ".seconds.csv"
+    EVENTS = ".events.csv"
+    CYCLES = ".cycles.csv"
+    CYCLES_PARQUET = ".cycles.parquet"
+    ROAD = ".road.parquet"
+    DAMAGE = ".damage.parquet"
+    RAINFLOW = ".rainflow.parquet"
+    SUMMARY = ".summary.json"
+    ENVELOPES = ".envelopes.parquet"
+    INTERVALS = ".intervals.parquet"
+    MARKDOWN = ".report.md"
+    HTML = ".report.html"
+    FIGURE = ".png"
     #: File-name endings of analyze's outputs; a folder's files ending so are not logs.
     SUFFIXES = (
-        ".seconds.parquet",
-        ".seconds.csv",
-        ".events.csv",
-        ".cycles.csv",
-        ".cycles.parquet",
-        ".road.parquet",
-        ".damage.parquet",
-        ".rainflow.parquet",
-        ".summary.json",
-        ".envelopes.parquet",
-        ".report.md",
-        ".report.html",
-        ".png",
+        SECONDS_PARQUET,
+        SECONDS_CSV,
+        EVENTS,
+        CYCLES,
+        CYCLES_PARQUET,
+        ROAD,
+        DAMAGE,
+        RAINFLOW,
+        SUMMARY,
+        ENVELOPES,
+        INTERVALS,
+        MARKDOWN,
+        HTML,
+        FIGURE,
     )
 
     @classmethod
@@ -449,73 +496,77 @@ class LogOutputs:
             name = f"{name}.{_safe(machine)}"
         return cls(Path(folder), name, seconds_format)
 
-    def _path(self, kind: str) -> Path:
-        return self.folder / f"{self.stem}.{kind}"
+    @classmethod
+    def beside(cls, path, suffix: str = SUMMARY) -> LogOutputs:
+        """The outputs of the log whose output ``path`` is, the file ending in ``suffix``
+        (one of :data:`SUFFIXES`, default the summary's): in its folder, with its stem."""
+        path = Path(path)
+        return cls(path.parent, path.name.removesuffix(suffix))
+
+    def _path(self, suffix: str) -> Path:
+        return self.folder / f"{self.stem}{suffix}"
 
     @property
     def seconds(self) -> Path:
-        return self._path(f"seconds.{self.seconds_format}")
+        return self._path(f".seconds.{self.seconds_format}")
 
     @property
     def events(self) -> Path:
-        return self._path("events.csv")
+        return self._path(self.EVENTS)
 
     @property
     def cycles(self) -> Path:
-        return self._path("cycles.csv")
+        return self._path(self.CYCLES)
 
     @property
     def cycles_parquet(self) -> Path:
         """The cycles as ``<stem>.cycles.csv`` has them, typed (:func:`cycles_schema`)."""
-        return self._path("cycles.parquet")
+        return self._path(self.CYCLES_PARQUET)
 
     @property
     def road(self) -> Path:
         """What each road segment did to the truck (:mod:`haulcli.pipeline.road`)."""
-        return self._path("road.parquet")
+        return self._path(self.ROAD)
 
     @property
     def damage(self) -> Path:
         """Fatigue per haul cycle, per state of a cycle and over the log, per load series
         (:mod:`haulcli.pipeline.fatigue`)."""
-        return self._path("damage.parquet")
+        return self._path(self.DAMAGE)
 
     @property
     def rainflow(self) -> Path:
         """The log's rainflow matrix per load series (:mod:`haulcli.pipeline.fatigue`)."""
-        return self._path("rainflow.parquet")
+        return self._path(self.RAINFLOW)
 
     @property
     def summary(self) -> Path:
-        return self._path("summary.json")
+        return self._path(self.SUMMARY)
 
     @property
     def envelopes(self) -> Path:
         """Per-bin min/mean/max, histograms and worst-second windows the figures are
         drawn from (:mod:`haulcli.pipeline.envelopes`)."""
-        return self._path("envelopes.parquet")
+        return self._path(self.ENVELOPES)
 
     @property
-    def figure(self) -> Path:
-        return self._path("png")
-
-    def figure_named(self, key: str) -> Path:
-        """A figure other than the first: ``<stem>.<key>.png``."""
-        return self._path(f"{key}.png")
+    def intervals(self) -> Path:
+        """A trend export's interval table (:mod:`haulcli.pipeline.intervals`)."""
+        return self._path(self.INTERVALS)
 
     @property
     def markdown(self) -> Path:
-        return self._path("report.md")
+        return self._path(self.MARKDOWN)
 
     @property
     def html(self) -> Path:
-        return self._path("report.html")
+        return self._path(self.HTML)
 
     def data_files(self) -> list[Path]:
         """Every table a run may write for this log (any per-second format)."""
         return [
-            self._path("seconds.parquet"),
-            self._path("seconds.csv"),
+            self._path(self.SECONDS_PARQUET),
+            self._path(self.SECONDS_CSV),
             self.events,
             self.cycles,
             self.cycles_parquet,
@@ -524,6 +575,7 @@ class LogOutputs:
             self.rainflow,
             self.summary,
             self.envelopes,
+            self.intervals,
         ]
 
 
@@ -539,6 +591,118 @@ def is_output(path) -> bool:
 
 def _safe(text: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in text)
+
+
+#: The folder below batch's ``--out`` that holds the fleet tables (:class:`FleetOutputs`).
+FLEET_FOLDER = "fleet"
+
+
+@dataclass(frozen=True)
+class FleetOutputs:
+    """Every file of a fleet folder (``<out>/fleet/``): the fleet tables batch writes
+    (:mod:`haulcli.batch.fleet`) and the road files of a fleet with positions
+    (:mod:`haulcli.batch.road`)."""
+
+    folder: Path
+
+    CYCLES = "cycles.parquet"
+    LOGS = "logs.csv"
+    POLICY = "policy.csv"
+    STRUTS = "struts.csv"
+    DAMAGE = "damage.parquet"
+    SUMMARY = "summary.json"
+    ROAD = "road.parquet"
+    ROAD_GEOJSON = "road.geojson"
+    ROAD_CSV = "road.csv"
+    #: The fleet tables, in the order they are listed.
+    TABLES = (CYCLES, LOGS, POLICY, STRUTS, DAMAGE, SUMMARY)
+    #: The road files.
+    ROAD_FILES = (ROAD, ROAD_GEOJSON, ROAD_CSV)
+
+    @classmethod
+    def below(cls, out) -> FleetOutputs:
+        """The fleet folder of the output folder ``out``: ``<out>/fleet``."""
+        return cls(Path(out) / FLEET_FOLDER)
+
+    @property
+    def cycles(self) -> Path:
+        """Every log's cycles, truck by truck."""
+        return self.folder / self.CYCLES
+
+    @property
+    def logs(self) -> Path:
+        """One row per log."""
+        return self.folder / self.LOGS
+
+    @property
+    def policy(self) -> Path:
+        """The 10/10/20 payload policy per truck and over the fleet."""
+        return self.folder / self.POLICY
+
+    @property
+    def struts(self) -> Path:
+        """Each truck's strut health."""
+        return self.folder / self.STRUTS
+
+    @property
+    def damage(self) -> Path:
+        """Fatigue damage per truck and over the fleet."""
+        return self.folder / self.DAMAGE
+
+    @property
+    def summary(self) -> Path:
+        return self.folder / self.SUMMARY
+
+    @property
+    def road(self) -> Path:
+        """The road segments' tallies by day."""
+        return self.folder / self.ROAD
+
+    @property
+    def road_geojson(self) -> Path:
+        return self.folder / self.ROAD_GEOJSON
+
+    @property
+    def road_csv(self) -> Path:
+        """The ranked road segments."""
+        return self.folder / self.ROAD_CSV
+
+
+@dataclass(frozen=True)
+class SimulateOutputs:
+    """The files ``haulcli simulate --out`` writes: a run's time series, summary and
+    figure (``simulate.timeseries.csv``, ``simulate.summary.json``, ``simulate.png``), or
+    with ``sweep`` the name of the parameter swept, the sweep's (``sweep_<name>.csv``,
+    ``.json``, ``.png``). Names of files, in the ``--out`` folder."""
+
+    sweep: str | None = None
+
+    #: The start of a sweep's file names.
+    SWEEP_PREFIX = "sweep_"
+
+    @classmethod
+    def of(cls, path) -> SimulateOutputs:
+        """The run or sweep a file of simulate's would be of, by its name."""
+        name = Path(path).name
+        if name.startswith(cls.SWEEP_PREFIX):
+            return cls(Path(name).stem.removeprefix(cls.SWEEP_PREFIX))
+        return cls()
+
+    @property
+    def table(self) -> str:
+        return "simulate.timeseries.csv" if self.sweep is None else f"{self._sweep}.csv"
+
+    @property
+    def summary(self) -> str:
+        return "simulate.summary.json" if self.sweep is None else f"{self._sweep}.json"
+
+    @property
+    def figure(self) -> str:
+        return "simulate.png" if self.sweep is None else f"{self._sweep}.png"
+
+    @property
+    def _sweep(self) -> str:
+        return f"{self.SWEEP_PREFIX}{self.sweep}"
 
 
 # -- provenance --------------------------------------------------------------------------
@@ -580,7 +744,8 @@ class InputInfo(TypedDict, total=False):
     columns: dict[str, str]
     units: dict[str, str | None]
     ignored_columns: list[str]
-    time: str
+    time: str | None
+    """``timestamp`` or ``seconds``; None: no time in the log is usable."""
     channels: list[str]
     rows_read: int
     rate_hz: float | None
@@ -588,6 +753,15 @@ class InputInfo(TypedDict, total=False):
     last: Any
     read: dict[str, Any]
     """The read options the log was read with, every one (``--units`` ... ``--sheet``)."""
+    interval_s: float
+    """A trend export's: the length of its intervals. [s]"""
+    intervals: int
+    """A trend export's: how many intervals it holds."""
+    parameters: dict[str, str | None]
+    """A trend export's: each parameter it names, to the channel read from it (None: not
+    read)."""
+    date_order: str | None
+    """A trend export's: how day-month dates were read where nothing told their order."""
 
 
 #: How the outputs were made, so any of them can be traced back (``pass``: which pass
@@ -616,6 +790,12 @@ Parameters = TypedDict(
         # position. [kPa]
         "reference": str,
         "reference_pressure_kpa": dict[str, float | None],
+        # The road tally (--road), its grid's cell edge [m], what the log's positions
+        # are (None: it has none) and their coordinate system.
+        "road": bool,
+        "segment_m": float,
+        "location": str | None,
+        "crs": str | None,
     },
 )
 
@@ -634,6 +814,9 @@ class Quality(TypedDict, total=False):
     restarts: int
     standing_seconds: int
     cycles: int
+    unplaced_seconds: int
+    intervals: int  # a trend export's intervals
+    standing_intervals: int  # a trend export's intervals spent standing (oil sand)
 
 
 class PositionSummary(TypedDict, total=False):
@@ -651,6 +834,25 @@ class PositionSummary(TypedDict, total=False):
     max_ground_strain_total: float | None
     max_ground_strain_permanent: float | None
     max_rut_depth_m: float | None
+    # When each extreme happened (a time as format_time writes it; None: no extreme).
+    min_stroke_m_at: str | float | None
+    max_pressure_kpa_at: str | float | None
+    max_g_level_at: str | float | None
+    max_suspension_strain_at: str | float | None
+    max_tire_strain_at: str | float | None
+    max_total_strain_at: str | float | None
+    max_sinkage_m_at: str | float | None
+    max_ground_stress_kpa_at: str | float | None
+    max_ground_strain_total_at: str | float | None
+    max_ground_strain_permanent_at: str | float | None
+    max_rut_depth_m_at: str | float | None
+    # With bands: the largest value of each band end.
+    max_ground_strain_total_low: float | None
+    max_ground_strain_total_high: float | None
+    max_ground_strain_permanent_low: float | None
+    max_ground_strain_permanent_high: float | None
+    max_rut_depth_m_low: float | None
+    max_rut_depth_m_high: float | None
     bottoming_events: int
     bottoming_seconds: int
     topping_out_seconds: int
@@ -784,15 +986,18 @@ class CycleLevels(TypedDict):
     standing_empty_pressure_kpa: dict[str, float | None]
 
 
-class CyclesSummary(TypedDict):
+class CyclesSummary(TypedDict, total=False):
     """The haul cycles found in the log, summed up: its size does not grow with the log's
     length. Every cycle's row is in ``<stem>.cycles.parquet`` and ``<stem>.cycles.csv``
-    (:func:`cycle_rows` reads them)."""
+    (:func:`cycle_rows` reads them). A trend export whose intervals are too long for
+    cycles has ``count`` 0 and the ``note`` saying so, nothing else."""
 
-    count: int
+    count: Required[int]
+    note: str
     whole: int
     partial: int
-    seconds: dict[str, int]
+    seconds: dict[str, int] | None
+    """Seconds in each state; None for a trend export (an interval mixes states)."""
     levels: CycleLevels
     payload: CyclePayload
     payload_calibration: PayloadCalibration
@@ -858,6 +1063,9 @@ class Summary(TypedDict, total=False):
     input: InputInfo
     parameters: Parameters | None
     quality: Quality
+    resolution: dict
+    """A trend export's: its interval, and what can and cannot be said at it
+    (:mod:`haulcli.pipeline.intervals`)."""
     positions: dict[str, PositionSummary]
     events: EventsSummary
     cycles: CyclesSummary
@@ -906,7 +1114,9 @@ def csv_cell(text: str | None):
     return text
 
 
-def cycle_rows(summary: dict, outputs: LogOutputs, limit: int | None = None) -> list[dict]:
+def cycle_rows(
+    summary: Mapping[str, Any], outputs: LogOutputs, limit: int | None = None
+) -> list[dict]:
     """A log's cycle rows as dicts keyed by :data:`CYCLE_COLUMNS`, valued as
     ``<stem>.cycles.csv`` reads (:func:`csv_cell`; times as :func:`format_time` writes
     them), from its ``<stem>.cycles.parquet`` (else, from an earlier haulcli, its

@@ -18,10 +18,11 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from haulcli import __version__, contract
-from haulcli.contract import EVENT_COLUMNS, LogOutputs
+from haulcli.contract import DEFAULT_MAX_GAP, EVENT_COLUMNS, LogOutputs, SimulateOutputs
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.readers import LogReader
 from haulcli.io.source import EXCEL_SUFFIXES, PARQUET_SUFFIXES
+from haulcli.io.trend import TrendExport
 from haulcli.io.validation import MAX_BAD_FRACTION, Problems, Screen, expected_pressures
 from haulcli.io.writers import OutputSet, TableWriter, dumps_json, rows_csv, write_cycles
 from haulcli.pipeline import Analysis, Options
@@ -63,10 +64,14 @@ class ReadOptions:
         source.decimal_option(self.decimal)
         source.skip_rows_option(self.skip_rows)
         if not self.positions_tolerance > 0:
-            raise UsageError(f"--positions-tolerance {self.positions_tolerance:g}: seconds, > 0")
+            raise UsageError(
+                f"positions_tolerance {self.positions_tolerance:g}: seconds, > 0",
+                field="positions_tolerance",
+            )
         if not 0.0 <= self.max_bad_fraction <= 1.0:
             raise UsageError(
-                f"--max-bad-fraction {self.max_bad_fraction:g}: a share between 0 and 1"
+                f"max_bad_fraction {self.max_bad_fraction:g}: a share between 0 and 1",
+                field="max_bad_fraction",
             )
 
     def record(self) -> dict:
@@ -102,7 +107,7 @@ class Result:
 
     file: str
     problems: Problems
-    summary: contract.Summary = field(default_factory=dict)
+    summary: contract.Summary = field(default_factory=contract.Summary)
     outputs: list[Path] = field(default_factory=list)
 
     @property
@@ -119,7 +124,7 @@ def _open(path: str, read: ReadOptions, problems: Problems) -> LogReader | None:
         return LogReader(
             path, problems, read.units, read.column_map, read.machine, **read.reader_options()
         )
-    except UsageError:
+    except (UsageError, TrendExport):
         raise
     except HaulError as exc:
         if not problems.counts:
@@ -170,10 +175,16 @@ def _problems(problems: Problems) -> list[dict]:
     return [p.as_dict() for p in problems.listed]
 
 
-def check_log(path: str, read: ReadOptions, max_gap: float = 5.0) -> Result:
+def check_log(path: str, read: ReadOptions, max_gap: float = DEFAULT_MAX_GAP) -> Result:
     """Validate a log alone: every problem, nothing written."""
     problems = Problems(path, strict=read.strict)
-    reader = _open(path, read, problems)
+    try:
+        reader = _open(path, read, problems)
+    except TrendExport as found:  # intervals, not seconds
+        from haulcli.trend_jobs import check_trend
+
+        problems, summary = check_trend(path, found.source, read)
+        return Result(path, problems, summary)
     screen = None
     if reader is not None:
         screen = Screen(problems, max_gap, reader.columns, read.max_bad_fraction)
@@ -223,7 +234,15 @@ def analyze_log(
     problems = Problems(path, strict=read.strict)
     paths = LogOutputs.of(path, out, fmt, read.machine)
     result = Result(path, problems)
-    reader = _open(path, read, problems)
+    try:
+        reader = _open(path, read, problems)
+    except TrendExport as found:  # intervals, not seconds
+        from haulcli.trend_jobs import analyze_trend
+
+        found_problems, summary, written = analyze_trend(
+            path, found.source, out, truck, options, read, fmt
+        )
+        return Result(path, found_problems, summary, written)
     info = _input(reader, path)
     info["read"] = read.record()
     screen = analysis = None
@@ -377,6 +396,7 @@ def _road(analysis: Analysis, problems: Problems, quality, target: Path) -> None
     from haulcli.io.writers import write_road
 
     road = analysis.road
+    assert road is not None  # written for a log with a road tally
     if analysis.locator is not None:  # the warning is the screen's (_run)
         quality["unplaced_seconds"] = analysis.locator.unplaced
     meta = {
@@ -420,16 +440,36 @@ def check_reference_input(path: str, options: Options) -> None:
     """
     if path == "-" and options.reference == "log":
         raise UsageError(
-            "--reference log reads the log twice (its standing-empty pressures first) and "
-            "stdin can be read once: save the log to a file and analyze that"
+            "reference='log' reads the log twice (its standing-empty pressures first) and "
+            "stdin can be read once: save the log to a file and analyze that",
+            field="reference",
         )
+
+
+def check_positions_input(read: ReadOptions) -> None:
+    """Read the ``positions`` file of the read options, if any, before any log is
+    analyzed: a file that is missing, unreadable or holds no usable fix is refused up
+    front (whether its times fit a log's is known only with the log).
+
+    Raises
+    ------
+    UsageError
+        The file cannot serve any log (the message names it and what it holds).
+    """
+    if read.positions is None:
+        return
+    from haulcli.io.positions import Positions
+    from haulcli.io.time_forms import TimeOptions
+
+    times = TimeOptions(read.timezone, read.time_format, read.dayfirst)
+    Positions(read.positions, read.positions_tolerance, times)
 
 
 def log_reference(
     path: str,
     read: ReadOptions,
     truck: Truck,
-    max_gap: float = 5.0,
+    max_gap: float = DEFAULT_MAX_GAP,
     progress: Callable[[int], None] | None = None,
 ) -> dict[str, float | None] | None:
     """The log's own reference pressure ``P_u`` per position (``--reference log``): its
@@ -500,8 +540,9 @@ def _positions(read: ReadOptions, reader: LogReader):
     positions = Positions(read.positions, read.positions_tolerance, times)
     if positions.time_kind != reader.time_kind:
         raise UsageError(
-            f"--positions {read.positions}: its times are {positions.time_kind}, the log's "
-            f"are {reader.time_kind}: both must be clock times (or both seconds)"
+            f"positions {read.positions}: its times are {positions.time_kind}, the log's "
+            f"are {reader.time_kind}: both must be clock times (or both seconds)",
+            field="positions",
         )
     return positions
 
@@ -595,9 +636,8 @@ def _simulation_output(path: Path) -> bool:
     """A table ``haulcli simulate`` wrote: ``simulate.timeseries.csv`` beside its
     ``simulate.summary.json``, ``sweep_<x>.csv`` beside its ``sweep_<x>.json`` (so a log
     a user named ``sweep_T01.csv`` is still a log)."""
-    if path.name == "simulate.timeseries.csv":
-        return path.with_name("simulate.summary.json").is_file()
-    return path.name.startswith("sweep_") and path.with_suffix(".json").is_file()
+    made = SimulateOutputs.of(path)
+    return path.name == made.table and path.with_name(made.summary).is_file()
 
 
 def find_logs(logs: list[str], machine: str | None = None) -> list[str]:
@@ -643,6 +683,35 @@ def _flag_hint(word: str) -> str:
     return ""
 
 
+def check_out_path(path, field: str = "out", folder: bool = True) -> Path:
+    """Make sure ``path`` (a folder, or with ``folder=False`` a file) could be written,
+    before any work is done and without creating anything.
+
+    Raises
+    ------
+    UsageError
+        A file where a folder goes (or a folder where a file goes), a file on the way to
+        it, or a nearest existing folder that cannot be written; ``field`` names the
+        option in the message.
+    """
+    path = Path(path)
+    if path.exists() and path.is_dir() != folder:
+        what = "a file, not a folder" if folder else "a folder, not a file"
+        raise UsageError(f"{field} {path}: is {what}", field=field)
+    above = path if folder else path.parent
+    while not above.exists() and above != above.parent:
+        above = above.parent
+    reason = None
+    if not above.is_dir():
+        reason = f"Not a directory: {above.name}"
+    elif not os.access(above, os.W_OK | os.X_OK):
+        reason = f"Permission denied: {above}"
+    if reason is not None:
+        there = "there" if folder else "it"
+        raise UsageError(f"{field} {path}: cannot write {there} ({reason})", field=field)
+    return path
+
+
 def check_out_folder(out) -> Path:
     """Make sure ``--out`` is a folder haulcli can write, before any work is done.
 
@@ -654,7 +723,7 @@ def check_out_folder(out) -> Path:
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out}: is a file, not a folder")
+        raise UsageError(f"out {out}: is a file, not a folder", field="out")
     try:
         out.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=".haulcli-write-test.", dir=out)
@@ -664,7 +733,7 @@ def check_out_folder(out) -> Path:
             os.unlink(probe)
     except OSError as exc:
         reason = exc.strerror or str(exc)
-        raise UsageError(f"--out {out}: cannot write there ({reason})") from None
+        raise UsageError(f"out {out}: cannot write there ({reason})", field="out") from None
     return out
 
 

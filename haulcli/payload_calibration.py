@@ -376,10 +376,13 @@ def _logs_of_ticket(tickets: list[Ticket], logs: list[LogCycles]) -> list[list[L
     ]
 
 
-def _landing(ticket: Ticket, logs: list[LogCycles], tolerance: float) -> list[tuple]:
+def _landing(
+    ticket: Ticket, logs: list[LogCycles], tolerance: float
+) -> list[tuple[LogCycles, int]]:
     """The (log, cycle index) a ticket lands on: the cycles whose [start, end] (to the
     next second) hold its time, else those it follows within ``tolerance``."""
-    inside, after = [], []
+    inside: list[tuple[LogCycles, int]] = []
+    after: list[tuple[LogCycles, int]] = []
     for log in logs:
         if log.time_kind != ticket.kind or not len(log.start):
             continue
@@ -423,7 +426,9 @@ def match_tickets(
         trucks; the tickets used are of more than one truck (one truck at a time).
     """
     candidates = _logs_of_ticket(tickets, logs)
-    not_used, other, landed = [], 0, {}
+    not_used, other = [], 0
+    # (log, cycle index) landed on: the tickets on it, each with that log and index.
+    landed: dict[tuple[int, int], list[tuple[Ticket, LogCycles, int]]] = {}
     for ticket, mine in zip(tickets, candidates, strict=True):
         if not mine:
             other += 1

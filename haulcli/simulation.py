@@ -72,7 +72,7 @@ def profile_road(path: Path, speed_kmh: float, duration: float | None = None) ->
     if np.any(np.diff(distance) <= 0):
         raise HaulError(f"{path}: distance must increase from row to row")
     if not speed_kmh > 0:
-        raise UsageError("--speed must be > 0 km/h to drive a road profile")
+        raise UsageError("speed must be > 0 km/h to drive a road profile", field="speed")
     speed = speed_kmh / 3.6
     elevation = elevation - elevation[0]  # the model starts at rest on the first point
     length = float(distance[-1] - distance[0])
@@ -107,7 +107,9 @@ def setup(truck: Truck, position: str, force: float, thesis_config: bool = False
     mass. ``thesis_config``: m2 = m1 and k2 = one tire's stiffness, as the thesis ran it.
     """
     if position not in truck.struts:
-        raise UsageError(f"--position {position!r}: expected one of {', '.join(truck.struts)}")
+        raise UsageError(
+            f"position {position!r}: expected one of {', '.join(truck.struts)}", field="position"
+        )
     strut = truck.strut(position)
     pressure = force / strut.cylinder_area_m2
     at_rest = rigid_ground(pressure, strut, truck)
@@ -199,6 +201,7 @@ def run(s: Setup, road: Road) -> Outcome:
     bottom = np.flatnonzero(stroke < s.threshold)
     lift = np.flatnonzero(response.tire_deflection < 0)
     impacts = response.impacts
+    assert response.stop_force is not None  # simulated with a stop
     m = s.model
     peaks = {
         "static_strut_travel_m": m.static_strut_travel,
@@ -241,12 +244,6 @@ def parameters(s: Setup, road: Road) -> dict:
     }
 
 
-def pressure_at(log, at: str, position: str) -> float:
-    """The strut pressure [kPa] of ``position`` at time ``at`` in a log (see
-    :func:`sample_at`)."""
-    return sample_at(log, at, position)[0]
-
-
 def sample_at(log, at: str, position: str) -> tuple[float, float | str]:
     """The strut pressure [kPa] of ``position`` at time ``at`` in a log, and that time
     as the log writes its times.
@@ -271,8 +268,10 @@ def sample_at(log, at: str, position: str) -> tuple[float, float | str]:
     try:
         target = None
         for chunk in reader.chunks():
+            kind = reader.time_kind
+            assert kind is not None  # a chunk comes only with a usable time
             if target is None:
-                target = _target_second(at, reader.time_kind, chunk.seconds)
+                target = _target_second(at, kind, chunk.seconds)
             hit = np.flatnonzero(np.abs(chunk.seconds - target) < 0.5)
             if hit.size:
                 pressure = float(chunk.pressure[position][hit[0]])
@@ -280,7 +279,7 @@ def sample_at(log, at: str, position: str) -> tuple[float, float | str]:
                     raise HaulError(
                         f"{log}: the {position} sample at {at} is not usable ({pressure})"
                     )
-                return pressure, format_time(float(chunk.seconds[hit[0]]), reader.time_kind)
+                return pressure, format_time(float(chunk.seconds[hit[0]]), kind)
     finally:
         reader.close()
     raise HaulError(f"{log}: no sample at {at}")
@@ -295,7 +294,9 @@ def _target_second(at: str, time_kind: str, first: np.ndarray) -> float:
             offset = None
         if offset is not None:
             if not math.isfinite(offset) or offset < 0:
-                raise UsageError(f"--at {at!r}: seconds after the log's first sample, >= 0")
+                raise UsageError(
+                    f"at {at!r}: seconds after the log's first sample, >= 0", field="at"
+                )
             usable = first[np.isfinite(first)]
             if not usable.size:
                 raise HaulError("the log's first rows have no usable time to count --at from")
@@ -304,8 +305,9 @@ def _target_second(at: str, time_kind: str, first: np.ndarray) -> float:
             return parse_time(at, time_kind, "--at")
         except UsageError:
             raise UsageError(
-                f"--at {at!r}: expected an ISO 8601 time such as 2024-03-04T06:05:00Z, or "
-                "seconds after the log's first sample such as 226"
+                f"at {at!r}: expected an ISO 8601 time such as 2024-03-04T06:05:00Z, or "
+                "seconds after the log's first sample such as 226",
+                field="at",
             ) from None
     return parse_time(at, time_kind, "--at")
 
@@ -389,10 +391,14 @@ def sweep(
     (:func:`threshold`); if the first value already bottoms out, that is all it says.
     """
     if name not in SWEEPS:
-        raise UsageError(f"--sweep {name}: expected one of {', '.join(SWEEPS)}")
+        raise UsageError(f"sweep {name}: expected one of {', '.join(SWEEPS)}", field="sweep")
     unit, tolerance = SWEEPS[name]
     one_g = truck.strut(position).force_1g_kn
-    loaded = setup(truck, position, force, thesis_config) if name == "bump" else None
+    if name == "bump" and force is None:
+        raise UsageError("sweep bump: give the static strut force it carries", field="force")
+    loaded = None
+    if name == "bump" and force is not None:
+        loaded = setup(truck, position, force, thesis_config)
 
     def case(value: float) -> Outcome:
         if loaded is not None:

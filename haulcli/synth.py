@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from haulcli.contract import POSITIONS
 from haulcli.io.writers import atomic_path
 from haulcli.models import suspension
 from haulcli.profiles import load_truck
@@ -39,7 +40,6 @@ if TYPE_CHECKING:  # pandas and pyarrow load when a log is written, not with the
 
 #: When every sample log begins (UTC).
 START = "2024-03-04T06:00:00Z"
-POSITIONS = ("LF", "RF", "LR", "RR")
 VIMS_HEADERS = {
     "LF": "Left Front Suspension Cylinder",
     "RF": "Right Front Suspension Cylinder",
@@ -390,7 +390,7 @@ def frames(
     make = _maker(scenario)
     done, number, elapsed = 0, 0, 0
     while (seconds is None and done < cycles) or (seconds is not None and elapsed < seconds):
-        block = []
+        block: list[Cycle] = []
         while len(block) < 100 and (
             (seconds is None and done < cycles) or (seconds is not None and elapsed < seconds)
         ):
@@ -473,6 +473,84 @@ def to_long(frame: pd.DataFrame) -> pd.DataFrame:
     return long.rename(columns={"ReadTime": "Timestamp"})
 
 
+#: The parameters a trend export (:func:`to_trend`) names, to the wide frame's columns.
+TREND_PARAMETERS = {
+    **{VIMS_HEADERS[p]: VIMS_HEADERS[p] for p in POSITIONS},
+    "Payload": "Payload",
+    "Ground Speed": "Ground Speed",
+}
+#: Columns of a trend export, in order.
+TREND_COLUMNS = ("ReadTime", "Parameter", "Samples", "Min", "Max", "Mean", "Median")
+
+
+def trend_time_format(interval: int) -> str:
+    """How a trend export of ``interval`` seconds writes its times: day first, two-digit
+    year, to the minute (``22/03/23 06:00``) where the interval is whole minutes."""
+    return "%d/%m/%y %H:%M" if interval % 60 == 0 else "%d/%m/%y %H:%M:%S"
+
+
+def to_trend(made: Iterator[pd.DataFrame], interval: int = 60) -> Iterator[pd.DataFrame]:
+    """Wide frames as a VIMS trend export: per ``interval`` seconds and parameter, the
+    row ``ReadTime, Parameter, Samples, Min, Max, Mean, Median`` of the samples in it.
+
+    ``ReadTime`` is the interval's start, as text (:func:`trend_time_format`); intervals
+    cut by a frame's end are completed with the next frame's seconds, and the log's last
+    interval holds what is left (fewer samples).
+    """
+    import pandas as pd
+
+    if interval < 1:
+        raise ValueError("the interval is a whole number of seconds, >= 1")
+    fmt = trend_time_format(interval)
+    start = pd.Timestamp(START)
+    carry = None
+    for frame, last in _with_last(made):
+        if carry is not None:
+            frame = pd.concat([carry, frame], ignore_index=True)
+        seconds = ((frame["ReadTime"] - start) / pd.Timedelta(seconds=1)).to_numpy()
+        slot = (seconds // interval).astype(np.int64)
+        if not last and len(slot):  # the last interval may go on in the next frame
+            carry = frame[slot == slot[-1]]
+            frame, slot = frame[slot != slot[-1]], slot[slot != slot[-1]]
+        present = [c for c in TREND_PARAMETERS.values() if c in frame.columns]
+        long = (
+            frame[present]
+            .assign(slot=slot)
+            .melt(id_vars="slot", var_name="Parameter", value_name="value")
+        )
+        stats = long.groupby(["slot", "Parameter"], sort=False)["value"].agg(
+            ["count", "min", "max", "mean", "median"]
+        )
+        stats = stats.reset_index()
+        order = {c: i for i, c in enumerate(present)}
+        stats = stats.sort_values(
+            ["slot", "Parameter"], key=lambda c: c.map(order) if c.name == "Parameter" else c
+        )
+        times = start + pd.to_timedelta(stats["slot"].to_numpy() * interval, unit="s")
+        yield pd.DataFrame(
+            {
+                "ReadTime": times.strftime(fmt),
+                "Parameter": stats["Parameter"].map({v: k for k, v in TREND_PARAMETERS.items()}),
+                "Samples": stats["count"].to_numpy(),
+                "Min": stats["min"].round(1).to_numpy(),
+                "Max": stats["max"].round(1).to_numpy(),
+                "Mean": stats["mean"].round(3).to_numpy(),
+                "Median": stats["median"].round(2).to_numpy(),
+            }
+        )
+
+
+def _with_last(made):
+    """Each item of ``made`` with whether it is the last."""
+    previous = sentinel = object()
+    for item in made:
+        if previous is not sentinel:
+            yield previous, False
+        previous = item
+    if previous is not sentinel:
+        yield previous, True
+
+
 def inject(rows: list[list[str]], header: list[str], faults) -> list[list[str]]:
     """Put one of each fault in ``faults`` into CSV rows (strings), well apart."""
     rows = [list(r) for r in rows]
@@ -514,6 +592,7 @@ def write(
     scenario: str | Scenario = "field",
     speed: bool = True,
     truth: Path | None = None,
+    interval: int = 60,
 ) -> int:
     """Write a sample log (CSV, Parquet or an Excel workbook by suffix, see
     :func:`log_format`); return its number of rows.
@@ -521,7 +600,8 @@ def write(
     Parquet and workbooks are written frame by frame, so ``seconds`` may ask for a log
     of any length (a workbook's sheet up to Excel's :data:`XLSX_MAX_ROWS`). Faults are
     injected into CSV logs only (they are text-level faults). ``scenario`` and ``speed``
-    are as in :func:`frames`; ``truth``, a path, receives what each cycle held.
+    are as in :func:`frames`; ``truth``, a path, receives what each cycle held. The
+    ``trend`` layout summarises the seconds per ``interval`` (:func:`to_trend`).
 
     Raises
     ------
@@ -532,10 +612,13 @@ def write(
     """
     path = Path(path)
     log_format(path)
-    rows_of_truth: list | None = [] if truth is not None else None
+    rows_of_truth: list[dict] | None = [] if truth is not None else None
     made = frames(cycles, seed, seconds, scenario, speed, rows_of_truth)
+    if layout == "trend":
+        made = to_trend(made, interval)
     count = _write_log(path, layout, faults, made)
     if truth is not None:
+        assert rows_of_truth is not None  # filled by frames() when truth is asked for
         write_truth(truth, rows_of_truth)
     return count
 
@@ -549,25 +632,31 @@ def _write_log(path: Path, layout: str, faults, made) -> int:
     fmt = log_format(path)
     if fmt != "csv" and faults:
         raise ValueError("faults are injected into CSV logs only")
+    if faults and layout != "wide":
+        raise ValueError("faults are injected into wide logs only")
     shape = to_long if layout == "long" else (lambda f: f)
     if fmt == "xlsx":
         return _write_xlsx(path, (shape(frame) for frame in made))
     if fmt == "parquet":
-        rows = 0
+        count = 0
         with atomic_path(path) as tmp:
             writer = None
             for frame in made:
                 table = pa.Table.from_pandas(shape(frame), preserve_index=False)
                 writer = writer or pq.ParquetWriter(tmp, table.schema)
                 writer.write_table(table)
-                rows += table.num_rows
+                count += table.num_rows
+            if writer is None:  # no frame: a Parquet file needs a schema
+                raise ValueError("no cycles to write")
             writer.close()
-        return rows
+        return count
     frame = shape(pd.concat(list(made), ignore_index=True))
     with atomic_path(path) as tmp:
         header = list(frame.columns)
         text = frame.astype(object).where(frame.notna(), "")
-        times = frame.iloc[:, 0].dt.strftime("%Y-%m-%dT%H:%M:%SZ")
+        times = frame.iloc[:, 0]
+        if pd.api.types.is_datetime64_any_dtype(times):
+            times = times.dt.strftime("%Y-%m-%dT%H:%M:%SZ")
         rows = [
             [t, *map(_cell, r[1:])]
             for t, r in zip(times, text.itertuples(index=False), strict=True)
@@ -691,7 +780,9 @@ def _write_xlsx(path: Path, made) -> int:
                         "header and this log has more: write it as .parquet or .csv, or "
                         "ask for fewer --seconds"
                     )
-                times = frame.iloc[:, 0].dt.strftime("%Y-%m-%dT%H:%M:%SZ")
+                times = frame.iloc[:, 0]
+                if str(times.dtype).startswith("datetime64"):
+                    times = times.dt.strftime("%Y-%m-%dT%H:%M:%SZ")
                 values = frame.astype(object).where(frame.notna(), None)
                 lines = [
                     _xlsx_row(rows + k + 2, letters, [t, *r[1:]])

@@ -228,7 +228,7 @@ def test_usage_errors_exit_2(run, tmp_path):
         assert message in result.stderr, (args, result.stderr)
     log = wide_log(tmp_path / "nospeed.csv")
     result = run("analyze", log, "--out", tmp_path, "--ground", "oilsand")
-    assert result.exit_code == 2 and "--ground-mode" in result.stderr
+    assert result.exit_code == 1 and "--ground-mode" in result.stderr  # this log: exit 1
 
 
 def test_sample_is_reproducible_and_checks_clean(run, tmp_path):
@@ -251,7 +251,7 @@ def test_sample_options(run, tmp_path):
     assert result.exit_code == 2 and "CSV logs only" in result.stderr
     result = run("sample", "--out", tmp_path / "x.csv", "--fault", "meteor")
     assert result.exit_code == 2 and "'meteor' is not one of" in result.stderr
-    result = run("sample", "--out", tmp_path / "s.parquet", "--seconds", "5000")
+    result = run("sample", "--out", tmp_path / "s.parquet", "--duration", "5000")
     assert result.exit_code == 0 and "5000 rows" in result.stdout
 
 

@@ -63,7 +63,7 @@ def _words(text: str) -> str:
             ["--seconds", "<parquet|csv|none>", "<rigid|oilsand>", "<standing|moving>", "<kpa|psi"],
         ),
         (["check"], ["<kpa|psi|bar|mpa>", "CHANNEL=COLUMN"]),
-        (["sample"], ["<wide|long>", "missing-sample, non-positive", "truncated-line, all"]),
+        (["sample"], ["<wide|long|trend>", "missing-sample, non-positive", "truncated-line, all"]),
         (["simulate"], ["<LF|RF|LR|RR>", "[default: LR]"]),
     ],
 )

@@ -23,8 +23,8 @@ def test_parsers():
 @pytest.mark.parametrize(
     ("parse", "text", "message"),
     [
-        (parse_force, "lots", "--force 'lots': expected a force such as 2080kN or 2.08MN"),
-        (parse_force, "0kN", "--force '0kN': must be > 0"),
+        (parse_force, "lots", "--strut-force 'lots': expected a force such as 2080kN or 2.08MN"),
+        (parse_force, "0kN", "--strut-force '0kN': must be > 0"),
         (parse_load, "0g", "--load '0g': expected a g-level such as 1g or 1.2g"),
         (parse_sweep, "speed=1:2:1", "--sweep 'speed=1:2:1': expected bump=START:STOP:STEP"),
         (parse_sweep, "bump=0.3:0.1:0.1", "STEP must be > 0 and STOP >= START"),

@@ -278,7 +278,7 @@ def test_sample_writes_the_truth_and_leaves_out_speed(run, tmp_path):
         "3",
         "--scenario",
         "overload",
-        "--no-speed",
+        "--without-speed",
         "--truth",
         truth,
     )

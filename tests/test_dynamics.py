@@ -143,8 +143,9 @@ def test_sweep_says_where_it_does_not_search():
         "exact": False,
         "note": "already bottoms at the first value of the sweep",
     }
-    with pytest.raises(UsageError, match="--sweep speed"):
+    with pytest.raises(UsageError, match="^sweep speed") as refused:
         sim.sweep(TRUCK, "LR", "speed", [1.0], road)
+    assert refused.value.field == "sweep"
 
 
 @pytest.mark.parametrize(
@@ -209,7 +210,9 @@ def test_cli_simulate_prints_peaks_and_writes_table_and_figure(run, tmp_path):
 
 
 def test_cli_simulate_json(run, tmp_path):
-    result = run("simulate", "--force", "2080kN", "--bump", "0.1", "--json", "--out", tmp_path)
+    result = run(
+        "simulate", "--strut-force", "2080kN", "--bump", "0.1", "--json", "--out", tmp_path
+    )
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
     keys = [
@@ -291,7 +294,7 @@ def test_cli_load_from_a_log(run, tmp_path):
     ("args", "message"),
     [
         (["--bump", "0.1"], "give the static load one way"),
-        (["--load", "1g", "--force", "2000kN"], "give the static load one way"),
+        (["--load", "1g", "--strut-force", "2000kN"], "give the static load one way"),
         (["--load", "1g", "--bump", "0.1", "--step", "0.1"], "give one road input"),
         (["--log", "x.csv", "--bump", "0.1"], "--log needs --at TIME"),
         (["--load", "heavy"], "--load 'heavy': expected a g-level such as 1g or 1.2g"),

@@ -129,6 +129,26 @@ def test_units_that_physics_contradicts_is_the_warning_of_the_unit_check(run, tm
     assert result.exit_code == 0, result.output
 
 
+@pytest.mark.parametrize(("unit", "name"), [("bar", "bar"), ("mpa", "MPa")])
+def test_units_bar_or_mpa_on_a_kpa_log_names_the_unit_in_its_mostly_bad_errors(
+    run, tmp_path, unit, name
+):
+    """kPa values read as bar or MPa land far above any strut's range: every sample is
+    dropped, and the error that stops the log says why and what to pass."""
+    log = _log(tmp_path, "kpa.csv", SAMPLE, header="")
+    result = run("check", log, "--units", unit, "--json")
+    assert result.exit_code == 1
+    stopping = [p for p in _problems(result) if p["kind"] == "mostly-bad"]
+    assert len(stopping) == 4
+    for problem in stopping:
+        assert problem["message"].endswith(
+            "the unit looks wrong (it looks like kPa: pass --units kpa)"
+        ), problem["message"]
+    hints = [p for p in _problems(result) if p["kind"] == "implausible-unit"]
+    assert len(hints) == 4 and f"read in {name} (--units {unit})" in hints[0]["message"]
+    assert run("check", log, "--units", "kpa", "--strict", "-q").exit_code == 0
+
+
 @pytest.mark.parametrize("scale", [0.38, 0.5, 0.7, 1.5])
 def test_a_truck_lighter_or_charged_otherwise_is_never_called_the_wrong_unit(run, tmp_path, scale):
     """Empty struts at 2.1-8.5 MPa (the profile has 5.6): another truck, another charge."""

@@ -5,12 +5,13 @@ temporary or partial file behind.
 """
 
 import os
-import re
 import resource
 import signal
 import subprocess
 import sys
+import threading
 import time
+import types
 
 import pytest
 from helpers import SAMPLES
@@ -72,19 +73,110 @@ def test_a_signal_mid_run_stops_cleanly(tmp_path, long_log, signum, code, said):
     assert sorted(os.listdir(out)) == []  # no temporary, no partial set
 
 
-def test_ctrl_c_during_start_up_is_one_line():
-    for delay in (0.05, 0.15, 0.25, 0.4):  # while the interpreter and the command line load
-        process = _haulcli("analyze", "--help")
-        time.sleep(delay)
+def _started(*args):
+    """haulcli with ``args``, returned once its own code runs: Python reports each import
+    as it completes (``-X importtime``), and the first of the command line's modules
+    (``haulcli.cli.*``) is imported inside the guard of ``haulcli.__main__``. Before
+    that, while the interpreter itself starts, an interrupt is Python's to report. The
+    stderr lines are collected on a thread (``lines``), the import times left out."""
+    process = subprocess.Popen(
+        [sys.executable, "-X", "importtime", "-m", "haulcli", *map(str, args)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    lines, ready = [], threading.Event()
+
+    def read():
+        for line in process.stderr:
+            if not line.startswith("import time:"):
+                lines.append(line)
+            elif "haulcli.cli." in line:
+                ready.set()
+        ready.set()  # the process ended (it says why in the lines)
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    assert ready.wait(120), "haulcli did not start within 120 s"
+    return process, reader, lines
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.02, 0.1, 0.3, 0.6])
+def test_ctrl_c_during_start_up_is_one_line(delay):
+    """A Ctrl-C at any moment once haulcli's code runs: while the command line loads,
+    while the command runs, or after it finished while the interpreter shuts down."""
+    process, reader, lines = _started("analyze", "--help")
+    time.sleep(delay)
+    if process.poll() is None:
         process.send_signal(signal.SIGINT)
-        _, stderr = process.communicate(timeout=60)
-        # Before the interpreter has finished its own start-up (site, .pth files) no code
-        # of haulcli's has run and Python reports the interrupt itself: not ours to catch.
-        if "Traceback" in stderr or "Fatal Python error" in stderr:
-            assert not re.search(r'File "[^"]*/haulcli/', stderr), stderr
-            continue
-        assert process.returncode in (0, 1, 130, -signal.SIGINT), stderr
-        assert not stderr.strip() or "interrupted (Ctrl-C)" in stderr or "Aborted" in stderr
+    process.wait(timeout=120)
+    reader.join(timeout=120)
+    stderr = "".join(lines)
+    assert "Traceback" not in stderr and "Exception ignored" not in stderr, stderr
+    # 0: done before the signal; 1: click's own "Aborted!"; -SIGINT: the signal came as
+    # the interpreter's last step, its handlers gone, and ended it without a word
+    assert process.returncode in (0, 1, 130, -signal.SIGINT), stderr
+    said = stderr.strip().splitlines()
+    assert len(said) <= 1, stderr
+    assert not said or "interrupted (Ctrl-C)" in stderr or "Aborted" in stderr, stderr
+
+
+#: A command that finishes (exit 3) and leaves a thread that, once the interpreter shuts
+#: down (the main thread done), sends Ctrl-C while the shutdown waits for it.
+LATE_CTRL_C = """
+import os, signal, sys, threading, time
+from haulcli.cli import _guard
+
+def app():
+    def late():
+        while threading.main_thread().is_alive():
+            time.sleep(0.005)
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(30)
+
+    threading.Thread(target=late).start()
+    print("done", flush=True)
+    sys.exit(3)
+
+_guard.main(app)
+"""
+
+
+def test_ctrl_c_after_the_command_finished_says_nothing():
+    """A Ctrl-C that lands while the interpreter shuts down after a finished command
+    (waiting for a thread in ``threading._shutdown``): no traceback, the command's own
+    exit code, at once."""
+    done = subprocess.run(
+        [sys.executable, "-c", LATE_CTRL_C], capture_output=True, text=True, timeout=120
+    )
+    assert done.stdout == "done\n"
+    assert done.stderr == "" and done.returncode == 3, done.stderr
+
+
+def test_a_signal_after_the_command_finished_ends_it_quietly():
+    """SIGTERM in the same spot: the same, quietly with the command's exit code."""
+    code = LATE_CTRL_C.replace("signal.SIGINT)", "signal.SIGTERM)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.stderr == "" and done.returncode == 3, done.stderr
+
+
+def test_a_signal_inside_the_import_machinery_comes_again(monkeypatch):
+    """Raised inside Python's import machinery, the interruption could surface in one of
+    its callbacks, printed there with a traceback and lost: it is sent again instead, a
+    moment later; anywhere else it is raised."""
+    from haulcli.cli import _guard
+
+    again = []
+    monkeypatch.setattr(_guard, "_again", again.append)
+    monkeypatch.setitem(_guard.received, "signum", None)
+    code = types.SimpleNamespace(co_filename="<frozen importlib._bootstrap>")
+    assert _guard._interrupt(signal.SIGINT, types.SimpleNamespace(f_code=code)) is None
+    assert _guard._stop(signal.SIGTERM, types.SimpleNamespace(f_code=code)) is None
+    assert again == [signal.SIGINT, signal.SIGTERM]
+    with pytest.raises(KeyboardInterrupt):
+        _guard._interrupt(signal.SIGINT, sys._getframe())
+    with pytest.raises(_guard.Stopped):
+        _guard._stop(signal.SIGTERM, sys._getframe())
 
 
 def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, long_log):

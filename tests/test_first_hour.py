@@ -146,10 +146,10 @@ def test_simulate_out_is_one_set_of_outputs_with_the_sweeps_figure(run, tmp_path
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
 
 
-def test_an_unwritable_simulate_out_is_one_line_and_exit_1(run, tmp_path):
+def test_an_unwritable_simulate_out_is_one_line_and_exit_2(run, tmp_path):
     (tmp_path / "file").write_text("x", encoding="utf-8")
     result = run("simulate", "--load", "1g", "--bump", "0.1", "--out", tmp_path / "file" / "x")
-    assert result.exit_code == 1
+    assert result.exit_code == 2  # found before any work, as in every command
     assert result.stderr.startswith(f"Error: --out {tmp_path / 'file' / 'x'}: cannot write there")
     assert "internal error" not in result.stderr and len(result.stderr.splitlines()) <= 2
 
@@ -202,12 +202,12 @@ def test_sample_refuses_a_suffix_it_cannot_write(run, tmp_path, name):
     assert not (tmp_path / name).exists()
 
 
-def test_sample_refuses_cycles_with_seconds(run, tmp_path):
-    result = run("sample", "--out", tmp_path / "s.csv", "--cycles", "2", "--seconds", "100")
+def test_sample_refuses_cycles_with_duration(run, tmp_path):
+    result = run("sample", "--out", tmp_path / "s.csv", "--cycles", "2", "--duration", "100")
     assert result.exit_code == 2
-    assert result.stderr.startswith("Error: give --cycles or --seconds, not both")
+    assert result.stderr.startswith("Error: give --cycles or --duration, not both")
     assert not (tmp_path / "s.csv").exists()
-    alone = run("sample", "--out", tmp_path / "s.csv", "--seconds", "100")
+    alone = run("sample", "--out", tmp_path / "s.csv", "--duration", "100")
     assert alone.exit_code == 0 and "100 rows" in alone.stdout
 
 
@@ -420,9 +420,9 @@ def test_validate_model_draws_the_thesis_tables_beside_the_model(run, tmp_path):
     assert wrong.exit_code == 2 and "writes .png, .svg, .pdf figures" in wrong.stderr
     (tmp_path / "file").write_text("x", encoding="utf-8")
     unwritable = run("validate-model", "--plot", tmp_path / "file" / "v.png")
-    assert unwritable.exit_code == 1
+    assert unwritable.exit_code == 2  # found before any work, as in every command
     assert unwritable.stderr == (
-        f"Error: --plot {tmp_path / 'file' / 'v.png'}: cannot write it (Not a directory: v.png)\n"
+        f"Error: --plot {tmp_path / 'file' / 'v.png'}: cannot write it (Not a directory: file)\n"
     )
 
 
@@ -513,7 +513,7 @@ def test_help_at_80_columns_is_grouped_shorter_and_whole(command, panels):
     lines = shown.splitlines()
     assert re.findall(r"╭─ (\w+) ─", shown) == ["Arguments", "Options", *panels]
     assert max(map(len, lines)) <= 80 and "…" not in shown
-    params = get_command(app).commands[command].params
+    params = [p for p in get_command(app).commands[command].params if not p.hidden]
     options = [o for p in params for o in (*p.opts, *p.secondary_opts) if o.startswith("--")]
     for option in options:  # each whole, none cut to "--payload-calib…"
         assert re.search(rf"(?<![\w-]){option}(?![\w-])", shown), option

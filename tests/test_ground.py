@@ -113,7 +113,7 @@ def test_bands_bracket_the_central_value_and_leave_it_unchanged(tmp_path):
 
 
 def test_bands_and_a_ground_profile_need_oil_sand():
-    with pytest.raises(UsageError, match="--bands is for oil sand"):
+    with pytest.raises(UsageError, match="^bands is for oil sand: add ground=.oilsand.$"):
         Options("rigid", bands=True)
     result = CliRunner().invoke(app, ["analyze", str(CYCLE), "--out", "o", "--bands"])
     assert result.exit_code == 2 and "add --ground oilsand" in result.stderr

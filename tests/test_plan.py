@@ -7,12 +7,11 @@ import pytest
 from haulcli.errors import UsageError
 from haulcli.io.plan import (
     ColumnPlan,
+    channel_unit,
     field_channel,
     looks_long,
-    pressure_unit,
     resolve,
     unit_options,
-    units_option,
 )
 from haulcli.io.validation import ReadError
 from haulcli.profiles import POSITIONS
@@ -136,13 +135,14 @@ def test_field_channels():
     assert info.value.kind == "unit"
 
 
-def test_units_option_and_pressure_unit():
-    assert units_option(None) is None and units_option("PSI") == "psi"
-    with pytest.raises(UsageError, match="expected one of kpa, psi, bar, mpa"):
-        units_option("atm")
-    assert pressure_unit("LF", None, None) == "kpa"
-    assert pressure_unit("LF", "bar", "bar") == "bar"
-    assert pressure_unit("LF", None, "bar") == "bar"
+def test_unit_options_and_channel_unit():
+    assert unit_options(None) == {} and unit_options("PSI") == {"pressure": "psi"}
+    with pytest.raises(UsageError, match="pressure units are kpa, psi, bar, mpa"):
+        unit_options("atm")
+    assert channel_unit("LF", None, None) == "kpa"
+    assert channel_unit("LF", "bar", "bar") == "bar"
+    assert channel_unit("LF", None, "bar") == "bar"
+    assert channel_unit("LF", "bar", "psi") == "psi"  # --units over what a header states
 
 
 def test_plan_is_a_plain_value():

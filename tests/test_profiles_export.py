@@ -138,7 +138,7 @@ def test_export_of_an_invalid_file_exits_1(run, tmp_path):
 
 
 @pytest.mark.parametrize("where", ["folder", "below-a-file"])
-def test_an_unwritable_out_exits_1_and_leaves_nothing(run, tmp_path, where):
+def test_an_unwritable_out_exits_2_and_leaves_nothing(run, tmp_path, where):
     if where == "folder":
         target = tmp_path / "taken"
         target.mkdir()
@@ -146,8 +146,9 @@ def test_an_unwritable_out_exits_1_and_leaves_nothing(run, tmp_path, where):
         (tmp_path / "file").write_text("x")
         target = tmp_path / "file" / "truck.toml"
     result = run("profiles", "export", "cat-797b", "--out", target)
-    assert result.exit_code == 1
-    assert f"Error: cannot write {target} (" in result.stderr
-    assert "nothing was written" in result.stderr and "Traceback" not in result.output
+    assert result.exit_code == 2  # found before any work, as in every command
+    said = "is a folder, not a file" if where == "folder" else "cannot write it (Not a directory"
+    assert result.stderr.startswith(f"Error: --out {target}: {said}")
+    assert "Traceback" not in result.output
     left = sorted(p.name for p in tmp_path.rglob("*"))
     assert left == (["taken"] if where == "folder" else ["file"])

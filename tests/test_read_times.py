@@ -104,7 +104,7 @@ def test_a_timezone_for_times_without_one():
     assert times.seconds[0] == START + 7 * 3600 and not problems.counts
     _, times, problems = read(["2024-03-04 06:00:00"], unit="utc")  # a header ReadTime (UTC)
     assert times.seconds[0] == START and not problems.counts
-    with pytest.raises(UsageError, match="--timezone 'Mars/Base': not a time zone name"):
+    with pytest.raises(UsageError, match="^timezone 'Mars/Base': not a time zone name"):
         zone("Mars/Base")
 
 

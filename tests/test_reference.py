@@ -190,7 +190,7 @@ def test_stdin_is_refused_with_the_log_reference(run, tmp_path):
 
 
 def test_the_choice_is_checked(run, tmp_path):
-    with pytest.raises(UsageError, match="--reference 'field': expected profile or log"):
+    with pytest.raises(UsageError, match="^reference 'field': expected profile or log"):
         Options(reference="field")
     with pytest.raises(UsageError, match="learned before the analysis"):
         Analysis(TRUCK, Options(reference="log"), "seconds", has_speed=False)

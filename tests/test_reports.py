@@ -273,8 +273,9 @@ def test_log_report_has_every_section_and_image(made):
     for section in ("profile", "quality", "positions", "events", "cycles", "figures"):
         assert section in page.ids, section
     # Hand-made outputs without fatigue (an earlier haulcli's): no rainflow figure, the
-    # rest as ever (tests/test_fatigue_outputs.py has the rainflow figure).
-    keys = [k for k, _, _ in build.LOG_FIGURES if k not in ("oilsand", "rainflow")]
+    # rest as ever (tests/test_fatigue_outputs.py has the rainflow figure; a trend
+    # export's intervals figure, tests/test_trend.py).
+    keys = [k for k, _, _ in build.LOG_FIGURES if k not in ("oilsand", "rainflow", "intervals")]
     assert [f"figure-{k}" for k in keys] == [i for i in page.ids if i.startswith("figure-")]
     assert len(page.images) == len(keys)
     for src in page.images:

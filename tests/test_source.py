@@ -105,7 +105,7 @@ def test_utf16_is_read_as_text(tmp_path):
 def test_a_forced_delimiter_or_decimal_that_is_not_one(tmp_path):
     path = tmp_path / "a.csv"
     path.write_text("time,LF\n0,1\n")
-    with pytest.raises(HaulError, match="--delimiter ':'"):
+    with pytest.raises(HaulError, match="^delimiter ':'"):
         Source(path, delimiter=":")
-    with pytest.raises(HaulError, match="--decimal ';'"):
+    with pytest.raises(HaulError, match="^decimal ';'"):
         Source(path, decimal=";")

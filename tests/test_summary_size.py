@@ -29,7 +29,7 @@ def logs(tmp_path_factory):
     runner = CliRunner()
     for seconds in (20_000, 200_000):
         log = folder / f"s{seconds}.parquet"
-        args = ["sample", "--seconds", str(seconds), "--seed", "1", "--out", str(log)]
+        args = ["sample", "--duration", str(seconds), "--seed", "1", "--out", str(log)]
         assert runner.invoke(app, args).exit_code == 0
         done = runner.invoke(app, ["analyze", str(log), "--out", str(folder / "out"), "-q"])
         assert done.exit_code == 0, done.output

@@ -1,7 +1,7 @@
 import pyarrow as pa
 import pytest
 
-from haulcli.io.writers import OutputSet, TableWriter, atomic_path, dumps_json, write_json
+from haulcli.io.writers import OutputSet, TableWriter, atomic_path, dumps_json, write_text
 
 
 def test_interrupted_table_leaves_nothing_behind(tmp_path):
@@ -34,7 +34,7 @@ def test_a_set_of_outputs_appears_together_with_its_metadata(tmp_path):
 
 def test_failed_rewrite_keeps_the_old_file(tmp_path):
     target = tmp_path / "a.summary.json"
-    write_json(target, {"old": 1})
+    write_text(target, dumps_json({"old": 1}))
     with pytest.raises(RuntimeError), atomic_path(target) as tmp:
         tmp.write_text("half")
         raise RuntimeError("disk full")

@@ -5,20 +5,16 @@ holding several machines is one log per machine (its truck id the machine's name
 
 from __future__ import annotations
 
+import functools
 import glob
 import os
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
-from typing import TYPE_CHECKING
 
-from haulcli.batch.fleet import FLEET_FILES, FLEET_FOLDER
-from haulcli.contract import LogOutputs
+from haulcli.contract import FLEET_FOLDER, FleetOutputs, LogOutputs
 from haulcli.errors import HaulError, UsageError
-
-if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
-    pass
 
 _GLOB_CHARS = re.compile(r"[*?\[]")
 
@@ -50,8 +46,8 @@ def _is_fleet_table(path: Path) -> bool:
     """Whether a file is a fleet table of a batch (another run's ``--out`` below a folder)."""
     return (
         path.parent.name == FLEET_FOLDER
-        and path.name in FLEET_FILES
-        and (path.parent / "summary.json").is_file()
+        and path.name in FleetOutputs.TABLES
+        and FleetOutputs(path.parent).summary.is_file()
     )
 
 
@@ -156,8 +152,6 @@ def machines_of(path: Path) -> list[str]:
     import pyarrow as pa
     import pyarrow.compute as pc
 
-    from haulcli.io import plan
-    from haulcli.io.columns import fold
     from haulcli.io.source import Source
 
     try:
@@ -165,9 +159,7 @@ def machines_of(path: Path) -> list[str]:
     except HaulError:
         return []
     try:
-        if not plan.looks_long(source.headers):
-            return []
-        names = [h for h in source.headers if fold(h)[0] == "name"]
+        names = _name_columns(tuple(source.headers))
         if len(names) != 1:
             return []
         found: set[str] = set()
@@ -179,6 +171,18 @@ def machines_of(path: Path) -> list[str]:
         return []
     finally:
         source.close()
+
+
+@functools.lru_cache(maxsize=64)
+def _name_columns(headers: tuple[str, ...]) -> list[str]:
+    """The name columns of a long export with these headers (none for a wide log): the
+    logs of a fleet share a few sets of headers, each read once."""
+    from haulcli.io import plan
+    from haulcli.io.columns import fold
+
+    if not plan.looks_long(headers):
+        return []
+    return [h for h in headers if fold(h)[0] == "name"]
 
 
 def _refuse_clashes(found: list[Found], out: Path, machine: str | None) -> None:

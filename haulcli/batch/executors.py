@@ -22,7 +22,7 @@ from haulcli.batch.worker import Job, name_truck_id, worker_start
 from haulcli.errors import UsageError
 
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
-    pass
+    import distributed
 
 #: Executors :func:`run` knows.
 EXECUTORS = ("process", "dask")
@@ -53,15 +53,20 @@ def check_executor(executor: str, scheduler: str | None) -> None:
         An unknown executor; ``--scheduler`` without dask; dask not installed.
     """
     if executor not in EXECUTORS:
-        raise UsageError(f"--executor {executor!r}: expected {' or '.join(EXECUTORS)}")
+        raise UsageError(
+            f"executor {executor!r}: expected {' or '.join(EXECUTORS)}", field="executor"
+        )
     if scheduler and executor != "dask":
-        raise UsageError("--scheduler is the address of a dask cluster: add --executor dask")
+        raise UsageError(
+            "scheduler is the address of a dask cluster: add executor='dask'", field="scheduler"
+        )
     if executor == "dask":
         try:
             import distributed  # noqa: F401
         except ImportError:
             raise UsageError(
-                "--executor dask needs dask.distributed: pip install 'haulcli[dask]'"
+                "executor='dask' needs dask.distributed: pip install 'haulcli[dask]'",
+                field="executor",
             ) from None
 
 
@@ -313,12 +318,14 @@ class _Pool(Runner):
             item = self.retry.pop(0) if self.retry else next(queue, None)
             if item is None:
                 return
+            assert self.pool is not None  # made by _run
             pending[self.pool.submit(worker.run_one, item[1])] = item
 
     def _renew(self, pending, broken, done) -> None:
         """After a worker died: a fresh pool, and the jobs the broken one held again."""
         broken += [(item, BrokenProcessPool("the pool broke")) for item in pending.values()]
         pending.clear()
+        assert self.pool is not None  # made by _run
         self.pool.shutdown(wait=False, cancel_futures=True)
         self.pool = self._new(self.pool_size)
         for (index, job), exc in sorted(broken, key=lambda b: b[0][0]):
@@ -341,8 +348,9 @@ class _Pool(Runner):
             deadline = time.monotonic() + STOP_TIMEOUT_S
             with contextlib.suppress(Exception):
                 wait(pending, timeout=STOP_TIMEOUT_S)
-            with contextlib.suppress(Exception):
-                self.pool.shutdown(wait=False, cancel_futures=True)
+            if self.pool is not None:
+                with contextlib.suppress(Exception):
+                    self.pool.shutdown(wait=False, cancel_futures=True)
             for process in processes:
                 with contextlib.suppress(Exception):
                     process.join(max(deadline - time.monotonic(), 0.1))
@@ -363,7 +371,9 @@ class _Dask(Runner):
 
     def __init__(self, workers: int, scheduler: str | None):
         self.workers, self.scheduler = max(workers, 1), scheduler
-        self.client = self.cluster = self.error = None
+        self.client: distributed.Client | None = None
+        self.cluster: distributed.LocalCluster | None = None
+        self.error: Exception | None = None
         # A LocalCluster's worker processes inherit Ctrl-C ignored, as a pool's workers
         # ignore it: Ctrl-C at a terminal reaches every process of the group, and this
         # process stops the workers itself. Ctrl-C waits until the cluster is up.
@@ -414,12 +424,15 @@ class _Dask(Runner):
     def _warm_workers(self) -> None:
         """:func:`_warm` every worker of the cluster (a worker that cannot be reached is
         left to its first task)."""
+        client = self.client
+        if client is None:
+            return
         hosts: dict[str, int] = {}
         with contextlib.suppress(Exception):
-            for info in self.client.scheduler_info(n_workers=-1)["workers"].values():
+            for info in client.scheduler_info(n_workers=-1)["workers"].values():
                 hosts[info["host"]] = hosts.get(info["host"], 0) + info["nthreads"]
         with contextlib.suppress(Exception):
-            self.client.run(_warm, host_threads=hosts, wait=True)
+            client.run(_warm, host_threads=hosts, wait=True)
 
     def _ready(self):
         self.thread.join()

@@ -7,40 +7,44 @@ whether a log was analyzed now or skipped as up to date.
 Each log's summary (a few kilobytes, whatever its length) gives its row of ``logs.csv``;
 its cycles are read, a truck's logs at a time, from their ``<stem>.cycles.parquet`` files
 as one Arrow dataset (:mod:`pyarrow.dataset`: the files read and decoded on Arrow's
-threads), and every table is made from those Arrow columns."""
+threads), and every table is made from those Arrow columns.
+
+On a re-run only the logs whose outputs changed are read: ``<out>/fleet/cache/`` keeps
+each truck's and each log's piece of the tables (:class:`_Cache`), the last
+``cycles.parquet`` gives the other logs' cycles, and the tables are made again from the
+pieces, the same bytes as from scratch."""
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
 from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
 from haulcli import __version__, contract
 from haulcli.batch.worker import Job, first_error, name_truck_id, read_summary
-from haulcli.io.writers import OutputSet, rows_csv
+from haulcli.contract import FleetOutputs
+from haulcli.io.writers import OutputSet, dumps_json, rows_csv
 from haulcli.pipeline.policy import POLICY_KEYS, finite_number
 from haulcli.profiles import POSITIONS
 
-if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
-    pass
-
 #: The folder below ``--out`` that holds the fleet tables.
-FLEET_FOLDER = "fleet"
+FLEET_FOLDER = contract.FLEET_FOLDER
 #: The fleet tables, in the order they are listed.
-FLEET_FILES = (
-    "cycles.parquet",
-    "logs.csv",
-    "policy.csv",
-    "struts.csv",
-    "damage.parquet",
-    "summary.json",
-)
+FLEET_FILES = FleetOutputs.TABLES
 #: Bumped whenever a column of a fleet table or a key of the fleet summary changes (4:
 #: ``damage.parquet``, the ``fatigue`` key, the cycles' fatigue columns).
 FLEET_SCHEMA_VERSION = 5
+#: The folder below the fleet folder that keeps the pieces of the fleet tables between
+#: runs (each truck's rows, each log's row and where its cycles are in ``cycles.parquet``),
+#: so that a re-run reads again only the logs whose outputs changed (:class:`_Cache`).
+CACHE_FOLDER = "cache"
+#: Bumped whenever what the cache keeps changes: a cache of another version is not used.
+CACHE_VERSION = 1
 
 
 # -- fleet tables --------------------------------------------------------------------------
@@ -143,14 +147,22 @@ def write_fleet(
     target_t: float | None,
     record: dict,
 ) -> dict:
-    """The fleet tables from the results of a run and the logs' summaries on disk,
-    written into ``folder`` together.
+    """The fleet tables from the results of a run and the logs' outputs on disk, written
+    into ``folder`` together (with the cache of their pieces, :class:`_Cache`).
 
     Logs are ordered by truck, first time and log; cycles within a log as the log has
-    them. The tables are made truck by truck, each log's summary read once, so the
-    memory needed is one truck's cycles, whatever the size of the fleet. Loads are
-    counted as :func:`pipeline.policy.counted_loads` counts them, so a load split across
-    two logs of a truck counts once.
+    them. The tables are made truck by truck, so the memory needed is one truck's
+    cycles, whatever the size of the fleet. Loads are counted as
+    :func:`pipeline.policy.counted_loads` counts them, so a load split across two logs of
+    a truck counts once.
+
+    Incremental: a log whose outputs are those of the last run (the same summary and
+    cycles files, by inode, size and modification time) is not read again, its row and
+    cycles taken from the cache and the last ``cycles.parquet``; a truck none of whose
+    logs changed keeps its rows of every table. The fleet's figures are made again from
+    those pieces, in the same order, so the tables are those a build from scratch writes,
+    byte for byte; when nothing changed at all and the tables are as written, nothing is
+    written.
 
     Returns
     -------
@@ -162,48 +174,93 @@ def write_fleet(
 
     import pyarrow.compute as pc
 
+    folder = Path(folder)
     entries = [
         (result["truck_id"] or name_truck_id(job), _first(result), job.log, result, job)
         for result, job in zip(results, jobs, strict=True)
     ]
     entries.sort(key=lambda e: e[:3])
-    found = [_entry(tid, log, result, job) for tid, _, log, result, job in entries]
+    versions = [CACHE_VERSION, FLEET_SCHEMA_VERSION, contract.SCHEMA_VERSION, __version__]
+    cache = _Cache(folder, [*versions, band, target_t])
+    keyed = [
+        (tid, _log_key(tid, log, result, job), log, result, job)
+        for tid, _, log, result, job in entries
+    ]
+    trucks = []  # (truck id, its key, its logs (tid, log key, log, result, job))
+    for tid, group in itertools.groupby(keyed, key=lambda e: e[0]):
+        logs_of = list(group)
+        trucks.append((tid, cache.truck_key(tid, [e[1] for e in logs_of]), logs_of))
+    fleet_key = _digest([cache.options, record, [(tid, key) for tid, key, _ in trucks]])
+    unchanged = cache.unchanged(fleet_key)
+    if unchanged is not None:
+        return unchanged
+    found, kept, plan = [], {}, []
+    for tid, key, logs_of in trucks:
+        same = cache.truck(tid, key)  # every row of the truck's, from the last run
+        if same is not None:
+            kept[tid] = same
+        old = same or cache.truck(tid)  # its logs' rows still as they were
+        truck = [
+            cache.entry(old, k, job, same is not None) or _entry(tid, log, result, job)
+            for _, k, log, result, job in logs_of
+        ]
+        for entry, (_, k, *_rest) in zip(truck, logs_of, strict=True):
+            entry["key"], entry["at"] = k, cache.cycles_at(k)
+        found += truck
+        plan.append((tid, key, truck))
     logs, policies, struts, loads, cycles, damage = [], [], [], [], 0, []
-    folder = Path(folder)
-    stream = FleetCycles(found)
+    pieces = {}  # truck id: what the cache keeps of it
+    stream = FleetCycles(found, cache.previous())
     with OutputSet() as outputs:
-        writer = _CycleWriter(outputs.path(folder / "cycles.parquet"))
+        writer = _CycleWriter(outputs.path(folder / FleetOutputs.CYCLES))
         with writer:
-            for tid, group in itertools.groupby(found, key=lambda e: e["truck_id"]):
-                truck = list(group)
+            for tid, key, truck in plan:
                 table, sizes = stream.truck(truck)
-                seen = _overlaps(truck, table, sizes)
-                counted = pc.and_(_counted(table), seen)
-                first = 0
-                for entry, size in zip(truck, sizes, strict=True):
-                    _add_loads(entry, table.slice(first, size), counted.slice(first, size))
-                    logs.append(entry["row"])
-                    first += size
+                if tid in kept:
+                    piece = kept[tid]
+                else:
+                    seen = _overlaps(truck, table, sizes)
+                    counted = pc.and_(_counted(table), seen)
+                    first = 0
+                    for entry, size in zip(truck, sizes, strict=True):
+                        _add_loads(entry, table.slice(first, size), counted.slice(first, size))
+                        first += size
+                    truck_loads = table.column("payload_t").filter(counted).to_pylist()
+                    piece = {
+                        "policy": _policy_row(
+                            "truck", tid, len(truck), table.num_rows, truck_loads, target_t
+                        ),
+                        "struts": _strut_rows(tid, table.filter(seen), band),
+                        "damage": _damage_rows("truck", tid, [e["fatigue"] for e in truck]),
+                        "loads": truck_loads,
+                    }
+                logs += [entry["row"] for entry in truck]
                 writer.write(table)
-                truck_loads = table.column("payload_t").filter(counted).to_pylist()
-                policies.append(
-                    _policy_row("truck", tid, len(truck), table.num_rows, truck_loads, target_t)
-                )
-                struts += _strut_rows(tid, table.filter(seen), band)
-                damage += _damage_rows("truck", tid, [e["fatigue"] for e in truck])
-                loads += truck_loads
+                policies.append(piece["policy"])
+                struts += piece["struts"]
+                damage += piece["damage"]
+                loads += piece["loads"]
+                pieces[tid] = (key, truck, sizes, cycles, piece)
                 cycles += table.num_rows
         fleet_policy = _policy_row("fleet", None, len(entries), cycles, loads, target_t)
         damage += _damage_rows("fleet", None, [e["fatigue"] for e in found])
         summary = _fleet_summary(logs, cycles, policies, fleet_policy, struts, record)
         summary = _with_fatigue(summary, found, damage)
-        _write_damage(outputs.path(folder / "damage.parquet"), damage)
-        outputs.text(folder / "logs.csv", rows_csv(logs, LOG_COLUMNS))
-        outputs.text(folder / "policy.csv", rows_csv([*policies, fleet_policy], POLICY_COLUMNS))
-        outputs.text(folder / "struts.csv", rows_csv(struts, STRUT_COLUMNS))
-        outputs.json(folder / "summary.json", summary)
+        written = {FleetOutputs.CYCLES: writer.path}  # the temporaries, renamed in together
+        written[FleetOutputs.DAMAGE] = outputs.path(folder / FleetOutputs.DAMAGE)
+        _write_damage(written[FleetOutputs.DAMAGE], damage)
+        for name, text in (
+            (FleetOutputs.LOGS, rows_csv(logs, LOG_COLUMNS)),
+            (FleetOutputs.POLICY, rows_csv([*policies, fleet_policy], POLICY_COLUMNS)),
+            (FleetOutputs.STRUTS, rows_csv(struts, STRUT_COLUMNS)),
+            (FleetOutputs.SUMMARY, dumps_json(summary)),
+        ):
+            written[name] = outputs.path(folder / name)
+            written[name].write_text(text, encoding="utf-8")
+        tables = {"summary": summary, "policy": [*policies, fleet_policy], "struts": struts}
+        cache.write(outputs, fleet_key, pieces, kept, written, tables)
         outputs.commit()
-    return {"summary": summary, "policy": [*policies, fleet_policy], "struts": struts}
+    return tables
 
 
 def _overlaps(truck: list[dict], table, sizes: list[int]):
@@ -432,6 +489,274 @@ def _with_fatigue(summary: dict, entries: list[dict], rows: list[dict]) -> dict:
     return out
 
 
+# -- the cache: the pieces of the last run's fleet tables -----------------------------------
+
+#: A log's fields of ``logs.csv`` that depend on its truck's other logs (overlaps, loads).
+_TRUCK_FIELDS = (
+    "overlap_s",
+    "overlaps",
+    "loads",
+    "payload_t",
+    "mean_payload_t",
+    "onboard_payload_t",
+)
+
+
+def _stamp(path: Path) -> list[int] | None:
+    """A file's inode, size and modification time (ns); None where there is none. Every
+    output is written to a temporary and renamed in, so a file written again has a new
+    stamp (and a file renamed keeps its own)."""
+    try:
+        stat = os.stat(path)
+    except OSError:
+        return None
+    return [stat.st_ino, stat.st_size, stat.st_mtime_ns]
+
+
+def _plain(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON")
+
+
+def _dumps(data) -> str:
+    """JSON that reads back as the same values: floats in full, NaN as ``NaN``."""
+    return json.dumps(data, separators=(",", ":"), ensure_ascii=False, default=_plain)
+
+
+def _digest(data) -> str:
+    """A key: the digest of a JSON value."""
+    text = json.dumps(data, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _log_key(tid: str, log: str, result: dict, job: Job) -> str:
+    """The key of a log's piece of the fleet tables: what :func:`_entry` reads it from
+    (its name and truck, what its result says and its summary and cycles files' stamps,
+    not their paths: the same folder may be named otherwise from another folder, and a
+    stamp names its file; analyzed now or up to date is all one, the summary says it)."""
+    status, paths = result["status"], job.outputs
+    return _digest(
+        [
+            log,
+            tid,
+            "ok" if status == "skipped" else status,
+            result["message"] if status == "error" else None,
+            result.get("reason") if status == "failed" else None,
+            _stamp(paths.summary),
+            _stamp(paths.cycles_parquet),
+            _stamp(paths.cycles),
+        ]
+    )
+
+
+def _truck_file(tid: str) -> str:
+    return hashlib.sha256(tid.encode()).hexdigest()[:16] + ".json"
+
+
+class _Cache:
+    """What the last run's fleet tables were made of, kept in ``<fleet>/cache/``:
+
+    - ``fleet.json``: the key of the whole fleet, the stamps (:func:`_stamp`) of the
+      tables written with it, each truck's key and each of its logs' key and number of
+      cycles, in the order of ``cycles.parquet``, and the rows :func:`write_fleet`
+      returns;
+    - ``trucks/<hash>.json``, one a truck: its key, its logs' entries (:func:`_entry`)
+      with their rows as ``logs.csv`` has them, its rows of ``policy.csv``,
+      ``struts.csv`` and ``damage.parquet`` and its loads.
+
+    Every key is a digest of what its piece is made from: a log's, :func:`_log_key`; a
+    truck's, its logs' keys in order and ``options`` (the versions of this cache, of the
+    fleet tables, of the logs' outputs and of haulcli, the strut band and the target
+    payload); the fleet's, the trucks' and the options the summary records. A piece
+    whose key is not the one wanted now is not used, nor are the last ``cycles.parquet``'s
+    rows unless it is the file written with ``fleet.json``; a cache that cannot be read
+    is none, and the tables are made from the logs' outputs."""
+
+    def __init__(self, folder: Path, options: list):
+        self.fleet = Path(folder)
+        self.folder = self.fleet / CACHE_FOLDER
+        self.options = _digest(options)
+        manifest = read_summary(self.folder / "fleet.json") or {}
+        if manifest.get("version") != CACHE_VERSION or manifest.get("options") != self.options:
+            manifest = {}
+        self.manifest = manifest
+        self._trucks: dict[str, dict | None] = {}
+        self._at: dict[str, tuple[int, int]] | None = None
+        self._previous = None
+        cycles = self.fleet / FleetOutputs.CYCLES
+        written = (manifest.get("tables") or {}).get(FleetOutputs.CYCLES)
+        if manifest and written is not None and written == _stamp(cycles):
+            try:
+                self._previous = _Previous(cycles)
+            except Exception:  # unreadable, or not the fleet's cycles: read the logs'
+                self._previous = None
+
+    def truck_key(self, tid: str, log_keys: list[str]) -> str:
+        return _digest([self.options, tid, log_keys])
+
+    def unchanged(self, fleet_key: str) -> dict | None:
+        """What :func:`write_fleet` returns, when the fleet is the last run's (its key)
+        and every table is as written then; else None."""
+        manifest = self.manifest
+        if not manifest or manifest.get("fleet") != fleet_key:
+            return None
+        tables = manifest.get("tables") or {}
+        for name in FLEET_FILES:
+            if tables.get(name) is None or tables[name] != _stamp(self.fleet / name):
+                return None
+        summary = read_summary(self.fleet / FleetOutputs.SUMMARY)
+        if summary is None:
+            return None
+        self.close()
+        return {"summary": summary, "policy": manifest["policy"], "struts": manifest["struts"]}
+
+    def truck(self, tid: str, key: str | None = None) -> dict | None:
+        """A truck's piece of the last run (its file), if its key is ``key`` (any key
+        without one: its logs' entries are each checked by their own)."""
+        if tid not in self._trucks:
+            piece = (
+                read_summary(self.folder / "trucks" / _truck_file(tid)) if self.manifest else None
+            )
+            mine = {"version": CACHE_VERSION, "options": self.options, "truck_id": tid}
+            if piece is not None and any(piece.get(k) != v for k, v in mine.items()):
+                piece = None
+            self._trucks[tid] = piece
+        piece = self._trucks[tid]
+        if piece is None or (key is not None and piece.get("key") != key):
+            return None
+        return piece
+
+    def entry(self, truck: dict | None, key: str, job: Job, final: bool) -> dict | None:
+        """A log's entry (:func:`_entry`) as the last run made it, if its key is ``key``;
+        its row as ``logs.csv`` had it if ``final`` (its truck is the same), else
+        without the fields its truck's other logs give it (:data:`_TRUCK_FIELDS`)."""
+        kept = ((truck or {}).get("logs") or {}).get(key)
+        if kept is None:
+            return None
+        entry = dict(kept)
+        entry["row"] = dict(kept["row"])
+        if not final:
+            entry["row"] |= dict.fromkeys(_TRUCK_FIELDS)
+        entry["cycles"] = job.outputs if entry.pop("has_cycles") else None
+        return entry
+
+    def cycles_at(self, key: str) -> tuple[int, int] | None:
+        """Where the cycles of the log of ``key`` are in the last ``cycles.parquet``
+        (first row, rows), if that file can be read from."""
+        if self._at is None:
+            self._at = {}
+            for truck in (self.manifest.get("trucks") or []) if self._previous else []:
+                at = truck["at"]
+                for log_key, size in truck["logs"]:
+                    self._at[log_key] = (at, size)
+                    at += size
+        return self._at.get(key)
+
+    def previous(self) -> _Previous | None:
+        return self._previous
+
+    def close(self) -> None:
+        if self._previous is not None:
+            self._previous.close()
+            self._previous = None
+
+    def write(self, outputs, fleet_key, pieces: dict, kept: dict, written: dict, tables):
+        """Add the cache of these tables to ``outputs`` (committed with them): the file
+        of every truck that changed, ``fleet.json`` with the stamps of the tables
+        ``written`` (temporaries: renaming keeps a file's stamp), the files of trucks
+        gone removed."""
+        self.close()
+        folder = self.folder / "trucks"
+        folder.mkdir(parents=True, exist_ok=True)
+        trucks, names = [], set()
+        for tid, (key, truck, sizes, at, piece) in pieces.items():
+            names.add(_truck_file(tid))
+            logs = [[e["key"], size] for e, size in zip(truck, sizes, strict=True)]
+            trucks.append({"truck_id": tid, "key": key, "at": at, "logs": logs})
+            if tid in kept:  # its file is the one read
+                continue
+            entries = {e["key"]: _kept_entry(e) for e in truck}
+            data = {"version": CACHE_VERSION, "options": self.options, "truck_id": tid}
+            data |= {"key": key, "logs": entries}
+            path = outputs.path(folder / _truck_file(tid))
+            path.write_text(_dumps(data | piece), encoding="utf-8")
+        for old in folder.glob("*.json"):
+            if old.name not in names:
+                outputs.remove(old)
+        manifest = {
+            "version": CACHE_VERSION,
+            "options": self.options,
+            "fleet": fleet_key,
+            "tables": {name: _stamp(path) for name, path in written.items()},
+            "trucks": trucks,
+            "policy": tables["policy"],
+            "struts": tables["struts"],
+        }
+        outputs.path(self.folder / "fleet.json").write_text(_dumps(manifest), encoding="utf-8")
+
+
+def _kept_entry(entry: dict) -> dict:
+    """An entry as the cache keeps it: its outputs' paths are the job's."""
+    kept = {k: v for k, v in entry.items() if k not in ("cycles", "key", "at")}
+    return kept | {"has_cycles": entry["cycles"] is not None}
+
+
+class _Previous:
+    """The last run's ``cycles.parquet``, read a range of rows at a time (:meth:`take`),
+    streamed a batch at a time: ranges asked in ascending order (the fleet's order, that
+    of the file) read it once."""
+
+    def __init__(self, path: Path):
+        import pyarrow.parquet as pq
+
+        self.file = pq.ParquetFile(path)
+        self.schema = cycle_schema()
+        if not self.file.schema_arrow.equals(self.schema):
+            self.file.close()
+            raise ValueError(f"{path}: not the fleet's cycles")
+        self._start()
+
+    def _start(self) -> None:
+        self._batches = self.file.iter_batches(batch_size=1 << 16, use_threads=True)
+        self._batch, self._at = None, 0  # the batch read, and its first row's number
+
+    def spans(self, ranges: list[tuple[int, int]]) -> list:
+        """The rows of each range (first row, rows) as tables of :func:`cycle_schema`,
+        ranges that follow each other in the file taken at once."""
+        merged: list[list[int]] = []
+        for start, size in ranges:
+            if merged and merged[-1][0] + merged[-1][1] == start:
+                merged[-1][1] += size
+            else:
+                merged.append([start, size])
+        return [self.take(start, size) for start, size in merged]
+
+    def take(self, start: int, size: int):
+        """Rows ``start`` to ``start + size`` as a table of :func:`cycle_schema`."""
+        import pyarrow as pa
+
+        if start < self._at:  # before the batch read: from the start again
+            self._start()
+        found: list = []
+        while size > 0:
+            batch = self._batch
+            if batch is not None and start < self._at + batch.num_rows:
+                piece = batch.slice(start - self._at, size)
+                found.append(piece)
+                start, size = start + piece.num_rows, size - piece.num_rows
+                continue
+            if batch is not None:
+                self._at += batch.num_rows
+            self._batch = next(self._batches, None)
+            if self._batch is None:
+                raise ValueError(f"{self.file}: fewer cycles than the cache says")
+        return pa.Table.from_batches(found, self.file.schema_arrow).cast(self.schema)
+
+    def close(self) -> None:
+        self.file.close()
+
+
 # -- a truck's cycles, one Arrow dataset of its logs' cycles files --------------------------
 
 
@@ -446,14 +771,21 @@ class FleetCycles:
     entries : list of dict
         Every log of the fleet (:func:`_entry`), in the fleet's order; their cycles are
         asked for (:meth:`truck`) in that order.
+    previous : _Previous, optional
+        The last run's ``cycles.parquet``: the cycles of an entry with an ``at`` (its
+        first row there and its number of rows, :meth:`_Cache.cycles_at`) are taken
+        from it, already keyed, and its own file is not read.
     """
 
-    def __init__(self, entries: list[dict]):
+    def __init__(self, entries: list[dict], previous: _Previous | None = None):
         files: dict[str, list[str]] = {}
         for entry in entries:
+            if entry.get("at") is not None and previous is not None:
+                continue
             if entry["cycles"] is not None and entry["cycles"].cycles_parquet.is_file():
                 files.setdefault(entry["kind"], []).append(str(entry["cycles"].cycles_parquet))
         self._streams = {kind: _Stream(paths, kind) for kind, paths in files.items()}
+        self._previous = previous
 
     def truck(self, entries: list[dict]):
         """The cycles of one truck's logs (its :func:`_entry`, in the fleet's order).
@@ -473,24 +805,31 @@ class FleetCycles:
 
         import pyarrow as pa
 
-        read = []  # (source, entry, table): a run of logs of one source is keyed at once
+        # (source, entry, table or None): a run of logs of one source is keyed at once
+        read: list[tuple[str, dict, Any]] = []
         for entry in entries:
             paths, kind = entry["cycles"], entry["kind"]
             if paths is None:
                 continue
-            if kind in self._streams and paths.cycles_parquet.is_file():
+            if entry.get("at") is not None and self._previous is not None:
+                read.append(("fleet", entry, None))  # taken below, a run at a time
+            elif kind in self._streams and paths.cycles_parquet.is_file():
                 table = self._streams[kind].take(str(paths.cycles_parquet))
                 read.append((kind, entry, table))
             else:
                 rows = contract.cycle_rows({"cycles": {"count": entry["count"]}}, paths)
                 read.append((f"csv-{kind}", entry, _rows_table(rows)))
         pieces = []
-        for source, run in itertools.groupby(read, key=lambda r: r[0]):
-            run = list(run)
+        for source, group in itertools.groupby(read, key=lambda r: r[0]):
+            run = list(group)
+            if source == "fleet":  # keyed already
+                assert self._previous is not None
+                pieces += self._previous.spans([e["at"] for _, e, _ in run])
+                continue
             table = pa.concat_tables([t for _, _, t in run])
             logs = [(e["log"], t.num_rows) for _, e, t in run]
             pieces.append(_keyed(table, logs, entries[0]["truck_id"], source.endswith("timestamp")))
-        sizes = {id(e): t.num_rows for _, e, t in read}
+        sizes = {id(e): e["at"][1] if t is None else t.num_rows for _, e, t in read}
         table = pa.concat_tables(pieces) if pieces else cycle_schema().empty_table()
         return table, [sizes.get(id(e), 0) for e in entries]
 

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from haulcli.batch.discovery import Found, discover
 from haulcli.batch.executors import Runner
-from haulcli.batch.fleet import FLEET_FOLDER, write_fleet
+from haulcli.batch.fleet import write_fleet
 from haulcli.batch.worker import (
     Job,
     changed_read_options,
@@ -21,6 +21,7 @@ from haulcli.batch.worker import (
     read_summary,
     truck_id_pattern,
 )
+from haulcli.contract import FleetOutputs
 from haulcli.errors import UsageError
 from haulcli.io.writers import dumps_json
 from haulcli.profiles import Truck
@@ -66,11 +67,11 @@ class Batch:
     ) -> Batch:
         """Find the logs and settle how each is analyzed (nothing is written)."""
         if fmt not in ("parquet", "csv", "none"):
-            raise UsageError(f"--seconds {fmt!r}: expected parquet, csv or none")
+            raise UsageError(f"seconds {fmt!r}: expected parquet, csv or none", field="seconds")
         pattern = truck_id_pattern(truck_id_from)
         found, notes = discover(inputs, out, read.machine)
         batch = cls(Path(out), found, truck, options, read, fmt, force, pattern, notes)
-        fleet = read_summary(batch.fleet_folder / "summary.json") or {}
+        fleet = read_summary(FleetOutputs(batch.fleet_folder).summary) or {}
         recorded = (fleet.get("options") or {}).get("read")
         changed = changed_read_options(recorded, read) if isinstance(recorded, dict) else []
         if changed and not force:  # each log's summary says so too (up_to_date)
@@ -82,7 +83,7 @@ class Batch:
 
     @property
     def fleet_folder(self) -> Path:
-        return self.out / FLEET_FOLDER
+        return FleetOutputs.below(self.out).folder
 
     @functools.cached_property
     def parameters(self) -> dict:

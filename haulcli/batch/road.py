@@ -22,11 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
+from haulcli.contract import FLEET_FOLDER, FleetOutputs, LogOutputs
 from haulcli.io.writers import OutputSet
 from haulcli.pipeline.road import ROAD_MAXIMA, ROAD_SUMS, derive
 
-#: The road files of a fleet folder.
-ROAD_FILES = ("road.parquet", "road.geojson", "road.csv")
 #: Places ``road.csv`` lists.
 TOP_SEGMENTS = 50
 #: Fewer passes than this and a place is not ranked (a GPS stray, a one-off detour).
@@ -124,7 +123,7 @@ def read_tables(tables: list[tuple[Path, str]]):
             if column not in frame:
                 frame[column] = np.nan
         frame["truck_id"] = truck_id
-        frame["log"] = Path(path).name.removesuffix(".road.parquet")
+        frame["log"] = LogOutputs.beside(path, LogOutputs.ROAD).stem
         read.append((grid, frame, path))
         grids.append(grid)
     if not read:
@@ -226,7 +225,7 @@ def read_fleet_road(fleet: Path):
     """A fleet folder's ``road.parquet``: (rows, grid), or (None, None) without one."""
     import pyarrow.parquet as pq
 
-    path = Path(fleet) / "road.parquet"
+    path = FleetOutputs(Path(fleet)).road
     if not path.is_file():
         return None, None
     table = pq.read_table(path)
@@ -257,6 +256,7 @@ def write_road(folder: Path, tables: list[tuple[Path, str]]) -> dict:
         return {"places": None, "grid": None, "skipped": skipped, "written": []}
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    files = FleetOutputs(folder)
     by_day = fleet_rows(rows)
     places = places_of(rows, grid)
     meta = {
@@ -266,13 +266,13 @@ def write_road(folder: Path, tables: list[tuple[Path, str]]) -> dict:
     }
     with OutputSet() as outputs:
         table = pa.Table.from_pandas(by_day, preserve_index=False).replace_schema_metadata(meta)
-        pq.write_table(table, outputs.path(folder / "road.parquet"), compression="snappy")
+        pq.write_table(table, outputs.path(files.road), compression="snappy")
         top = places[places["rank"].notna()].head(TOP_SEGMENTS)
-        outputs.text(folder / "road.csv", _csv(top))
+        outputs.text(files.road_csv, _csv(top))
         if grid["crs"] and grid["location"] != "distance":
-            outputs.json(folder / "road.geojson", geojson(places, grid))
+            outputs.json(files.road_geojson, geojson(places, grid))
         else:
-            outputs.remove(folder / "road.geojson")
+            outputs.remove(files.road_geojson)
         written = outputs.targets
         outputs.commit()
     return {"places": places, "grid": grid, "skipped": skipped, "written": written}
@@ -307,16 +307,16 @@ def road_tables(folder: Path, truck_id_from: str | None = None) -> list[tuple[Pa
 
     folder = Path(folder)
     known = {}
-    logs = folder / "fleet" / "logs.csv"
+    logs = FleetOutputs.below(folder).logs
     if logs.is_file():
         with open(logs, newline="", encoding="utf-8") as fh:
             for row in csv.DictReader(fh):
                 known[Path(row["log"]).stem] = row["truck_id"]
     found = []
-    for path in sorted(folder.rglob("*.road.parquet")):
-        if "fleet" in path.relative_to(folder).parts[:1]:
+    for path in sorted(folder.rglob(f"*{LogOutputs.ROAD}")):
+        if FLEET_FOLDER in path.relative_to(folder).parts[:1]:
             continue
-        stem = path.name.removesuffix(".road.parquet")
+        stem = LogOutputs.beside(path, LogOutputs.ROAD).stem
         found.append((path, known.get(stem) or file_truck_id(stem + ".log", truck_id_from)))
     return found
 

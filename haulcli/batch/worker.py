@@ -11,10 +11,10 @@ import json
 import re
 import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from haulcli import contract
 from haulcli.contract import LogOutputs
@@ -143,15 +143,15 @@ def run_one(job: Job) -> dict:
     if asked():
         return result
     if not job.force:
-        summary = up_to_date(job)
-        if summary is not None:
-            seconds = summary["quality"].get("seconds", 0)
+        previous = up_to_date(job)
+        if previous is not None:
+            seconds = previous["quality"].get("seconds", 0)
             return result | {
                 "status": "skipped",
                 "seconds": seconds,
-                "truck_id": truck_id(job, summary),
-                "first": summary["input"].get("first"),
-                "warnings": summary["quality"].get("warnings", 0),
+                "truck_id": truck_id(job, previous),
+                "first": previous["input"].get("first"),
+                "warnings": previous["quality"].get("warnings", 0),
             }
     from haulcli.jobs import analyze_log
 
@@ -193,7 +193,7 @@ def _error(job: Job, message: str) -> dict:
     return {"status": "error", "message": message, "truck_id": name_truck_id(job)}
 
 
-def first_error(summary: dict) -> str | None:
+def first_error(summary: Mapping[str, Any]) -> str | None:
     """The first error-level problem of a summary, as ``kind: message``."""
     for problem in summary.get("problems") or []:
         if problem.get("severity") == "error":
@@ -281,7 +281,7 @@ def _calibration_as_recorded(summary: dict, options: Options) -> bool:
     (``--payload-calibration``: the summary's ``cycles.payload_calibration.requested``;
     a summary without cycles has no payload to calibrate)."""
     cycles = summary.get("cycles")
-    if cycles is None:
+    if cycles is None or "payload_calibration" not in cycles:  # a trend export's none
         return True
     recorded = (cycles.get("payload_calibration") or {}).get("requested")
     return recorded == getattr(options, "payload_calibration", "profile")
@@ -321,6 +321,8 @@ def up_to_date(job: Job) -> dict | None:
     needed = [paths.events, paths.damage, paths.rainflow]
     if job.fmt != "none":
         needed.append(paths.seconds)
+    if "resolution" in summary:  # a trend export: its intervals, no seconds or fatigue
+        needed = [paths.events, paths.intervals]
     if quality.get("cycles"):
         needed += [paths.cycles, paths.cycles_parquet]
     if not all(p.exists() for p in needed):
@@ -334,7 +336,7 @@ def up_to_date(job: Job) -> dict | None:
 # -- truck id ----------------------------------------------------------------------------
 
 
-def truck_id(job: Job, summary: dict) -> str:
+def truck_id(job: Job, summary: Mapping[str, Any]) -> str:
     """The truck of a log: the machine a long export names, else the first group of
     ``--truck-id-from`` on the file name, else the file's stem."""
     return log_truck_id(job.path, summary.get("input") or {}, job.read.machine, job.truck_id_from)
@@ -346,7 +348,7 @@ def name_truck_id(job: Job) -> str:
 
 
 def log_truck_id(
-    path: str, info: dict, machine: str | None = None, pattern: str | None = None
+    path: str, info: Mapping[str, Any], machine: str | None = None, pattern: str | None = None
 ) -> str:
     """The truck of the log at ``path``, whose summary's ``input`` is ``info``: the
     machine a long export names (``machine``, the ``--machine`` read, else its first),
@@ -405,9 +407,12 @@ def truck_id_pattern(pattern: str | None) -> str | None:
     try:
         compiled = re.compile(pattern)
     except re.error as exc:
-        raise UsageError(f"--truck-id-from {pattern!r}: not a regular expression ({exc})") from None
+        raise UsageError(
+            f"truck_id_from {pattern!r}: not a regular expression ({exc})", field="truck_id_from"
+        ) from None
     if compiled.groups < 1:
         raise UsageError(
-            f"--truck-id-from {pattern!r}: put the truck id in a group, e.g. '^(T\\d+)_'"
+            f"truck_id_from {pattern!r}: put the truck id in a group, e.g. '^(T\\d+)_'",
+            field="truck_id_from",
         )
     return pattern

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import re
 import sys
 
 import typer
@@ -15,6 +16,49 @@ from haulcli.io.writers import dumps_json
 console = Console()
 err_console = Console(stderr=True)
 
+#: The flag of each library keyword whose flag is not the keyword in kebab case
+#: (``max_gap`` is ``--max-gap``; these are spelled otherwise).
+FLAGS = {
+    "passes": "--ground-pass",
+    "segment_m": "--segment",
+    "column_map": "--map",
+    "strut_force_kn": "--strut-force",
+    "load_g": "--load",
+    "bump_m": "--bump",
+    "step_m": "--step",
+    "start_s": "--start",
+    "length_s": "--length",
+    "duration_s": "--duration",
+    "thesis_config": "--thesis-config",
+}
+
+
+def flag(field: str) -> str:
+    """The command-line flag of a library keyword (``speed`` is ``--speed``)."""
+    return FLAGS.get(field) or "--" + field.replace("_", "-")
+
+
+def error_text(exc: HaulError) -> str:
+    """A library error's message as the command line says it: a message about an option
+    (``exc.field``) names its flag where the library names its keyword."""
+    text = str(exc)
+    field = exc.field
+    if not field:
+        return text
+    if text.startswith(field) and not text[len(field) : len(field) + 1].isalnum():
+        text = flag(field) + text[len(field) :]
+    # another option the message points to, keyword='value': --keyword value
+    return re.sub(r"\b([a-z][a-z_]*)='([^'\s]*)'", lambda m: f"{flag(m[1])} {m[2]}", text)
+
+
+def say(message: str, *paths, err: bool = False, style: str | None = None) -> None:
+    """Print a message whose ``{}`` are filled with ``paths`` (file names, folders, user
+    text) escaped for rich, so a ``[`` in a path is printed, never read as markup."""
+    text = message.format(*(escape(str(p)) for p in paths))
+    if style:
+        text = f"[{style}]{text}[/]"
+    (err_console if err else console).print(text, highlight=False)
+
 
 @contextlib.contextmanager
 def user_errors(code: int = 1):
@@ -22,7 +66,7 @@ def user_errors(code: int = 1):
     try:
         yield
     except HaulError as exc:
-        err_console.print(f"[bold red]Error:[/] {escape(str(exc))}", highlight=False)
+        err_console.print(f"[bold red]Error:[/] {escape(error_text(exc))}", highlight=False)
         raise typer.Exit(code=code) from None
 
 
@@ -34,7 +78,7 @@ def graded_errors():
     try:
         yield
     except HaulError as exc:
-        err_console.print(f"[bold red]Error:[/] {escape(str(exc))}", highlight=False)
+        err_console.print(f"[bold red]Error:[/] {escape(error_text(exc))}", highlight=False)
         raise typer.Exit(code=2 if isinstance(exc, UsageError) else 1) from None
 
 

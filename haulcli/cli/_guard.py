@@ -7,21 +7,25 @@ signal number (130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP). Each signal is 
 remembered, and raised again at the next chunk, in case a library swallowed the exception
 it raised (:func:`raise_if_signalled`). Anything unexpected
 becomes one line naming the log being worked on and asking for a bug report; the
-traceback is shown only with ``--debug``.
+traceback is shown only with ``--debug``. Once the command has finished (:func:`main`),
+a signal while the interpreter shuts down ends the process at once, quietly, with the
+command's own exit code (:func:`finished`): its outputs are whole and its line said.
 """
 
 from __future__ import annotations
 
 import functools
 import inspect
+import os
 import signal
 import sys
 import threading
+from typing import Any
 
 import typer
 
 #: The log being worked on, for the message of an unexpected error.
-current = {"file": None, "debug": False}
+current: dict[str, Any] = {"file": None, "debug": False}
 
 
 class Stopped(BaseException):
@@ -38,13 +42,33 @@ class Stopped(BaseException):
 received: dict = {"signum": None}
 
 
-def _stop(signum, _frame):
+def _in_import_machinery(frame) -> bool:
+    """Whether the signal came while Python's import machinery runs its own code: an
+    exception raised there may surface in one of its callbacks, which prints it with a
+    traceback and carries on (``Exception ignored in ... _get_module_lock``)."""
+    return frame is not None and frame.f_code.co_filename.startswith("<frozen importlib")
+
+
+def _again(signum: int) -> None:
+    """Send the signal again in a moment, once the import machinery is past that point."""
+    timer = threading.Timer(0.01, os.kill, (os.getpid(), signum))
+    timer.daemon = True
+    timer.start()
+
+
+def _stop(signum, frame):
     received["signum"] = signum
+    if _in_import_machinery(frame):
+        _again(signum)
+        return
     raise Stopped(signum)
 
 
-def _interrupt(signum, _frame):
+def _interrupt(signum, frame):
     received["signum"] = signum
+    if _in_import_machinery(frame):
+        _again(signum)
+        return
     raise KeyboardInterrupt
 
 
@@ -131,17 +155,58 @@ def guarded(command):
     return run
 
 
+def _exit_code(code) -> int:
+    """The process's exit code for ``SystemExit(code)``."""
+    if code is None:
+        return 0
+    return code if isinstance(code, int) else 1
+
+
+def finished(code: int) -> None:
+    """The command has finished with exit ``code``: from now on SIGINT, SIGTERM and
+    SIGHUP (those of :func:`install_signal_handlers`) end the process at once with that
+    code, saying nothing. Python would otherwise raise the interruption wherever the
+    shutdown is (waiting for a thread in ``threading._shutdown``, an ``atexit`` hook)
+    and print its traceback."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+
+    def quietly(_signum, _frame):
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except Exception:  # a closed pipe: nothing more can be said anyway
+                pass
+        os._exit(code)
+
+    for name in ("SIGINT", "SIGTERM", "SIGHUP"):
+        signum = getattr(signal, name, None)
+        if signum is not None and signal.getsignal(signum) in (_interrupt, _stop):
+            signal.signal(signum, quietly)
+
+
 def main(app) -> None:
     """Console-script entry: signals first, then the app, with Ctrl-C at any point
-    (start-up included) one line and exit 130."""
-    install_signal_handlers()
-    if "--debug" in sys.argv[1:]:
-        current["debug"] = True
+    (start-up included) one line and exit 130, and none after the command has finished
+    (:func:`finished`)."""
+    code = 1
     try:
-        app()
-    except KeyboardInterrupt:
-        _say("haulcli: interrupted (Ctrl-C)")
-        sys.exit(130)
-    except Stopped as stop:
-        _say(f"haulcli: stopped by {signal.Signals(stop.signum).name}")
-        sys.exit(128 + stop.signum)
+        try:
+            install_signal_handlers()
+            if "--debug" in sys.argv[1:]:
+                current["debug"] = True
+            app()
+            code = 0
+        except SystemExit as done:
+            code = _exit_code(done.code)
+            raise
+        except KeyboardInterrupt:
+            code = 130
+            _say("haulcli: interrupted (Ctrl-C)")
+            sys.exit(code)
+        except Stopped as stop:
+            code = 128 + stop.signum
+            _say(f"haulcli: stopped by {signal.Signals(stop.signum).name}")
+            sys.exit(code)
+    finally:
+        finished(code)

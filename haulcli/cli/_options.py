@@ -8,15 +8,21 @@ with exit code 2. The library takes plain strings, so commands pass ``.value`` o
 
 from __future__ import annotations
 
-from enum import StrEnum
-from typing import Annotated
+from enum import Enum, StrEnum
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 from typer.core import TyperArgument, TyperCommand, TyperGroup
 
+from haulcli.contract import DEFAULT_MAX_GAP as DEFAULT_MAX_GAP  # the commands' default
 from haulcli.io.columns import PRESSURE_UNITS, RESAMPLE_METHODS
 from haulcli.profiles import POSITIONS
 from haulcli.synth import FAULTS
+
+if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
+    from haulcli.jobs import ReadOptions
+    from haulcli.pipeline import Options
 
 #: ``-h`` is ``--help`` on the app and every command.
 CONTEXT = {"help_option_names": ["-h", "--help"]}
@@ -38,7 +44,7 @@ def _value_hints(params: list) -> list:
     (``--help`` too), an argument its name alone."""
     for param in params:
         if isinstance(param, TyperArgument):
-            param.display_type_rich = _no_type
+            param.display_type_rich = _no_type  # type: ignore[method-assign]
         elif getattr(param, "is_flag", False) and param.metavar is None:
             param.metavar = ""
     return params
@@ -58,8 +64,32 @@ class Group(TyperGroup):
         return _value_hints(super().get_params(ctx))
 
 
+def renamed(new, old, new_flag: str, old_flag: str, default=None):
+    """The value of an option given by its name, or by its older spelling (hidden from
+    ``--help``, kept one more release): where the old one is given, a deprecation note
+    on stderr and its value; both given with different values is a usage error."""
+    if old is None:
+        return new
+    from haulcli.cli._common import err_console
+
+    err_console.print(
+        f"Deprecated: {old_flag} is now {new_flag}; {old_flag} goes in the next release",
+        style="yellow",
+        highlight=False,
+        markup=False,
+    )
+    if new is not None and new != default and new != old:
+        err_console.print(
+            f"[bold red]Error:[/] {new_flag} and {old_flag} disagree: give one "
+            f"({old_flag} is the older name of {new_flag})",
+            highlight=False,
+        )
+        raise typer.Exit(code=2)
+    return old
+
+
 def _choices(name: str, values) -> type[StrEnum]:
-    return StrEnum(name, [(v.replace("-", "_"), v) for v in values])
+    return cast("type[StrEnum]", StrEnum(name, [(v.replace("-", "_"), v) for v in values]))
 
 
 class TableFormat(StrEnum):
@@ -89,12 +119,17 @@ class Layout(StrEnum):
 
     wide = "wide"
     long = "long"
+    trend = "trend"
 
 
-#: Pressure units the readers convert (kpa, psi, bar, mpa).
-PressureUnit = _choices("PressureUnit", PRESSURE_UNITS)
-#: How ``--resample`` makes a second of a faster log one sample.
-ResampleMethod = _choices("ResampleMethod", RESAMPLE_METHODS)
+if TYPE_CHECKING:  # made from the values they offer: to a type checker, a StrEnum
+    PressureUnit = StrEnum
+    ResampleMethod = StrEnum
+else:
+    #: Pressure units the readers convert (kpa, psi, bar, mpa).
+    PressureUnit = _choices("PressureUnit", PRESSURE_UNITS)
+    #: How ``--resample`` makes a second of a faster log one sample.
+    ResampleMethod = _choices("ResampleMethod", RESAMPLE_METHODS)
 
 
 class PayloadCalibration(StrEnum):
@@ -118,15 +153,20 @@ class Decimal(StrEnum):
     comma = ","
 
 
-#: Strut positions LF, RF, LR, RR.
-Position = _choices("Position", POSITIONS)
-#: Faults ``sample`` can inject, and ``all`` of them.
-Fault = _choices("Fault", (*FAULTS, "all"))
+if TYPE_CHECKING:  # made from the values they offer: to a type checker, a StrEnum
+    Position = StrEnum
+    Fault = StrEnum
+else:
+    #: Strut positions LF, RF, LR, RR.
+    Position = _choices("Position", POSITIONS)
+    #: Faults ``sample`` can inject, and ``all`` of them.
+    Fault = _choices("Fault", (*FAULTS, "all"))
 
 DEFAULT_TRUCK = "cat-797b"
-DEFAULT_MAX_GAP = 5.0
 #: The same as ``haulcli.io.validation.MAX_BAD_FRACTION`` (not imported: start-up speed).
 DEFAULT_MAX_BAD_FRACTION = 0.5
+#: The same as the default of ``haulcli.jobs.ReadOptions.positions_tolerance`` (s).
+DEFAULT_POSITIONS_TOLERANCE = 2.0
 
 Logs = Annotated[
     list[str],
@@ -374,3 +414,173 @@ Road = Annotated[
         "the cycle, from the speed channel); batch: the fleet's road files and ranking too.",
     ),
 ]
+
+
+# What analyze and batch (and calibrate-ground in part) share: the outputs and the
+# analysis. The older spellings (``--format``, ``--pass``) are hidden options a command
+# merges with :func:`renamed`, which notes the new name on stderr.
+OutFolder = Annotated[
+    Path,
+    typer.Option(
+        "--out", "-o", metavar="DIR", rich_help_panel=OUTPUTS, help="Folder for the outputs."
+    ),
+]
+Seconds = Annotated[
+    TableFormat,
+    typer.Option(
+        "--seconds",
+        rich_help_panel=OUTPUTS,
+        help="Per-second table format; none writes events, cycles and summary only (fast).",
+    ),
+]
+#: The older name of ``--seconds`` (hidden; a deprecation note where given).
+OldFormat = Annotated[TableFormat | None, typer.Option("--format", hidden=True)]
+GroundKind = Annotated[
+    Ground,
+    typer.Option("--ground", rich_help_panel=ANALYSIS, help="The ground under the tires."),
+]
+Mode = Annotated[
+    GroundMode | None,
+    typer.Option(
+        "--ground-mode",
+        rich_help_panel=ANALYSIS,
+        help="Standing or moving, for logs without a speed channel.",
+    ),
+]
+GroundPass = Annotated[
+    int,
+    typer.Option(
+        "--ground-pass",
+        metavar="N",
+        rich_help_panel=ANALYSIS,
+        help="Which pass of the truck over this ground (1 = fresh ground; on oil sand).",
+    ),
+]
+#: The older name of ``--ground-pass`` (hidden; a deprecation note where given).
+OldPass = Annotated[int | None, typer.Option("--pass", hidden=True)]
+TargetPayload = Annotated[
+    float | None,
+    typer.Option(
+        "--target-payload",
+        metavar="TONNES",
+        rich_help_panel=ANALYSIS,
+        help="Target payload of the 10/10/20 policy, t (default: the truck profile's).",
+    ),
+]
+GroundProfile = Annotated[
+    str | None,
+    typer.Option(
+        "--ground-profile",
+        metavar="NAME",
+        rich_help_panel=ANALYSIS,
+        help="Oil-sand ground profile name or TOML file (default oilsand-11pct-bitumen).",
+    ),
+]
+Bands = Annotated[
+    bool,
+    typer.Option(
+        "--bands",
+        rich_help_panel=OUTPUTS,
+        help="On oil sand, add <column>_low/_high columns for the strains and rut depth "
+        "at the ends of the ground's published parameter ranges.",
+    ),
+]
+Balance = Annotated[
+    bool,
+    typer.Option(
+        "--balance",
+        rich_help_panel=OUTPUTS,
+        help="Add per-second load-balance columns (front_share, left_share, rack_kn, "
+        "pitch_kn, bias_kn).",
+    ),
+]
+
+
+def _plain(value):
+    """A choice as the library takes it: its string (typer gives an enum member)."""
+    return value.value if isinstance(value, Enum) else value
+
+
+def read_options(
+    *,
+    units: list[str] | None,
+    column_map: list[str] | None,
+    machine: str | None,
+    strict: bool,
+    max_bad_fraction: float,
+    timezone: str | None,
+    time_format: str | None,
+    dayfirst: bool | None,
+    resample: ResampleMethod | None,
+    delimiter: str | None,
+    decimal: Decimal | None,
+    sheet: str | None,
+    skip_rows: int | None,
+    positions: str | None,
+    positions_tolerance: float,
+) -> ReadOptions:
+    """The read options of a command from its options, one keyword for each field of
+    :class:`~haulcli.jobs.ReadOptions` (none has a default, so a field a command forgets
+    to pass, or a renamed one, fails at once; a command without an option passes the
+    field's default)."""
+    from haulcli.io.readers import parse_column_map
+    from haulcli.jobs import ReadOptions
+
+    return ReadOptions(
+        units=tuple(_plain(u) for u in units) if units else None,
+        column_map=parse_column_map(column_map),
+        machine=machine,
+        strict=strict,
+        max_bad_fraction=max_bad_fraction,
+        timezone=timezone,
+        time_format=time_format,
+        dayfirst=dayfirst,
+        resample=_plain(resample),
+        delimiter=delimiter,
+        decimal=_plain(decimal),
+        sheet=sheet,
+        skip_rows=skip_rows,
+        positions=positions,
+        positions_tolerance=positions_tolerance,
+    )
+
+
+def analysis_options(
+    *,
+    ground: Ground,
+    ground_mode: GroundMode | None,
+    passes: int,
+    max_gap: float,
+    target_payload: float | None,
+    balance: bool,
+    ground_profile: str | None,
+    bands: bool,
+    payload_calibration: PayloadCalibration,
+    cycle_columns: bool,
+    reference: Reference,
+    road: bool,
+    segment_m: float,
+    crs: str | None,
+) -> Options:
+    """The analysis options of a command from its options, one keyword for each field of
+    :class:`~haulcli.pipeline.Options` (the ground profile by name), none with a default
+    (as :func:`read_options`)."""
+    from haulcli.pipeline import Options
+    from haulcli.profiles import load_ground
+
+    return Options(
+        ground=_plain(ground),
+        ground_mode=_plain(ground_mode),
+        passes=passes,
+        max_gap=max_gap,
+        target_payload=target_payload,
+        balance=balance,
+        ground_profile=load_ground(ground_profile) if ground_profile else None,
+        bands=bands,
+        payload_calibration=_plain(payload_calibration),
+        cycle_columns=cycle_columns,
+        reference=_plain(reference),
+        road=road,
+        segment_m=segment_m,
+        crs=crs,
+    )

@@ -17,10 +17,10 @@ def parse_force(text: str) -> float:
     """``2080kN``, ``2.08MN``, ``2080000N`` or ``2080`` (kN) to kN."""
     match = re.fullmatch(r"\s*([0-9.]+(?:[eE][-+]?\d+)?)\s*([a-zA-Z]*)\s*", text)
     if not match or match.group(2).lower() not in _FORCE_UNITS:
-        raise UsageError(f"--force {text!r}: expected a force such as 2080kN or 2.08MN")
+        raise UsageError(f"--strut-force {text!r}: expected a force such as 2080kN or 2.08MN")
     value = float(match.group(1)) * _FORCE_UNITS[match.group(2).lower()]
     if not value > 0:
-        raise UsageError(f"--force {text!r}: must be > 0")
+        raise UsageError(f"--strut-force {text!r}: must be > 0")
     return value
 
 

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 from rich.console import Group
 from rich.markup import escape
@@ -16,13 +17,13 @@ if TYPE_CHECKING:
     from haulcli.io.validation import Problems
 
 
-def positions_tables(summary: dict) -> list[Table]:
+def positions_tables(summary: Mapping[str, Any]) -> list[Table]:
     """Per-position extremes and bottoming counts of one analyzed log (and the ground's):
     a row per quantity and a column per position, so the table fits an 80-column
     terminal however many quantities it has; with ``--bands`` the ends of a quantity's
     band are rows of their own under it."""
     positions = summary["positions"]
-    tables = []
+    tables: list[Table] = []
     for title, fields in field_groups(summary):
         label = escape(summary["input"]["file"]) if not tables else title
         table = Table(title=label)
@@ -49,7 +50,7 @@ def _number(value, digits: int) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
 
-def cycles_table(summary: dict, rows: list[dict]) -> Table | None:
+def cycles_table(summary: Mapping[str, Any], rows: list[dict]) -> Table | None:
     """The haul cycles of one analyzed log: passes, payload, policy, placement of its
     first :data:`CYCLES_SHOWN` ``rows`` (read from its cycles file,
     :func:`haulcli.contract.cycle_rows`); the caption gives the set's 10/10/20 verdict
@@ -71,7 +72,7 @@ def cycles_table(summary: dict, rows: list[dict]) -> Table | None:
     for row in rows[:CYCLES_SHOWN]:
         table.add_row(
             f"{row['cycle']}{'*' if row['partial'] else ''}",
-            str(row["passes"]),
+            "-" if row["passes"] is None else str(row["passes"]),
             _number(row["payload_t"], 1),
             _number(row["payload_diff_pct"], 1),
             row["policy"] or "-",
@@ -123,10 +124,20 @@ def _calibration_line(calibration: dict | None) -> str | None:
     return None
 
 
-def quality_line(summary: dict) -> str:
+def quality_line(summary: Mapping[str, Any]) -> str:
     """Data-quality counts of one log on one line."""
     q = summary["quality"]
     counts = ", ".join(f"{k} {n}" for k, n in q["problems"].items() if n)
+    resolution = summary.get("resolution")
+    if resolution:  # a trend export: intervals, not seconds
+        note = (summary.get("cycles") or {}).get("note")
+        return (
+            f"{plural(resolution['intervals'], 'interval')} of {resolution['interval_s']:g} s "
+            f"(a trend export: no per-second values); "
+            f"{plural(q['errors'], 'error')}, {plural(q['warnings'], 'warning')}"
+            + (f" ({counts})" if counts else "")
+            + (f"\nno haul cycles: {note}" if note else "")
+        )
     dropped = sum(q.get("dropped_samples", {}).values())
     return (
         f"{q.get('seconds', 0)} seconds, {q.get('gaps', 0)} gaps, {dropped} samples dropped; "

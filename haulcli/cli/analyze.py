@@ -3,22 +3,32 @@
 from __future__ import annotations
 
 import contextlib
-from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.markup import escape
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from haulcli.cli._common import console, err_console, plural, print_json, user_errors
+from haulcli.cli._common import (
+    console,
+    err_console,
+    error_text,
+    plural,
+    print_json,
+    say,
+    user_errors,
+)
 from haulcli.cli._guard import current, raise_if_signalled
 from haulcli.cli._options import (
-    ANALYSIS,
     DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
+    DEFAULT_POSITIONS_TOLERANCE,
     DEFAULT_TRUCK,
     OUTPUTS,
+    Balance,
+    Bands,
     ColumnMap,
     Crs,
     CycleColumns,
@@ -26,12 +36,18 @@ from haulcli.cli._options import (
     DecimalMark,
     Delimiter,
     Ground,
-    GroundMode,
+    GroundKind,
+    GroundPass,
+    GroundProfile,
     Json,
     Logs,
     Machine,
     MaxBadFraction,
     MaxGap,
+    Mode,
+    OldFormat,
+    OldPass,
+    OutFolder,
     PayloadCalibration,
     PayloadCalibrationFrom,
     PositionsFile,
@@ -41,15 +57,20 @@ from haulcli.cli._options import (
     ReferenceFrom,
     Resample,
     Road,
+    Seconds,
     SegmentSize,
     Sheet,
     SkipRows,
     Strict,
     TableFormat,
+    TargetPayload,
     TimeFormat,
     Timezone,
     TruckName,
     Units,
+    analysis_options,
+    read_options,
+    renamed,
 )
 from haulcli.cli._report import (
     CYCLES_SHOWN,
@@ -59,54 +80,14 @@ from haulcli.cli._report import (
     problem_lines,
     quality_line,
 )
-from haulcli.contract import LogOutputs, cycle_rows
-from haulcli.errors import HaulError, UsageError
+from haulcli.contract import POSITIONS, LogOutputs, cycle_rows
+from haulcli.errors import UsageError
 from haulcli.io.writers import os_reason
-from haulcli.profiles import load_ground, load_truck
+from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
-    from haulcli.jobs import ReadOptions, Result
-    from haulcli.pipeline import Options
+    from haulcli.jobs import Result
 
-OutFolder = Annotated[
-    Path,
-    typer.Option(
-        "--out", "-o", metavar="DIR", rich_help_panel=OUTPUTS, help="Folder for the outputs."
-    ),
-]
-Seconds = Annotated[
-    TableFormat,
-    typer.Option(
-        "--seconds",
-        rich_help_panel=OUTPUTS,
-        help="Per-second table format; none writes events, cycles and summary only (fast).",
-    ),
-]
-Format = Annotated[
-    TableFormat | None,
-    typer.Option("--format", rich_help_panel=OUTPUTS, help="The same as --seconds (older name)."),
-]
-GroundKind = Annotated[
-    Ground,
-    typer.Option("--ground", rich_help_panel=ANALYSIS, help="The ground under the tires."),
-]
-Mode = Annotated[
-    GroundMode | None,
-    typer.Option(
-        "--ground-mode",
-        rich_help_panel=ANALYSIS,
-        help="Standing or moving, for logs without a speed channel.",
-    ),
-]
-Passes = Annotated[
-    int,
-    typer.Option(
-        "--pass",
-        metavar="N",
-        rich_help_panel=ANALYSIS,
-        help="Which pass over this road (1 = fresh ground).",
-    ),
-]
 Plot = Annotated[
     bool,
     typer.Option(
@@ -123,43 +104,6 @@ Report = Annotated[
         rich_help_panel=OUTPUTS,
         help="Also write <stem>.report.html (one file, the figures inside) and "
         "<stem>.report.md; haulcli report redraws them later.",
-    ),
-]
-
-TargetPayload = Annotated[
-    float | None,
-    typer.Option(
-        "--target-payload",
-        metavar="TONNES",
-        rich_help_panel=ANALYSIS,
-        help="Target payload of the 10/10/20 policy, t (default: the truck profile's).",
-    ),
-]
-GroundProfile = Annotated[
-    str | None,
-    typer.Option(
-        "--ground-profile",
-        metavar="NAME",
-        rich_help_panel=ANALYSIS,
-        help="Oil-sand ground profile name or TOML file (default oilsand-11pct-bitumen).",
-    ),
-]
-Bands = Annotated[
-    bool,
-    typer.Option(
-        "--bands",
-        rich_help_panel=OUTPUTS,
-        help="On oil sand, add <column>_low/_high columns for the strains and rut depth "
-        "at the ends of the ground's published parameter ranges.",
-    ),
-]
-Balance = Annotated[
-    bool,
-    typer.Option(
-        "--balance",
-        rich_help_panel=OUTPUTS,
-        help="Add per-second load-balance columns (front_share, left_share, rack_kn, "
-        "pitch_kn, bias_kn).",
     ),
 ]
 
@@ -187,66 +131,6 @@ def _progress(path: str, silent: bool):
         yield advance
 
 
-def _read_options(params: dict) -> ReadOptions:
-    """The read options of a command from its parameters by name (``dict(locals())`` as
-    its first line): every field of :class:`~haulcli.jobs.ReadOptions` it has, choices as
-    typer gives them."""
-    from dataclasses import fields
-
-    from haulcli.io.readers import parse_column_map
-    from haulcli.jobs import ReadOptions
-
-    read = {}
-    for name in (f.name for f in fields(ReadOptions)):
-        value = params.get(name)
-        if value is not None:
-            read[name] = value.value if hasattr(value, "value") else value
-    units = params.get("units")
-    if units is not None and not isinstance(units, list | tuple):
-        units = [units.value if hasattr(units, "value") else units]
-    read["units"] = tuple(units) if units else None
-    read["column_map"] = parse_column_map(params.get("column_map"))
-    return ReadOptions(**read)
-
-
-def _analysis_options(params: dict) -> Options:
-    """The analysis options of a command from its parameters by name (as
-    :func:`_read_options`): ground, its mode and profile, pass, max gap, target payload,
-    balance, bands and cycle columns, payload calibration, the strut's reference."""
-    from haulcli.pipeline import Options
-
-    mode = params["ground_mode"]
-    profile = params["ground_profile"]
-    return Options(
-        params["ground"].value,
-        mode.value if mode is not None else None,
-        params["passes"],
-        params["max_gap"],
-        params["target_payload"],
-        params["balance"],
-        load_ground(profile) if profile else None,
-        params["bands"],
-        params["payload_calibration"].value,
-        cycle_columns=params["cycle_columns"],
-        reference=params["reference"].value,
-        road=params["road"],
-        segment_m=params["segment"],
-        crs=params["crs"],
-    )
-
-
-def _seconds_format(seconds: TableFormat, table_format: TableFormat | None) -> str:
-    """The per-second format from ``--seconds`` or its older name ``--format``."""
-    if table_format is not None:
-        if seconds is not TableFormat.parquet and seconds is not table_format:
-            raise HaulError(
-                f"--seconds {seconds.value} and --format {table_format.value} disagree: "
-                "give one (--format is the older name of --seconds)"
-            )
-        seconds = table_format
-    return seconds.value
-
-
 def _report(result: Result, quiet: bool) -> None:
     if result.problems.listed and (not quiet or result.failed):
         err_console.print(problem_lines(result.problems, errors_only=quiet))
@@ -262,11 +146,10 @@ def analyze(
     logs: Logs,
     out: OutFolder,
     seconds: Seconds = TableFormat.parquet,
-    table_format: Format = None,
     truck: TruckName = DEFAULT_TRUCK,
     ground: GroundKind = Ground.rigid,
     ground_mode: Mode = None,
-    passes: Passes = 1,
+    ground_pass: GroundPass = 1,
     plot: Plot = False,
     report: Report = False,
     target_payload: TargetPayload = None,
@@ -293,10 +176,12 @@ def analyze(
     sheet: Sheet = None,
     skip_rows: SkipRows = None,
     positions: PositionsFile = None,
-    positions_tolerance: PositionsTolerance = 2.0,
+    positions_tolerance: PositionsTolerance = DEFAULT_POSITIONS_TOLERANCE,
     crs: Crs = None,
     quiet: Quiet = False,
     as_json: Json = False,
+    table_format: OldFormat = None,
+    old_pass: OldPass = None,
 ) -> None:
     """Compute every second for LF, RF, LR, RR and write <stem>.seconds.parquet (or .csv,
     or none), <stem>.events.csv, <stem>.cycles.csv and .parquet and <stem>.summary.json
@@ -305,17 +190,54 @@ def analyze(
     Exit code 0: analyzed (warnings allowed); 1: the data stopped the analysis of at least
     one log (the others are still analyzed); 2: a usage error.
     """
-    params = dict(locals())
-    from haulcli.jobs import check_out_folder, check_reference_input, find_logs
+    from haulcli.jobs import (
+        check_out_folder,
+        check_positions_input,
+        check_reference_input,
+        find_logs,
+    )
 
+    fmt = renamed(seconds, table_format, "--seconds", "--format", TableFormat.parquet).value
+    passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
     with user_errors(code=2):
-        fmt = _seconds_format(seconds, table_format)
         profile = load_truck(truck)
-        options = _analysis_options(params)
-        read = _read_options(params)
+        options = analysis_options(
+            ground=ground,
+            ground_mode=ground_mode,
+            passes=passes,
+            max_gap=max_gap,
+            target_payload=target_payload,
+            balance=balance,
+            ground_profile=ground_profile,
+            bands=bands,
+            payload_calibration=payload_calibration,
+            cycle_columns=cycle_columns,
+            reference=reference,
+            road=road,
+            segment_m=segment,
+            crs=crs,
+        )
+        read = read_options(
+            units=units,
+            column_map=column_map,
+            machine=machine,
+            strict=strict,
+            max_bad_fraction=max_bad_fraction,
+            timezone=timezone,
+            time_format=time_format,
+            dayfirst=dayfirst,
+            resample=resample,
+            delimiter=delimiter,
+            decimal=decimal,
+            sheet=sheet,
+            skip_rows=skip_rows,
+            positions=positions,
+            positions_tolerance=positions_tolerance,
+        )
         files = find_logs(logs, machine)
         for path in files:
             check_reference_input(path, options)
+        check_positions_input(read)
         check_out_folder(out)
     results, unwritten = [], 0
     for path in files:
@@ -335,16 +257,17 @@ def analyze(
 
 
 def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as_json):
-    """Analyze one log of the command and say what came of it; None where its outputs
-    could not be written (said on stderr; the other logs go on)."""
+    """Analyze one log of the command and say what came of it; None where nothing of it
+    was written: an option this log contradicts (a ground mode it needs), or outputs that
+    could not be written (said on stderr; the other logs go on, and the exit is 1)."""
     from haulcli.jobs import add_extras, analyze_log
 
     try:
         with _progress(path, quiet or as_json) as advance:
             result = analyze_log(path, out, profile, options, read, fmt, advance)
     except UsageError as exc:  # an option that does not fit this log (no speed channel)
-        err_console.print(f"[bold red]Error:[/] {escape(f'{path}: {exc}')}", highlight=False)
-        raise typer.Exit(code=2) from None
+        say("[bold red]Error:[/] {}: {}", path, error_text(exc), err=True)
+        return None
     except OSError as exc:  # a full disk, a mount gone read-only: this log's set is gone
         reason = os_reason(exc)
         err_console.print(
@@ -356,7 +279,8 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
         return None
     if not result.failed:
         add_extras(result, LogOutputs.of(path, out, fmt, read.machine), plot, report)
-        note = (result.summary["cycles"].get("payload_calibration") or {}).get("note")
+        calibration = result.summary["cycles"].get("payload_calibration")
+        note = calibration.get("note") if calibration else None
         if note and not quiet:
             err_console.print(f"[yellow]Warning:[/] {escape(f'{path}: {note}')}", highlight=False)
     _report(result, quiet)
@@ -377,10 +301,7 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
 #: The channels ``check`` lists first, in this order (others after them).
 MAPPED_CHANNELS = (
     "time",
-    "LF",
-    "RF",
-    "LR",
-    "RR",
+    *POSITIONS,
     "speed",
     "payload",
     "cycle",
@@ -391,7 +312,7 @@ MAPPED_CHANNELS = (
 )
 
 
-def column_mapping(summary: dict) -> Table | None:
+def column_mapping(summary: Mapping[str, Any]) -> Table | None:
     """Which column of a log became which channel, with its unit: the terminal's copy
     of the summary's ``input.columns`` and ``input.units``; None where the log could not
     be opened. A long export names its time, machine, field and value columns."""
@@ -400,6 +321,8 @@ def column_mapping(summary: dict) -> Table | None:
     if not columns:
         return None
     units = info.get("units") or {}
+    if info.get("layout") == "trend":
+        return _trend_mapping(info, columns, units)
     wide = info.get("layout") != "long"
     table = Table(
         "channel", "column", "unit", title=f"{info.get('file')}: columns", title_justify="left"
@@ -417,6 +340,28 @@ def column_mapping(summary: dict) -> Table | None:
     ignored = info.get("ignored_columns") or []
     if ignored:
         table.caption = escape(f"ignored: {', '.join(map(str, ignored))}")
+    return table
+
+
+def _trend_mapping(info: dict, columns: dict, units: dict) -> Table:
+    """A trend export's columns (time, parameter, statistics) and which parameter became
+    which channel."""
+    table = Table(
+        "channel",
+        "column or parameter",
+        "unit",
+        title=f"{info.get('file')}: a trend export, intervals of {info.get('interval_s', 0):g} s",
+        title_justify="left",
+    )
+    for key, column in columns.items():
+        table.add_row(key, escape(str(column)), info.get("time") if key == "time" else "")
+    parameters = info.get("parameters") or {}
+    for name, channel in parameters.items():
+        if channel is not None:
+            table.add_row(channel, escape(str(name)), units.get(channel) or "")
+    ignored = [n for n, c in parameters.items() if c is None]
+    if ignored:
+        table.caption = escape(f"parameters not read: {', '.join(ignored)}")
     return table
 
 
@@ -443,11 +388,26 @@ def check(
 
     Exit code 0: clean or warnings only; 1: errors that would stop the analysis; 2: usage.
     """
-    params = dict(locals())
     from haulcli.jobs import check_log, find_logs
 
     with user_errors(code=2):
-        read = _read_options(params)
+        read = read_options(
+            units=units,
+            column_map=column_map,
+            machine=machine,
+            strict=strict,
+            max_bad_fraction=max_bad_fraction,
+            timezone=timezone,
+            time_format=time_format,
+            dayfirst=dayfirst,
+            resample=resample,
+            delimiter=delimiter,
+            decimal=decimal,
+            sheet=sheet,
+            skip_rows=skip_rows,
+            positions=None,  # check reads the log alone
+            positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
+        )
         files = find_logs(logs, machine)
     results = []
     for path in files:

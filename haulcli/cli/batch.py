@@ -24,9 +24,12 @@ from haulcli.cli._guard import Stopped, raise_if_signalled
 from haulcli.cli._options import (
     DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
+    DEFAULT_POSITIONS_TOLERANCE,
     DEFAULT_TRUCK,
     OUTPUTS,
     RUNNING,
+    Balance,
+    Bands,
     ColumnMap,
     Crs,
     CycleColumns,
@@ -34,10 +37,16 @@ from haulcli.cli._options import (
     DecimalMark,
     Delimiter,
     Ground,
+    GroundKind,
+    GroundPass,
+    GroundProfile,
     Json,
     Machine,
     MaxBadFraction,
     MaxGap,
+    Mode,
+    OldPass,
+    OutFolder,
     PayloadCalibration,
     PayloadCalibrationFrom,
     Quiet,
@@ -45,28 +54,20 @@ from haulcli.cli._options import (
     ReferenceFrom,
     Resample,
     Road,
+    Seconds,
     SegmentSize,
     Sheet,
     SkipRows,
     Strict,
     TableFormat,
+    TargetPayload,
     TimeFormat,
     Timezone,
     TruckName,
     Units,
-)
-from haulcli.cli.analyze import (
-    Balance,
-    Bands,
-    GroundKind,
-    GroundProfile,
-    Mode,
-    OutFolder,
-    Passes,
-    Seconds,
-    TargetPayload,
-    _analysis_options,
-    _read_options,
+    analysis_options,
+    read_options,
+    renamed,
 )
 from haulcli.profiles import load_truck
 
@@ -253,7 +254,7 @@ def batch(
     truck: TruckName = DEFAULT_TRUCK,
     ground: GroundKind = Ground.rigid,
     ground_mode: Mode = None,
-    passes: Passes = 1,
+    ground_pass: GroundPass = 1,
     target_payload: TargetPayload = None,
     payload_calibration: PayloadCalibrationFrom = PayloadCalibration.profile,
     balance: Balance = False,
@@ -281,6 +282,7 @@ def batch(
     report: BatchReport = False,
     quiet: Quiet = False,
     as_json: Json = False,
+    old_pass: OldPass = None,
 ) -> None:
     """Analyze every log of folders, patterns and files, in parallel, into --out (mirroring
     the input folders), then write the fleet tables into --out/fleet/: cycles.parquet,
@@ -294,16 +296,55 @@ def batch(
     analyzed; 1: at least one log could not be (the others are); 2: a usage error;
     130/143: interrupted (finished logs are kept and a re-run picks up where it stopped).
     """
-    params = dict(locals())
     from haulcli import batch as fleet
+    from haulcli.jobs import check_out_folder
 
     start = time.monotonic()
     workers = jobs or fleet.cpu_count()
+    passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
     with user_errors(code=2):
         fleet.check_executor(executor.value, scheduler)
+        profile = load_truck(truck)
+        options = analysis_options(
+            ground=ground,
+            ground_mode=ground_mode,
+            passes=passes,
+            max_gap=max_gap,
+            target_payload=target_payload,
+            balance=balance,
+            ground_profile=ground_profile,
+            bands=bands,
+            payload_calibration=payload_calibration,
+            cycle_columns=cycle_columns,
+            reference=reference,
+            road=road,
+            segment_m=segment,
+            crs=crs,
+        )
+        read = read_options(
+            units=units,
+            column_map=column_map,
+            machine=machine,
+            strict=strict,
+            max_bad_fraction=max_bad_fraction,
+            timezone=timezone,
+            time_format=time_format,
+            dayfirst=dayfirst,
+            resample=resample,
+            delimiter=delimiter,
+            decimal=decimal,
+            sheet=sheet,
+            skip_rows=skip_rows,
+            positions=None,  # one positions file is not a fleet's: each log has its own
+            positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
+        )
     # The workers (or the cluster) start while the logs are found and checked.
     with fleet.start_executor(executor.value, workers, scheduler) as runner:
-        work = _plan(params)
+        with user_errors(code=2):
+            work = fleet.Batch.plan(
+                inputs, out, profile, options, read, seconds.value, force, truck_id_from
+            )
+            check_out_folder(out)
         results = _run(work, runner, quiet or as_json)
     tables = work.write_fleet(results)
     road_files = work.write_road(results) if road else None
@@ -325,23 +366,6 @@ def batch(
             print_road(road_files, console)
     if failed:
         raise typer.Exit(code=1)
-
-
-def _plan(params: dict):
-    """The batch from the command's parameters by name, as analyze builds its options
-    (usage errors: exit 2)."""
-    from haulcli import batch as fleet
-    from haulcli.jobs import check_out_folder
-
-    out = params["out"]
-    with user_errors(code=2):
-        profile = load_truck(params["truck"])
-        work = fleet.Batch.plan(
-            params["inputs"], out, profile, _analysis_options(params), _read_options(params),
-            params["seconds"].value, params["force"], params["truck_id_from"],
-        )  # fmt: skip
-        check_out_folder(out)
-    return work
 
 
 def _run(work, runner, silent: bool) -> list[dict]:
@@ -370,8 +394,8 @@ def _run(work, runner, silent: bool) -> list[dict]:
                 return work.run(runner, on_result)
     except (KeyboardInterrupt, Stopped):
         # Logs a worker finished whose result had not come back yet count too.
-        done = {r["file"] for r in finished if r["status"] in ("ok", "skipped", "failed")}
-        done = len(done | work.written_since(stamps))
+        files = {r["file"] for r in finished if r["status"] in ("ok", "skipped", "failed")}
+        done = len(files | work.written_since(stamps))
         err_console.print(
             f"{done} of {len(sizes)} logs were done before the stop; the same command "
             "goes on from there",

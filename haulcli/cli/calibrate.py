@@ -14,16 +14,20 @@ from haulcli.cli._common import console, err_console, graded_errors, print_json,
 from haulcli.cli._options import (
     DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
+    DEFAULT_POSITIONS_TOLERANCE,
     DEFAULT_TRUCK,
     OUTPUTS,
     ColumnMap,
     DayFirst,
     DecimalMark,
     Delimiter,
+    GroundPass,
     Json,
     Machine,
     MaxBadFraction,
     MaxGap,
+    Mode,
+    OldPass,
     Resample,
     Sheet,
     SkipRows,
@@ -32,8 +36,9 @@ from haulcli.cli._options import (
     Timezone,
     TruckName,
     Units,
+    read_options,
+    renamed,
 )
-from haulcli.cli.analyze import Mode, Passes
 from haulcli.errors import HaulError
 
 
@@ -47,6 +52,8 @@ class Parameter(StrEnum):
 
 #: The panel of the fit's own options in the help.
 FIT = "Fit"
+#: The ground profile a fit starts from unless told.
+DEFAULT_GROUND = "oilsand-11pct-bitumen"
 
 Measured = Annotated[
     Path,
@@ -77,12 +84,14 @@ Out = Annotated[
 Base = Annotated[
     str,
     typer.Option(
-        "--from",
+        "--ground-profile",
         metavar="NAME",
         rich_help_panel=FIT,
-        help="Ground profile whose other values the fit keeps.",
+        help="Ground profile (name or TOML file) whose other values the fit keeps.",
     ),
 ]
+#: The older name of ``--ground-profile`` (hidden; a deprecation note where given).
+OldBase = Annotated[str | None, typer.Option("--from", hidden=True)]
 Fit = Annotated[
     list[Parameter] | None,
     typer.Option(
@@ -105,12 +114,12 @@ def calibrate_ground(
     measured: Measured,
     logs: Logs,
     out: Out,
-    base: Base = "oilsand-11pct-bitumen",
+    ground_profile: Base = DEFAULT_GROUND,
     fit: Fit = None,
     name: Name = "calibrated-ground",
     truck: TruckName = DEFAULT_TRUCK,
     ground_mode: Mode = None,
-    passes: Passes = 1,
+    ground_pass: GroundPass = 1,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
     units: Units = None,
     column_map: ColumnMap = None,
@@ -126,6 +135,8 @@ def calibrate_ground(
     sheet: Sheet = None,
     skip_rows: SkipRows = None,
     as_json: Json = False,
+    base: OldBase = None,
+    old_pass: OldPass = None,
 ) -> None:
     """Fit η2 (and with --fit also E2 and η1) to surveyed rut depths or ground strains on
     your logs, and write a ground profile that --ground-profile takes. The logs are read
@@ -138,17 +149,33 @@ def calibrate_ground(
     could not be read; 2: the measurements cannot determine the parameters asked for, or
     a usage error.
     """
-    params = dict(locals())
     from haulcli.calibration import calibrate, read_measurements
-    from haulcli.cli.analyze import _read_options
     from haulcli.io.writers import os_reason, write_text
     from haulcli.pipeline import Options
     from haulcli.profiles import load_ground, load_truck
     from haulcli.profiles.ground import ground_toml
 
     parameters = tuple(p.value for p in fit) if fit else ("maxwell_viscosity",)
+    base = renamed(ground_profile, base, "--ground-profile", "--from", DEFAULT_GROUND)
+    passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
     with user_errors(code=2):
-        read = _read_options(params)
+        read = read_options(
+            units=units,
+            column_map=column_map,
+            machine=machine,
+            strict=strict,
+            max_bad_fraction=max_bad_fraction,
+            timezone=timezone,
+            time_format=time_format,
+            dayfirst=dayfirst,
+            resample=resample,
+            delimiter=delimiter,
+            decimal=decimal,
+            sheet=sheet,
+            skip_rows=skip_rows,
+            positions=None,  # the fit reads the logs' pressures alone
+            positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
+        )
         profile = load_truck(truck)
         ground = load_ground(base)
         mode = ground_mode.value if ground_mode is not None else None

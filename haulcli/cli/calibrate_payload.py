@@ -14,6 +14,7 @@ from haulcli.cli._guard import current, raise_if_signalled
 from haulcli.cli._options import (
     DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
+    DEFAULT_POSITIONS_TOLERANCE,
     DEFAULT_TRUCK,
     OUTPUTS,
     ColumnMap,
@@ -33,6 +34,7 @@ from haulcli.cli._options import (
     Timezone,
     TruckName,
     Units,
+    read_options,
 )
 from haulcli.errors import HaulError, UsageError
 
@@ -119,9 +121,7 @@ def calibrate_payload(
     not written; 2: fewer than 3 cycles to fit, a log without the on-board channel it is
     calibrated against, or another usage error.
     """
-    params = dict(locals())
     from haulcli.batch.worker import truck_id_pattern
-    from haulcli.cli.analyze import _read_options
     from haulcli.io.writers import os_reason, write_text
     from haulcli.jobs import find_logs
     from haulcli.payload_calibration import calibrate, log_cycles, read_tickets
@@ -131,7 +131,23 @@ def calibrate_payload(
 
     with user_errors(code=2):
         base = load_truck(truck)
-        read = _read_options(params)
+        read = read_options(
+            units=units,
+            column_map=column_map,
+            machine=machine,
+            strict=strict,
+            max_bad_fraction=max_bad_fraction,
+            timezone=timezone,
+            time_format=time_format,
+            dayfirst=dayfirst,
+            resample=resample,
+            delimiter=delimiter,
+            decimal=decimal,
+            sheet=sheet,
+            skip_rows=skip_rows,
+            positions=None,  # the fit reads the logs' pressures and payload alone
+            positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
+        )
         pattern = truck_id_pattern(truck_id_from)
         options = Options(max_gap=max_gap)
         if out.is_dir():

@@ -197,14 +197,20 @@ def export(name: ProfileName, out: ExportOut = None) -> None:
     pass it back with --truck FILE (or --ground-profile FILE). A packaged profile is
     written as its packaged file, comments and all; a profile file with every field.
 
-    Exit code 0; 1 for a profile file that is not valid, or an --out that cannot be
-    written (nothing is left there); 2 for a name that is neither a profile nor a file.
+    Exit code 0; 1 for a profile file that is not valid, or a write into --out that
+    fails (nothing is left there); 2 for a name that is neither a profile nor a file,
+    or an --out that cannot be written.
     """
     import sys
 
     from haulcli.io.writers import os_reason, write_text
     from haulcli.profiles.export import profile_toml
 
+    if out is not None:
+        from haulcli.jobs import check_out_path
+
+        with user_errors(code=2):  # before any work, as every command checks its --out
+            check_out_path(out, folder=False)
     with graded_errors():  # an unknown name: 2; a file that is not a valid profile: 1
         _kind, text = profile_toml(name)
     if out is None:

@@ -9,6 +9,7 @@ import typer
 
 from haulcli.cli._common import console, err_console, plural, user_errors
 from haulcli.cli._options import Quiet
+from haulcli.contract import LogOutputs
 
 OutputsFolder = Annotated[
     Path,
@@ -69,7 +70,7 @@ def report(
         err_console.print(f"[yellow]Skipped:[/] {message}", highlight=False)
     if not quiet:
         for _, files in done["logs"]:
-            html = [f for f in files if f.name.endswith(".report.html")]
+            html = [f for f in files if f.name.endswith(LogOutputs.HTML)]
             console.print(
                 f"wrote {html[0] if html else files[0]} ({plural(len(files), 'file')})",
                 highlight=False,

@@ -52,6 +52,7 @@ def road(
     Exit code 0: written; 1: no road table in the folder; 2: a usage error.
     """
     from haulcli.batch.road import road_tables, summary, write_road
+    from haulcli.contract import FleetOutputs
 
     with user_errors(code=2):
         if not folder.is_dir():
@@ -66,11 +67,12 @@ def road(
         raise typer.Exit(code=1)
     with user_errors(code=1):
         try:
-            result = write_road(folder / "fleet", tables)
+            fleet = FleetOutputs.below(folder).folder
+            result = write_road(fleet, tables)
         except OSError as exc:
             from haulcli.errors import HaulError
 
-            raise HaulError(f"cannot write {folder / 'fleet'} ({exc.strerror or exc})") from None
+            raise HaulError(f"cannot write {fleet} ({exc.strerror or exc})") from None
     if as_json:
         print_json(summary(result))
     elif not quiet:

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from haulcli import synth
 from haulcli.cli._common import console, user_errors
-from haulcli.cli._options import Fault, Layout
+from haulcli.cli._options import Fault, Layout, renamed
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.writers import os_reason
 
@@ -26,7 +26,7 @@ OutFile = Annotated[
 Cycles = Annotated[
     int | None,
     typer.Option(
-        "--cycles", min=1, metavar="N", help="Number of haul cycles (default 1; or --seconds)."
+        "--cycles", min=1, metavar="N", help="Number of haul cycles (default 1; or --duration)."
     ),
 ]
 Seed = Annotated[
@@ -35,16 +35,36 @@ Seed = Annotated[
 ]
 LogLayout = Annotated[
     Layout,
-    typer.Option("--layout", help="wide: VIMS columns; long: Timestamp, Name, Field, Value."),
-]
-Seconds = Annotated[
-    int | None,
     typer.Option(
-        "--seconds", min=1, metavar="SECONDS", help="Instead of --cycles: fill this many seconds."
+        "--layout",
+        help="wide: VIMS columns; long: Timestamp, Name, Field, Value; trend: a VIMS trend "
+        "export, one row per parameter per --interval (ReadTime, Parameter, Samples, Min, "
+        "Max, Mean, Median).",
     ),
 ]
-#: The scenarios of :data:`haulcli.synth.SCENARIOS`.
-Scenario = StrEnum("Scenario", [(name.replace("-", "_"), name) for name in synth.SCENARIOS])
+Interval = Annotated[
+    int,
+    typer.Option(
+        "--interval",
+        min=1,
+        metavar="SECONDS",
+        help="With --layout trend: the seconds each trend row summarises.",
+    ),
+]
+Duration = Annotated[
+    int | None,
+    typer.Option(
+        "--duration", min=1, metavar="SECONDS", help="Instead of --cycles: fill this many seconds."
+    ),
+]
+OldSeconds = Annotated[int | None, typer.Option("--seconds", min=1, hidden=True)]
+if TYPE_CHECKING:  # made from the scenarios' names: to a type checker, a StrEnum
+    Scenario = StrEnum
+else:
+    #: The scenarios of :data:`haulcli.synth.SCENARIOS`.
+    Scenario = StrEnum("Scenario", [(name.replace("-", "_"), name) for name in synth.SCENARIOS])
+#: The scenario ``sample`` writes by default.
+FIELD = Scenario("field")
 LogScenario = Annotated[
     Scenario,
     typer.Option(
@@ -54,7 +74,11 @@ LogScenario = Annotated[
         "them; mixed: all three.",
     ),
 ]
-Speed = Annotated[bool, typer.Option("--speed/--no-speed", help="Write the ground-speed channel.")]
+SpeedChannel = Annotated[
+    bool,
+    typer.Option("--with-speed/--without-speed", help="Write the ground-speed channel."),
+]
+OldSpeed = Annotated[bool | None, typer.Option("--speed/--no-speed", hidden=True)]
 Truth = Annotated[
     Path | None,
     typer.Option(
@@ -110,40 +134,62 @@ def sample(
     cycles: Cycles = None,
     seed: Seed = 0,
     layout: LogLayout = Layout.wide,
-    seconds: Seconds = None,
+    interval: Interval = 60,
+    duration: Duration = None,
     fault: Faults = None,
-    scenario: LogScenario = Scenario.field,
-    speed: Speed = True,
+    scenario: LogScenario = FIELD,
+    speed_channel: SpeedChannel = True,
     truth: Truth = None,
     route: Route = False,
     trucks: Trucks = 3,
     days: Days = 4,
     hours: Hours = 2.0,
     grading_day: GradingDay = None,
+    seconds: OldSeconds = None,
+    speed: OldSpeed = None,
 ) -> None:
     """Write a synthetic log of CAT 797B haul cycles (speed and payload channels included):
-    --cycles whole cycles, or --seconds of them; CSV, Parquet or an Excel workbook by
+    --cycles whole cycles, or --duration seconds of them; CSV, Parquet or an Excel workbook by
     the suffix of --out.
 
     Exit code 0: written; 1: it could not be written; 2: a usage error.
     """
+    duration = renamed(duration, seconds, "--duration", "--seconds")
+    speed_channel = renamed(
+        speed_channel, speed, "--with-speed/--without-speed", "--speed/--no-speed", True
+    )
     if route:
         _route(out, seed, trucks, days, hours, grading_day)
         return
     chosen = [f.value for f in fault or []]
     faults = list(synth.FAULTS) if "all" in chosen else chosen
     with user_errors(code=2):
-        if cycles is not None and seconds is not None:
+        if cycles is not None and duration is not None:
             raise UsageError(
-                "give --cycles or --seconds, not both: --cycles N writes N whole cycles, "
-                "--seconds S as many cycles as fill S seconds"
+                "give --cycles or --duration, not both: --cycles N writes N whole cycles, "
+                "--duration S as many cycles as fill S seconds"
             )
         if synth.log_format(out) != "csv" and faults:
             raise UsageError("faults are injected into CSV logs only: use an --out ending in .csv")
+        if layout != Layout.wide and faults:
+            raise UsageError(
+                f"faults are injected into wide logs only, not --layout {layout.value}"
+            )
+        if interval != 60 and layout != Layout.trend:
+            raise UsageError("--interval is the trend layout's: give it with --layout trend")
     with user_errors(code=1):
         try:
             rows = synth.write(
-                out, cycles or 1, seed, layout.value, faults, seconds, scenario.value, speed, truth
+                out,
+                cycles or 1,
+                seed,
+                layout.value,
+                faults,
+                duration,
+                scenario.value,
+                speed_channel,
+                truth,
+                interval,
             )
         except OSError as exc:
             raise HaulError(f"cannot write the sample ({os_reason(exc)})") from None

@@ -11,8 +11,17 @@ from rich.table import Table
 
 from haulcli import simulation as sim
 from haulcli.cli._common import console, err_console, print_json, user_errors
-from haulcli.cli._options import ANALYSIS, DEFAULT_TRUCK, OUTPUTS, Json, Position, TruckName
+from haulcli.cli._options import (
+    ANALYSIS,
+    DEFAULT_TRUCK,
+    OUTPUTS,
+    Json,
+    Position,
+    TruckName,
+    renamed,
+)
 from haulcli.cli._parse import parse_force, parse_load, parse_sweep
+from haulcli.contract import SimulateOutputs
 from haulcli.errors import HaulError, UsageError
 from haulcli.profiles import Truck, load_truck
 
@@ -24,6 +33,8 @@ def _option(*names: str, metavar: str, panel: str, help: str):
     return typer.Option(*names, metavar=metavar, rich_help_panel=panel, help=help)
 
 
+#: The strut ``simulate`` runs by default.
+LEFT_REAR = Position("LR")
 StrutPosition = Annotated[
     Position,
     typer.Option(
@@ -34,10 +45,12 @@ StrutPosition = Annotated[
         help="Strut position.",
     ),
 ]
-Force = Annotated[
+StrutForce = Annotated[
     str | None,
-    _option("--force", metavar="FORCE", panel=LOAD, help="Static strut load, e.g. 2080kN."),
+    _option("--strut-force", metavar="FORCE", panel=LOAD, help="Static strut load, e.g. 2080kN."),
 ]
+#: The older name of ``--strut-force`` (hidden; a deprecation note where given).
+OldForce = Annotated[str | None, typer.Option("--force", hidden=True)]
 Load = Annotated[
     str | None,
     _option("--load", metavar="G", panel=LOAD, help="Static load as a g-level, e.g. 1g or 1.2g."),
@@ -133,11 +146,13 @@ def _static_force(
     and where it came from: the log and its second, for the summary."""
     if spec and spec[0] == "load":
         if force is not None or log is not None:
-            raise UsageError("--sweep load=... takes its loads in g: leave out --force and --log")
+            raise UsageError(
+                "--sweep load=... takes its loads in g: leave out --strut-force and --log"
+            )
         return None, {}
     given = [x is not None for x in (force, load, log)]
     if sum(given) != 1:
-        raise UsageError("give the static load one way: --force, --load or --log with --at")
+        raise UsageError("give the static load one way: --strut-force, --load or --log with --at")
     if at is not None and log is None:
         raise UsageError("--at names a second of a log: give the log with --log LOG")
     if force is not None:
@@ -178,8 +193,8 @@ def _naming_the_second(log: Path | None, at: str | None):
 
 
 def simulate(
-    position: StrutPosition = Position.LR,
-    force: Force = None,
+    position: StrutPosition = LEFT_REAR,
+    strut_force: StrutForce = None,
     load: Load = None,
     log: LogFile = None,
     at: At = None,
@@ -196,6 +211,7 @@ def simulate(
     truck: TruckName = DEFAULT_TRUCK,
     out: OutFolder = None,
     as_json: Json = False,
+    force: OldForce = None,
 ) -> None:
     """Run the two-mass model [7.2]-[7.3] of one loaded strut over a bump, pothole, step
     or road profile: peaks, whether and when it bottoms out and meets its stop (a rigid
@@ -206,12 +222,17 @@ def simulate(
     bottoms the strut; with --out also sweep_<name>.csv, .json and a figure
     sweep_<name>.png of the smallest stroke and the tire forces against the value.
 
-    Exit code 0: run; 1: the model refuses the load, or --out cannot be written; 2: a
-    usage error.
+    Exit code 0: run; 1: the model refuses the load, or writing into --out fails; 2: a
+    usage error (an --out that cannot be written among them).
     """
     strut = position.value
+    force = renamed(strut_force, force, "--strut-force", "--force")
     with user_errors(code=2):
         profile = load_truck(truck)
+        if out is not None:  # before any work, as every command checks its --out
+            from haulcli.jobs import check_out_path
+
+            check_out_path(out)
         spec = parse_sweep(sweep) if sweep else None
         road_input = _road(bump, pothole, step, road, speed, start, length, duration)
         static, source = _static_force(profile, strut, force, load, log, at, spec)
@@ -222,6 +243,7 @@ def simulate(
             )
         _show_sweep(found, profile, strut, static, road_input, out, as_json)
         return
+    assert static is not None  # None only for a load sweep
     with user_errors(code=1), _naming_the_second(log, at):
         setup = sim.setup(profile, strut, static, thesis_config)
         outcome = sim.run(setup, road_input)
@@ -238,12 +260,10 @@ def _title(setup: sim.Setup, road: sim.Road) -> str:
 
 def _write(out: Path, files: dict) -> list[Path]:
     """Write ``files`` (name to text or bytes) into ``out`` as one set, all or none, as
-    analyze writes a log's outputs; an unwritable folder is one line and exit 1."""
+    analyze writes a log's outputs (the folder checked before the run: exit 2); a write
+    that fails is one line and exit 1."""
     from haulcli.io.writers import OutputSet, os_reason
-    from haulcli.jobs import check_out_folder
 
-    with user_errors(code=1):
-        check_out_folder(out)
     try:
         with OutputSet() as outputs:
             for name, data in files.items():
@@ -278,10 +298,11 @@ def _show_run(
         figure = two_mass_run(
             outcome.table, setup.threshold, title, _note(setup, source), outcome.stop_force
         )
+        made = SimulateOutputs()
         files = {
-            "simulate.timeseries.csv": outcome.table.to_csv(index=False),
-            "simulate.summary.json": dumps_json(summary),
-            "simulate.png": save(figure),
+            made.table: outcome.table.to_csv(index=False),
+            made.summary: dumps_json(summary),
+            made.figure: save(figure),
         }
         written = _write(out, files)
     if as_json:
@@ -395,10 +416,11 @@ def _show_sweep(
             title,
             "tire forces per tire; the strut's stop is rigid (no stroke left at 0)",
         )
+        made = SimulateOutputs(name)
         files = {
-            f"sweep_{name}.csv": pd.DataFrame(result.rows).to_csv(index=False),
-            f"sweep_{name}.json": dumps_json(result.as_dict()),
-            f"sweep_{name}.png": save(figure),
+            made.table: pd.DataFrame(result.rows).to_csv(index=False),
+            made.summary: dumps_json(result.as_dict()),
+            made.figure: save(figure),
         }
         written = _write(out, files)
     if as_json:

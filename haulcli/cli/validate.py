@@ -33,9 +33,14 @@ def validate_model(as_json: Json = False, plot: PlotFile = None) -> None:
     (with --plot FILE also drawn); exit 1 if any is out of tolerance."""
     with user_errors(code=2):
         fmt = _plot_format(plot)
+        if plot is not None:  # before any work, as every command checks its output
+            from haulcli.jobs import check_out_path
+
+            check_out_path(plot, "plot", folder=False)
     checks = validation_checks()
     failed = [c for c in checks if not c.ok]
     if plot is not None:
+        assert fmt is not None  # a plot's format, checked above
         _draw(checks, plot, fmt)
     if as_json:
         print_json({"checks": [c.as_dict() for c in checks], "failed": len(failed)})

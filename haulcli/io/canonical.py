@@ -146,4 +146,5 @@ class BatchConverter:
         """A long batch's samples (``channels``: each row's channel) for the pivot."""
         times = self._times(batch, rows)
         values, text = self._numbers(batch, rows, "value")
+        assert self.long is not None  # a long log's batch
         return self.long.frame(channels, times.seconds, values, text, rows, times.good)

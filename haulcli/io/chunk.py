@@ -7,8 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyarrow as pa
 
-#: Time as read from a timestamped log.
-TIME_TYPE = pa.timestamp("ms", tz="UTC")
+from haulcli.contract import TIME_TYPE as TIME_TYPE  # time as read: the contract's
 
 
 @dataclass

@@ -235,7 +235,7 @@ def fold(header: str) -> tuple[str | None, str | None]:
         return None, None
     rest_of_header, bracket = _unit_bracket(header)
     tokens = words(rest_of_header)
-    stated = [t for t in tokens if t in PRESSURE_UNITS]
+    stated: list[str | None] = [t for t in tokens if t in PRESSURE_UNITS]
     if bracket is not None:
         stated = [UNIT_ALIASES["pressure"].get("".join(words(bracket)))] + stated
     unit = next((u for u in stated if u), None)

@@ -15,7 +15,6 @@ from haulcli.errors import HaulError, UsageError
 from haulcli.io.columns import (
     CHANNEL_KIND,
     OPTIONAL_CHANNELS,
-    PRESSURE_UNITS,
     UNIT_ALIASES,
     UNITS,
     fold,
@@ -88,8 +87,9 @@ def parse_column_map(pairs: list[str] | None) -> dict[str, str]:
         channel = known.get(key.strip().lower())
         if not sep or not column or channel is None:
             raise HaulError(
-                f"--map {pair!r}: expected CHANNEL=COLUMN with CHANNEL one of "
-                f"{', '.join(known.values())}"
+                f"column_map {pair!r}: expected CHANNEL=COLUMN with CHANNEL one of "
+                f"{', '.join(known.values())}",
+                field="column_map",
             )
         mapping[channel] = column
     return mapping
@@ -113,11 +113,13 @@ def unit_option(value: str) -> tuple[str, str]:
     if kind in CHANNEL_KIND and CHANNEL_KIND[kind] == "pressure":
         kind = "pressure"  # LF=psi reads as pressure=psi
     if kind not in UNITS:
-        raise UsageError(f"--units {value!r}: expected {UNITS_HELP}")
+        raise UsageError(f"units {value!r}: expected {UNITS_HELP}", field="units")
     found = UNIT_ALIASES[kind].get(spelled) or (spelled if spelled in UNITS[kind] else None)
     if found is None:
         known = ", ".join(UNITS[kind])
-        raise UsageError(f"--units {value!r}: {kind} units are {known} (expected {UNITS_HELP})")
+        raise UsageError(
+            f"units {value!r}: {kind} units are {known} (expected {UNITS_HELP})", field="units"
+        )
     return kind, found
 
 
@@ -133,19 +135,11 @@ def unit_options(units) -> dict[str, str]:
     for value in units:
         kind, unit = unit_option(value)
         if options.get(kind, unit) != unit:
-            raise UsageError(f"--units: two {kind} units given ({options[kind]} and {unit})")
+            raise UsageError(
+                f"units: two {kind} units given ({options[kind]} and {unit})", field="units"
+            )
         options[kind] = unit
     return options
-
-
-def units_option(units) -> str | None:
-    """The ``--units`` option's pressure unit, checked and in lower case (None: not given)."""
-    if isinstance(units, str) and "=" not in units:
-        option = units.lower()
-        if option not in PRESSURE_UNITS:
-            raise UsageError(f"--units {units!r}: expected one of {', '.join(PRESSURE_UNITS)}")
-        return option
-    return unit_options(units).get("pressure")
 
 
 def looks_like_header(cells: Sequence, mapped: Collection[str] = ()) -> bool:
@@ -160,6 +154,11 @@ def looks_like_header(cells: Sequence, mapped: Collection[str] = ()) -> bool:
         return True
     channels = {fold(n)[0] for n in names} | {c for c in MAPPABLE if c in mapped}
     timed = "time" in channels or "time" in mapped
+    if timed and "field" in channels and not set(POSITIONS) & channels:
+        from haulcli.io.trend import looks_trend
+
+        if looks_trend(names):  # a trend export: ReadTime, Parameter, Min, Max, Mean ...
+            return True
     return timed and bool(set(POSITIONS) & channels or {"field", "value"} <= channels)
 
 
@@ -180,11 +179,6 @@ def looks_long(headers: Sequence[str]) -> bool:
     """A long export: field and value columns, and no pressure column of its own."""
     channels = {fold(h)[0] for h in headers}
     return {"field", "value"} <= channels and not set(POSITIONS) & channels
-
-
-def pressure_unit(channel: str, stated: str | None, option: str | None) -> str:
-    """The unit of a pressure: ``--units``, else as its header states, else kPa."""
-    return channel_unit(channel, stated, option)
 
 
 def channel_unit(channel: str, stated: str | None, option: str | None) -> str:
@@ -318,7 +312,9 @@ def resolve(
             f"(columns: {', '.join(headers)}); name them with --map CHANNEL=COLUMN",
         )
     columns = {c: found[c][0] for c in found if c != "name" or layout == "long"}
-    plan_units, channel_units, sources = {}, {}, {}
+    plan_units: dict[str, str] = {}
+    channel_units: dict[str, str] = {}
+    sources: dict[str, str] = {}
     if layout == "wide":
         for channel in (*POSITIONS, "speed", "payload"):
             if channel in columns:

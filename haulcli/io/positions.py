@@ -50,7 +50,9 @@ class Positions:
 
         self.path = Path(path)
         if not tolerance_s > 0:
-            raise UsageError(f"--positions-tolerance {tolerance_s:g}: seconds, > 0")
+            raise UsageError(
+                f"positions_tolerance {tolerance_s:g}: seconds, > 0", field="positions_tolerance"
+            )
         self.tolerance_s = float(tolerance_s)
         table = _read(self.path)
         channels: dict[str, str] = {}
@@ -67,8 +69,9 @@ class Positions:
         )
         if "time" not in channels or kind is None:
             raise UsageError(
-                f"--positions {self.path}: expected a time column and latitude/longitude or "
-                f"x/y columns (columns: {', '.join(table.column_names)})"
+                f"positions {self.path}: expected a time column and latitude/longitude or "
+                f"x/y columns (columns: {', '.join(table.column_names)})",
+                field="positions",
             )
         self.kind = kind
         problems = Problems(str(self.path))
@@ -78,7 +81,9 @@ class Positions:
         a, b = (_floats(table.column(channels[c])) for c in POSITION_CHANNELS[kind])
         good = times.good & np.isfinite(a) & np.isfinite(b)
         if not good.any():
-            raise UsageError(f"--positions {self.path}: no row with a usable time and position")
+            raise UsageError(
+                f"positions {self.path}: no row with a usable time and position", field="positions"
+            )
         order = np.argsort(times.seconds[good], kind="stable")
         self.seconds = times.seconds[good][order]
         self.a, self.b = a[good][order], b[good][order]
@@ -112,7 +117,7 @@ def _read(path: Path):
     import pyarrow.parquet as pq
 
     if not path.is_file():
-        raise UsageError(f"--positions {path}: no such file")
+        raise UsageError(f"positions {path}: no such file", field="positions")
     try:
         if path.suffix.lower() in (".parquet", ".pq"):
             return pq.read_table(path)
@@ -120,7 +125,9 @@ def _read(path: Path):
         return pcsv.read_csv(path, convert_options=text)
     except (pa.ArrowInvalid, OSError, UnicodeDecodeError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise UsageError(f"--positions {path}: not a CSV or Parquet table ({first})") from None
+        raise UsageError(
+            f"positions {path}: not a CSV or Parquet table ({first})", field="positions"
+        ) from None
 
 
 def _floats(column) -> np.ndarray:

@@ -18,7 +18,7 @@ reduces a fast log to 1 Hz. :class:`LogReader` runs them in order.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 from typing import NoReturn
 
 import numpy as np
@@ -32,6 +32,7 @@ from haulcli.io.pivot import LongFields, complete_seconds, pivot
 from haulcli.io.plan import parse_column_map
 from haulcli.io.source import Source
 from haulcli.io.times import TimeOptions, check_time_format, zone
+from haulcli.io.trend import TrendExport, looks_trend
 from haulcli.io.validation import Problems, ReadError
 
 __all__ = ["TIME_TYPE", "Chunk", "LogReader", "parse_column_map"]
@@ -43,7 +44,9 @@ CSV_BLOCK_BYTES = 1 << 22
 
 def check_resample(method: str | None) -> None:
     if method is not None and method not in rate.RESAMPLE_METHODS:
-        raise UsageError(f"--resample {method!r}: expected {', '.join(rate.RESAMPLE_METHODS)}")
+        raise UsageError(
+            f"resample {method!r}: expected {', '.join(rate.RESAMPLE_METHODS)}", field="resample"
+        )
 
 
 class LogReader:
@@ -117,6 +120,9 @@ class LogReader:
         try:
             mapped = tuple((column_map or {}).values())
             self._source = Source(path, delimiter, decimal, sheet, skip_rows, mapped)
+            if looks_trend(self._source.headers):  # intervals, not seconds: not ours
+                source, self._source = self._source, None
+                raise TrendExport(source)
             self.plan = _resolve(self._source, column_map, options)
         except ReadError as exc:
             if self._source is not None:
@@ -142,7 +148,7 @@ class LogReader:
         time_options = TimeOptions(
             timezone, time_format, dayfirst, self._source.decimal, self.plan.time_unit
         )
-        self._long = None
+        self._long: LongFields | None = None
         if self.layout == "long":
             self._long = LongFields(self.columns, machine, options, self.units, self.channel_units)
         self._batches = BatchConverter(
@@ -224,6 +230,7 @@ class LogReader:
 
     def _raw(self) -> Iterator[tuple]:
         """(batch, rows, channels) as read: rows numbered, a long log's rows selected."""
+        assert self._source is not None  # open from a successful start on
         batches = self._source.batches(self.plan.read, BATCH_ROWS, CSV_BLOCK_BYTES)
         items = []
         for batch in batches:
@@ -236,11 +243,11 @@ class LogReader:
         if self._long is not None:  # read whole: every field is known before converting
             self.missing = self._long.check() if self.rows_read else []
             _report_missing(self.problems, self.missing)
-            met = set(self._long.fields.values()) & set(OPTIONAL_CHANNELS)
+            met = set(OPTIONAL_CHANNELS) & set(self._long.fields.values())
             self._long.optional.update(met)
             yield from items
 
-    def _convert(self) -> Iterator:
+    def _convert(self) -> Generator:
         """Each batch converted: a chunk (wide layout) or a sample frame (long)."""
         try:
             yield from self._batches.convert(self._raw())
@@ -249,6 +256,7 @@ class LogReader:
 
     def _pivoted(self, frames) -> Iterator[Chunk]:
         time_column = self.columns["time"]
+        assert self._long is not None  # only a long log's frames are pivoted
         for frame in complete_seconds(frames):
             yield pivot(
                 frame, self.time_kind, self._long.optional, self.problems, time_column,
@@ -260,10 +268,12 @@ class LogReader:
     def line(self, row: int) -> int:
         """The report row for a 0-based data row: a CSV line number, a sheet row or a
         1-based Parquet row."""
+        assert self._source is not None  # open from a successful start on
         return self._source.line(row)
 
     def close(self) -> None:
         self._converted.close()
+        assert self._source is not None  # open from a successful start on
         self._source.close()
 
 
@@ -311,6 +321,7 @@ def _rate_of(pieces: list, long: bool) -> float | None:
 def _ending_error(reader: LogReader, usable: int) -> ReadError | None:
     """What stops a log once read whole (``usable`` rows with a usable time), if
     anything: no data rows, every line of another width, no usable time."""
+    assert reader._source is not None  # open from a successful start on
     skipped = reader._source.skipped.count
     if reader.rows_read == 0 and skipped:
         return ReadError(

@@ -104,8 +104,9 @@ def delimiter_option(value: str | None) -> str | None:
     found = DELIMITER_NAMES.get(value.lower(), value)
     if found not in DELIMITERS:
         raise UsageError(
-            f"--delimiter {value!r}: expected one of ',', ';', '|' or tab (also: comma, "
-            "semicolon, bar)"
+            f"delimiter {value!r}: expected one of ',', ';', '|' or tab (also: comma, "
+            "semicolon, bar)",
+            field="delimiter",
         )
     return found
 
@@ -116,7 +117,7 @@ def decimal_option(value: str | None) -> str | None:
         return None
     found = {"point": ".", "dot": ".", "comma": ","}.get(value.lower(), value)
     if found not in DECIMALS:
-        raise UsageError(f"--decimal {value!r}: expected '.' or ','")
+        raise UsageError(f"decimal {value!r}: expected '.' or ','", field="decimal")
     return found
 
 
@@ -129,7 +130,10 @@ def skip_rows_option(value) -> int | None:
     except (TypeError, ValueError):
         number = -1
     if number < 0 or str(number) != str(value).strip():
-        raise UsageError(f"--skip-rows {value!r}: the number of lines above the header (0 or more)")
+        raise UsageError(
+            f"skip_rows {value!r}: the number of lines above the header (0 or more)",
+            field="skip_rows",
+        )
     return number
 
 
@@ -227,8 +231,8 @@ class SkippedLines:
 
     def report(self, problems: Problems) -> None:
         """Add a problem per kept line, and one for the lines beyond those."""
-        lines = self.lines or []
-        lines = lines + [None] * (len(self.kept) - len(lines))
+        lines: list[int | None] = list(self.lines or [])
+        lines += [None] * (len(self.kept) - len(lines))
         for skipped, line in zip(self.kept, lines, strict=False):
             problems.add(
                 "truncated-line",
@@ -541,6 +545,7 @@ class Source:
                 ) from exc
             return
         if self.format == "xlsx":
+            assert self._book is not None  # an xlsx source has its workbook
             yield from self._book.batches(columns, batch_rows)
             return
         yield from self._csv_batches(columns, block_bytes)
@@ -576,6 +581,7 @@ class Source:
     def finish(self, problems: Problems) -> None:
         """After the last batch: rows renumbered as report rows, skipped lines reported."""
         if self.format == "xlsx":
+            assert self._book is not None  # an xlsx source has its workbook
             self._book.finish(problems)
             return
         if self.format == "csv":
@@ -595,6 +601,7 @@ class Source:
         if self.format == "parquet":
             return row + 1
         if self.format == "xlsx":
+            assert self._book is not None  # an xlsx source has its workbook
             return self._book.line(row)
         return self.skipped.line(row)
 

@@ -125,6 +125,11 @@ class TimeForm:
     def decided(self) -> bool:
         return self.how is not None
 
+    @property
+    def order_untold(self) -> bool:
+        """Day-month dates seen, and nothing has told their order (no day above 12)."""
+        return not self.decided and self._pending is not None
+
     # -- deciding ------------------------------------------------------------------
 
     def learn(self, array: pa.Array) -> bool:
@@ -237,7 +242,9 @@ class TimeForm:
             self._decide("iso", "timestamp", "ISO 8601")
         elif best == "ymd":
             sample = cells.filter(pa.array(match(cells, YMD)))[0].as_py()
-            sep = re.match(r"\d{4}([./-])", sample).group(1)
+            found = re.match(r"\d{4}([./-])", sample)
+            assert found is not None  # the cell matches YMD
+            sep = found.group(1)
             self._decide_format(f"%Y{sep}%m{sep}%d" + _clock_format(sample))
         else:
             self._learn_order(cells.filter(pa.array(match(cells, DMY))))

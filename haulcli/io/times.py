@@ -62,8 +62,9 @@ def zone(name: str | None) -> ZoneInfo | None:
         return ZoneInfo(name)
     except (ZoneInfoNotFoundError, ValueError, OSError):
         raise UsageError(
-            f"--timezone {name!r}: not a time zone name (an IANA name such as "
-            "America/Edmonton, Australia/Perth or UTC)"
+            f"timezone {name!r}: not a time zone name (an IANA name such as "
+            "America/Edmonton, Australia/Perth or UTC)",
+            field="timezone",
         ) from None
 
 
@@ -71,7 +72,8 @@ def check_time_format(fmt: str | None) -> None:
     """UsageError for a ``--time-format`` without a date or time directive."""
     if fmt is not None and not re.search(r"%[dmyYHIMSbBjfpzZ]", fmt):
         raise UsageError(
-            f"--time-format {fmt!r}: expected a strftime format such as '%d.%m.%Y %H:%M:%S'"
+            f"time_format {fmt!r}: expected a strftime format such as '%d.%m.%Y %H:%M:%S'",
+            field="time_format",
         )
 
 
@@ -198,7 +200,9 @@ class TimeReader:
             return np.full(len(array), np.nan), None
         if self.form.how in ("iso", "native"):  # text among typed times: as a workbook writes them
             return self._iso(text)
-        parsed = strptime(text, self.fmt)
+        fmt = self.fmt
+        assert fmt is not None  # the times are text of a strftime format
+        parsed = strptime(text, fmt)
         if parsed.dt.tz is not None:
             return _epoch(parsed), None
         return _epoch(parsed), np.ones(len(text), bool)

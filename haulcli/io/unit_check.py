@@ -93,7 +93,9 @@ class PressureTally:
         self.samples = dict.fromkeys(POSITIONS, 0)
         self.dropped = dict.fromkeys(POSITIONS, 0)
         self.below_floor = dict.fromkeys(POSITIONS, 0)
-        self.positive_values = {p: [] for p in POSITIONS}
+        self.positive_values: dict[str, list[np.ndarray]] = {p: [] for p in POSITIONS}
+        #: Position to the unit the unit checks found likely (:meth:`check_units`).
+        self.likely: dict[str, str] = {}
 
     def add(self, position: str, values: np.ndarray, keep: np.ndarray, valid: np.ndarray):
         """Count a chunk's pressures of one position (``keep``: rows kept, ``valid``:
@@ -118,12 +120,12 @@ class PressureTally:
         sources = sources if sources is not None else getattr(units, "sources", None)
         if expected is None:
             expected = default_pressures()
-        stats = {
+        found = {
             p: self._percentiles(p)
             for p in POSITIONS
             if p not in flagged and p not in absent and p in expected
         }
-        stats = {p: s for p, s in stats.items() if s is not None}
+        stats = {p: s for p, s in found.items() if s is not None}
         loaded = _shows_load(stats)
         for position, (low, median, high) in stats.items():
             unit = units.get(position) or "kpa"
@@ -135,7 +137,8 @@ class PressureTally:
     def _percentiles(self, position: str) -> tuple[float, float, float] | None:
         """The 10th, 50th and 90th percentile of a position's sampled pressures as read
         (plausible ones only, unless most are implausible: a unit far off). [kPa]"""
-        values = np.concatenate([v for v in self.positive_values[position] if v.size] or [[]])
+        sampled = [v for v in self.positive_values[position] if v.size]
+        values = np.concatenate(sampled or [np.empty(0)])
         values = values[np.isfinite(values)]
         plausible = values[(values >= PLAUSIBLE_KPA[0]) & (values <= PLAUSIBLE_KPA[1])]
         if plausible.size >= values.size / 2:  # stray samples do not decide; a wrong unit does
@@ -161,6 +164,7 @@ class PressureTally:
             source = sources.get(position, "default")
             for name, factor in PRESSURE_UNITS.items():
                 if name != unit and UNIT_HINT_KPA[0] <= raw * factor <= UNIT_HINT_KPA[1]:
+                    self.likely[position] = name
                     hint = (
                         f"; it looks like {_UNIT_NAMES[name]}: pass --units {name}"
                         f"{_override(source)}"
@@ -205,6 +209,7 @@ class PressureTally:
                 break
         if likely is None:
             return  # no unit fits either: not a unit the check can name
+        self.likely[position] = likely
         problems.add(
             "implausible-unit",
             f"{position}: {low:.0f}-{high:.0f} kPa read in {_read_as(unit, source)} (10th to "

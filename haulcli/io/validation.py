@@ -16,6 +16,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 
+from haulcli.contract import DEFAULT_MAX_GAP
 from haulcli.errors import HaulError
 from haulcli.io.unit_check import PLAUSIBLE_KPA, PressureTally, expected_pressures
 from haulcli.profiles import POSITIONS
@@ -85,7 +86,16 @@ KINDS = {
         "warning",
         "seconds without a position: left out of the road segments, never interpolated",
     ),
+    "trend-row": (
+        "warning",
+        "a trend row that cannot summarise its interval: Samples 0, Min above Max, a mean "
+        "or median outside them (dropped)",
+    ),
+    "trend-missing": ("warning", "a trend parameter missing in some intervals"),
 }
+
+#: Pressure units as messages write them.
+_UNIT_TEXT = {"kpa": "kPa", "psi": "psi", "bar": "bar", "mpa": "MPa"}
 
 #: Problems listed one by one per kind; beyond this they are only counted.
 LISTED_PER_KIND = 50
@@ -212,11 +222,11 @@ class Problems:
 class Screened:
     """What the screen decided for one chunk (arrays over the chunk's rows)."""
 
-    keep: object
+    keep: np.ndarray
     """Rows kept (repeated or backward timestamps dropped)."""
-    valid: dict
+    valid: dict[str, np.ndarray]
     """Per position: the sample is usable (kept row, positive, plausible)."""
-    restart: object
+    restart: np.ndarray
     """Models with memory restart at this row (first row, or after a long gap)."""
 
 
@@ -253,7 +263,7 @@ class Screen:
     def __init__(
         self,
         problems: Problems,
-        max_gap: float = 5.0,
+        max_gap: float = DEFAULT_MAX_GAP,
         columns: dict | None = None,
         max_bad_fraction: float = MAX_BAD_FRACTION,
     ):
@@ -399,8 +409,8 @@ class Screen:
         implies (:func:`~haulcli.io.unit_check.expected_pressures`); without it only the
         floor check is made.
         """
-        self._mostly_bad()
         self.pressures.check_units(self.problems, units, expected, self.columns, self.absent)
+        self._mostly_bad()
 
     def _mostly_bad(self) -> None:
         limit = self.max_bad_fraction
@@ -428,10 +438,17 @@ class Screen:
                 continue
             share = self.pressures.dropped[position] / self.rows
             if share > limit:
+                likely = self.pressures.likely.get(position)
+                cause = (
+                    f": the unit looks wrong (it looks like {_UNIT_TEXT.get(likely, likely)}: "
+                    f"pass --units {likely})"
+                    if likely
+                    else ""
+                )
                 self.problems.add(
                     "mostly-bad",
                     f"{share:.0%} of the {position} samples are unusable (blank, text, zero "
-                    f"or implausible), more than --max-bad-fraction {limit:g} allows",
+                    f"or implausible), more than --max-bad-fraction {limit:g} allows{cause}",
                     column=self.columns[position],
                     value=f"{share:.3g}",
                 )

@@ -18,6 +18,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pyarrow loads with the first table written, not for a JSON file
+    import queue
+    import threading
+    from collections import deque
+    from concurrent.futures import Future, ThreadPoolExecutor
+
     import pyarrow as pa
 
 #: Parquet settings: dictionary encoding only for the low-cardinality ``position``
@@ -96,11 +101,6 @@ def _finite(value):
     if isinstance(value, list | tuple):
         return [_finite(v) for v in value]
     return value
-
-
-def write_json(target, data) -> None:
-    """Write JSON atomically (see :func:`dumps_json`)."""
-    write_text(target, dumps_json(data))
 
 
 def rows_csv(rows: list[dict], columns) -> str:
@@ -334,7 +334,8 @@ class _ParallelCsv:
         except BaseException:
             self._sink.close()
             raise
-        self._pool = self._pending = None
+        self._pool: ThreadPoolExecutor | None = None
+        self._pending: deque[Future[pa.Buffer]] | None = None
         self._window = 2 * threads  # slices made or being made, not yet written
         self._failed = False
         if threads > 1:
@@ -362,6 +363,7 @@ class _ParallelCsv:
                 if self._pool is None:
                     self._sink.write(self._text(piece))
                     continue
+                assert self._pending is not None  # made with the pool
                 self._pending.append(self._pool.submit(self._text, piece))
                 while len(self._pending) >= self._window:
                     self._sink.write(self._pending.popleft().result())
@@ -413,7 +415,7 @@ class TableWriter:
         self.schema = schema.with_metadata(metadata) if metadata else schema
         self.rows = 0
         self.background = background
-        self._thread = None
+        self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
         self._raised = self._dropping = self._closing = False
 
@@ -431,7 +433,7 @@ class TableWriter:
             import queue
             import threading
 
-            self._queue = queue.Queue(maxsize=self.QUEUE)
+            self._queue: queue.Queue[object] = queue.Queue(maxsize=self.QUEUE)
             self._thread = threading.Thread(
                 target=self._drain, name=f"haulcli-write-{self.path.name}", daemon=True
             )

@@ -269,7 +269,8 @@ def _with_stop(free, y0, t_eval, options, stop, constants, road):
         return stop_force(t, y[0])
 
     for event, direction in ((hits, 1), (rearms, -1), (passes, 1), (releases, -1)):
-        event.terminal, event.direction = True, direction
+        # solve_ivp reads an event's options from attributes of the function.
+        event.terminal, event.direction = True, direction  # type: ignore[attr-defined]
 
     t, done, mode, y = 0.0, 0, "armed", np.asarray(y0, dtype=float)
     for _ in range(_MAX_SWITCHES):
@@ -277,7 +278,7 @@ def _with_stop(free, y0, t_eval, options, stop, constants, road):
         on_stop = mode == "contact"
         if on_stop:
             events = [releases]
-            state = [y[1], y[3]]
+            state = np.array([y[1], y[3]])
             rhs = common
         else:
             events = [hits] if mode == "armed" else [rearms, passes]
@@ -288,7 +289,7 @@ def _with_stop(free, y0, t_eval, options, stop, constants, road):
             else None
         )
         k = 0 if solution is None else len(solution.t)
-        if k:  # no sample may fall between two events
+        if solution is not None and k:  # no sample may fall between two events
             if on_stop:
                 z, u = solution.y
                 x1[done : done + k], x2[done : done + k] = z + stop, z
@@ -311,6 +312,7 @@ def _with_stop(free, y0, t_eval, options, stop, constants, road):
             if done < n:
                 raise RuntimeError(f"the two-mass model did not integrate to {end:g} s")
             return x1, x2, v1, v2, contact, impacts
+        assert solution is not None  # an event fired in it
         event, at = fired[0]
         t = float(solution.t_events[events.index(event)][0])
         if event is releases:  # off the stop, at rest relative to it

@@ -35,11 +35,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from haulcli.contract import FATIGUE_SERIES
+
 #: Names of the load series :func:`load_series` makes: the strut forces, then the frame's.
-SERIES = ("LF", "RF", "LR", "RR", "rack", "pitch")
+SERIES = FATIGUE_SERIES
 
 
 @dataclass(frozen=True)
@@ -490,7 +493,7 @@ def damage_table(cycles: Mapping, curve: SNCurve, equivalent_cycles: float) -> d
         [kN]; ``damage`` (Miner's sum; a *relative damage index* where ``calibrated`` is
         false) [-]; ``equivalent_range_kn`` [kN]; ``calibrated`` (the curve's flag).
     """
-    rows = {
+    rows: dict[str, list[Any]] = {
         "series": [],
         "cycles": [],
         "largest_range_kn": [],

@@ -17,7 +17,7 @@ References
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -245,13 +245,14 @@ def depth_of_influence(area):
 
 
 class BurgersStrain(NamedTuple):
-    """The three parts of a Burgers body's strain. [-]"""
+    """The three parts of a Burgers body's strain (each a float, an ndarray or a Series,
+    as the stress is). [-]"""
 
-    elastic: object
+    elastic: Any
     """Instantaneous elastic strain of the Maxwell spring, ``σ/E2``; gone on unloading."""
-    delayed: object
+    delayed: Any
     """Delayed elastic strain of the Kelvin–Voigt element; recovers over ``η1/E1``."""
-    permanent: object
+    permanent: Any
     """Viscous flow of the Maxwell dashpot; stays (rutting)."""
 
     @property

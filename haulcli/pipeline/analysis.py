@@ -95,7 +95,7 @@ class Options:
     ground: str = "rigid"
     ground_mode: str | None = None
     passes: int = 1
-    max_gap: float = 5.0
+    max_gap: float = contract.DEFAULT_MAX_GAP
     target_payload: float | None = None
     balance: bool = False
     ground_profile: Ground | None = None
@@ -109,31 +109,45 @@ class Options:
 
     def __post_init__(self):
         if self.ground not in GROUNDS:
-            raise UsageError(f"--ground {self.ground!r}: expected rigid or oilsand")
+            raise UsageError(f"ground {self.ground!r}: expected rigid or oilsand", field="ground")
         if self.ground_mode not in (None, *GROUND_MODES):
-            raise UsageError(f"--ground-mode {self.ground_mode!r}: expected standing or moving")
+            raise UsageError(
+                f"ground_mode {self.ground_mode!r}: expected standing or moving",
+                field="ground_mode",
+            )
         if self.passes < 1:
-            raise UsageError(f"--pass {self.passes}: the first pass over fresh ground is 1")
+            raise UsageError(
+                f"passes {self.passes}: the first pass over fresh ground is 1", field="passes"
+            )
         if (self.bands or self.ground_profile is not None) and self.ground != "oilsand":
-            flag = "--bands" if self.bands else "--ground-profile"
-            raise UsageError(f"{flag} is for oil sand: add --ground oilsand")
+            name = "bands" if self.bands else "ground_profile"
+            raise UsageError(f"{name} is for oil sand: add ground='oilsand'", field=name)
         if not self.max_gap > 0:
-            raise UsageError(f"--max-gap {self.max_gap}: must be > 0 seconds")
+            raise UsageError(f"max_gap {self.max_gap}: must be > 0 seconds", field="max_gap")
         if self.target_payload is not None and not self.target_payload > 0:
-            raise UsageError(f"--target-payload {self.target_payload}: must be > 0 tonnes")
+            raise UsageError(
+                f"target_payload {self.target_payload}: must be > 0 tonnes",
+                field="target_payload",
+            )
         if self.payload_calibration not in PAYLOAD_CALIBRATIONS:
             raise UsageError(
-                f"--payload-calibration {self.payload_calibration!r}: expected "
-                f"{' or '.join(PAYLOAD_CALIBRATIONS)}"
+                f"payload_calibration {self.payload_calibration!r}: expected "
+                f"{' or '.join(PAYLOAD_CALIBRATIONS)}",
+                field="payload_calibration",
             )
         if self.reference not in REFERENCES:
-            raise UsageError(f"--reference {self.reference!r}: expected {' or '.join(REFERENCES)}")
+            raise UsageError(
+                f"reference {self.reference!r}: expected {' or '.join(REFERENCES)}",
+                field="reference",
+            )
         if not self.segment_m > 0:
-            raise UsageError(f"--segment {self.segment_m:g}: a segment's edge in metres, > 0")
+            raise UsageError(
+                f"segment_m {self.segment_m:g}: a segment's edge in metres, > 0", field="segment_m"
+            )
         try:
             check_crs(self.crs)
         except ValueError as exc:
-            raise UsageError(f"--crs {exc}") from None
+            raise UsageError(f"crs {exc}", field="crs") from None
 
 
 class Analysis:
@@ -200,7 +214,7 @@ class Analysis:
         located = location is not None
         self.location = location
         self.locator = None
-        if located:
+        if location is not None:
             self.locator = Locator(location, options.crs, options.segment_m, options.max_gap)
         self.road = None
         if located or options.road:
@@ -307,6 +321,7 @@ class Analysis:
         for the rows."""
         from haulcli.io.columns import POSITION_CHANNELS
 
+        assert self.locator is not None and self.location is not None  # a located log's
         a, b = (chunk.optional.get(c) for c in POSITION_CHANNELS[self.location])
         if a is None or b is None:  # a long export's chunk without the field yet
             a = b = np.full(len(chunk), np.nan)
@@ -354,6 +369,7 @@ class Analysis:
         if self.oilsand:
             values["rut_depth_m"] = _nanmax(stack("rut_depth_m"))
             values["ground_strain_permanent"] = _nanmax(stack("ground_strain_permanent"))
+        assert self.road is not None  # tallied with a road
         self.road.add(chunk.seconds[kept], values)
 
     def _fatigue(self, chunk, kept, forces, speed) -> None:
@@ -467,6 +483,7 @@ class Analysis:
             second = np.repeat(np.arange(len(chunk)), len(POSITIONS))[valid]
             # Each row's place among the chunk's kept seconds (a valid sample is kept).
             place = (np.cumsum(kept) - 1)[second]
+            assert self._held is not None  # rows are held with the cycle columns
             self._held.append(_Held(rows, self._kept, count, place))
         self._kept += count
         return self._release(codes, numbers)

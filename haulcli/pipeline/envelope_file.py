@@ -12,6 +12,7 @@ import json
 
 import numpy as np
 
+from haulcli.contract import time_type
 from haulcli.errors import HaulError
 from haulcli.pipeline.envelopes import WINDOW_HALF_S, EnvelopeData, Grid, Window
 from haulcli.profiles import POSITIONS
@@ -55,7 +56,7 @@ def _parts(data: EnvelopeData) -> list[tuple]:
             ("window", w.name, k, w.seconds[i], ones.astype(float), ones, bottoming,
              _stats(data.channels, same, i, k))
         )  # fmt: skip
-    for k, p in enumerate(POSITIONS):
+    for index, p in enumerate(POSITIONS):
         grid, counts = data.grids[p], data.histograms[p]
         se, de = grid.stroke_edges, grid.deflection_edges
         i, j = np.nonzero(counts)
@@ -67,7 +68,7 @@ def _parts(data: EnvelopeData) -> list[tuple]:
         }
         n, nan = len(i), np.full(len(i), np.nan)
         parts.append(
-            ("histogram", None, np.full(n, k), nan, nan, counts[i, j],
+            ("histogram", None, np.full(n, index), nan, nan, counts[i, j],
              np.zeros(n, dtype=np.int64), bounds)
         )  # fmt: skip
     return parts
@@ -121,7 +122,7 @@ def table(data: EnvelopeData):
     missing = np.isnan(seconds)
     if data.time_kind == "timestamp":
         ms = np.rint(np.where(missing, 0.0, seconds) * 1000).astype(np.int64)
-        time = pa.array(ms, pa.timestamp("ms", tz="UTC"), mask=missing)
+        time = pa.array(ms, time_type(), mask=missing)
     else:
         time = pa.array(seconds, pa.float64(), mask=missing)
     stats = {
@@ -217,7 +218,7 @@ def _read_bins(columns: dict, channels: tuple) -> tuple:
     samples, bottoming = np.zeros(shape, np.int64), np.zeros(shape, np.int64)
     samples[at, position] = columns["samples"][rows]
     bottoming[at, position] = columns["bottoming_s"][rows]
-    stats = {}
+    stats: dict[str, dict[str, np.ndarray]] = {}
     for c in channels:
         stats[c] = {}
         for kind in KINDS:

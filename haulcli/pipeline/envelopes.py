@@ -395,7 +395,7 @@ class _Worst:
         self.name, self.channel, self.largest = name, channel, largest
         self.value = np.nan
         self.at = np.nan
-        self.position = None
+        self.position: str | None = None
         self.frame: tuple = (np.zeros(0), {})
 
     def candidate(self, seconds, ok, values, extremes):
@@ -415,7 +415,7 @@ class _Worst:
         worse = value > self.value if self.largest else value < self.value
         if not (np.isnan(self.value) or worse):
             return None
-        best = None
+        best: tuple[int, int] | None = None
         for k, p, v in found:
             if v != value:
                 continue
@@ -423,6 +423,7 @@ class _Worst:
             i = int(np.flatnonzero(ok[p] & (column == value))[0])
             if best is None or (i, k) < best:
                 best = (i, k)
+        assert best is not None  # ``value`` is one of ``found``
         self.value, self.at, self.position = value, float(seconds[best[0]]), POSITIONS[best[1]]
         return best
 
@@ -437,6 +438,7 @@ class _Worst:
         self.frame = _join(self.frame, frame)
 
     def window(self) -> Window:
+        assert self.position is not None  # a worst second was found
         seconds, values = self.frame
         return Window(
             self.name,

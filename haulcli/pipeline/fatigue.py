@@ -42,10 +42,17 @@ speed integrated (``v / 3.6 · Δt``, nothing across a gap longer than ``max_gap
 from __future__ import annotations
 
 from collections import deque
+from typing import Any
 
 import numpy as np
 
-from haulcli.contract import CYCLE_STATES
+from haulcli.contract import (
+    CYCLE_STATES,
+    FatigueCurve,
+    FatigueSeries,
+    FatigueSummary,
+    time_type,
+)
 from haulcli.models.fatigue import SERIES, SNCurve, load_series
 
 #: Bin widths of ``<stem>.rainflow.parquet``: the range and the mean of a cycle. [kN]
@@ -160,9 +167,9 @@ def segment_cycles(values, segments, passes: int = PASSES):
         order = np.argsort(seg, kind="stable")  # each segment's residue in its order
         r, seg = r[order], seg[order]
     kind = np.asarray(segments).dtype
-    pairs = np.concatenate(pairs) if pairs else np.empty((0, 2))
-    pair_seg = np.concatenate(pair_seg) if pair_seg else np.empty(0, kind)
-    return pairs, pair_seg, r, seg
+    all_pairs = np.concatenate(pairs) if pairs else np.empty((0, 2))
+    all_seg = np.concatenate(pair_seg) if pair_seg else np.empty(0, kind)
+    return all_pairs, all_seg, r, seg
 
 
 def _candidate_mask(r: np.ndarray, seg: np.ndarray) -> np.ndarray:
@@ -265,7 +272,8 @@ class FatigueTally:
         if codes is not None and len(codes):
             self._codes = np.concatenate([self._codes, np.asarray(codes, np.int8)])
             self._rows = np.concatenate([self._rows, np.asarray(rows, np.int64)])
-        pieces = [] if self._open is None else [self._open]
+        # (forces, km, codes, rows, each sample's second or None) of each stretch
+        pieces: list[list[Any]] = [] if self._open is None else [self._open]
         taken = 0
         while self._blocks and taken < len(self._codes):
             block = self._blocks[0]
@@ -273,6 +281,7 @@ class FatigueTally:
             k = min(len(km) - at, len(self._codes) - taken)
             codes_k = self._codes[taken : taken + k]
             rows_k = self._rows[taken : taken + k]
+            piece: list[Any]
             if second is None:  # a sample a second
                 piece = [forces[at : at + k], km[at : at + k], codes_k, rows_k, None]
             else:  # the seconds' samples, each with its second's state and cycle
@@ -587,7 +596,7 @@ class FatigueTally:
             }
         )
 
-    def summary(self, tonnes: float | None) -> dict:
+    def summary(self, tonnes: float | None) -> FatigueSummary:
         """The summary's ``fatigue`` block: the curve and its label, the tonnes and km
         the damage is put against, and per series the log's count."""
         totals = self.log_totals()
@@ -596,7 +605,7 @@ class FatigueTally:
         km = float(np.round(self.distance_km, 4)) if self.has_speed else None
         tonnes = None if tonnes is None else float(np.round(tonnes, 3))
         curve = self.curve
-        series = {}
+        series: dict[str, FatigueSeries] = {}
         for j, name in enumerate(SERIES):
             damage = float(totals["damage"][j]) if totals["seconds"][j] else None
             series[name] = {
@@ -622,7 +631,7 @@ class FatigueTally:
         }
 
 
-def curve_record(curve: SNCurve) -> dict:
+def curve_record(curve: SNCurve) -> FatigueCurve:
     """An S-N curve as the summary and the files' metadata record it."""
     return {
         "exponent": float(curve.exponent),
@@ -711,7 +720,7 @@ def damage_schema(time_kind: str):
     ``state`` and ``series`` text, the rest float64; null where not known."""
     import pyarrow as pa
 
-    time = pa.timestamp("ms", tz="UTC") if time_kind == "timestamp" else pa.float64()
+    time = time_type(time_kind)
     kinds = {"cycle": pa.int64(), "seconds": pa.int64(), "start": time,
              "state": pa.string(), "series": pa.string()}  # fmt: skip
     return pa.schema([(c, kinds.get(c, pa.float64())) for c in DAMAGE_COLUMNS])

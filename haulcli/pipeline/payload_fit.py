@@ -237,7 +237,8 @@ def fit_factor(strut, reference, front=None, rear=None) -> PayloadFit:
     residual[usable] = 100 * (factor * x[usable] - y[usable]) / y[usable]
     _, robust = _robust_sd(residual[used])
     rms = float(np.sqrt(np.mean(residual[used] ** 2)))
-    per_axle, note = None, "no front and rear parts given"
+    per_axle: PerAxle | None = None
+    note: str | None = "no front and rear parts given"
     if front is not None and rear is not None:
         f = np.asarray(front, dtype=float)[used]
         r = np.asarray(rear, dtype=float)[used]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from typing import TypeGuard
 
 import numpy as np
 
@@ -24,7 +25,7 @@ COLLAPSED_RATIO = 0.5
 MIN_HEALTH_CYCLES = 3
 
 
-def finite_number(value) -> bool:
+def finite_number(value: object) -> TypeGuard[float]:
     """Whether a cell of a cycle row is a finite number (not None, NaN, text or a bool)."""
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 

@@ -38,11 +38,16 @@ joined at the end, so the figures do not depend on the chunk size.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from haulcli.contract import DEFAULT_MAX_GAP
 from haulcli.pipeline.fatigue import PassDamage
 from haulcli.profiles import POSITIONS
+
+if TYPE_CHECKING:  # pyproj loads with the first geographic position
+    from pyproj import Transformer
 
 #: Default edge of a road segment's grid cell: about a truck and a half long, so a
 #: pothole is one segment and a ramp or a bend a few. [m]
@@ -184,11 +189,11 @@ class Locator:
     """
 
     def __init__(self, kind: str, crs: str | None = None, segment_m: float = SEGMENT_M,
-                 max_gap: float = 5.0):  # fmt: skip
+                 max_gap: float = DEFAULT_MAX_GAP):  # fmt: skip
         if kind not in LOCATION_KINDS:
             raise ValueError(f"location kind {kind!r}: expected geo or grid")
         self.kind, self.crs, self.segment_m, self.max_gap = kind, check_crs(crs), segment_m, max_gap
-        self._transformer = None
+        self._transformer: Transformer | None = None
         # x, y and seconds of the last LAG placed seconds
         self._last = (np.empty(0), np.empty(0), np.empty(0))
         self._heading = -1
@@ -332,11 +337,11 @@ class RoadTally:
         self._damage = PassDamage(curve)  # each pass's fatigue, counted once it is over
         self._blocks: list[_Block] = []
         self._codes = np.empty(0, np.int8)
-        self._open = None  # the pass the last block ended in, as far as it went
+        self._open: dict | None = None  # the pass the last block ended in, as far as it went
         self._totals: list = []  # the finished passes added up by segment, direction, leg
         # and day: a table a block, folded into one every _FOLD_EVERY blocks
         self._pass = 0  # the number of the last pass begun
-        self._key = None  # the last second's (ix, iy, leg, day) and its time
+        self._key: tuple | None = None  # the last second's (ix, iy, leg, day) and its time
         self._previous = np.full(len(POSITIONS), np.nan)  # pressures of the last second
         self._previous_s = np.nan
         self._going = -1  # the last state not a stop, before the block
@@ -355,7 +360,7 @@ class RoadTally:
         if len(seconds):
             self._blocks.append(_Block(np.asarray(seconds, dtype=float), len(seconds), values))
 
-    def take(self, codes: np.ndarray, state_names, final: bool = False) -> None:
+    def take(self, codes: np.ndarray | None, state_names, final: bool = False) -> None:
         """The states of the next seconds added (in order); the blocks now complete are
         tallied. A block ending in a stop waits until the stop's end is known (the stop
         is on the road only between two seconds of travel on one leg); ``final``: the
@@ -653,17 +658,6 @@ def derive(rows):
             rows["strut_damage_per_km"] = rows[struts].max(axis=1) / km
             rows["frame_damage_per_km"] = rows[["damage_rack", "damage_pitch"]].max(axis=1) / km
     return rows
-
-
-#: The figures derived from a road table's sums, after them.
-ROAD_DERIVED = (
-    "mean_speed_kmh",
-    "roughness_index",
-    "jolts_per_pass",
-    "bottoming_per_pass",
-    "strut_damage_per_km",
-    "frame_damage_per_km",
-)
 
 
 def _empty_rows(located: bool):

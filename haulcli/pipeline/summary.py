@@ -9,6 +9,7 @@ per-cycle statistics are the haul cycles' (:mod:`haulcli.pipeline.cycles.tracker
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any, cast
 
 import numpy as np
 
@@ -83,7 +84,8 @@ class Extremes:
 
     def summary(self, time_kind: str, events: int, topping: bool) -> PositionSummary:
         """The position's entry of the summary."""
-        entry: PositionSummary = {"samples": self.samples}
+        # Keyed by the extremes' names (EXTREMES ...), each a key of PositionSummary.
+        entry: dict[str, Any] = {"samples": self.samples}
         for name, _, _ in self.table:
             entry[name] = self.values.get(name)
             entry[f"{name}_at"] = format_time(self.at.get(name, np.nan), time_kind)
@@ -93,4 +95,4 @@ class Extremes:
         entry["bottoming_seconds"] = self.bottoming_seconds
         if topping:
             entry["topping_out_seconds"] = self.topping_seconds
-        return entry
+        return cast(PositionSummary, entry)

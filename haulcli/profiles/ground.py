@@ -94,11 +94,6 @@ class Ground:
             f"{parameter}": self.value(parameter, unit, end) * 1000.0 for parameter, unit in RANGED
         }
 
-    @property
-    def ranged(self) -> bool:
-        """Whether any Burgers parameter has a range (so bands can be drawn)."""
-        return any(getattr(self, f"{p}_{end}_{u}") is not None for p, u in RANGED for end in BANDS)
-
     def sinkage(self) -> dict:
         """Keyword arguments of the sinkage functions: ``k_p`` and the C(n) schedule."""
         return {

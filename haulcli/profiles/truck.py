@@ -13,12 +13,10 @@ from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
+from haulcli.contract import POSITIONS
 from haulcli.errors import HaulError
 from haulcli.models import suspension, tire
 from haulcli.models.fatigue import SNCurve
-
-#: Strut positions in output order: left and right front, left and right rear.
-POSITIONS = ("LF", "RF", "LR", "RR")
 
 _DATA = resources.files("haulcli.profiles") / "data"
 

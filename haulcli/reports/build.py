@@ -12,9 +12,10 @@ import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from haulcli import contract
-from haulcli.contract import LogOutputs
+from haulcli.contract import FLEET_FOLDER, FleetOutputs, LogOutputs
 from haulcli.errors import HaulError
 from haulcli.profiles import POSITIONS
 
@@ -22,6 +23,7 @@ from haulcli.profiles import POSITIONS
 #: heading, and the Markdown image's alternative text.
 LOG_FIGURES = (
     ("struts", "Strut pressure and available stroke", "stroke and pressure over time"),
+    ("intervals", "Trend intervals: strut pressure and stroke", "pressure and stroke per interval"),
     ("tires", "Tire deflection and g-level", "tire deflection and g-level over time"),
     ("oilsand", "Oil sand: sinkage, ground strain and rut depth", "oil sand over time"),
     ("worst", "The worst seconds at 1 Hz", "the worst seconds at 1 Hz"),
@@ -38,8 +40,6 @@ FLEET_FIGURES = (
 )
 #: The fleet report's file, in the report folder.
 FLEET_REPORT = "fleet.report.html"
-#: The folder of batch's fleet tables.
-FLEET_FOLDER = "fleet"
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,13 @@ def envelopes_path(paths: LogOutputs) -> Path:
 def figure_name(stem: str, key: str) -> str:
     """``<stem>.png`` for the first figure (its name since the first release), else
     ``<stem>.<key>.png``."""
-    return f"{stem}.png" if key == LOG_FIGURES[0][0] else f"{stem}.{key}.png"
+    name = stem if key == LOG_FIGURES[0][0] else f"{stem}.{key}"
+    return f"{name}{LogOutputs.FIGURE}"
+
+
+def fleet_figure_name(key: str) -> str:
+    """``fleet.<key>.png``: a figure of the fleet report, beside :data:`FLEET_REPORT`."""
+    return f"fleet.{key}{LogOutputs.FIGURE}"
 
 
 def profiles(summary: dict):
@@ -137,11 +143,29 @@ def read_rainflow(paths: LogOutputs):
         return None
 
 
+def read_intervals(paths: LogOutputs):
+    """A trend export's interval table as a DataFrame, or None where there is none."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        return pq.read_table(paths.intervals).to_pandas()
+    except (OSError, pa.ArrowException):
+        return None
+
+
 def log_images(
-    summary: dict, env, truck, rows: list[dict], stem: str, rainflow=None
+    summary: dict,
+    env,
+    truck,
+    rows: list[dict],
+    stem: str,
+    rainflow=None,
+    paths: LogOutputs | None = None,
 ) -> list[Image]:
     """The figures of one log (those its data has), rendered once as PNG; ``rainflow``
-    its rainflow matrix (:func:`read_rainflow`)."""
+    its rainflow matrix (:func:`read_rainflow`); ``paths`` its outputs, for a trend
+    export's intervals (:func:`read_intervals`)."""
     from haulcli.reports import figures
 
     meta = {"log": Path(summary["input"]["file"]).name, "truck": summary["parameters"]["truck"]}
@@ -156,6 +180,11 @@ def log_images(
             made["oilsand"] = figures.oilsand(env)
         made["worst"] = figures.worst_seconds(env, rated)
         made["stroke-deflection"] = figures.stroke_deflection(env, truck)
+    intervals = read_intervals(paths) if paths is not None and "resolution" in summary else None
+    if intervals is not None:
+        made["intervals"] = figures.intervals(
+            intervals, meta, params["bottoming_threshold_m"], summary["resolution"]["interval_s"]
+        )
     if rows:
         made["cycles"] = figures.cycles(
             rows,
@@ -203,9 +232,13 @@ def write_log_report(
         summary = json.loads(paths.summary.read_text(encoding="utf-8"))
     zone = local_zone(summary, timezone)
     ok = (summary.get("quality") or {}).get("status") == "ok" and summary.get("parameters")
-    truck, ground, notes = profiles(summary) if ok else (None, None, [])
+    notes: list[str]
+    if ok:
+        truck, ground, notes = profiles(summary)
+    else:
+        truck, ground, notes = None, None, []
     env = read_envelopes(paths) if ok else None
-    if ok and env is None:
+    if ok and env is None and "resolution" not in summary:  # a trend export has none
         notes.append(
             "no envelopes file beside the outputs: the figures over time need analyze to be "
             "run again with this haulcli"
@@ -213,7 +246,7 @@ def write_log_report(
     rows = contract.cycle_rows(summary, paths) if ok else []
     rainflow = read_rainflow(paths) if ok else None
     drawn = ok and (html or png)
-    images = log_images(summary, env, truck, rows, paths.stem, rainflow) if drawn else []
+    images = log_images(summary, env, truck, rows, paths.stem, rainflow, paths) if drawn else []
     written = []
     if png:
         for image in images:
@@ -224,14 +257,14 @@ def write_log_report(
     if html:
         from haulcli.reports.html import render_log
 
-        target = out / f"{paths.stem}.report.html"
+        target = LogOutputs(out, paths.stem).html
         write_text(target, render_log(summary, images, truck, ground, rows, notes, env, zone))
         written.append(target)
     if markdown and ok:
         from haulcli.reports.markdown import render
 
         shown = [(i.name, i.alt) for i in images] if png else []
-        target = out / f"{paths.stem}.report.md"
+        target = LogOutputs(out, paths.stem).markdown
         write_text(target, render(summary, figures=shown, zone=zone, rows=rows))
         written.append(target)
     return written
@@ -245,7 +278,7 @@ def find_summaries(folder: Path) -> list[Path]:
     folder = Path(folder)
     found = [
         p
-        for p in folder.rglob("*.summary.json")
+        for p in folder.rglob(f"*{LogOutputs.SUMMARY}")
         if FLEET_FOLDER not in p.relative_to(folder).parts[:-1]
     ]
     return sorted(found, key=lambda p: p.relative_to(folder).as_posix())
@@ -253,17 +286,15 @@ def find_summaries(folder: Path) -> list[Path]:
 
 def outputs_of(summary_path: Path) -> LogOutputs:
     """The outputs beside a summary file (the stem is its name before ``.summary.json``)."""
-    stem = summary_path.name.removesuffix(".summary.json")
-    return LogOutputs(summary_path.parent, stem)
+    return LogOutputs.beside(summary_path)
 
 
 def _report_is_current(paths: LogOutputs, target: Path) -> bool:
     """Whether a log's reports in ``target`` (HTML and Markdown) are both there and newer
     than every output they are drawn from (summary, envelopes, cycles)."""
     try:
-        made = min(
-            (target / f"{paths.stem}.report.{kind}").stat().st_mtime for kind in ("html", "md")
-        )
+        report = LogOutputs(target, paths.stem)
+        made = min(p.stat().st_mtime for p in (report.html, report.markdown))
     except OSError:
         return False
     sources = [paths.summary, paths.envelopes, paths.cycles, paths.cycles_parquet, paths.rainflow]
@@ -302,7 +333,7 @@ def report_folder(folder, out=None, only_stale: bool = False, timezone=None) -> 
             continue
         paths = outputs_of(path)
         target = out / path.parent.relative_to(folder)
-        reports[path.relative_to(folder).as_posix()] = target / f"{paths.stem}.report.html"
+        reports[path.relative_to(folder).as_posix()] = LogOutputs(target, paths.stem).html
         if only_stale and _report_is_current(paths, target):
             current.append(path)
             continue
@@ -327,27 +358,27 @@ def _read_csv(path: Path) -> list[dict]:
 def read_fleet(fleet: Path) -> dict:
     """The fleet tables of a batch output folder: logs, policy and struts rows, the
     cycle rows and the fleet summary (missing tables are empty)."""
-    fleet = Path(fleet)
-    tables = {
-        "logs": _read_csv(fleet / "logs.csv"),
-        "policy": _read_csv(fleet / "policy.csv"),
-        "struts": _read_csv(fleet / "struts.csv"),
+    files = FleetOutputs(Path(fleet))
+    tables: dict[str, Any] = {
+        "logs": _read_csv(files.logs),
+        "policy": _read_csv(files.policy),
+        "struts": _read_csv(files.struts),
         "summary": {},
         "cycles": [],
     }
-    if (fleet / "summary.json").is_file():
-        tables["summary"] = json.loads((fleet / "summary.json").read_text(encoding="utf-8"))
-    if (fleet / "cycles.parquet").is_file():
+    if files.summary.is_file():
+        tables["summary"] = json.loads(files.summary.read_text(encoding="utf-8"))
+    if files.cycles.is_file():
         import pyarrow.parquet as pq
 
-        tables["cycles"] = pq.read_table(fleet / "cycles.parquet").to_pylist()
+        tables["cycles"] = pq.read_table(files.cycles).to_pylist()
     tables["damage"] = []
-    if (fleet / "damage.parquet").is_file():
+    if files.damage.is_file():
         import pyarrow.parquet as pq
 
-        tables["damage"] = pq.read_table(fleet / "damage.parquet").to_pylist()
+        tables["damage"] = pq.read_table(files.damage).to_pylist()
     tables["road"] = None
-    if (fleet / "road.parquet").is_file():
+    if files.road.is_file():
         from haulcli.batch.road import places_of, read_fleet_road
 
         rows, grid = read_fleet_road(fleet)
@@ -369,10 +400,10 @@ def _log_summary_path(folder: Path, log: str) -> Path | None:
     """The summary of a fleet's log: ``<folder>/<log's folder>/<stem>[.machine].summary.json``."""
     below = folder / Path(log).parent
     stem = contract.log_stem(log)
-    exact = below / f"{stem}.summary.json"
+    exact = LogOutputs(below, stem).summary
     if exact.is_file():
         return exact
-    found = sorted(below.glob(f"{stem}.*.summary.json"))
+    found = sorted(below.glob(f"{stem}.*{LogOutputs.SUMMARY}"))
     return found[0] if found else None
 
 
@@ -406,7 +437,7 @@ def fleet_images(tables: dict) -> list[Image]:
     if fatigue:
         made["damage"] = figures.fleet_damage(tables["cycles"], meta, fatigue["label"])
     images = [
-        Image(key, title, title.lower(), f"fleet.{key}.png", figures.save(made[key]))
+        Image(key, title, title.lower(), fleet_figure_name(key), figures.save(made[key]))
         for key, title in FLEET_FIGURES
         if key in made
     ]
@@ -418,7 +449,9 @@ def fleet_images(tables: dict) -> list[Image]:
             ("road-trend", "Roughness of the roughest segments by day",
              figures.road_trend(rows, places, meta)),
         ):  # fmt: skip
-            images.append(Image(key, title, title.lower(), f"fleet.{key}.png", figures.save(fig)))
+            images.append(
+                Image(key, title, title.lower(), fleet_figure_name(key), figures.save(fig))
+            )
     return images
 
 

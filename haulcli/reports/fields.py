@@ -3,7 +3,8 @@ a number is shown in them."""
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from collections.abc import Mapping
+from typing import Any, NamedTuple
 
 
 class Field(NamedTuple):
@@ -48,11 +49,21 @@ OILSAND_FIELDS = (
 )
 
 
-def field_groups(summary: dict) -> list[tuple[str, tuple[Field, ...]]]:
-    """(title, fields) groups for a summary: struts and tires, and oil sand if analysed."""
-    groups = [("struts and tires", POSITION_FIELDS)]
+#: A trend export's bottoming: intervals that reached it, not events and seconds.
+INTERVAL_POSITION_FIELDS = tuple(
+    f for f in POSITION_FIELDS if f.key not in ("bottoming_events", "bottoming_seconds")
+) + (Field("bottoming_intervals", "bottoming", "intervals", "{}"),)
+#: A trend export's ground: the Burgers total strain is not kept per interval.
+INTERVAL_OILSAND_FIELDS = tuple(f for f in OILSAND_FIELDS if f.key != "max_ground_strain_total")
+
+
+def field_groups(summary: Mapping[str, Any]) -> list[tuple[str, tuple[Field, ...]]]:
+    """(title, fields) groups for a summary: struts and tires, and oil sand if analysed
+    (a trend export's intervals have fields of their own)."""
+    intervals = "resolution" in summary
+    groups = [("struts and tires", INTERVAL_POSITION_FIELDS if intervals else POSITION_FIELDS)]
     if summary["parameters"]["ground"] == "oilsand":
-        groups.append(("oil sand", OILSAND_FIELDS))
+        groups.append(("oil sand", INTERVAL_OILSAND_FIELDS if intervals else OILSAND_FIELDS))
     return groups
 
 

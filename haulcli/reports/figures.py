@@ -18,6 +18,7 @@ import contextlib
 import datetime as dt
 import functools
 import io
+from typing import TYPE_CHECKING, Any
 
 import matplotlib as mpl
 import matplotlib.dates as mdates
@@ -32,6 +33,10 @@ from matplotlib.patches import Patch
 from haulcli.pipeline.envelopes import WINDOW_HALF_S, model_curve
 from haulcli.profiles import POSITIONS
 
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
+    from matplotlib.typing import RcKeyType
+
 #: One colour per position, the same in every figure.
 COLORS = {"LF": "#1f77b4", "RF": "#ff7f0e", "LR": "#2ca02c", "RR": "#9467bd"}
 #: Thresholds and bottoming, in every figure.
@@ -40,7 +45,7 @@ NAMES = {"LF": "left front", "RF": "right front", "LR": "left rear", "RR": "righ
 #: Policy verdicts of a load, as coloured in the cycle and fleet figures.
 VERDICT_COLORS = {"ok": "#2ca02c", "over_110": "#ff7f0e", "over_120": ALARM}
 
-STYLE = {
+STYLE: dict[RcKeyType, Any] = {
     "font.family": "sans-serif",
     "font.sans-serif": ["DejaVu Sans"],
     "font.size": 9.0,
@@ -347,6 +352,81 @@ def struts(env) -> Figure:
 
 
 @_styled
+def intervals(table, meta: dict, threshold_m: float, interval_s: float) -> Figure:
+    """A trend export's intervals (a DataFrame of ``<stem>.intervals.parquet``): each
+    position's strut pressure and available stroke as the interval's min–max band (exact
+    for both) and the value at its mean pressure, the bottoming threshold and the
+    intervals that reached it marked."""
+    fig, axes = _figure(10.5, 9.5, 4, 2, top=0.95, bottom=1.05, hspace=0.45, sharex=True)
+    times = table["time"]
+    stamps = str(times.dtype).startswith("datetime64")
+    if stamps:  # UTC timestamps as epoch seconds
+        epoch = np.datetime64(0, "ms")
+        naive = times.dt.tz_convert("UTC").dt.tz_localize(None).to_numpy("datetime64[ms]")
+        seconds = (naive - epoch).astype(np.int64) / 1000.0
+    else:
+        seconds = times.to_numpy(dtype=float)
+    first = float(np.nanmin(seconds)) if len(seconds) else 0.0
+    last = float(np.nanmax(seconds + table["interval_s"].to_numpy())) if len(seconds) else 0.0
+    clock = _Clock("timestamp" if stamps else "seconds", first, last)
+    reached = 0
+    for k, p in enumerate(POSITIONS):
+        ax_p, ax_s = axes[k]
+        mine = (table["position"] == p).to_numpy()
+        if not mine.any():
+            _no_data(ax_p, f"{p}: no {p} parameter")
+            _no_data(ax_s, f"{p}: no {p} parameter")
+            continue
+        start = seconds[mine]
+        x = clock.x(start + table["interval_s"].to_numpy()[mine] / 2.0)
+        color = COLORS[p]
+        for ax, name, scale in ((ax_p, "pressure_kpa", 1e-3), (ax_s, "stroke_m", 1.0)):
+            low, mid, high = (
+                table[f"{name}_{s}"].to_numpy(dtype=float)[mine] * scale
+                for s in ("min", "mean", "max")
+            )
+            xs, low, mid, high = _gapped(x, clock.x(interval_s) - clock.x(0.0), low, mid, high)
+            ax.fill_between(xs, low, high, color=color, alpha=0.25, lw=0)
+            ax.plot(xs, high, color=color, lw=0.4, alpha=0.7)
+            ax.plot(xs, low, color=color, lw=0.4, alpha=0.7)
+            ax.plot(xs, mid, color=color, lw=0.9)
+        ax_s.axhline(threshold_m, color=ALARM, ls="--", lw=1.0)
+        hit = table["bottoming_reached"].to_numpy()[mine] == True  # noqa: E712 (nullable)
+        if hit.any():
+            stroke = table["stroke_m_min"].to_numpy(dtype=float)[mine]
+            ax_s.plot(x[hit], stroke[hit], ls="none", marker="v", ms=5, color=ALARM)
+            reached += int(hit.sum())
+        count = int(hit.sum())
+        note = f"{count} interval{'s' if count != 1 else ''} bottoming" if count else "no bottoming"
+        ax_s.set_title(note, loc="right", fontsize=8, color=ALARM if hit.any() else "0.3")
+        ax_p.set_ylabel(f"{p} pressure [MPa]")
+        ax_s.set_ylabel(f"{p} stroke [m]")
+        ax_s.set_ylim(bottom=0)
+    axes[0, 0].set_title("strut pressure")
+    axes[0, 1].set_title("available stroke")
+    for ax in axes[-1]:
+        clock.axis(ax)
+    span = f" · {clock.text(first)} to {clock.text(last)}" if len(seconds) else ""
+    width = f"{interval_s / 60:g} min" if interval_s % 60 == 0 else f"{interval_s:g} s"
+    _title(
+        fig,
+        "Trend export: strut pressure and available stroke per interval",
+        meta={**meta, "log": f"{meta.get('log', '')}{span}"},
+        note=f"{width} intervals (band: the interval's min–max, exact; line: at its mean pressure)",
+    )
+    handles = _position_handles() + [
+        Line2D([], [], color=ALARM, ls="--", label=f"bottoming threshold {threshold_m:g} m"),
+        Line2D(
+            [], [], color=ALARM, ls="none", marker="v",
+            label=f"bottoming reached ({reached} interval{'s' if reached != 1 else ''})"
+            if reached else "bottoming (none)",
+        ),
+    ]  # fmt: skip
+    _legend(fig, handles, ncols=3)
+    return fig
+
+
+@_styled
 def tires(env, rated_load_kn: float | None = None) -> Figure:
     """Tire deflection and g-level of each position over the log, with the rated load."""
     fig, axes = _figure(10.5, 9.5, 4, 2, top=0.95, bottom=1.05, hspace=0.45, sharex=True)
@@ -424,7 +504,7 @@ def oilsand(env) -> Figure:
         "second's own, so they fall back as the truck drives on; standing, they grow",
     )
     binned = env.width_s > 1  # at one second a bin's min, mean and max are one value
-    handles = [
+    handles: list[Artist] = [
         Line2D([], [], color=color, lw=1.6, label=f"{label} strain" + (" (mean)" * binned))
         for _, label, color in STRAIN_PARTS
     ]
@@ -1105,7 +1185,7 @@ def two_mass_run(table, threshold_m: float, what: str, note: str = "", stop_forc
         )
     axes[-1].set_xlabel("time [s]")
     _title(fig, what, meta={}, note=note)
-    handles = [
+    handles: list[Artist] = [
         Line2D([], [], color=_STROKE, label="available stroke"),
         Line2D([], [], color=ALARM, ls="--", label=f"bottoming threshold {threshold_m:g} m"),
         Line2D([], [], color="black", lw=1.4, label="stop: no stroke left"),

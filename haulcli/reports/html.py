@@ -11,6 +11,7 @@ from __future__ import annotations
 import base64
 import functools
 from pathlib import Path
+from typing import Any
 
 from haulcli.contract import local_time
 from haulcli.pipeline.policy import POLICY_KEYS
@@ -283,7 +284,7 @@ def render_log(
     """The HTML report of one log; with ``zone`` (an IANA name) its times also on that
     zone's clock, beside UTC."""
     params = summary.get("parameters") or {}
-    source = {"first": None, "last": None, **summary["input"]}
+    source: dict[str, Any] = {"first": None, "last": None, **summary["input"]}
     events = summary.get("events") or {"count": 0, "worst": []}
     local = None
     if zone:
@@ -313,6 +314,7 @@ def render_log(
         "images": images,
         "notes": list(notes),
         "resolution": env.width_s if env is not None and not env.empty else None,
+        "intervals": summary.get("resolution"),
     }
     return environment().get_template("log.html.j2").render(**context)
 

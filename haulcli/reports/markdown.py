@@ -35,24 +35,32 @@ def render(
     if zone:
         first, last = (local_time(source.get(k), zone) for k in ("first", "last"))
         local = f" ({first} to {last}, {zone})"
+    resolution = summary.get("resolution")
+    span = f"{quality.get('seconds', 0)} seconds"
+    if resolution:
+        span = (
+            f"a trend export, {resolution['intervals']} intervals of {resolution['interval_s']:g} s"
+        )
     lines = [
         f"# haulcli report: {source['file']}",
         "",
-        f"{source.get('first')} to {source.get('last')}{local}: "
-        f"{quality.get('seconds', 0)} seconds; "
+        f"{source.get('first')} to {source.get('last')}{local}: {span}; "
         f"truck `{params['truck']}`, {params['ground']} ground, haulcli "
         f"{params['haulcli_version']}.",
         "",
-        "## Struts and tires",
-        "",
     ]
+    if resolution and resolution.get("can"):
+        lines += ["## What intervals can and cannot tell", "", "Said from the intervals:", ""]
+        lines += [f"- {c}" for c in resolution["can"]] + ["", "Not said at this resolution:", ""]
+        lines += [f"- {c}" for c in resolution["cannot"]] + [""]
+    lines += ["## Struts and tires", ""]
     for _, fields in field_groups(summary):
         headers = ["position"] + [f"{f.label} ({f.detail})" for f in fields]
-        rows = [
+        cells = [
             [position] + [f.cell(entry) for f in fields]
             for position, entry in summary["positions"].items()
         ]
-        lines += _table(headers, rows) + [""]
+        lines += _table(headers, cells) + [""]
     if figure:
         lines += [f"![{figures[0][1]}]({figure})", ""]
     events = summary["events"]["worst"]
@@ -61,7 +69,7 @@ def render(
     if not count:
         lines += [f"None: the stroke stayed above {params['bottoming_threshold_m']} m.", ""]
     else:
-        rows = [
+        cells = [
             [
                 e["position"],
                 str(e["start"]),
@@ -75,7 +83,7 @@ def render(
         ]
         headers = ["position", "start", *([f"start ({zone})"] if zone else [])]
         headers += ["duration (s)", "min stroke (m)", "peak pressure (kPa)", "cycle"]
-        lines += _table(headers, rows)
+        lines += _table(headers, cells)
         if count > len(events):
             lines += [
                 "",
@@ -84,12 +92,17 @@ def render(
             ]
         lines.append("")
     lines += _cycles(summary, cycle_rows, zone)
+    missing = (
+        f"{quality.get('gaps', 0)} gaps ({number(quality.get('missing_seconds', 0))} seconds "
+        "missing)"
+    )
+    if resolution:
+        missing = f"{quality['problems'].get('gap', 0)} gaps between intervals"
     lines += [
         "## Data quality",
         "",
         f"Status **{quality['status']}**: {quality['errors']} errors, "
-        f"{quality['warnings']} warnings; {quality.get('gaps', 0)} gaps "
-        f"({number(quality.get('missing_seconds', 0))} seconds missing).",
+        f"{quality['warnings']} warnings; {missing}.",
         "",
     ]
     counts = [[kind, str(n)] for kind, n in quality["problems"].items() if n]
@@ -109,7 +122,7 @@ def render(
             "",
         ]
         headers = ["series", "cycles", label, "equivalent range (kN)", f"{label} per km"]
-        rows = [
+        cells = [
             [
                 name,
                 number(entry.get("cycles"), "{:,.1f}"),
@@ -119,7 +132,7 @@ def render(
             ]
             for name, entry in (fatigue.get("series") or {}).items()
         ]
-        lines += _table(headers, rows) + [""]
+        lines += _table(headers, cells) + [""]
     lines += ["## Parameters", ""]
     lines += _table(["parameter", "value"], [[k, _value(v)] for k, v in params.items()]) + [""]
     if len(figures) > 1:

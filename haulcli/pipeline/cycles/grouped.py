@@ -188,7 +188,7 @@ def _medians(values: np.ndarray, cycles: Cycles) -> tuple[np.ndarray, np.ndarray
         group = np.flatnonzero(chosen)
         length = int(sizes[group].max())
         slot = (np.cumsum(chosen) - 1)[ids] * length + where
-        block = np.full((width, len(group) * length), np.inf)
+        block: np.ndarray = np.full((width, len(group) * length), np.inf)
         for i in range(width):
             block[i][slot] = picked[i]
         block = block.reshape(width, len(group), length)

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from haulcli.contract import POSITIONS
 from haulcli.models import suspension
 from haulcli.pipeline.cycles.states import fluctuation, rolling_median
 
@@ -106,10 +107,9 @@ class Levels:
     def record(self, area_m2: np.ndarray) -> dict:
         """The levels as the summary records them (``area_m2``: the struts' cylinder areas
         LF, RF, LR, RR, for the pressures)."""
-        positions = ("LF", "RF", "LR", "RR")
 
         def each(values):
-            return {p: _rounded(v, 1) for p, v in zip(positions, values, strict=True)}
+            return {p: _rounded(v, 1) for p, v in zip(POSITIONS, values, strict=True)}
 
         # Rounded to what the levels can tell (0.01 kN, 0.1 kPa, 1 kg): no float noise.
         return {
@@ -123,7 +123,7 @@ class Levels:
             # Exactly the P_u --reference log takes (the parameters' reference pressures).
             "standing_empty_pressure_kpa": {
                 p: None if v != v else float(v)
-                for p, v in zip(positions, self.standing_empty_kpa, strict=True)
+                for p, v in zip(POSITIONS, self.standing_empty_kpa, strict=True)
             },
         }
 

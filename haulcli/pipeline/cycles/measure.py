@@ -13,6 +13,7 @@ import numpy as np
 from haulcli.contract import FATIGUE_CYCLE_COLUMNS
 from haulcli.models import suspension
 from haulcli.pipeline import policy
+from haulcli.pipeline.cycles import levels as learned
 from haulcli.pipeline.cycles.grouped import Cycles, all_finite, finite, pick, spreads
 from haulcli.pipeline.cycles.states import (
     STATES,
@@ -85,7 +86,7 @@ class CycleMeasure:
         self._previous_empty: np.ndarray | None = None
         #: The truck's levels (set by the tracker before the first cycle is measured):
         #: their empty strut forces are the last-resort empty reference.
-        self.levels = None
+        self.levels: learned.Levels | None = None
 
     # The cycles a scan closes follow one another in the buffer; each quantity is computed
     # for all of them at once, over the seconds from the first one's start to the last
@@ -193,7 +194,8 @@ class CycleMeasure:
         words["policy"] = [
             policy.verdict(p, self.target_t) if p == p else None for p in payload.tolist()
         ]
-        words["empty_reference"] = np.where(ok, source, None).tolist()
+        source[~ok] = None
+        words["empty_reference"] = source.tolist()
 
     def _balance(self, travel, force, mean, out: dict, words: dict) -> None:
         """Shares of the mean loaded-travel forces (``force``, seconds grouped as

@@ -226,7 +226,7 @@ def _under(values, threshold) -> np.ndarray:
 def _any_ahead(flag: np.ndarray, seconds: int) -> np.ndarray:
     """For each second, whether ``flag`` holds at it or in the ``seconds`` after it."""
     padded = np.r_[flag, np.zeros(seconds, bool)]
-    return np.lib.stride_tricks.sliding_window_view(padded, seconds + 1).any(axis=1)
+    return np.asarray(np.lib.stride_tricks.sliding_window_view(padded, seconds + 1).any(axis=1))
 
 
 def _step(level: np.ndarray) -> np.ndarray:

@@ -9,6 +9,9 @@ A cycle is kept as one row of numbers (:data:`NUMBERS`) and a tuple of words
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 
 from haulcli.contract import (
@@ -16,6 +19,7 @@ from haulcli.contract import (
     CYCLE_INT_COLUMNS,
     CYCLE_TEXT_COLUMNS,
     WORST_CYCLES,
+    PayloadCalibration,
     cycles_schema,
     format_time,
     format_times,
@@ -55,7 +59,7 @@ class CycleTable:
         self.truck, self.target_t = truck, target_t
         #: The payload calibration factor the payload columns carry, and where it came
         #: from (the summary's ``cycles.payload_calibration``).
-        self.calibration = {
+        self.calibration: PayloadCalibration = {
             "requested": "profile",
             "factor": truck.payload_calibration,
             "source": "profile",
@@ -135,9 +139,14 @@ class CycleTable:
             (*words[:k], policy.verdict(p, self.target_t) if p == p else None, *words[k + 1 :])
             for words, p in zip(self._texts, payload.tolist(), strict=True)
         ]
-        self.calibration |= {"factor": float(factor), "source": source}
-        for key in ("standard_error", "cycles", "rejected", "note"):
-            self.calibration[key] = fit.get(key)
+        self.calibration |= {
+            "factor": float(factor),
+            "source": source,
+            "standard_error": fit.get("standard_error"),
+            "cycles": fit.get("cycles"),
+            "rejected": fit.get("rejected"),
+            "note": fit.get("note"),
+        }
 
     def whole_loads(self) -> np.ndarray:
         """Which cycles are whole loads: not partial, and counted as
@@ -190,7 +199,7 @@ class CycleTable:
         if first >= last:
             return []
         numbers = self._table()[first:last]
-        columns = {}
+        columns: dict[str, Sequence[Any]] = {}
         for j, name in enumerate(NUMBERS):
             values = numbers[:, j].tolist()
             if name in _INTEGERS:
@@ -234,17 +243,17 @@ class CycleTable:
                 else:
                     columns.append(pa.array(list(values), pa.string()))
                 continue
-            values = numbers[:, NUMBERS.index(field.name)]
-            blank = np.isnan(values)
+            numeric = numbers[:, NUMBERS.index(field.name)]
+            blank = np.isnan(numeric)
             if pa.types.is_timestamp(field.type):
-                ms = np.round(np.where(blank, 0, values) * 1000).astype(np.int64)
+                ms = np.round(np.where(blank, 0, numeric) * 1000).astype(np.int64)
                 array = pa.array(ms, pa.int64(), mask=blank).cast(field.type)
             elif pa.types.is_integer(field.type):
-                array = pa.array(np.where(blank, 0, values).astype(np.int64), mask=blank)
+                array = pa.array(np.where(blank, 0, numeric).astype(np.int64), mask=blank)
             elif pa.types.is_boolean(field.type):
-                array = pa.array(values != 0)
+                array = pa.array(numeric != 0)
             else:
-                array = pa.array(values, pa.float64(), from_pandas=True)
+                array = pa.array(numeric, pa.float64(), from_pandas=True)
             columns.append(array)
         return pa.Table.from_arrays(columns, schema=schema)
 
@@ -282,7 +291,7 @@ class CycleTable:
             "count": self.count,
             "whole": int((~partial).sum()),
             "partial": int(partial.sum()),
-            "seconds": {s: int(col(f"{s}_s").sum()) for s in STATES},
+            "seconds": {s: int(np.nansum(col(f"{s}_s"))) for s in STATES},
             "payload": {
                 "loads": len(loads),
                 "mean_t": float(np.mean(loads)) if loads else None,

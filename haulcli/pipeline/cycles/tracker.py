@@ -271,6 +271,7 @@ class CycleTracker:
         if not self._learner.wants(self._seen, final):
             return self.levels is not None
         buf = self._buffer
+        assert buf is not None  # called once a chunk has been added
         self._learner.step(buf["filled"], buf.get("speed_filled"), final)
         if self._learner.levels is None:
             return False
@@ -285,7 +286,8 @@ class CycleTracker:
 
     def _scan(self, final: bool) -> None:
         """Emit every cycle whose end is now certain; drop the seconds before the current."""
-        buf = self._buffer
+        buf, levels = self._buffer, self.levels
+        assert buf is not None and levels is not None  # a chunk added, the levels learned
         n = len(buf["seconds"])
         speed = buf.get("speed_filled")
         seg = segment(
@@ -293,8 +295,8 @@ class CycleTracker:
             buf["filled"][:2].sum(axis=0),
             None if speed is not None else (buf["filled"] / self._area[:, None]).T,
             speed,
-            self.levels.empty_kn,
-            self.levels.span_kn,
+            levels.empty_kn,
+            levels.span_kn,
             self._travel_kpa,
         )
         reliable = n if final else n - MARGIN
@@ -314,7 +316,7 @@ class CycleTracker:
             spans.append((a, n, True, not self._leading, self._number))
             a = n
         if spans:
-            numbers, words, codes = self._measure.measure(self._buffer, seg, spans)
+            numbers, words, codes = self._measure.measure(buf, seg, spans)
             self.table.add(numbers, words)
             if self._states is not None:
                 self._record(codes, spans)
@@ -329,6 +331,7 @@ class CycleTracker:
         length = np.array([b - a for a, b, *_ in spans])
         number = np.array([span[-1] for span in spans], dtype=np.int32)
         rows = np.arange(self.table.count - len(spans), self.table.count, dtype=np.int64)
+        assert self._states is not None  # recorded only with ``states``
         self._states.append((codes, np.repeat(number, length), np.repeat(rows, length)))
 
     def _next_start(self, seg: Segments, a: int, reliable: int) -> int | None:
@@ -428,7 +431,7 @@ class LevelsTracker:
         self._seen = 0
         #: Per position LF, RF, LR, RR: whether the seconds the levels were learned from
         #: hold a sample of it (set once they are learned).
-        self.sampled = np.zeros(len(POSITIONS), bool)
+        self.sampled: np.ndarray = np.zeros(len(POSITIONS), bool)
 
     @property
     def levels(self) -> learned.Levels | None:
@@ -465,7 +468,9 @@ class LevelsTracker:
         """The log has ended (or no more is read): the levels, from what there is."""
         if self.levels is None:
             self._step(final=True)
-        return self.levels
+        levels = self.levels
+        assert levels is not None  # a final step settles (on the profile's at worst)
+        return levels
 
     def _step(self, final: bool) -> None:
         raw = np.concatenate(self._forces, axis=1) if self._forces else np.empty((4, 0))
@@ -477,5 +482,5 @@ class LevelsTracker:
             speed = fill(speed[None], np.array([0.0]))[0]
         self._learner.step(fill(raw, self._profile_empty), speed, final)
         if self.levels is not None:
-            self.sampled = np.isfinite(raw[:, : self.levels.seconds]).any(axis=1)
+            self.sampled = np.asarray(np.isfinite(raw[:, : self.levels.seconds]).any(axis=1))
             self._forces, self._speed = [], []

@@ -1,4 +1,5 @@
-"""haulcli as a library: analyze a log, read one, run the two-mass model, from Python.
+"""haulcli as a library: analyze a log, check one, run a fleet's batch, write reports,
+compare outputs, read a log, run the two-mass model, from Python.
 
 The functions here are what the command line does, for notebooks and scripts::
 
@@ -20,7 +21,9 @@ per-second table is memory-mapped from the Parquet file the analysis wrote.
 
 Bad input raises :class:`haulcli.errors.HaulError` (a log the data stopped:
 :class:`AnalysisError`, whose ``problems`` lists every problem as ``haulcli check``
-does; a wrong option or option combination: :class:`haulcli.errors.UsageError`).
+does; a wrong option or option combination: :class:`haulcli.errors.UsageError`, whose
+``field`` names the keyword). A keyword no call takes is a ``TypeError`` naming those
+it takes.
 """
 
 from __future__ import annotations
@@ -31,11 +34,12 @@ import os
 import shutil
 import tempfile
 import weakref
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeAlias
 
-from haulcli.contract import DEFAULT_MAX_GAP, LogOutputs, Summary
+from haulcli.contract import DEFAULT_MAX_GAP, FleetOutputs, LogOutputs, Summary
 from haulcli.errors import HaulError
 
 if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
@@ -43,6 +47,8 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     import polars as pl
     import pyarrow as pa
 
+    from haulcli.batch import LogResult
+    from haulcli.compare import Comparison
     from haulcli.jobs import ReadOptions
     from haulcli.pipeline import Options
     from haulcli.profiles import Ground, Truck
@@ -50,7 +56,19 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
     LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
 
-__all__ = ["AnalysisError", "Result", "analyze", "read_log", "simulate"]
+__all__ = [
+    "AnalysisError",
+    "BatchResult",
+    "CheckResult",
+    "Result",
+    "analyze",
+    "batch",
+    "check",
+    "compare",
+    "read_log",
+    "report",
+    "simulate",
+]
 
 #: Read options by their keyword names (:class:`haulcli.jobs.ReadOptions`).
 _READ = (
@@ -168,7 +186,8 @@ def _as_arrow(source: object) -> pa.Table:
             return pa.Table.from_pandas(source, preserve_index=False)
     raise HaulError(
         f"source: expected a path, a pandas or polars DataFrame or a pyarrow Table, "
-        f"not {type(source).__name__}"
+        f"not {type(source).__name__}",
+        field="source",
     )
 
 
@@ -177,29 +196,60 @@ def _options(
     ground: str,
     ground_profile: str | Ground | None,
     options: dict[str, Any],
+    call: Callable[..., Any],
 ) -> tuple[Truck, Options, ReadOptions]:
-    """The truck profile, analysis options and read options of a call."""
-    from haulcli.jobs import ReadOptions
+    """The truck profile, analysis options and read options of a call (``call``, the
+    function whose keywords they are)."""
+    from haulcli.errors import UsageError
     from haulcli.pipeline import Options
     from haulcli.profiles import Ground, Truck, load_ground, load_truck
+
+    known = {f.name for f in dataclasses.fields(Options)} - {"ground", "ground_profile"}
+    _refuse_unknown(options, known | set(_READ), call)
+    read = _read_options(options)
+    if isinstance(ground_profile, str):
+        ground_profile = load_ground(ground_profile)
+    elif ground_profile is not None and not isinstance(ground_profile, Ground):
+        raise UsageError(
+            "ground_profile: expected a ground profile name, path or Ground",
+            field="ground_profile",
+        )
+    profile = truck if isinstance(truck, Truck) else load_truck(str(truck))
+    analysis = Options(ground=ground, ground_profile=ground_profile, **options)
+    return profile, analysis, read
+
+
+def _refuse_unknown(options: dict[str, Any], known: set[str], call: Callable[..., Any]) -> None:
+    """A TypeError for a keyword option not in ``known``, naming every keyword ``call``
+    takes (``known`` and its own keyword-only parameters)."""
+    unknown = sorted(set(options) - known)
+    if unknown:
+        every = known | set(call.__kwdefaults__ or {})
+        raise TypeError(
+            f"unexpected keyword option {unknown[0]!r}: expected one of {', '.join(sorted(every))}"
+        )
+
+
+def _read_options(options: dict[str, Any]) -> ReadOptions:
+    """The read options among ``options`` (taken out of it), validated
+    (:class:`haulcli.jobs.ReadOptions`: a wrong value is a UsageError)."""
+    from haulcli.jobs import ReadOptions
 
     read = {k: options.pop(k) for k in _READ if k in options}
     if "column_map" in read and read["column_map"] is None:
         read["column_map"] = {}
-    if isinstance(ground_profile, str):
-        ground_profile = load_ground(ground_profile)
-    elif ground_profile is not None and not isinstance(ground_profile, Ground):
-        raise HaulError("ground_profile: expected a ground profile name, path or Ground")
-    profile = truck if isinstance(truck, Truck) else load_truck(str(truck))
-    known = {f.name for f in dataclasses.fields(Options)} - {"ground", "ground_profile"}
-    unknown = sorted(set(options) - known)
-    if unknown:
-        raise TypeError(
-            f"unexpected keyword option {unknown[0]!r}: expected one of "
-            f"{', '.join(sorted(known | set(_READ)))}"
-        )
-    analysis = Options(ground=ground, ground_profile=ground_profile, **options)
-    return profile, analysis, ReadOptions(**read)
+    return ReadOptions(**read)
+
+
+def _relabel(summary: dict[str, Any], path: str, label: str) -> None:
+    """A table source's summary names it (``label``), not its temporary file (``path``):
+    the input's file and every problem's."""
+    if label == path:
+        return
+    summary["input"]["file"] = label
+    for problem in summary.get("problems") or ():
+        if problem.get("file") == path:
+            problem["file"] = label
 
 
 def analyze(
@@ -255,7 +305,7 @@ def analyze(
 
     from haulcli.jobs import analyze_log
 
-    profile, analysis, read = _options(truck, ground, ground_profile, dict(options))
+    profile, analysis, read = _options(truck, ground, ground_profile, dict(options), analyze)
     holder = tempfile.TemporaryDirectory(prefix="haulcli-")
     folder = Path(holder.name)
     path, label = _source_path(source, folder, name)
@@ -266,7 +316,7 @@ def analyze(
 
     summary = json.loads(dumps_json(job.summary))
     if label != path:  # a table source: its summary names it, not the temporary file
-        summary["input"]["file"] = label
+        _relabel(summary, path, label)
         target = next(p for p in out.iterdir() if p.name.endswith(LogOutputs.SUMMARY))
         target.write_text(dumps_json(summary), encoding="utf-8")
     if job.failed:
@@ -309,6 +359,338 @@ def _cycles(found: pa.Table | None, summary: Summary) -> pa.Table:
     return cycles_schema((summary.get("input") or {}).get("time") or "timestamp").empty_table()
 
 
+@dataclass
+class CheckResult:
+    """What :func:`check` found in a log: every problem, nothing computed.
+
+    Attributes
+    ----------
+    problems : list of dict
+        Every problem found (``file``, ``row``, ``column``, ``severity``, ``kind``,
+        ``message``, ``value``), as ``haulcli check --json`` lists them.
+    summary : dict
+        What ``haulcli check --json`` gives for the log: ``input`` (its format, layout,
+        which column became which channel, units, time kind), ``quality`` (seconds,
+        gaps, missing seconds, dropped samples, problem counts) and ``problems``.
+    """
+
+    problems: list[dict]
+    summary: Summary
+
+    @property
+    def failed(self) -> bool:
+        """Whether a problem would stop the analysis (``haulcli check`` exits 1)."""
+        return bool((self.summary.get("quality") or {}).get("errors"))
+
+    @property
+    def ok(self) -> bool:
+        """Whether the log can be analyzed (warnings allowed): not :attr:`failed`."""
+        return not self.failed
+
+
+def check(
+    source: LogSource,
+    *,
+    max_gap: float = DEFAULT_MAX_GAP,
+    name: str = "log",
+    **read_options: Any,
+) -> CheckResult:
+    """Check one log as ``haulcli check`` does: every problem in its data, all at once,
+    nothing computed and nothing written.
+
+    Parameters
+    ----------
+    source : str, pathlib.Path, pandas.DataFrame, polars.DataFrame or pyarrow.Table
+        As :func:`analyze` takes it; a path that cannot be read is a problem of the
+        result (``unreadable``), as in ``analyze``.
+    max_gap : float
+        Gaps longer than this are reported. [s]
+    name : str
+        The name of a table source in the problems and the summary (``<name>.parquet``).
+    **read_options
+        The read options of :class:`haulcli.jobs.ReadOptions`, as :func:`analyze`
+        takes them (``units``, ``column_map``, ``machine``, ``strict``,
+        ``max_bad_fraction``, ``timezone``, ``time_format``, ``dayfirst``,
+        ``resample``, ``delimiter``, ``decimal``, ``sheet``, ``skip_rows``,
+        ``positions``, ``positions_tolerance``). A ``positions`` file is checked as
+        ``analyze`` checks it before any log: one that serves no log is refused.
+
+    Returns
+    -------
+    CheckResult
+        Its ``problems``, ``summary``, ``ok`` and ``failed``.
+
+    Raises
+    ------
+    TypeError
+        A keyword that is not a read option (the message names those that are).
+    haulcli.errors.UsageError
+        A wrong option value (its ``field`` names the keyword).
+    """
+    from haulcli.io.writers import dumps_json
+    from haulcli.jobs import check_log, check_positions_input
+    from haulcli.pipeline import Options
+
+    options = dict(read_options)
+    _refuse_unknown(options, set(_READ), check)
+    read = _read_options(options)
+    Options(max_gap=max_gap)  # the analysis's own test of a longest gap
+    check_positions_input(read)
+    with tempfile.TemporaryDirectory(prefix="haulcli-") as tmp:
+        path, label = _source_path(source, Path(tmp), name)
+        found = check_log(path, read, max_gap)
+    summary = json.loads(dumps_json(found.summary))
+    _relabel(summary, path, label)
+    return CheckResult(summary["problems"], summary)
+
+
+@dataclass
+class BatchResult:
+    """What :func:`batch` did: each log's result, and the fleet tables written.
+
+    Attributes
+    ----------
+    logs : list of haulcli.batch.LogResult
+        One per log, in the order found: ``log``, ``file``, ``status`` (``ok``
+        analyzed, ``skipped`` up to date, ``failed`` the data stopped it, ``error`` it
+        could not be analyzed, ``stopped``), ``message`` and ``reason`` (why not),
+        ``seconds``, ``truck_id``, ``first``, ``warnings``.
+    summary : dict
+        The fleet summary (``fleet/summary.json``: the logs, cycles, loads, the
+        10/10/20 verdict, the struts flagged, the options).
+    policy, struts : list of dict
+        The rows of ``fleet/policy.csv`` and ``fleet/struts.csv``.
+    fleet : haulcli.contract.FleetOutputs
+        The fleet folder's paths (``fleet.cycles``, ``fleet.logs``, ``fleet.policy``,
+        ``fleet.struts``, ``fleet.damage``, ``fleet.summary``, ``fleet.road`` ...).
+    files : list of pathlib.Path
+        The fleet tables, the road files (``road=True``) and the reports written
+        (``report=True``).
+    road : dict or None
+        With ``road=True``: the ranked segments (``places``, a pandas DataFrame), the
+        ``grid`` and the files ``written``.
+    """
+
+    logs: list[LogResult]
+    summary: dict[str, Any]
+    policy: list[dict]
+    struts: list[dict]
+    fleet: FleetOutputs
+    files: list[Path] = field(default_factory=list)
+    road: dict[str, Any] | None = None
+
+    @property
+    def failed(self) -> list[LogResult]:
+        """The logs that could not be analyzed (``haulcli batch`` exits 1)."""
+        return [r for r in self.logs if r.bad]
+
+    @property
+    def ok(self) -> bool:
+        """Whether every log has its outputs (analyzed now, or up to date)."""
+        return not self.failed
+
+
+def _log_paths(logs: str | os.PathLike[str] | Iterable[str | os.PathLike[str]]) -> list[str]:
+    if isinstance(logs, str | os.PathLike):
+        return [os.fspath(logs)]
+    return [os.fspath(log) for log in logs]
+
+
+def batch(
+    logs: str | os.PathLike[str] | Iterable[str | os.PathLike[str]],
+    out: str | os.PathLike[str],
+    *,
+    truck: str | Truck = "cat-797b",
+    ground: str = "rigid",
+    ground_profile: str | Ground | None = None,
+    jobs: int | None = None,
+    executor: str = "process",
+    scheduler: str | None = None,
+    force: bool = False,
+    truck_id_from: str | None = None,
+    seconds: str = "none",
+    road: bool = False,
+    report: bool = False,
+    **options: Any,
+) -> BatchResult:
+    """Analyze a fleet's logs as ``haulcli batch`` does (the same batch: in parallel,
+    resumable, into ``out`` mirroring the input folders) and write the fleet tables
+    into ``<out>/fleet/``.
+
+    Parameters
+    ----------
+    logs : str, os.PathLike or an iterable of them
+        Folders (searched recursively), glob patterns or log files.
+    out : str or os.PathLike
+        The output folder (created if missing).
+    truck, ground, ground_profile
+        As :func:`analyze` takes them.
+    jobs : int or None
+        Logs analyzed at once: worker processes (1: this process), or a LocalCluster's
+        workers with ``executor="dask"`` (default: the CPU count).
+    executor : str
+        ``process`` (a pool on this machine) or ``dask`` (``pip install
+        'haulcli[dask]'``).
+    scheduler : str or None
+        With ``executor="dask"``, the scheduler of a running cluster
+        (``tcp://host:8786``); a LocalCluster without it.
+    force : bool
+        Analyze every log again, even those up to date (same input bytes, haulcli
+        version and options).
+    truck_id_from : str or None
+        A pattern whose first group is the truck id in a log's file name.
+    seconds : str
+        The per-second tables: ``none`` (the default, the fast path), ``parquet`` or
+        ``csv``.
+    road : bool
+        Also rank the fleet's road segments (``fleet/road.*``).
+    report : bool
+        Also write every log's report and the fleet's (as :func:`report` does); a log
+        skipped as up to date keeps its report where that is newer than its outputs.
+    **options
+        The analysis and read options :func:`analyze` takes, but ``positions`` (a
+        fleet's logs each carry their own).
+
+    Returns
+    -------
+    BatchResult
+        Each log's result and the fleet's tables. A log that cannot be analyzed is
+        among ``failed`` with the reason, the others are analyzed all the same.
+
+    Raises
+    ------
+    TypeError
+        A keyword no option has (the message names those there are).
+    haulcli.errors.UsageError
+        A wrong option (its ``field`` names the keyword), before any work is done.
+    haulcli.errors.HaulError
+        No logs where ``logs`` say; two logs that would write the same outputs.
+    """
+    from haulcli.batch_run import run_batch
+    from haulcli.errors import UsageError
+
+    # road: each log's segments tallied (as analyze), and the fleet's ranked from them
+    call = dict(options, road=road)
+    profile, analysis, read = _options(truck, ground, ground_profile, call, batch)
+    if read.positions is not None:
+        raise UsageError(
+            "positions: one positions file is one log's; batch joins each log's own "
+            "positions columns (analyze a log with its positions file instead)",
+            field="positions",
+        )
+    done = run_batch(
+        _log_paths(logs),
+        Path(out),
+        profile,
+        analysis,
+        read,
+        fmt=seconds,
+        force=force,
+        truck_id_from=truck_id_from,
+        jobs=jobs,
+        executor=executor,
+        scheduler=scheduler,
+        road=road,
+        report=report,
+    )
+    fleet = FleetOutputs(done.work.fleet_folder)
+    files = [fleet.folder / name for name in fleet.TABLES if (fleet.folder / name).is_file()]
+    if done.road is not None:
+        files += [Path(p) for p in done.road.get("written", [])]
+    if done.reports is not None:
+        files += [f for _, written in done.reports["logs"] for f in written]
+        files += list(done.reports["fleet"])
+    tables = done.tables
+    return BatchResult(
+        done.results, tables["summary"], tables["policy"], tables["struts"], fleet, files, done.road
+    )
+
+
+def report(
+    outdir: str | os.PathLike[str],
+    out: str | os.PathLike[str] | None = None,
+    *,
+    timezone: str | None = None,
+) -> list[Path]:
+    """Write the reports of an output folder as ``haulcli report`` does: every log's
+    ``<stem>.report.html`` (self-contained), ``<stem>.report.md`` and figures, and
+    ``fleet.report.html`` for a batch's fleet, drawn from the summaries, envelopes and
+    fleet tables (the model is not run again).
+
+    Parameters
+    ----------
+    outdir : str or os.PathLike
+        The output folder of :func:`analyze` (``Result.write``) or :func:`batch`.
+    out : str, os.PathLike or None
+        Where the reports go, mirroring the folders below ``outdir`` (default: beside
+        the outputs).
+    timezone : str or None
+        Give times also on this IANA zone's clock (default: the ``timezone`` each log
+        was analyzed with).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written: each log's, then the fleet's.
+
+    Raises
+    ------
+    haulcli.errors.UsageError
+        ``timezone`` is not a time zone, ``out`` cannot be written (``field`` names it).
+    haulcli.errors.HaulError
+        ``outdir`` is not an output folder; a summary below it cannot be read (the
+        reports of the others are written, and the error's ``details`` name each).
+    """
+    from haulcli.reports.build import write_reports
+
+    done = write_reports(outdir, out, timezone)
+    files = [f for _, written in done["logs"] for f in written] + list(done["fleet"])
+    if done["skipped"]:
+        raise HaulError(
+            f"{outdir}: {len(done['skipped'])} of the summaries could not be reported "
+            f"({len(files)} files written for the others)",
+            list(done["skipped"]),
+        )
+    return files
+
+
+def compare(
+    expected: str | os.PathLike[str],
+    actual: str | os.PathLike[str],
+    *,
+    rtol: float = 1e-9,
+    atol: float = 1e-12,
+) -> Comparison:
+    """Compare two outputs (files, or folders of them file by file) as ``haulcli
+    compare`` does: cells as typed values, numbers within ``atol + rtol·|expected|``,
+    a summary's differences by key path.
+
+    Parameters
+    ----------
+    expected, actual : str or os.PathLike
+        The golden output and the new one, of the same kind.
+    rtol, atol : float
+        The relative and absolute tolerance for numbers.
+
+    Returns
+    -------
+    haulcli.compare.Comparison
+        Its ``differences`` (each with ``file``, ``what`` and ``detail``), the files
+        ``compared``, and ``same``.
+
+    Raises
+    ------
+    haulcli.errors.UsageError
+        A tolerance below 0 (``field`` ``rtol`` or ``atol``).
+    haulcli.errors.HaulError
+        A path that is missing (``field`` ``expected`` or ``actual``), a file compared
+        with a folder, a folder without outputs, a file that cannot be read.
+    """
+    from haulcli.compare import compare as compare_outputs
+
+    return compare_outputs(Path(expected), Path(actual), rtol, atol)
+
+
 def read_log(
     source: LogSource, *, max_gap: float = DEFAULT_MAX_GAP, **read_options: Any
 ) -> pa.Table:
@@ -336,10 +718,11 @@ def read_log(
 
     from haulcli.io.readers import LogReader
     from haulcli.io.validation import Problems, Screen
-    from haulcli.jobs import ReadOptions
     from haulcli.profiles import POSITIONS
 
-    read = ReadOptions(**read_options)
+    options = dict(read_options)
+    _refuse_unknown(options, set(_READ), read_log)
+    read = _read_options(options)
     with tempfile.TemporaryDirectory(prefix="haulcli-") as tmp:
         path, label = _source_path(source, Path(tmp), "log")
         problems = Problems(path, strict=read.strict)

@@ -22,7 +22,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 
 from haulcli.contract import LogOutputs
-from haulcli.errors import HaulError
+from haulcli.errors import HaulError, UsageError
 
 #: The outputs compared: tables (the envelopes, what the figures are drawn from, too)
 #: and summaries.
@@ -42,6 +42,9 @@ class Difference:
 
 @dataclass
 class Comparison:
+    """What :func:`compare` found: every difference (none when ``same``), and the
+    files compared (by name)."""
+
     differences: list[Difference] = field(default_factory=list)
     compared: list[str] = field(default_factory=list)
 
@@ -283,13 +286,19 @@ def compare(expected: Path, actual: Path, rtol: float = 1e-9, atol: float = 1e-1
 
     Raises
     ------
+    UsageError
+        A tolerance that is negative or not a number (``field`` names it).
     HaulError
-        A path is missing, or a file and a folder are compared.
+        A path is missing (``field`` ``expected`` or ``actual``), or a file and a folder
+        are compared.
     """
+    for name, tolerance in (("rtol", rtol), ("atol", atol)):
+        if not tolerance >= 0:  # NaN too
+            raise UsageError(f"{name} {tolerance:g}: a tolerance, 0 or more", field=name)
     expected, actual = Path(expected), Path(actual)
-    for p in (expected, actual):
+    for name, p in (("expected", expected), ("actual", actual)):
         if not p.exists():
-            raise HaulError(f"{p}: no such file or folder")
+            raise HaulError(f"{p}: no such file or folder", field=name)
     result = Comparison()
     if expected.is_dir() != actual.is_dir():
         raise HaulError(f"{expected} and {actual}: compare two files or two folders")

@@ -875,6 +875,10 @@ class CyclePayload(TypedDict):
     onboard_cycles: int
     onboard_diff_pct: float | None
     """(Σ strut payload − Σ on-board payload) / Σ on-board, over the cycles with both. [%]"""
+    profile_note: str | None
+    """Where the struts and the on-board payload disagree by more than an uncalibrated
+    payload meter does (:data:`haulcli.pipeline.cycles.table.PROFILE_MISMATCH_PCT`): that
+    the truck profile may not be this truck's, and what to pass; else None."""
 
 
 class PayloadPolicy(TypedDict, total=False):

@@ -27,3 +27,18 @@ def wide_log(
         frame[name] = values
     frame.to_csv(path, index=False)
     return path
+
+
+def default_signals() -> None:
+    """For a child process (``preexec_fn``): Ctrl-C, SIGTERM and SIGHUP as a terminal
+    gives them, whatever this test run inherited (a run started in the background of a
+    non-interactive shell ignores SIGINT, and its children would too: haulcli keeps an
+    ignored Ctrl-C ignored, as it should)."""
+    import signal
+
+    for name in ("SIGINT", "SIGTERM", "SIGHUP"):
+        signum = getattr(signal, name, None)
+        if signum is not None:
+            signal.signal(
+                signum, signal.SIG_DFL if name != "SIGINT" else signal.default_int_handler
+            )

@@ -1,10 +1,13 @@
-"""The Python API (haulcli.analyze, read_log, simulate, profiles): docs/api.md runs as a
-doctest, and the API gives what the command line writes."""
+"""The Python API (haulcli.analyze, check, batch, report, compare, read_log, simulate,
+profiles): docs/api.md runs as a doctest, and the API gives what the command line
+writes."""
 
 from __future__ import annotations
 
 import dataclasses
 import doctest
+import json
+import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -14,6 +17,7 @@ from helpers import SAMPLES
 
 import haulcli
 from haulcli import api
+from haulcli.contract import FleetOutputs
 from haulcli.errors import HaulError, UsageError
 from haulcli.jobs import ReadOptions
 from haulcli.pipeline import Options
@@ -118,3 +122,177 @@ def test_import_haulcli_loads_no_api_until_asked():
     code = "import sys, haulcli; print('pyarrow' in sys.modules, 'haulcli.api' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
+
+
+# -- check, batch, report, compare: what their commands give -------------------------------
+
+
+@pytest.mark.parametrize("strict", [False, True])
+def test_check_gives_what_check_json_gives(run, strict):
+    log = SAMPLES / "cycle_faulty.csv"
+    args = ["check", log, "--json", *(["--strict"] if strict else [])]
+    result = run(*args)
+    assert result.exit_code == (1 if strict else 0), result.output
+    printed = json.loads(result.stdout)
+    found = haulcli.check(str(log), strict=strict)
+    assert found.problems == printed["problems"] and len(found.problems) == 10
+    assert found.summary == printed
+    assert found.failed is strict and found.ok is not strict
+
+
+def test_check_takes_any_source_and_the_read_options_of_analyze():
+    frame = pd.read_csv(SAMPLES / "cycle.csv")
+    found = haulcli.check(frame, name="cycle")
+    assert found.ok and found.problems == []
+    assert found.summary["input"]["file"] == "cycle.parquet"
+    assert found.summary["quality"] == haulcli.check(SAMPLES / "cycle.csv").summary["quality"]
+    trend = haulcli.check(SAMPLES / "cycle_trend.csv")
+    assert trend.ok and trend.summary["quality"]["intervals"] == 100
+    with pytest.raises(TypeError, match="unexpected keyword option 'time_zone'") as info:
+        haulcli.check(SAMPLES / "cycle.csv", time_zone="UTC")
+    assert "max_gap" in str(info.value) and "timezone" in str(info.value)
+    with pytest.raises(UsageError) as bad:
+        haulcli.check(SAMPLES / "cycle.csv", units="furlongs")
+    assert bad.value.field == "units"
+    with pytest.raises(UsageError) as gap:
+        haulcli.check(SAMPLES / "cycle.csv", max_gap=0)
+    assert gap.value.field == "max_gap"
+    missing = haulcli.check("no-such-log.csv")  # as analyze: a problem of the log
+    assert missing.failed and missing.problems[0]["kind"] == "unreadable"
+
+
+def _fleet_logs(folder: Path) -> Path:
+    folder.mkdir()
+    for name in ("cycle.csv", "cycle_long.csv"):
+        shutil.copy(SAMPLES / name, folder)
+    (folder / "broken.csv").write_text("not,a\nlog,at all\n", encoding="utf-8")
+    return folder
+
+
+def test_batch_writes_the_fleet_files_batch_writes(run, tmp_path):
+    logs = _fleet_logs(tmp_path / "logs")
+    result = run("batch", logs, "--out", tmp_path / "cli", "--jobs", "1", "-q")
+    assert result.exit_code == 1, result.output  # the broken log
+    fleet = haulcli.batch(logs, tmp_path / "api", jobs=2)
+    cli, api_fleet = FleetOutputs.below(tmp_path / "cli"), fleet.fleet
+    assert api_fleet.folder == tmp_path / "api" / "fleet"
+    assert [p.name for p in fleet.files] == list(FleetOutputs.TABLES)
+    for name in FleetOutputs.TABLES:
+        assert (api_fleet.folder / name).read_bytes() == (cli.folder / name).read_bytes(), name
+    assert fleet.summary == json.loads(cli.summary.read_text(encoding="utf-8"))
+    outputs = sorted(p.name for p in (tmp_path / "cli").iterdir() if p.is_file())
+    assert sorted(p.name for p in (tmp_path / "api").iterdir() if p.is_file()) == outputs
+    statuses = {r.log: r.status for r in fleet.logs}
+    assert statuses == {"broken.csv": "failed", "cycle.csv": "ok", "cycle_long.csv": "ok"}
+    assert not fleet.ok and [r.log for r in fleet.failed] == ["broken.csv"]
+    assert fleet.policy[-1]["scope"] == "fleet" and fleet.struts
+    again = haulcli.batch(logs, tmp_path / "api", jobs=1)
+    assert {r.log: r.status for r in again.logs}["cycle.csv"] == "skipped"
+    assert (api_fleet.folder / "logs.csv").read_bytes() == cli.logs.read_bytes()
+
+
+def test_batch_road_tallies_each_log_and_ranks_the_fleet_as_batch_road(run, tmp_path):
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    shutil.copy(SAMPLES / "cycle.csv", logs)
+    result = run("batch", logs, "--out", tmp_path / "cli", "--road", "--jobs", "1", "-q")
+    assert result.exit_code == 0, result.output
+    fleet = haulcli.batch(logs, tmp_path / "api", jobs=1, road=True)
+    cli = FleetOutputs.below(tmp_path / "cli")
+    assert fleet.road is not None and len(fleet.road["places"])
+    assert {p.name for p in fleet.files} >= {"road.parquet", "road.csv", "summary.json"}
+    for name in ("road.parquet", "road.csv", "summary.json", "logs.csv"):
+        assert (fleet.fleet.folder / name).read_bytes() == (cli.folder / name).read_bytes(), name
+    assert fleet.summary["options"]["parameters"]["road"] is True
+
+
+def test_batch_refuses_a_wrong_option_before_any_work(tmp_path):
+    logs, out = SAMPLES / "cycle.csv", tmp_path / "out"
+    wrong = {
+        "seconds": {"seconds": "xlsx"},
+        "jobs": {"jobs": 0},
+        "executor": {"executor": "spark"},
+        "scheduler": {"scheduler": "tcp://nowhere:8786"},
+        "positions": {"positions": str(SAMPLES / "cycle.csv")},
+        "ground": {"ground": "gravel"},
+        "max_gap": {"max_gap": -1},
+    }
+    for field_name, options in wrong.items():
+        with pytest.raises(UsageError) as info:
+            haulcli.batch(logs, out, **options)
+        assert info.value.field == field_name, options
+    with pytest.raises(TypeError, match="unexpected keyword option 'max_gaps'") as unknown:
+        haulcli.batch(logs, out, max_gaps=3)
+    assert "truck_id_from" in str(unknown.value) and "max_gap" in str(unknown.value)
+    with pytest.raises(HaulError, match="no such file, folder or matching pattern"):
+        haulcli.batch(tmp_path / "nothing-here", out)
+    assert not out.exists()
+
+
+def test_report_writes_the_files_report_writes(run, tmp_path):
+    outputs = tmp_path / "outputs"
+    haulcli.analyze(SAMPLES / "cycle.csv", seconds=False).write(outputs)
+    result = run("report", outputs, "--out", tmp_path / "cli", "-q")
+    assert result.exit_code == 0, result.output
+    files = haulcli.report(outputs, tmp_path / "api")
+    assert all(p.parent == tmp_path / "api" for p in files)
+    assert sorted(p.name for p in files) == sorted(p.name for p in (tmp_path / "cli").iterdir())
+    for p in files:
+        if p.suffix == ".md":
+            assert p.read_bytes() == (tmp_path / "cli" / p.name).read_bytes()
+    with pytest.raises(UsageError) as zone:
+        haulcli.report(outputs, timezone="Mars/Olympus")
+    assert zone.value.field == "timezone"
+    (tmp_path / "a-file").write_text("", encoding="utf-8")
+    with pytest.raises(UsageError) as out:
+        haulcli.report(outputs, tmp_path / "a-file")
+    assert out.value.field == "out"
+    with pytest.raises(HaulError, match="no <stem>.summary.json below it"):
+        haulcli.report(tmp_path / "cli")  # reports, not outputs
+
+
+def test_compare_gives_the_differences_compare_gives(run, tmp_path):
+    haulcli.analyze(SAMPLES / "cycle.csv", seconds=False).write(tmp_path / "golden")
+    heavy = haulcli.analyze(SAMPLES / "cycle.csv", seconds=False, target_payload=300)
+    heavy.write(tmp_path / "actual")
+    result = run("compare", tmp_path / "golden", tmp_path / "actual")
+    assert result.exit_code == 1
+    found = haulcli.compare(tmp_path / "golden", tmp_path / "actual")
+    assert not found.same
+    assert f"{len(found.differences)} differences in {len(found.compared)} files" in result.stdout
+    for d in found.differences:
+        assert d.what in result.stdout
+    assert haulcli.compare(tmp_path / "golden", tmp_path / "golden", rtol=0, atol=0).same
+    assert run("compare", tmp_path / "golden", tmp_path / "golden").exit_code == 0
+    with pytest.raises(UsageError) as tolerance:
+        haulcli.compare(tmp_path / "golden", tmp_path / "actual", atol=-1e-9)
+    assert tolerance.value.field == "atol"
+    refused = run("compare", tmp_path / "golden", tmp_path / "actual", "--rtol", "-1")
+    assert refused.exit_code == 2 and "--rtol -1" in refused.output
+    with pytest.raises(HaulError) as missing:
+        haulcli.compare(tmp_path / "golden", tmp_path / "nowhere")
+    assert missing.value.field == "actual"
+
+
+def test_batch_and_compare_are_their_module_and_the_call():
+    # haulcli.batch is the package of the batch's rooms (as ever) and the library's call;
+    # haulcli.compare the comparison module and its call; so whichever is imported first.
+    import subprocess
+    import sys
+
+    code = (
+        "import haulcli.compare as module, haulcli\n"
+        "from haulcli import batch as rooms\n"
+        "assert haulcli.compare is module and module.compare_tables and rooms.Batch\n"
+        "found = haulcli.compare('sample_logs/cycle.csv', 'sample_logs/cycle.csv')\n"
+        "assert found.same and found.compared == ['cycle.csv']\n"
+        "assert callable(haulcli.batch) and haulcli.batch is rooms\n"
+        "import inspect\n"
+        "assert 'truck_id_from' in inspect.signature(haulcli.batch).parameters\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert {"check", "batch", "report", "compare", "CheckResult", "BatchResult"} <= set(
+        haulcli.__all__
+    )
+    assert haulcli.check is api.check and haulcli.report is api.report

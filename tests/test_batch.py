@@ -2,6 +2,7 @@
 fleet tables whichever executor runs it."""
 
 import csv
+import dataclasses
 import json
 import os
 import shutil
@@ -13,7 +14,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
-from helpers import SAMPLES, wide_log
+from helpers import SAMPLES, default_signals, wide_log
 
 from haulcli import batch, synth
 from haulcli.errors import HaulError
@@ -208,7 +209,11 @@ def test_an_interrupted_batch_leaves_no_partial_file_and_resumes(
     command = [sys.executable, "-m", "haulcli", "batch", slow_logs, "--out", out, "--jobs", jobs]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     process = subprocess.Popen(
-        [str(c) for c in command], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env
+        [str(c) for c in command],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+        preexec_fn=default_signals,
     )
     deadline = time.monotonic() + 120
     while not list(out.rglob("*.summary.json")) and time.monotonic() < deadline:
@@ -440,3 +445,66 @@ def test_a_sweep_puts_back_what_a_killed_commit_moved_aside(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         [paths.summary.name, paths.events.name]
     )
+
+
+# -- a log's result ------------------------------------------------------------------------
+
+
+def _plan(logs, out):
+    from haulcli.jobs import ReadOptions
+    from haulcli.pipeline import Options
+    from haulcli.profiles import load_truck
+
+    return batch.Batch.plan([str(logs)], out, load_truck("cat-797b"), Options(), ReadOptions())
+
+
+def test_a_log_result_is_typed_frozen_and_pickles(logs, tmp_path):
+    import pickle
+
+    (logs / "empty.csv").write_text("")
+    plan = _plan(logs, tmp_path / "out")
+    results = plan.run()
+    assert all(isinstance(r, batch.LogResult) for r in results)
+    by_log = {r.log: r for r in results}
+    assert by_log["T01_2024-03-04.csv"].status == "ok" and by_log["T01_2024-03-04.csv"].done
+    assert by_log["empty.csv"].status == "failed" and by_log["empty.csv"].bad
+    assert by_log["empty.csv"].reason == "empty: the file is empty"
+    for result in results:
+        assert pickle.loads(pickle.dumps(result)) == result
+    # As a dict: the keys the result always had, in their order.
+    assert list(dataclasses.asdict(results[0])) == [
+        "log", "file", "status", "message", "reason", "seconds", "truck_id", "first", "warnings"
+    ]  # fmt: skip
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        results[0].status = "skipped"  # type: ignore[misc]
+    with pytest.raises(AttributeError):
+        results[0].state  # type: ignore[attr-defined]  # noqa: B018
+
+
+def test_up_to_date_logs_are_checked_here_and_never_sent_to_a_worker(logs, tmp_path, monkeypatch):
+    """A re-run checks every log in this process: the up-to-date ones get the result a
+    worker would give, only the others are run (marked checked, so not hashed again)."""
+    plan = _plan(logs, tmp_path / "out")
+    first = plan.run()
+    real, sent = batch.worker.run_one, []
+
+    def run_one(job):
+        sent.append(job)
+        return real(job)
+
+    monkeypatch.setattr(batch.worker, "run_one", run_one)
+    again = plan.run()
+    assert sent == [] and all(r.status == "skipped" for r in again)
+    # What a worker says of an up-to-date log, field for field.
+    assert again == [real(job) for job in plan.jobs()]
+    for before, now in zip(first, again, strict=True):
+        assert (now.log, now.seconds, now.truck_id, now.first) == (
+            before.log, before.seconds, before.truck_id, before.first
+        )  # fmt: skip
+    synth.write(logs / "T01_2024-03-05.csv", 6, 9, scenario="overload")  # other bytes
+    third = plan.run()
+    assert [job.log for job in sent] == ["T01_2024-03-05.csv"] and sent[0].checked
+    assert [r.status for r in third].count("ok") == 1
+    sent.clear()
+    forced = dataclasses.replace(plan, force=True)
+    assert len(forced.run()) == 4 and len(sent) == 4 and not any(j.checked for j in sent)

@@ -14,7 +14,7 @@ import time
 import types
 
 import pytest
-from helpers import SAMPLES
+from helpers import SAMPLES, default_signals
 from typer.testing import CliRunner
 
 from haulcli import synth
@@ -34,6 +34,7 @@ def long_log(tmp_path_factory):
 
 
 def _haulcli(*args, **kwargs):
+    kwargs.setdefault("preexec_fn", default_signals)
     return subprocess.Popen(
         [sys.executable, "-m", "haulcli", *map(str, args)],
         stdout=subprocess.PIPE,
@@ -84,6 +85,7 @@ def _started(*args):
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=default_signals,
     )
     lines, ready = [], threading.Event()
 

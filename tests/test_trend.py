@@ -148,22 +148,23 @@ def test_bottoming_events_are_one_row_per_interval(pair):
 # -- parameter subsets, formats, times ------------------------------------------------------
 
 
-@pytest.mark.parametrize(
-    "extra",
-    [
-        (),
-        (("Ground Speed", "60,0,31.2,18.5,19"),),
-        (("Payload", "60,0,1.2,0.3,0.2"),),
-        (
-            ("Ground Speed", "60,0,31.2,18.5,19"),
-            ("Payload", "60,0,1.2,0.3,0.2"),
-            ("Engine Load", "60,12,88,51.5,50"),
-            ("Actual Gear (Transmission)", "60,1,4,2.6,3"),
-            ("Gear Select (By Operator)", "60,1,6,3.1,3"),
-        ),
-    ],
-    ids=["struts", "speed", "payload", "all"],
-)
+#: Parameter subsets of a trend export beside the four struts.
+SUBSETS = [
+    (),
+    (("Ground Speed", "60,0,31.2,18.5,19"),),
+    (("Payload", "60,0,1.2,0.3,0.2"),),
+    (
+        ("Ground Speed", "60,0,31.2,18.5,19"),
+        ("Payload", "60,0,1.2,0.3,0.2"),
+        ("Engine Load", "60,12,88,51.5,50"),
+        ("Actual Gear (Transmission)", "60,1,4,2.6,3"),
+        ("Gear Select (By Operator)", "60,1,6,3.1,3"),
+    ),
+]
+SUBSET_IDS = ["struts", "speed", "payload", "all"]
+
+
+@pytest.mark.parametrize("extra", SUBSETS, ids=SUBSET_IDS)
 def test_every_parameter_subset_is_analysed(tmp_path, extra):
     log = _write(tmp_path / "trend.csv", _rows(extra=extra))
     result = _analyze(log, tmp_path / "out")
@@ -182,14 +183,20 @@ def test_every_parameter_subset_is_analysed(tmp_path, extra):
     assert lf["stroke_m_min"][0].as_py() < lf["stroke_m_mean"][0].as_py()
 
 
-def test_a_trend_workbook_with_a_cover_sheet_first(tmp_path):
-    from haulcli.io.workbook import Workbook  # noqa: F401 (the reader of what is written)
-
-    rows = [HEADER.split(","), *(r.split(",") for r in _rows())]
+@pytest.mark.parametrize("extra", [(), SUBSETS[1], SUBSETS[2], SUBSETS[3]], ids=SUBSET_IDS)
+def test_a_trend_workbook_with_a_cover_sheet_first(tmp_path, extra):
+    rows = [HEADER.split(","), *(r.split(",") for r in _rows(extra=extra))]
     book = _xlsx(tmp_path / "trend.xlsx", {"Cover": [["Report", "VIMS export"]], "Trend": rows})
     result = _analyze(book, tmp_path / "out")
     assert result.exit_code == 0, result.output
-    assert _summary(tmp_path / "out", "trend")["input"]["format"] == "xlsx"
+    summary = _summary(tmp_path / "out", "trend")
+    assert summary["input"]["format"] == "xlsx"
+    assert summary["input"]["first"] == "2023-03-22T06:00:00Z"
+    csv = _write(tmp_path / "same.csv", _rows(extra=extra))
+    assert _analyze(csv, tmp_path / "out", "-q").exit_code == 0
+    a = pq.read_table(tmp_path / "out" / "trend.intervals.parquet")
+    b = pq.read_table(tmp_path / "out" / "same.intervals.parquet")
+    assert a.equals(b)  # a workbook's numbers are the CSV's
 
 
 def test_a_preamble_above_the_header_and_parquet(tmp_path):
@@ -588,3 +595,36 @@ def test_payload_calibration_onboard_is_fitted_on_a_trend_export(tmp_path):
     calibration = _summary(tmp_path / "out", "t")["cycles"]["payload_calibration"]
     assert calibration["requested"] == "onboard" and calibration["source"] == "onboard"
     assert calibration["cycles"] >= 3
+
+
+@pytest.mark.parametrize("layout", ["wide", "trend"])
+def test_a_truck_unlike_the_profile_is_named_by_its_on_board_payload(tmp_path, layout):
+    """Strut pressures 1.6 times the profile truck's against the same on-board payload:
+    the payload reads far above the meter, and the run says the profile is in doubt."""
+    import pandas as pd
+
+    sample = tmp_path / "s.csv"
+    made = runner.invoke(app, ["sample", "--cycles", "5", "--seed", "2", "--out", str(sample)])
+    assert made.exit_code == 0
+    frame = pd.read_csv(sample)
+    struts = [c for c in frame.columns if "Suspension" in c]
+    frame[struts] = (frame[struts] * 1.6).round(1)
+    heavy = tmp_path / "heavy.csv"
+    frame.to_csv(heavy, index=False)
+    if layout == "trend":
+        from haulcli import synth
+
+        frame["ReadTime"] = pd.to_datetime(frame["ReadTime"])
+        trend = pd.concat(list(synth.to_trend(iter([frame]), 60)))
+        trend.to_csv(heavy, index=False)
+    result = _analyze(heavy, tmp_path / "out", "--seconds", "none")
+    assert result.exit_code == 0, result.output
+    note = _summary(tmp_path / "out", "heavy")["cycles"]["payload"]["profile_note"]
+    assert note.startswith("the strut payload reads +")
+    assert "the truck profile (cat-797b) may not be this truck's" in note
+    assert "Warning: " in result.stderr and "may not be this truck's" in result.stderr
+    fitted = _analyze(heavy, tmp_path / "fit", "--payload-calibration", "onboard", "-q")
+    assert fitted.exit_code == 0
+    assert _summary(tmp_path / "fit", "heavy")["cycles"]["payload"]["profile_note"] is None
+    _analyze(sample, tmp_path / "plain", "--seconds", "none", "-q")
+    assert _summary(tmp_path / "plain", "s")["cycles"]["payload"]["profile_note"] is None

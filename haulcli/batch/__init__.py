@@ -21,7 +21,7 @@ from haulcli.batch.discovery import Found, discover
 from haulcli.batch.executors import EXECUTORS, check_executor, cpu_count, run, start_executor
 from haulcli.batch.fleet import FLEET_FILES, FLEET_FOLDER, FLEET_SCHEMA_VERSION, log_seconds
 from haulcli.batch.plan import Batch
-from haulcli.batch.worker import READ_FLAGS, Job, parameters, run_one, up_to_date
+from haulcli.batch.worker import READ_FLAGS, Job, LogResult, parameters, run_one, up_to_date
 
 __all__ = [
     "EXECUTORS",
@@ -32,6 +32,7 @@ __all__ = [
     "Batch",
     "Found",
     "Job",
+    "LogResult",
     "check_executor",
     "cpu_count",
     "discover",

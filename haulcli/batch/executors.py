@@ -12,13 +12,13 @@ import threading
 import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from haulcli.batch import worker
-from haulcli.batch.worker import Job, name_truck_id, worker_start
+from haulcli.batch.worker import Job, LogResult, name_truck_id, worker_start
 from haulcli.errors import UsageError
 
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
@@ -75,8 +75,8 @@ def run(
     workers: int = 1,
     executor: str = "process",
     scheduler: str | None = None,
-    on_result: Callable[[dict], None] | None = None,
-) -> list[dict]:
+    on_result: Callable[[LogResult], None] | None = None,
+) -> list[LogResult]:
     """Run :func:`~haulcli.batch.worker.run_one` over the jobs on a new
     :func:`start_executor`; return the results in the jobs' order (see
     :meth:`Runner.run`)."""
@@ -118,32 +118,39 @@ class Runner:
     """Runs :func:`~haulcli.batch.worker.run_one` over jobs; this one in this process,
     one job after another."""
 
-    def run(self, jobs: list[Job], on_result: Callable[[dict], None] | None = None) -> list[dict]:
+    def run(
+        self, jobs: list[Job], on_result: Callable[[LogResult], None] | None = None
+    ) -> list[LogResult]:
         """The results of the jobs, in the jobs' order; ``on_result`` is called with each
         as it comes in (in the order they finish).
+
+        Whether each log is up to date is checked here, on threads of this process
+        (:func:`checked`); only the logs that are not are handed to the workers.
 
         When the run is interrupted (Ctrl-C, SIGTERM) the workers are told to stop, each
         abandons its log at the next chunk (removing its temporaries), finished logs keep
         their outputs, and the interruption is raised again once they have stopped.
         """
-        results: list[dict | None] = [None] * len(jobs)
+        results: list[LogResult | None] = [None] * len(jobs)
 
-        def done(index: int, result: dict) -> None:
+        def done(index: int, result: LogResult) -> None:
             results[index] = result
             if on_result is not None:
                 on_result(result)
 
         sweep(jobs)  # what a process killed outright (OOM, SIGKILL) may have left
         try:
-            self._run(jobs, done)
+            self._run(checked(jobs, done), done)
         finally:
             unfinished = [job for job, result in zip(jobs, results, strict=True) if result is None]
             with _signals_held():
                 sweep(unfinished)
         return results  # type: ignore[return-value]
 
-    def _run(self, jobs: list[Job], done) -> None:
-        for index, job in enumerate(jobs):
+    def _run(self, jobs: list[tuple[int, Job]], done) -> None:
+        """Run the jobs (each with its index among the run's), ``done(index, result)``
+        as each finishes."""
+        for index, job in jobs:
             done(index, worker.run_one(job))
 
     def close(self) -> None:
@@ -151,6 +158,43 @@ class Runner:
 
     def release(self) -> None:
         """Give back what the runner held while it started (Ctrl-C, for a LocalCluster)."""
+
+
+#: Threads that check at once whether logs are up to date (hashing their bytes): at
+#: least this many, one a CPU where there are more (a network mount answers slowly).
+CHECK_THREADS = 8
+
+
+def checked(jobs: list[Job], done: Callable[[int, LogResult], None]) -> list[tuple[int, Job]]:
+    """The jobs whose outputs are not up to date (with their index, marked ``checked``),
+    found on threads of this process (hashing a file leaves the interpreter lock to the
+    others); ``done(index, result)`` is called with the result of each log up to date,
+    as :func:`~haulcli.batch.worker.run_one` gives it. A ``force`` job is not checked."""
+    asked = [i for i, job in enumerate(jobs) if not (job.force or job.checked)]
+    found: dict[int, LogResult | None] = {}
+    if asked:
+        count = min(max(CHECK_THREADS, cpu_count()), len(asked))
+        threads = ThreadPoolExecutor(count, "haulcli-check")
+        try:
+            found = dict(zip(asked, threads.map(lambda i: _skipped(jobs[i]), asked), strict=True))
+        finally:
+            threads.shutdown(wait=False, cancel_futures=True)
+    todo: list[tuple[int, Job]] = []
+    for index, job in enumerate(jobs):
+        result = found.get(index)
+        if result is not None:
+            done(index, result)
+        elif index in found:
+            todo.append((index, dataclasses.replace(job, checked=True)))
+        else:
+            todo.append((index, job))
+    return todo
+
+
+def _skipped(job: Job) -> LogResult | None:
+    """The result of a log up to date, else None."""
+    summary = worker.up_to_date(job)
+    return None if summary is None else worker.skipped(job, summary)
 
 
 @contextlib.contextmanager
@@ -232,7 +276,7 @@ def _warm(dask_worker=None, host_threads: dict | None = None) -> None:
     _tune(dask_worker, max(cpu_count() // threads, 1) if threads else 0)
 
 
-def _run_on_dask(job: Job) -> dict:
+def _run_on_dask(job: Job) -> LogResult:
     """The task of one log on a dask worker: :func:`~haulcli.batch.worker.run_one`, on a
     worker :func:`_tune`'d (a worker that joined after the client connected has not
     been warmed)."""
@@ -254,18 +298,9 @@ def _context():
     return context
 
 
-def _died(job: Job, exc: BaseException) -> dict:
-    return {
-        "log": job.log,
-        "file": job.path,
-        "status": "error",
-        "message": f"the worker analyzing it died ({type(exc).__name__}: {exc})",
-        "reason": None,
-        "seconds": 0,
-        "truck_id": name_truck_id(job),
-        "first": None,
-        "warnings": 0,
-    }
+def _died(job: Job, exc: BaseException) -> LogResult:
+    message = f"the worker analyzing it died ({type(exc).__name__}: {exc})"
+    return LogResult(job.log, job.path, "error", message, truck_id=name_truck_id(job))
 
 
 class _Pool(Runner):
@@ -288,12 +323,12 @@ class _Pool(Runner):
             workers, self.context, initializer=worker_start, initargs=(threads,)
         )
 
-    def _run(self, jobs: list[Job], done) -> None:
+    def _run(self, jobs: list[tuple[int, Job]], done) -> None:
         if len(jobs) <= 1:
             return super()._run(jobs, done)
         workers = self.pool_size = min(self.workers, len(jobs))
         self.pool = self._new(workers)
-        queue: Iterator[tuple[int, Job]] = iter(enumerate(jobs))
+        queue: Iterator[tuple[int, Job]] = iter(jobs)
         pending: dict = {}
         try:
             self._fill(queue, pending)
@@ -442,13 +477,15 @@ class _Dask(Runner):
             raise UsageError(f"{where}: cannot connect ({self.error})")
         return self.client
 
-    def _run(self, jobs: list[Job], done) -> None:
+    def _run(self, jobs: list[tuple[int, Job]], done) -> None:
         import distributed
 
         client = self._ready()
+        if not jobs:
+            return
         name = f"haulcli-stop-{uuid.uuid4().hex}"
         stop = distributed.Event(name, client=client)
-        queue = iter(enumerate(jobs))
+        queue = iter(jobs)
         pending: dict[str, tuple[int, Job]] = {}
         running = distributed.as_completed()
 

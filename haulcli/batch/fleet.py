@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from haulcli import __version__, contract
-from haulcli.batch.worker import Job, first_error, name_truck_id, read_summary
+from haulcli.batch.worker import Job, LogResult, first_error, name_truck_id, read_summary
 from haulcli.contract import FleetOutputs
 from haulcli.io.writers import OutputSet, dumps_json, rows_csv
 from haulcli.pipeline.policy import POLICY_KEYS, finite_number
@@ -141,7 +141,7 @@ def _total(values) -> float | None:
 
 def write_fleet(
     folder: Path,
-    results: list[dict],
+    results: list[LogResult],
     jobs: list[Job],
     band: float,
     target_t: float | None,
@@ -176,7 +176,7 @@ def write_fleet(
 
     folder = Path(folder)
     entries = [
-        (result["truck_id"] or name_truck_id(job), _first(result), job.log, result, job)
+        (result.truck_id or name_truck_id(job), _first(result), job.log, result, job)
         for result, job in zip(results, jobs, strict=True)
     ]
     entries.sort(key=lambda e: e[:3])
@@ -302,19 +302,19 @@ def _overlaps(truck: list[dict], table, sizes: list[int]):
     return pa.concat_arrays(seen) if seen else pa.array([], pa.bool_())
 
 
-def _first(result: dict) -> str:
-    first = result.get("first")
+def _first(result: LogResult) -> str:
+    first = result.first
     return first if isinstance(first, str) else ""
 
 
-def _entry(tid: str, log: str, result: dict, job: Job) -> dict:
+def _entry(tid: str, log: str, result: LogResult, job: Job) -> dict:
     """One log for the fleet tables, its summary read once and let go: ``log``,
     ``truck_id``, ``row`` (its row of ``logs.csv`` but the loads, :func:`_add_loads`),
     ``section`` (whether its summary has a cycles section), ``count`` and ``kind`` (its
     cycles, their time kind) and ``cycles`` (its outputs, where the summary says it was
     analyzed and found some; else None)."""
     summary = None
-    if result["status"] in ("ok", "failed", "skipped"):
+    if result.status in ("ok", "failed", "skipped"):
         summary = read_summary(job.outputs.summary)
     ok = summary is not None and (summary.get("quality") or {}).get("status") == "ok"
     section = (summary or {}).get("cycles")
@@ -347,7 +347,7 @@ def _add_loads(entry: dict, table, counted) -> None:
     }
 
 
-def _log_row(log: str, tid: str, result: dict, summary: dict | None) -> dict:
+def _log_row(log: str, tid: str, result: LogResult, summary: dict | None) -> dict:
     """The log's row of ``logs.csv`` from its result and summary; its loads are
     :func:`_add_loads`'s (None until then)."""
     summary = summary or {}
@@ -355,10 +355,10 @@ def _log_row(log: str, tid: str, result: dict, summary: dict | None) -> dict:
     positions = summary.get("positions") or {}
     cycle_section = summary.get("cycles") or {}
     calibration = cycle_section.get("payload_calibration") or {}
-    status = quality.get("status") or result["status"]
-    message = result["message"] if status == "error" else None
+    status = quality.get("status") or result.status
+    message = result.message if status == "error" else None
     if status == "failed":
-        message = first_error(summary) or result.get("reason")
+        message = first_error(summary) or result.reason
     dropped = quality.get("dropped_samples")
     return {
         "log": log,
@@ -530,19 +530,19 @@ def _digest(data) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
-def _log_key(tid: str, log: str, result: dict, job: Job) -> str:
+def _log_key(tid: str, log: str, result: LogResult, job: Job) -> str:
     """The key of a log's piece of the fleet tables: what :func:`_entry` reads it from
     (its name and truck, what its result says and its summary and cycles files' stamps,
     not their paths: the same folder may be named otherwise from another folder, and a
     stamp names its file; analyzed now or up to date is all one, the summary says it)."""
-    status, paths = result["status"], job.outputs
+    status, paths = result.status, job.outputs
     return _digest(
         [
             log,
             tid,
             "ok" if status == "skipped" else status,
-            result["message"] if status == "error" else None,
-            result.get("reason") if status == "failed" else None,
+            result.message if status == "error" else None,
+            result.reason if status == "failed" else None,
             _stamp(paths.summary),
             _stamp(paths.cycles_parquet),
             _stamp(paths.cycles),
@@ -1119,6 +1119,6 @@ class _CycleWriter:
         return False
 
 
-def log_seconds(results: Iterable[dict], statuses=("ok",)) -> int:
+def log_seconds(results: Iterable[LogResult], statuses=("ok",)) -> int:
     """Log-seconds of the results with these statuses (``ok``: analyzed now)."""
-    return sum(r["seconds"] or 0 for r in results if r["status"] in statuses)
+    return sum(r.seconds or 0 for r in results if r.status in statuses)

@@ -16,6 +16,7 @@ from haulcli.batch.executors import Runner
 from haulcli.batch.fleet import write_fleet
 from haulcli.batch.worker import (
     Job,
+    LogResult,
     changed_read_options,
     parameters,
     read_summary,
@@ -141,13 +142,13 @@ class Batch:
         return {path for path, stamp in self.summary_stamps().items() if stamp != stamps.get(path)}
 
     def run(
-        self, runner: Runner | None = None, on_result: Callable[[dict], None] | None = None
-    ) -> list[dict]:
+        self, runner: Runner | None = None, on_result: Callable[[LogResult], None] | None = None
+    ) -> list[LogResult]:
         """Analyze every log not up to date on ``runner`` (:func:`start_executor`; this
         process without one); the results in found order (see :meth:`Runner.run`)."""
         return (runner or Runner()).run(self.jobs(), on_result)
 
-    def write_fleet(self, results: list[dict]) -> dict:
+    def write_fleet(self, results: list[LogResult]) -> dict:
         """Write the fleet tables into ``<out>/fleet/`` (all five appear together) from
         the results of :meth:`run` and the logs' outputs; return the fleet summary, and
         the rows of ``policy.csv`` and ``struts.csv`` (see :func:`write_fleet`)."""
@@ -160,7 +161,7 @@ class Batch:
             self.record(),
         )
 
-    def write_road(self, results: list[dict]) -> dict:
+    def write_road(self, results: list[LogResult]) -> dict:
         """Write the fleet's road files into ``<out>/fleet/`` from the road tables of
         the logs analyzed (now or before) without error; see
         :func:`haulcli.batch.road.write_road`."""
@@ -170,6 +171,6 @@ class Batch:
         tables = []
         for result, job in zip(results, self.jobs(), strict=True):
             road = job.outputs.road
-            if result.get("status") in ("ok", "skipped") and road.is_file():
-                tables.append((road, result.get("truck_id") or name_truck_id(job)))
+            if result.done and road.is_file():
+                tables.append((road, result.truck_id or name_truck_id(job)))
         return write_road(self.fleet_folder, tables)

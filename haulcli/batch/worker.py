@@ -1,5 +1,5 @@
 """One log, the unit of work: :func:`run_one` analyzes a :class:`Job` with
-:func:`haulcli.jobs.analyze_log` into its outputs and returns a small dict, so the same
+:func:`haulcli.jobs.analyze_log` into its outputs and returns a :class:`LogResult`, so the same
 function runs in this process, in a process pool or on a dask.distributed cluster. It
 first checks whether the log's outputs are up to date (same input bytes, haulcli version,
 parameters and read options) and skips it if they are; a log's truck id comes from its
@@ -12,9 +12,9 @@ import re
 import signal
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 from haulcli import contract
 from haulcli.contract import LogOutputs
@@ -50,6 +50,9 @@ class Job:
     truck_id_from: str | None = None
     stop_event: str | None = None
     """Name of the dask.distributed Event a dask run sets to stop its tasks."""
+    checked: bool = False
+    """Found not up to date already (by the runner, in the main process): analyzed
+    without checking again."""
 
     @property
     def outputs(self) -> LogOutputs:
@@ -117,42 +120,72 @@ def _raising(asked: Callable[[], bool]) -> Callable[[int], None]:
     return progress
 
 
-def run_one(job: Job) -> dict:
-    """Analyze one log into its outputs, or skip it when they are up to date.
+#: What became of a log: ``ok`` analyzed, ``failed`` the data stopped the analysis,
+#: ``error`` nothing of it written, ``skipped`` up to date, ``stopped`` the run is being
+#: stopped.
+Status = Literal["ok", "failed", "error", "skipped", "stopped"]
+
+
+@dataclass(frozen=True)
+class LogResult:
+    """What became of one log in a batch (picklable: it comes back from a pool worker or
+    a dask task); :func:`dataclasses.asdict` gives it as a dict of the same keys."""
+
+    log: str
+    file: str
+    status: Status = "stopped"
+    message: str | None = None
+    """What went wrong, for ``failed`` and ``error``."""
+    reason: str | None = None
+    """The first error-level problem, for ``failed``."""
+    seconds: int = 0
+    """Seconds of the log."""
+    truck_id: str | None = None
+    first: str | None = None
+    """The log's first time, as its summary gives it."""
+    warnings: int = 0
+    """The warning-level problems its summary counts."""
+
+    @property
+    def done(self) -> bool:
+        """Whether the log has its outputs of this run (analyzed or up to date)."""
+        return self.status in ("ok", "skipped")
+
+    @property
+    def bad(self) -> bool:
+        """Whether the log could not be analyzed (the data stopped it, or an error)."""
+        return self.status in ("failed", "error")
+
+
+def skipped(job: Job, summary: Mapping[str, Any]) -> LogResult:
+    """The result of a log whose outputs are up to date, from its ``summary``."""
+    quality = summary.get("quality") or {}
+    return LogResult(
+        job.log,
+        job.path,
+        "skipped",
+        seconds=quality.get("seconds", 0),
+        truck_id=truck_id(job, summary),
+        first=(summary.get("input") or {}).get("first"),
+        warnings=quality.get("warnings", 0),
+    )
+
+
+def run_one(job: Job) -> LogResult:
+    """Analyze one log into its outputs, or skip it when they are up to date (unless the
+    job is ``checked`` already: found not up to date, :func:`up_to_date`).
 
     Never raises for the log's data, an option that does not fit it or a failed write:
-    the returned dict says what happened. Keys: ``log``, ``file``, ``status``
-    (``ok``, ``failed``: the data stopped the analysis, ``error``: nothing written,
-    ``skipped``: up to date, ``stopped``: the run is being stopped), ``message`` and
-    ``reason`` (for failed and error), ``seconds`` (of the log), ``truck_id``,
-    ``first`` (the log's first time, as its summary gives it) and ``warnings`` (the
-    warning-level problems its summary counts).
+    the returned :class:`LogResult` says what happened.
     """
-    result = {
-        "log": job.log,
-        "file": job.path,
-        "status": "stopped",
-        "message": None,
-        "reason": None,
-        "seconds": 0,
-        "truck_id": None,
-        "first": None,
-        "warnings": 0,
-    }
+    result = LogResult(job.log, job.path)
     asked = _stop_check(job)
     if asked():
         return result
-    if not job.force:
+    if not (job.force or job.checked):
         previous = up_to_date(job)
         if previous is not None:
-            seconds = previous["quality"].get("seconds", 0)
-            return result | {
-                "status": "skipped",
-                "seconds": seconds,
-                "truck_id": truck_id(job, previous),
-                "first": previous["input"].get("first"),
-                "warnings": previous["quality"].get("warnings", 0),
-            }
+            return skipped(job, previous)
     from haulcli.jobs import analyze_log
 
     try:
@@ -162,35 +195,37 @@ def run_one(job: Job) -> dict:
     except _Stopping:
         return result
     except UsageError as exc:  # an option that does not fit this log (no speed channel)
-        return result | _error(job, str(exc))
+        return _error(job, str(exc))
     except OSError as exc:  # a full disk, a mount gone read-only: this log's set is gone
         reason = os_reason(exc)
         message = f"cannot write its outputs in {job.folder} ({reason}); nothing of it was written"
-        return result | _error(job, message)
+        return _error(job, message)
     except Exception as exc:  # a bug: reported for this log, the others go on
-        return result | _error(job, f"internal error: {type(exc).__name__}: {exc}")
+        return _error(job, f"internal error: {type(exc).__name__}: {exc}")
     summary = done.summary
     quality = summary["quality"]
-    result |= {
-        "seconds": quality.get("seconds", 0),
-        "truck_id": truck_id(job, summary),
-        "first": summary["input"].get("first"),
-        "warnings": quality.get("warnings", 0),
-    }
+    result = replace(
+        result,
+        seconds=quality.get("seconds", 0),
+        truck_id=truck_id(job, summary),
+        first=summary["input"].get("first"),
+        warnings=quality.get("warnings", 0),
+    )
     if done.failed:
         errors = done.problems.errors
-        return result | {
-            "status": "failed",
-            "message": f"the data stopped the analysis ({errors} error{'s' * (errors != 1)})",
-            "reason": first_error(summary),
-        }
-    return result | {"status": "ok"}
+        return replace(
+            result,
+            status="failed",
+            message=f"the data stopped the analysis ({errors} error{'s' * (errors != 1)})",
+            reason=first_error(summary),
+        )
+    return replace(result, status="ok")
 
 
-def _error(job: Job, message: str) -> dict:
+def _error(job: Job, message: str) -> LogResult:
     """Nothing of the log was written: its outputs of an earlier run stand as they were,
     a whole set (an earlier good result is not lost to a full disk)."""
-    return {"status": "error", "message": message, "truck_id": name_truck_id(job)}
+    return LogResult(job.log, job.path, "error", message, truck_id=name_truck_id(job))
 
 
 def first_error(summary: Mapping[str, Any]) -> str | None:

@@ -75,12 +75,12 @@ def cycles_table(summary: Mapping[str, Any], rows: list[dict]) -> Table | None:
             "-" if row["passes"] is None else str(row["passes"]),
             _number(row["payload_t"], 1),
             _number(row["payload_diff_pct"], 1),
-            row["policy"] or "-",
+            escape(row["policy"] or "-"),
             _number(row["front_share"], 3),
             _number(row["left_share"], 3),
             (row["placement"] or "-").replace("+", " + "),  # wraps in its cell
         )
-    table.caption = _cycles_caption(cycles)
+    table.caption = escape(_cycles_caption(cycles))  # a note may name a file
     return table
 
 
@@ -168,7 +168,7 @@ def problem_lines(problems: Problems, errors_only: bool = False) -> Group:
         lines.add_row(
             "", f"{listed} of {total} problems listed; the summary counts them all by kind"
         )
-    return Group(Text(f"Problems in {problems.file}", style="bold"), lines)
+    return Group(Text(f"Problems in {problems.file}", style="bold"), lines)  # Text: no markup
 
 
 def batch_table(results) -> Table:

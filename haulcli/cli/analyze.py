@@ -122,7 +122,7 @@ def _progress(path: str, silent: bool):
         TimeElapsedColumn(),
     )
     with Progress(*columns, console=err_console, transient=True) as bar:
-        task = bar.add_task(f"analyzing {path}", total=None)
+        task = bar.add_task(f"analyzing {escape(str(path))}", total=None)
 
         def advance(rows: int) -> None:
             raise_if_signalled()
@@ -279,10 +279,16 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
         return None
     if not result.failed:
         add_extras(result, LogOutputs.of(path, out, fmt, read.machine), plot, report)
-        calibration = result.summary["cycles"].get("payload_calibration")
+        block: dict = dict(result.summary.get("cycles") or {})
+        calibration = block.get("payload_calibration")
         note = calibration.get("note") if calibration else None
         if note and not quiet:
             err_console.print(f"[yellow]Warning:[/] {escape(f'{path}: {note}')}", highlight=False)
+        profile = (block.get("payload") or {}).get("profile_note")
+        if profile and not quiet:
+            err_console.print(
+                f"[yellow]Warning:[/] {escape(f'{path}: {profile}')}", highlight=False
+            )
     _report(result, quiet)
     if not quiet and not as_json and not result.failed:
         for table in positions_tables(result.summary):
@@ -325,7 +331,11 @@ def column_mapping(summary: Mapping[str, Any]) -> Table | None:
         return _trend_mapping(info, columns, units)
     wide = info.get("layout") != "long"
     table = Table(
-        "channel", "column", "unit", title=f"{info.get('file')}: columns", title_justify="left"
+        "channel",
+        "column",
+        "unit",
+        title=f"{escape(str(info.get('file')))}: columns",
+        title_justify="left",
     )
     for channel in [*MAPPED_CHANNELS, *(c for c in columns if c not in MAPPED_CHANNELS)]:
         unit = info.get("time") if channel == "time" else units.get(channel)
@@ -350,7 +360,8 @@ def _trend_mapping(info: dict, columns: dict, units: dict) -> Table:
         "channel",
         "column or parameter",
         "unit",
-        title=f"{info.get('file')}: a trend export, intervals of {info.get('interval_s', 0):g} s",
+        title=f"{escape(str(info.get('file')))}: a trend export, intervals of "
+        f"{info.get('interval_s', 0):g} s",
         title_justify="left",
     )
     for key, column in columns.items():

@@ -6,9 +6,10 @@ import contextlib
 import time
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
+from rich.markup import escape
 from rich.progress import (
     BarColumn,
     Progress,
@@ -19,7 +20,7 @@ from rich.progress import (
 )
 from rich.table import Table
 
-from haulcli.cli._common import console, err_console, plural, print_json, user_errors
+from haulcli.cli._common import console, err_console, plural, print_json, say, user_errors
 from haulcli.cli._guard import Stopped, raise_if_signalled
 from haulcli.cli._options import (
     DEFAULT_MAX_BAD_FRACTION,
@@ -70,6 +71,9 @@ from haulcli.cli._options import (
     renamed,
 )
 from haulcli.profiles import load_truck
+
+if TYPE_CHECKING:
+    from haulcli.batch import LogResult
 
 #: Trucks shown in the terminal's policy table (then the fleet's row); policy.csv has all.
 TRUCKS_SHOWN = 40
@@ -163,10 +167,10 @@ def _progress(files: int, total_bytes: int, silent: bool):
     with Progress(*columns, console=err_console, transient=True) as bar:
         task = bar.add_task("", total=max(total_bytes, 1), files=0, of=files, seconds=0, rate=0)
 
-        def advance(result: dict, size: int) -> None:
+        def advance(result: LogResult, size: int) -> None:
             state["files"] += 1
-            if result["status"] == "ok":
-                state["seconds"] += result["seconds"] or 0
+            if result.status == "ok":
+                state["seconds"] += result.seconds or 0
             rate = state["seconds"] / max(time.monotonic() - start, 1e-9)
             bar.update(
                 task, advance=size, files=state["files"], seconds=state["seconds"], rate=rate
@@ -182,16 +186,17 @@ def _size(path: str) -> int:
         return 0
 
 
-def _say_failure(result: dict) -> None:
+def _say_failure(result: LogResult) -> None:
     """The line analyze says for a log it could not analyze."""
-    err_console.print(f"[bold red]Error:[/] {result['file']}: {result['message']}", highlight=False)
+    say("[bold red]Error:[/] {}: {}", result.file, result.message, err=True)
 
 
-def _failures_table(results: list[dict]) -> Table:
+def _failures_table(results: list[LogResult]) -> Table:
     table = Table("log", "status", "message", "first problem", title="Logs not analyzed")
     for r in results:
-        if r["status"] in ("failed", "error"):
-            table.add_row(r["file"], r["status"], r["message"] or "", r["reason"] or "-")
+        if r.bad:
+            cells = (r.file, r.status, r.message or "", r.reason or "-")
+            table.add_row(*(escape(c) for c in cells))
     return table
 
 
@@ -218,7 +223,7 @@ def _policy_table(rows: list[dict]) -> Table:
         )
     for row in shown:
         table.add_row(
-            row["truck_id"] or "[bold]fleet[/]",
+            escape(row["truck_id"]) if row["truck_id"] else "[bold]fleet[/]",
             str(row["logs"]),
             str(row["loads"]),
             _number(row["mean_t"]),
@@ -297,10 +302,9 @@ def batch(
     130/143: interrupted (finished logs are kept and a re-run picks up where it stopped).
     """
     from haulcli import batch as fleet
-    from haulcli.jobs import check_out_folder
+    from haulcli.batch_run import run_batch
 
     start = time.monotonic()
-    workers = jobs or fleet.cpu_count()
     passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
     with user_errors(code=2):
         fleet.check_executor(executor.value, scheduler)
@@ -339,27 +343,32 @@ def batch(
             positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
         )
     # The workers (or the cluster) start while the logs are found and checked.
-    with fleet.start_executor(executor.value, workers, scheduler) as runner:
-        with user_errors(code=2):
-            work = fleet.Batch.plan(
-                inputs, out, profile, options, read, seconds.value, force, truck_id_from
-            )
-            check_out_folder(out)
-        results = _run(work, runner, quiet or as_json)
-    tables = work.write_fleet(results)
-    road_files = work.write_road(results) if road else None
-    if report:
-        from haulcli.reports.build import report_folder
-
-        report_folder(out, only_stale=True)  # the reports of skipped logs stand
+    with user_errors(code=2):  # no logs there, a cluster that cannot be reached
+        done = run_batch(
+            inputs,
+            out,
+            profile,
+            options,
+            read,
+            fmt=seconds.value,
+            force=force,
+            truck_id_from=truck_id_from,
+            jobs=jobs,
+            executor=executor.value,
+            scheduler=scheduler,
+            road=road,
+            report=report,
+            run=lambda work, runner: _run(work, runner, quiet or as_json),
+        )
+    work, results, tables, road_files = done.work, done.results, done.tables, done.road
     wall = time.monotonic() - start
-    failed = [r for r in results if r["status"] in ("failed", "error")]
+    failed = [r for r in results if r.bad]
     if failed:
         err_console.print(_failures_table(results))
     if as_json:
         print_json(tables["summary"])
     elif not quiet:
-        _print_run(work, results, tables, wall, workers, executor, scheduler)
+        _print_run(work, results, tables, wall, done.workers, executor, scheduler)
         if road_files is not None:
             from haulcli.cli.road import print_road
 
@@ -368,13 +377,13 @@ def batch(
         raise typer.Exit(code=1)
 
 
-def _run(work, runner, silent: bool) -> list[dict]:
+def _run(work, runner, silent: bool) -> list[LogResult]:
     """Run the batch on the runner: its notes and why it redoes every log first, the
     progress bar and each failure as it comes, a line on how far it got when stopped."""
     for note in work.notes:
-        err_console.print(f"[yellow]Warning:[/] {note}", highlight=False)
+        say("[yellow]Warning:[/] {}", note, err=True)
     if work.redo_reason and not silent:
-        console.print(work.redo_reason, highlight=False)
+        say("{}", work.redo_reason)
     from haulcli.batch.worker import CHUNK_CHECK
 
     CHUNK_CHECK["check"] = raise_if_signalled  # the logs this process analyzes itself
@@ -383,18 +392,18 @@ def _run(work, runner, silent: bool) -> list[dict]:
     try:
         with _progress(len(sizes), sum(sizes.values()), silent) as advance:
 
-            def on_result(result: dict) -> None:
+            def on_result(result: LogResult) -> None:
                 finished.append(result)
                 if advance is not None:
-                    advance(result, sizes.get(result["file"], 0))
-                if result["status"] in ("failed", "error"):
+                    advance(result, sizes.get(result.file, 0))
+                if result.bad:
                     _say_failure(result)
 
             with user_errors(code=2):  # a cluster that cannot be reached
                 return work.run(runner, on_result)
     except (KeyboardInterrupt, Stopped):
         # Logs a worker finished whose result had not come back yet count too.
-        files = {r["file"] for r in finished if r["status"] in ("ok", "skipped", "failed")}
+        files = {r.file for r in finished if r.status in ("ok", "skipped", "failed")}
         done = len(files | work.written_since(stamps))
         err_console.print(
             f"{done} of {len(sizes)} logs were done before the stop; the same command "
@@ -414,11 +423,11 @@ def _print_run(work, results, tables, wall, workers, executor, scheduler) -> Non
     from haulcli import batch as fleet
 
     summary = tables["summary"]
-    counts = {s: sum(r["status"] == s for r in results) for s in ("ok", "skipped")}
+    counts = {s: sum(r.status == s for r in results) for s in ("ok", "skipped")}
     bad = len(results) - counts["ok"] - counts["skipped"]
     analyzed = fleet.log_seconds(results)
     where = (
-        f"on {scheduler}"
+        f"on {escape(scheduler)}"
         if scheduler
         else f"{workers} {'dask ' if executor is Executor.dask else ''}worker"
         + ("s" if workers != 1 else "")
@@ -435,7 +444,7 @@ def _print_run(work, results, tables, wall, workers, executor, scheduler) -> Non
             "haulcli version and options; --force redoes them)",
             highlight=False,
         )
-    warned = [r["log"] for r in results if r["status"] in ("ok", "skipped") and r["warnings"]]
+    warned = [escape(r.log) for r in results if r.done and r.warnings]
     if warned:
         more = f" and {len(warned) - WARNED_SHOWN} more" if len(warned) > WARNED_SHOWN else ""
         console.print(
@@ -456,8 +465,6 @@ def _print_run(work, results, tables, wall, workers, executor, scheduler) -> Non
         highlight=False,
     )
     for flag in summary["struts_flagged"]:
-        console.print(
-            f"strut {flag['truck_id']} {flag['position']}: {flag['state']}", highlight=False
-        )
+        say("strut {} {}: {}", flag["truck_id"], flag["position"], flag["state"])
     names = ", ".join(fleet.FLEET_FILES)
-    console.print(f"wrote {work.fleet_folder}/{{{names}}}", highlight=False)
+    say("wrote {}/{{{}}}", work.fleet_folder, names)

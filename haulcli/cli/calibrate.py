@@ -10,7 +10,14 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from haulcli.cli._common import console, err_console, graded_errors, print_json, user_errors
+from haulcli.cli._common import (
+    console,
+    err_console,
+    graded_errors,
+    print_json,
+    say,
+    user_errors,
+)
 from haulcli.cli._options import (
     DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
@@ -195,12 +202,13 @@ def calibrate_ground(
     if as_json:
         print_json(result.as_dict() | {"written": str(out)})
         return
-    table = Table("parameter", "value", "standard error", title=f"fitted {name}")
+    table = Table("parameter", "value", "standard error", title=f"fitted {escape(str(name))}")
     for key, (value, error) in result.parameters.items():
         table.add_row(key, f"{value:.6g}", f"{error:.3g}")
     console.print(table)
-    console.print(
-        f"{len(result.residuals)} measurements, rms relative residual "
-        f"{result.rms_relative:.2%}; wrote {out}",
-        highlight=False,
+    say(
+        "{} measurements, rms relative residual {}; wrote {}",
+        len(result.residuals),
+        f"{result.rms_relative:.2%}",
+        out,
     )

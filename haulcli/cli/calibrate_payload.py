@@ -9,7 +9,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from haulcli.cli._common import console, graded_errors, plural, print_json, user_errors
+from haulcli.cli._common import console, graded_errors, plural, print_json, say, user_errors
 from haulcli.cli._guard import current, raise_if_signalled
 from haulcli.cli._options import (
     DEFAULT_MAX_BAD_FRACTION,
@@ -184,7 +184,7 @@ def _number(value, digits: int) -> str:
 def _print(result, out: Path) -> None:
     """The fit as tables: the factor, the outliers, the tickets not used."""
     fit = result.fit
-    table = Table("", "value", title=f"payload calibration of {result.truck.name}")
+    table = Table("", "value", title=escape(f"payload calibration of {result.truck.name}"))
     table.add_row("factor", f"{fit.factor:.5f}")
     table.add_row("standard error", f"{fit.standard_error:.5f}")
     table.add_row("median ratio (first estimate)", f"{fit.median_ratio:.5f}")
@@ -198,7 +198,7 @@ def _print(result, out: Path) -> None:
             "front factor c_f", f"{axle.front_factor:.4f} ± {axle.front_standard_error:.4f}"
         )
         table.add_row("rear factor c_r", f"{axle.rear_factor:.4f} ± {axle.rear_standard_error:.4f}")
-    table.caption = f"against {result.against}"
+    table.caption = escape(f"against {result.against}")
     console.print(table)
     if result.outliers:
         outliers = Table(
@@ -230,7 +230,7 @@ def _print(result, out: Path) -> None:
             f"{plural(result.other_trucks, 'ticket')} of other trucks ignored", highlight=False
         )
     if fit.per_axle is not None:
-        console.print(f"Per axle: {fit.per_axle.verdict}", highlight=False)
+        say("Per axle: {}", fit.per_axle.verdict)
     else:
-        console.print(f"Per axle: not tested ({fit.per_axle_note})", highlight=False)
-    console.print(f"wrote {escape(str(out))} (pass it with --truck {escape(str(out))})")
+        say("Per axle: not tested ({})", fit.per_axle_note)
+    say("wrote {} (pass it with --truck {})", out, out)

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from haulcli.cli._common import console, plural, user_errors
@@ -43,7 +44,7 @@ def compare(expected: Expected, actual: Actual, rtol: Rtol = 1e-9, atol: Atol = 
         return
     table = Table("file", "what", "difference", title="Differences")
     for d in result.differences:
-        table.add_row(d.file, d.what, d.detail)
+        table.add_row(escape(d.file), escape(d.what), escape(d.detail))
     console.print(table)
     differences = plural(len(result.differences), "difference")
     console.print(f"{differences} in {plural(len(result.compared), 'file')} compared")

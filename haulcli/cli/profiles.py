@@ -8,9 +8,10 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
-from haulcli.cli._common import console, err_console, graded_errors, user_errors
+from haulcli.cli._common import console, graded_errors, say, user_errors
 from haulcli.cli._options import Command, Group
 from haulcli.errors import HaulError, UsageError
 from haulcli.profiles import (
@@ -80,7 +81,11 @@ def list_profiles(ctx: typer.Context) -> None:
 def _ground_table(ground: Ground) -> Table:
     """Every value of a ground profile with its unit and, where given, its range."""
     table = Table(
-        "parameter", "value", "unit", "range", title=f"ground {ground.name}: {ground.description}"
+        "parameter",
+        "value",
+        "unit",
+        "range",
+        title=escape(f"ground {ground.name}: {ground.description}"),
     )
     ranges = {
         f"{p}_{u}": (getattr(ground, f"{p}_low_{u}"), getattr(ground, f"{p}_high_{u}"))
@@ -139,18 +144,20 @@ def show(name: ProfileName) -> None:
         if name in available_grounds() or _is_ground_file(name):
             ground = load_ground(name)
             console.print(_ground_table(ground))
-            console.print(f"source: {ground.source}", highlight=False)
+            say("source: {}", ground.source)
             return
         if name in available_tires():
             tire = load_tire(name)
             table = Table(
-                "parameter", "value", "unit", title=f"tire {tire.name}: {tire.description}"
+                "parameter", "value", "unit", title=escape(f"tire {tire.name}: {tire.description}")
             )
             _tire_rows(table, tire)
             console.print(table)
             return
         truck = load_truck(name)
-    table = Table("parameter", "value", "unit", title=f"truck {truck.name}: {truck.description}")
+    table = Table(
+        "parameter", "value", "unit", title=escape(f"truck {truck.name}: {truck.description}")
+    )
     for f in dataclasses.fields(truck):
         if f.name in _TRUCK_ROWS_ELSEWHERE:
             continue
@@ -177,7 +184,7 @@ def show(name: ProfileName) -> None:
             text = "-" if value is None else f"{value:g}"
             table.add_row(f"{position}.{f.name}", text, _unit(f.name))
     console.print(table)
-    console.print(f"source: {truck.source}", highlight=False)
+    say("source: {}", truck.source)
 
 
 ExportOut = Annotated[
@@ -221,4 +228,4 @@ def export(name: ProfileName, out: ExportOut = None) -> None:
     except OSError as exc:
         with user_errors():
             raise HaulError(f"cannot write {out} ({os_reason(exc)}); nothing was written") from None
-    err_console.print(f"wrote {out}", highlight=False)
+    say("wrote {}", out, err=True)

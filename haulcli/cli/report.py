@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from haulcli.cli._common import console, err_console, plural, user_errors
+from haulcli.cli._common import plural, say, user_errors
 from haulcli.cli._options import Quiet
 from haulcli.contract import LogOutputs
 
@@ -56,28 +56,17 @@ def report(
 
     Exit code 0: written; 1: some summaries could not be read; 2: not an output folder.
     """
-    from haulcli.jobs import check_out_folder
-    from haulcli.reports.build import report_folder
+    from haulcli.reports.build import write_reports
 
-    with user_errors(code=2):
-        from haulcli.io.times import zone
-
-        zone(timezone)  # a name that is not a zone: exit 2
-        if out is not None:
-            check_out_folder(out)
-        done = report_folder(outputs, out, timezone=timezone)
+    with user_errors(code=2):  # a name that is not a zone, an --out that cannot be written
+        done = write_reports(outputs, out, timezone)
     for message in done["skipped"]:
-        err_console.print(f"[yellow]Skipped:[/] {message}", highlight=False)
+        say("[yellow]Skipped:[/] {}", message, err=True)
     if not quiet:
         for _, files in done["logs"]:
             html = [f for f in files if f.name.endswith(LogOutputs.HTML)]
-            console.print(
-                f"wrote {html[0] if html else files[0]} ({plural(len(files), 'file')})",
-                highlight=False,
-            )
+            say("wrote {} ({})", html[0] if html else files[0], plural(len(files), "file"))
         if done["fleet"]:
-            console.print(
-                f"wrote {done['fleet'][-1]} ({plural(len(done['fleet']), 'file')})", highlight=False
-            )
+            say("wrote {} ({})", done["fleet"][-1], plural(len(done["fleet"]), "file"))
     if done["skipped"]:
         raise typer.Exit(code=1)

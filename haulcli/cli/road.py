@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from haulcli.cli._common import console, err_console, print_json, user_errors
+from haulcli.cli._common import console, err_console, print_json, say, user_errors
 from haulcli.cli._options import Json, Quiet
 from haulcli.errors import UsageError
 
@@ -83,7 +83,7 @@ def print_road(result: dict, out: Console, top: int = 10) -> None:
     """The ranked segments as a table that fits 80 columns, then what was written."""
     places = result.get("places")
     for path, reason in result.get("skipped", []):
-        err_console.print(f"[yellow]Warning:[/] {escape(str(path))}: {reason}", highlight=False)
+        say("[yellow]Warning:[/] {}: {}", path, reason, err=True)
     if places is None:
         out.print("no road table: nothing ranked", highlight=False)
         return
@@ -103,7 +103,7 @@ def print_road(result: dict, out: Console, top: int = 10) -> None:
         *(("rut m",) if rut else ()),
         "passes",
         title=f"Road segments to grade first ({len(places)} segments, "
-        f"{grid['segment_m']:g} m, {_where(grid)})",
+        f"{grid['segment_m']:g} m, {escape(_where(grid))})",
         title_justify="left",
         caption="rough: roughness index; jolts and bottoming seconds per pass"
         + ("; rut: accumulated" if rut else "")
@@ -111,7 +111,7 @@ def print_road(result: dict, out: Console, top: int = 10) -> None:
         caption_justify="left",
     )
     for row in ranked.itertuples(index=False):
-        cells = [str(row.rank), row.segment]
+        cells = [str(row.rank), escape(str(row.segment))]
         if geo:
             cells += [f"{row.lat:.5f}", f"{row.lon:.5f}"]
         cells += [

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from haulcli import synth
-from haulcli.cli._common import console, user_errors
+from haulcli.cli._common import console, say, user_errors
 from haulcli.cli._options import Fault, Layout, renamed
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.writers import os_reason
@@ -193,9 +193,9 @@ def sample(
             )
         except OSError as exc:
             raise HaulError(f"cannot write the sample ({os_reason(exc)})") from None
-    console.print(f"wrote {out}: {rows} rows", highlight=False)
+    say("wrote {}: {} rows", out, rows)
     if truth is not None:
-        console.print(f"wrote {truth}: what each cycle held", highlight=False)
+        say("wrote {}: what each cycle held", truth)
 
 
 def _route(out: Path, seed: int, trucks: int, days: int, hours: float, grading_day) -> None:
@@ -213,10 +213,14 @@ def _route(out: Path, seed: int, trucks: int, days: int, hours: float, grading_d
         except OSError as exc:
             raise HaulError(f"cannot write the route ({os_reason(exc)})") from None
     grading = days // 2 if grading_day is None else grading_day
-    console.print(
-        f"wrote {len(written)} logs into {out}: {trucks} trucks × {days} days of {hours:g} h, "
-        f"the rough stretch graded from day {grading}",
-        highlight=False,
+    say(
+        "wrote {} logs into {}: {} trucks × {} days of {} h, the rough stretch graded from day {}",
+        len(written),
+        out,
+        trucks,
+        days,
+        f"{hours:g}",
+        grading,
     )
     for name in ("pothole", "rough", "soft"):
         lat, lon = synth_route.feature_centre(name)

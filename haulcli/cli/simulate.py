@@ -7,10 +7,11 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from haulcli import simulation as sim
-from haulcli.cli._common import console, err_console, print_json, user_errors
+from haulcli.cli._common import console, err_console, print_json, say, user_errors
 from haulcli.cli._options import (
     ANALYSIS,
     DEFAULT_TRUCK,
@@ -280,7 +281,7 @@ def _write(out: Path, files: dict) -> list[Path]:
 
 
 def _wrote(paths: list[Path]) -> None:
-    console.print(f"wrote {', '.join(str(p) for p in paths)}", highlight=False)
+    say("wrote {}", ", ".join(str(p) for p in paths))
 
 
 def _show_run(
@@ -308,7 +309,7 @@ def _show_run(
     if as_json:
         print_json(summary)
         return
-    table = Table("quantity", "value", title=title)
+    table = Table("quantity", "value", title=escape(title))
     for key, value in outcome.peaks.items():
         table.add_row(
             key,
@@ -316,10 +317,12 @@ def _show_run(
         )
     console.print(table)
     if source:
-        console.print(
-            f"static load: {setup.position} at {source['pressure_kpa']:.0f} kPa in "
-            f"{source['log']} at {source['at']}",
-            highlight=False,
+        say(
+            "static load: {} at {} kPa in {} at {}",
+            setup.position,
+            f"{source['pressure_kpa']:.0f}",
+            source["log"],
+            source["at"],
         )
     _say_the_stop(outcome.peaks)
     if written:
@@ -377,7 +380,7 @@ def _sweep_table(result: sim.Sweep, title: str) -> Table:
         "at s",
         "meets stop",
         "tire lifts",
-        title=title,
+        title=escape(title),
     )
     for r in result.rows:
         table.add_row(

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from haulcli.cli._common import console, print_json, user_errors
+from haulcli.cli._common import console, print_json, say, user_errors
 from haulcli.cli._options import Json
 from haulcli.errors import HaulError, UsageError
 from haulcli.reference import validation_checks
@@ -50,7 +50,7 @@ def validate_model(as_json: Json = False, plot: PlotFile = None) -> None:
         verdict = "all within tolerance" if not failed else f"{len(failed)} out of tolerance"
         console.print(f"{len(checks)} figures, {verdict}.")
         if plot is not None:
-            console.print(f"wrote {plot}", highlight=False)
+            say("wrote {}", plot)
     if failed:
         raise typer.Exit(code=1)
 

@@ -345,6 +345,26 @@ def report_folder(folder, out=None, only_stale: bool = False, timezone=None) -> 
     return {"logs": done, "fleet": fleet_files, "skipped": skipped, "current": current}
 
 
+def write_reports(folder, out=None, timezone: str | None = None) -> dict:
+    """What ``haulcli report`` does (and :func:`haulcli.api.report`): the options checked
+    before any work, then :func:`report_folder` (its dict returned).
+
+    Raises
+    ------
+    UsageError
+        ``timezone`` is not a time zone; ``out`` cannot be written.
+    HaulError
+        ``folder`` is not an output folder of analyze or batch.
+    """
+    from haulcli.io.times import zone
+    from haulcli.jobs import check_out_folder
+
+    zone(timezone)
+    if out is not None:
+        check_out_folder(out)
+    return report_folder(folder, out, timezone=timezone)
+
+
 # -- the fleet ------------------------------------------------------------------------------
 
 

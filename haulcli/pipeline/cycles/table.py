@@ -38,6 +38,11 @@ NUMBERS = tuple(c for c in COLUMNS if c not in TEXT)
 _INTEGERS = set(CYCLE_INT_COLUMNS)
 #: A counter step this close to a loading start agrees with it. [s]
 COUNTER_TOLERANCE_S = 10
+#: The strut payload this far from the on-board channel's, on average over at least
+#: :data:`PROFILE_MISMATCH_CYCLES` cycles, is more than an uncalibrated payload meter is
+#: off (up to about 7 %, docs/model.md): the truck profile is in doubt. [%]
+PROFILE_MISMATCH_PCT = 15.0
+PROFILE_MISMATCH_CYCLES = 3
 #: The payload columns, which the payload calibration factor multiplies.
 PAYLOAD_COLUMNS = ("payload_t", "payload_front_t", "payload_rear_t")
 #: Where a cycle's payload calibration factor may come from.
@@ -299,6 +304,7 @@ class CycleTable:
                 "max_t": float(np.max(loads)) if loads else None,
                 "onboard_cycles": int(both.sum()),
                 "onboard_diff_pct": diff,
+                "profile_note": self._profile_note(diff, int(both.sum())),
             },
             "payload_calibration": dict(self.calibration),
             "policy": policy.payload_policy(loads, self.target_t),
@@ -316,6 +322,22 @@ class CycleTable:
             "log_counter": self._counter_agreement(counter_steps),
             "worst": self.worst(time_kind),
         }
+
+    def _profile_note(self, diff: float | None, cycles: int) -> str | None:
+        """Whether the strut payload contradicts the on-board channel by more than a
+        payload meter's own error (:data:`PROFILE_MISMATCH_PCT`): then the truck profile
+        is likely not this truck's, and the payload, bottoming and policy with it."""
+        if diff is None or cycles < PROFILE_MISMATCH_CYCLES or abs(diff) <= PROFILE_MISMATCH_PCT:
+            return None
+        if self.calibration.get("source") == "onboard":
+            return None
+        return (
+            f"the strut payload reads {diff:+.0f} % against the on-board payload over "
+            f"{cycles} cycles, more than a payload meter is off: the truck profile "
+            f"({self.truck.name}) may not be this truck's, and the payload, bottoming and "
+            "10/10/20 verdict with it; give this truck's profile (--truck FILE, from "
+            "haulcli profiles export and calibrate-payload) or --payload-calibration onboard"
+        )
 
     def hauled_t(self) -> float | None:
         """The payload hauled: the counted loads (:meth:`_counted`) summed, in cycle

@@ -1,0 +1,96 @@
+"""A whole batch, from its options to its fleet tables: what ``haulcli batch`` runs and
+:func:`haulcli.api.batch` calls (:func:`run_batch`), so both run the same batch.
+
+The pieces are :mod:`haulcli.batch`'s: the executor started first (its workers start
+while the logs are found), :meth:`~haulcli.batch.Batch.plan`, the run, the fleet tables,
+the fleet's road files and the reports.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from haulcli.errors import UsageError
+
+if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
+    from haulcli.batch import Batch, LogResult
+    from haulcli.batch.executors import Runner
+    from haulcli.jobs import ReadOptions
+    from haulcli.pipeline import Options
+    from haulcli.profiles import Truck
+
+
+@dataclass
+class BatchRun:
+    """What a batch did: the batch as planned, what became of each log, and what was
+    written from them."""
+
+    work: Batch
+    results: list[LogResult]
+    """One per log, in the order found."""
+    tables: dict
+    """The fleet summary and the rows of ``policy.csv`` and ``struts.csv``
+    (:meth:`~haulcli.batch.Batch.write_fleet`)."""
+    workers: int = 1
+    road: dict | None = None
+    """The fleet's road files (:meth:`~haulcli.batch.Batch.write_road`), with ``road``."""
+    reports: dict | None = field(default=None)
+    """The reports written (:func:`haulcli.reports.build.report_folder`), with ``report``."""
+
+
+def run_batch(
+    inputs: Iterable[str],
+    out: str | Path,
+    truck: Truck,
+    options: Options,
+    read: ReadOptions,
+    *,
+    fmt: str = "none",
+    force: bool = False,
+    truck_id_from: str | None = None,
+    jobs: int | None = None,
+    executor: str = "process",
+    scheduler: str | None = None,
+    road: bool = False,
+    report: bool = False,
+    run: Callable[[Batch, Runner], list[LogResult]] | None = None,
+) -> BatchRun:
+    """Analyze every log of ``inputs`` (folders, glob patterns, files) into ``out``, as
+    ``haulcli batch`` does, then write the fleet tables into ``<out>/fleet/`` (with
+    ``road`` its road files, with ``report`` every report whose log's outputs are newer).
+
+    ``jobs`` logs are analyzed at once (default: the CPU count) on ``executor``
+    (``process``, or ``dask`` on the cluster at ``scheduler``, a LocalCluster without
+    one). ``run``, if given, runs the planned batch on the started runner in place of
+    :meth:`~haulcli.batch.Batch.run` (the command line's progress and messages) and
+    returns its results.
+
+    Raises
+    ------
+    UsageError
+        A wrong option (before any work), a cluster that cannot be reached.
+    HaulError
+        No logs where ``inputs`` say, two logs that would write the same outputs.
+    """
+    from haulcli import batch as fleet
+    from haulcli.jobs import check_out_folder
+
+    if jobs is not None and jobs < 1:
+        raise UsageError(f"jobs {jobs}: the logs analyzed at once, at least 1", field="jobs")
+    workers = jobs or fleet.cpu_count()
+    fleet.check_executor(executor, scheduler)
+    with fleet.start_executor(executor, workers, scheduler) as runner:
+        work = fleet.Batch.plan(inputs, out, truck, options, read, fmt, force, truck_id_from)
+        check_out_folder(out)
+        results = run(work, runner) if run is not None else work.run(runner)
+    done = BatchRun(work, results, work.write_fleet(results), workers)
+    if road:
+        done.road = work.write_road(results)
+    if report:
+        from haulcli.reports.build import report_folder
+
+        done.reports = report_folder(out, only_stale=True)  # the reports of skipped logs stand
+    return done

@@ -31,9 +31,12 @@ A trend row gives a strut pressure's minimum, maximum, mean and median over an i
   measured in the tests (docs/model.md, "Trend exports").
 - **Haul cycles** from the intervals' total strut force (its two levels learned as for
   a 1 Hz log, :func:`~haulcli.pipeline.cycles.levels.otsu`): a cycle runs from one
-  loaded run of intervals to the next. Only where the intervals are short enough to see
-  a loading and a dump apart (:data:`MAX_CYCLE_INTERVAL_S`); else none, and the summary
-  says why.
+  loaded run of intervals to the next (missing intervals, or an interval missing a
+  strut, never split a run; a cycle holding them is partial and its load not counted).
+  Its payload is weighed only on intervals loaded throughout against intervals empty
+  throughout, so no interval holding part of a loading or a dump weighs; a cycle with
+  none has no payload. Only where the intervals are short enough to see a loading and a
+  dump apart (:data:`MAX_CYCLE_INTERVAL_S`); else none, and the summary says why.
 """
 
 from __future__ import annotations

@@ -628,3 +628,19 @@ def test_a_truck_unlike_the_profile_is_named_by_its_on_board_payload(tmp_path, l
     assert _summary(tmp_path / "fit", "heavy")["cycles"]["payload"]["profile_note"] is None
     _analyze(sample, tmp_path / "plain", "--seconds", "none", "-q")
     assert _summary(tmp_path / "plain", "s")["cycles"]["payload"]["profile_note"] is None
+
+
+def test_a_trend_export_of_several_machines_needs_machine(tmp_path):
+    rows = [f"{r.split(',', 1)[0]},797B-0{k},{r.split(',', 1)[1]}" for k in (1, 2) for r in _rows()]
+    log = _write(
+        tmp_path / "two.csv", rows, header="ReadTime,Machine,Parameter,Samples,Min,Max,Mean,Median"
+    )
+    result = _analyze(log, tmp_path / "out")
+    assert result.exit_code == 1
+    text = " ".join(result.output.split())
+    assert (
+        "the trend export holds several machines (797B-01, 797B-02); pick one with --machine"
+        in text
+    )
+    one = _analyze(log, tmp_path / "out", "--machine", "797B-02", "-q")
+    assert one.exit_code == 0, one.output

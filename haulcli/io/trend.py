@@ -185,6 +185,22 @@ def read_trend(
     if table is None or table.num_rows == 0:
         raise ReadError("empty", "the trend export holds no rows")
     rows = np.arange(table.num_rows)
+    if machine_column and machine is None:
+        found = [
+            m
+            for m in pc.unique(
+                pc.utf8_trim_whitespace(
+                    pc.cast(table[machine_column].combine_chunks(), pa.string())
+                )
+            ).to_pylist()
+            if m
+        ]
+        if len(found) > 1:  # never one truck's intervals mixed with another's
+            raise ReadError(
+                "unreadable",
+                f"the trend export holds several machines ({', '.join(sorted(found))}); "
+                "pick one with --machine",
+            )
     if machine_column and machine is not None:
         keep = pc.fill_null(
             pc.equal(pc.utf8_trim_whitespace(table[machine_column]), machine), False

@@ -186,7 +186,7 @@ def read_trend(
         raise ReadError("empty", "the trend export holds no rows")
     rows = np.arange(table.num_rows)
     if machine_column and machine is None:
-        found = [
+        machines = [
             m
             for m in pc.unique(
                 pc.utf8_trim_whitespace(
@@ -195,10 +195,10 @@ def read_trend(
             ).to_pylist()
             if m
         ]
-        if len(found) > 1:  # never one truck's intervals mixed with another's
+        if len(machines) > 1:  # never one truck's intervals mixed with another's
             raise ReadError(
                 "unreadable",
-                f"the trend export holds several machines ({', '.join(sorted(found))}); "
+                f"the trend export holds several machines ({', '.join(sorted(machines))}); "
                 "pick one with --machine",
             )
     if machine_column and machine is not None:

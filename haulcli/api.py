@@ -47,8 +47,8 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     import polars as pl
     import pyarrow as pa
 
-    from haulcli.batch import LogResult
-    from haulcli.compare import Comparison
+    from haulcli.comparison import Comparison
+    from haulcli.fleet import LogResult
     from haulcli.jobs import ReadOptions
     from haulcli.pipeline import Options
     from haulcli.profiles import Ground, Truck
@@ -450,7 +450,7 @@ class BatchResult:
 
     Attributes
     ----------
-    logs : list of haulcli.batch.LogResult
+    logs : list of haulcli.fleet.LogResult
         One per log, in the order found: ``log``, ``file``, ``status`` (``ok``
         analyzed, ``skipped`` up to date, ``failed`` the data stopped it, ``error`` it
         could not be analyzed, ``stopped``), ``message`` and ``reason`` (why not),
@@ -566,8 +566,8 @@ def batch(
     haulcli.errors.HaulError
         No logs where ``logs`` say; two logs that would write the same outputs.
     """
-    from haulcli.batch_run import run_batch
     from haulcli.errors import UsageError
+    from haulcli.fleet.run import run_batch
 
     # road: each log's segments tallied (as analyze), and the fleet's ranked from them
     call = dict(options, road=road)
@@ -674,7 +674,7 @@ def compare(
 
     Returns
     -------
-    haulcli.compare.Comparison
+    haulcli.comparison.Comparison
         Its ``differences`` (each with ``file``, ``what`` and ``detail``), the files
         ``compared``, and ``same``.
 
@@ -686,7 +686,7 @@ def compare(
         A path that is missing (``field`` ``expected`` or ``actual``), a file compared
         with a folder, a folder without outputs, a file that cannot be read.
     """
-    from haulcli.compare import compare as compare_outputs
+    from haulcli.comparison import compare as compare_outputs
 
     return compare_outputs(Path(expected), Path(actual), rtol, atol)
 

@@ -600,8 +600,8 @@ FLEET_FOLDER = "fleet"
 @dataclass(frozen=True)
 class FleetOutputs:
     """Every file of a fleet folder (``<out>/fleet/``): the fleet tables batch writes
-    (:mod:`haulcli.batch.fleet`) and the road files of a fleet with positions
-    (:mod:`haulcli.batch.road`)."""
+    (:mod:`haulcli.fleet.tables`) and the road files of a fleet with positions
+    (:mod:`haulcli.fleet.road`)."""
 
     folder: Path
 

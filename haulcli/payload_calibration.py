@@ -258,7 +258,7 @@ def log_cycles(
     HaulError
         The data stopped the analysis (the first error named).
     """
-    from haulcli.batch.worker import log_truck_id
+    from haulcli.fleet.worker import log_truck_id
     from haulcli.jobs import analyze_in_memory
 
     result, analysis = analyze_in_memory(path, uncalibrated(truck), options, read, progress)

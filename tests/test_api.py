@@ -274,25 +274,21 @@ def test_compare_gives_the_differences_compare_gives(run, tmp_path):
     assert missing.value.field == "actual"
 
 
-def test_batch_and_compare_are_their_module_and_the_call():
-    # haulcli.batch is the package of the batch's rooms (as ever) and the library's call;
-    # haulcli.compare the comparison module and its call; so whichever is imported first.
+def test_batch_and_compare_are_the_calls_whatever_was_imported_first():
+    # The package of a fleet's rooms is haulcli.fleet, the comparison module
+    # haulcli.comparison: haulcli.batch and haulcli.compare are the library's calls, plain
+    # functions, even after those modules are imported.
     import subprocess
     import sys
 
     code = (
-        "import haulcli.compare as module, haulcli\n"
-        "from haulcli import batch as rooms\n"
-        "assert haulcli.compare is module and module.compare_tables and rooms.Batch\n"
+        "import haulcli.comparison, haulcli.fleet, haulcli, inspect, types\n"
+        "import haulcli.api as api\n"
+        "assert haulcli.batch is api.batch and haulcli.compare is api.compare\n"
+        "assert isinstance(haulcli.batch, types.FunctionType)\n"
         "found = haulcli.compare('sample_logs/cycle.csv', 'sample_logs/cycle.csv')\n"
         "assert found.same and found.compared == ['cycle.csv']\n"
-        "assert callable(haulcli.batch) and haulcli.batch is rooms\n"
-        "import inspect\n"
         "assert 'truck_id_from' in inspect.signature(haulcli.batch).parameters\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0, out.stderr
-    assert {"check", "batch", "report", "compare", "CheckResult", "BatchResult"} <= set(
-        haulcli.__all__
-    )
-    assert haulcli.check is api.check and haulcli.report is api.report

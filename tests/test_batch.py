@@ -16,7 +16,7 @@ import pyarrow.parquet as pq
 import pytest
 from helpers import SAMPLES, default_signals, wide_log
 
-from haulcli import batch, synth
+from haulcli import fleet, synth
 from haulcli.errors import HaulError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,7 +72,7 @@ def test_discovery_recurses_mirrors_folders_and_skips_outputs(logs, tmp_path):
     out = logs / "out"  # inside the input folder: its outputs are never taken for logs
     (logs / "notes.txt").write_text("not a log")
     (logs / ".hidden.csv").write_text("time,LF\n")
-    found, notes = batch.discover([str(logs)], out)
+    found, notes = fleet.discover([str(logs)], out)
     assert notes == []
     assert [f.log for f in found] == [
         "T01_2024-03-04.csv",
@@ -85,12 +85,12 @@ def test_discovery_recurses_mirrors_folders_and_skips_outputs(logs, tmp_path):
     (out / "fleet" / "logs.csv").write_text("log\n")
     (out / "north").mkdir()
     (out / "north" / "T03_2024-03-04.cycles.csv").write_text("cycle\n")
-    again, _ = batch.discover([str(logs)], out)
+    again, _ = fleet.discover([str(logs)], out)
     assert again == found
 
 
 def test_discovery_takes_patterns_and_refuses_clashing_outputs(logs, tmp_path):
-    found, _ = batch.discover([str(logs / "**" / "T0[13]*.csv")], tmp_path / "out")
+    found, _ = fleet.discover([str(logs / "**" / "T0[13]*.csv")], tmp_path / "out")
     assert [f.log for f in found] == [
         "T01_2024-03-04.csv",
         "T01_2024-03-05.csv",
@@ -98,7 +98,7 @@ def test_discovery_takes_patterns_and_refuses_clashing_outputs(logs, tmp_path):
     ]
     shutil.copy(logs / "T02_2024-03-04.parquet", logs / "T02_2024-03-04.csv")
     with pytest.raises(HaulError, match="would write the same outputs"):
-        batch.discover([str(logs)], tmp_path / "out")
+        fleet.discover([str(logs)], tmp_path / "out")
 
 
 @pytest.mark.parametrize(
@@ -268,7 +268,7 @@ def test_fleet_tables_are_the_same_on_a_dask_local_cluster(run, logs, tmp_path):
 
 
 def _worker_state(dask_worker):
-    from haulcli.batch import executors
+    from haulcli.fleet import executors
 
     callback = dask_worker.periodic_callbacks.get("profile")
     return {
@@ -310,7 +310,7 @@ def test_a_running_cluster_is_tuned_for_the_logs(run, logs, tmp_path):
 
 
 def test_tune_fixes_glibc_malloc_once(monkeypatch):
-    from haulcli.batch import executors
+    from haulcli.fleet import executors
 
     calls = []
 
@@ -399,8 +399,8 @@ def test_batch_report_writes_the_log_and_fleet_reports(tmp_path):
         app, ["batch", str(logs), "--out", str(out), "--report", "-q", "--jobs", "1"]
     )
     assert result.exit_code == 0, result.output
-    fleet = (out / "fleet.report.html").read_text(encoding="utf-8")
-    assert "cycle.report.html" in fleet and "<img" in fleet
+    page = (out / "fleet.report.html").read_text(encoding="utf-8")
+    assert "cycle.report.html" in page and "<img" in page
     assert "<html" in (out / "cycle.report.html").read_text(encoding="utf-8")
     # A re-run that skips the log leaves its report as it was; --force redoes both.
     made = (out / "cycle.report.html").stat().st_mtime_ns
@@ -424,13 +424,13 @@ def test_a_sweep_puts_back_what_a_killed_commit_moved_aside(tmp_path):
     """A worker killed between moving a log's old files aside and renaming the new ones
     in: the next run's sweep puts an old file back where its target is missing, and
     removes the leftovers where it is not."""
-    from haulcli.batch.executors import sweep
+    from haulcli.fleet.executors import sweep
     from haulcli.io.writers import aside_name
     from haulcli.jobs import ReadOptions
     from haulcli.pipeline import Options
     from haulcli.profiles import load_truck
 
-    plan = batch.Batch.plan(
+    plan = fleet.Batch.plan(
         [str(SAMPLES / "cycle.csv")], tmp_path, load_truck("cat-797b"), Options(), ReadOptions()
     )
     jobs = plan.jobs()
@@ -455,7 +455,7 @@ def _plan(logs, out):
     from haulcli.pipeline import Options
     from haulcli.profiles import load_truck
 
-    return batch.Batch.plan([str(logs)], out, load_truck("cat-797b"), Options(), ReadOptions())
+    return fleet.Batch.plan([str(logs)], out, load_truck("cat-797b"), Options(), ReadOptions())
 
 
 def test_a_log_result_is_typed_frozen_and_pickles(logs, tmp_path):
@@ -464,7 +464,7 @@ def test_a_log_result_is_typed_frozen_and_pickles(logs, tmp_path):
     (logs / "empty.csv").write_text("")
     plan = _plan(logs, tmp_path / "out")
     results = plan.run()
-    assert all(isinstance(r, batch.LogResult) for r in results)
+    assert all(isinstance(r, fleet.LogResult) for r in results)
     by_log = {r.log: r for r in results}
     assert by_log["T01_2024-03-04.csv"].status == "ok" and by_log["T01_2024-03-04.csv"].done
     assert by_log["empty.csv"].status == "failed" and by_log["empty.csv"].bad
@@ -486,13 +486,13 @@ def test_up_to_date_logs_are_checked_here_and_never_sent_to_a_worker(logs, tmp_p
     worker would give, only the others are run (marked checked, so not hashed again)."""
     plan = _plan(logs, tmp_path / "out")
     first = plan.run()
-    real, sent = batch.worker.run_one, []
+    real, sent = fleet.worker.run_one, []
 
     def run_one(job):
         sent.append(job)
         return real(job)
 
-    monkeypatch.setattr(batch.worker, "run_one", run_one)
+    monkeypatch.setattr(fleet.worker, "run_one", run_one)
     again = plan.run()
     assert sent == [] and all(r.status == "skipped" for r in again)
     # What a worker says of an up-to-date log, field for field.

@@ -14,7 +14,7 @@ import pytest
 from helpers import SAMPLES, wide_log
 from test_read_workbook import write_xlsx
 
-from haulcli import batch, contract
+from haulcli import contract, fleet
 from haulcli.errors import HaulError
 from haulcli.jobs import ReadOptions, find_logs
 
@@ -135,9 +135,9 @@ def test_the_fleet_summary_records_every_read_option(run, semicolons, tmp_path):
     args = ("--max-bad-fraction", "0.25", "--time-format", "%Y-%m-%d %H:%M:%S")
     result = _batch(run, semicolons, out, "-q", *EURO, *args, "--units", "kpa", "--strict")
     assert result.exit_code == 0, result.output
-    fleet = _fleet(out)
-    assert fleet["fleet_schema_version"] == batch.FLEET_SCHEMA_VERSION == 5
-    assert fleet["options"]["read"] == DEFAULT_READ | {
+    found = _fleet(out)
+    assert found["fleet_schema_version"] == fleet.FLEET_SCHEMA_VERSION == 5
+    assert found["options"]["read"] == DEFAULT_READ | {
         "units": ["kpa"],
         "strict": True,
         "max_bad_fraction": 0.25,
@@ -146,10 +146,10 @@ def test_the_fleet_summary_records_every_read_option(run, semicolons, tmp_path):
         "delimiter": ";",
         "decimal": ",",
     }
-    assert list(fleet["options"]["read"]) == [f.name for f in dataclasses.fields(ReadOptions)]
-    assert sorted(batch.READ_FLAGS) == sorted(DEFAULT_READ)
+    assert list(found["options"]["read"]) == [f.name for f in dataclasses.fields(ReadOptions)]
+    assert sorted(fleet.READ_FLAGS) == sorted(DEFAULT_READ)
     recorded = _summary(out, "euro")["input"]["read"]  # the log's summary says it too
-    assert recorded == fleet["options"]["read"]
+    assert recorded == found["options"]["read"]
 
 
 def test_the_same_read_options_skip_however_they_are_spelt(run, semicolons, tmp_path):
@@ -263,7 +263,7 @@ def test_resampling_is_read_as_analyze_does_and_part_of_up_to_date(run, tmp_path
 
 def _stop_after(monkeypatch, logs: int) -> None:
     """Stop the next batch (as Ctrl-C does) once it has analyzed ``logs`` logs."""
-    real, calls = batch.worker.run_one, []
+    real, calls = fleet.worker.run_one, []
 
     def run_one(job):
         if len(calls) == logs:
@@ -271,7 +271,7 @@ def _stop_after(monkeypatch, logs: int) -> None:
         calls.append(job.log)
         return real(job)
 
-    monkeypatch.setattr(batch.worker, "run_one", run_one)
+    monkeypatch.setattr(fleet.worker, "run_one", run_one)
 
 
 def test_a_stopped_run_with_changed_read_options_is_not_taken_for_the_old_one(
@@ -370,7 +370,7 @@ def test_a_workbook_in_a_batch_folder_is_analyzed_as_analyze_does(run, tmp_path)
     book = logs / "site" / "Book.XLSX"
     write_xlsx(book, {"Day 1": _sheet(CLEAN[:600]), "Day 2": _sheet(CLEAN[600:])})
     (logs / "cycle.csv").write_bytes((SAMPLES / "cycle.csv").read_bytes())
-    found, _ = batch.discover([str(logs)], tmp_path / "out")
+    found, _ = fleet.discover([str(logs)], tmp_path / "out")
     assert [f.log for f in found] == ["cycle.csv", "site/Book.XLSX"]
     out, alone = tmp_path / "out", tmp_path / "alone"
     args = ("--seconds", "csv", "--timezone", "UTC")
@@ -402,12 +402,12 @@ def test_discovery_never_takes_outputs_of_haulcli_for_logs(run, tmp_path):
     assert {"cycle.seconds.csv", "cycle.envelopes.parquet", "logs.csv", "cycles.parquet"} <= (
         written
     )
-    found, _ = batch.discover([str(logs)], tmp_path / "new")
+    found, _ = fleet.discover([str(logs)], tmp_path / "new")
     assert [f.log for f in found] == ["cycle.csv"]
-    found, _ = batch.discover([str(logs / "**" / "*.*")], tmp_path / "new")
+    found, _ = fleet.discover([str(logs / "**" / "*.*")], tmp_path / "new")
     assert [f.log for f in found] == ["cycle.csv"]
     with pytest.raises(HaulError, match=r"no .csv, .parquet or Excel \(.xlsx, .xls"):
-        batch.discover([str(old / "fleet")], tmp_path / "new")
+        fleet.discover([str(old / "fleet")], tmp_path / "new")
 
 
 def test_a_folder_gives_every_kind_the_readers_open_but_lock_files_and_simulations(run, tmp_path):
@@ -418,7 +418,7 @@ def test_a_folder_gives_every_kind_the_readers_open_but_lock_files_and_simulatio
                  "sweep_T01.csv", ".hidden.csv", "notes.txt"):  # fmt: skip
         (logs / name).write_bytes(b"x")
     expected = ["a.csv", "b.parq", "c.xlsm", "d.ods", "sweep_T01.csv"]
-    found, _ = batch.discover([str(logs)], tmp_path / "out")
+    found, _ = fleet.discover([str(logs)], tmp_path / "out")
     assert sorted(f.log for f in found) == expected
     assert [Path(p).name for p in find_logs([str(logs)])] == expected
     for name in expected:

@@ -90,7 +90,7 @@ def test_every_read_option_reaches_the_library_from(command, run, tmp_path, monk
         raise _Caught
 
     if command == "batch":
-        from haulcli.batch.plan import Batch
+        from haulcli.fleet.plan import Batch
 
         monkeypatch.setattr(Batch, "plan", classmethod(lambda cls, *a, **k: capture(*a, **k)))
     else:

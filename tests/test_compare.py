@@ -2,7 +2,7 @@ import json
 
 import pandas as pd
 
-from haulcli.compare import compare
+from haulcli.comparison import compare
 
 
 def _table(path, values, positions=("LF", "RF")):

@@ -12,7 +12,7 @@ import pytest
 from helpers import SAMPLES
 
 from haulcli import contract, synth
-from haulcli.compare import compare
+from haulcli.comparison import compare
 from haulcli.io import readers
 from haulcli.jobs import ReadOptions, analyze_log
 from haulcli.pipeline import Analysis, Options

@@ -12,7 +12,7 @@ from helpers import wide_log
 from numpy.testing import assert_allclose
 
 from haulcli import contract, synth
-from haulcli.compare import compare
+from haulcli.comparison import compare
 from haulcli.errors import HaulError
 from haulcli.io import readers
 from haulcli.jobs import ReadOptions, analyze_log

@@ -23,7 +23,7 @@ from typer.testing import CliRunner
 from haulcli import simulation as sim
 from haulcli import synth
 from haulcli.cli import app
-from haulcli.compare import compare
+from haulcli.comparison import compare
 from haulcli.contract import (
     CYCLE_COLUMNS,
     LOCAL_CYCLE_COLUMNS,

@@ -10,8 +10,8 @@ import shutil
 import pandas as pd
 import pytest
 
-from haulcli import batch, synth
-from haulcli.batch import fleet
+from haulcli import fleet, synth
+from haulcli.fleet import tables as fleet_tables
 from haulcli.jobs import ReadOptions
 from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
@@ -46,7 +46,7 @@ def logs(source, tmp_path):
 
 def _build(logs, out, truck=TRUCK, options=None):
     """A batch into ``out``: its logs analyzed or skipped, its fleet tables written."""
-    plan = batch.Batch.plan(
+    plan = fleet.Batch.plan(
         [str(logs)], out, truck, options or Options(), ReadOptions(), truck_id_from=r"^(T\d+)_"
     )
     return plan, plan.write_fleet(plan.run())
@@ -54,11 +54,11 @@ def _build(logs, out, truck=TRUCK, options=None):
 
 def _tables(out) -> dict[str, bytes]:
     folder = out / "fleet"
-    return {name: (folder / name).read_bytes() for name in fleet.FLEET_FILES}
+    return {name: (folder / name).read_bytes() for name in fleet_tables.FLEET_FILES}
 
 
 def _stamps(out) -> dict:
-    return {name: fleet._stamp(out / "fleet" / name) for name in fleet.FLEET_FILES}
+    return {name: fleet_tables._stamp(out / "fleet" / name) for name in fleet_tables.FLEET_FILES}
 
 
 def _change(log, rows=900):
@@ -83,15 +83,15 @@ def test_a_re_run_with_one_log_changed_writes_the_tables_of_a_build_from_scratch
 ):
     out = tmp_path / "out"
     _build(logs, out)
-    assert (out / "fleet" / fleet.CACHE_FOLDER / "fleet.json").is_file()
+    assert (out / "fleet" / fleet_tables.CACHE_FOLDER / "fleet.json").is_file()
     _change(logs / "T02_b.csv")
     read, files = [], []
-    entry, stream = fleet._entry, fleet._Stream
+    entry, stream = fleet_tables._entry, fleet_tables._Stream
     monkeypatch.setattr(
-        fleet, "_entry", lambda tid, log, *a: read.append(log) or entry(tid, log, *a)
+        fleet_tables, "_entry", lambda tid, log, *a: read.append(log) or entry(tid, log, *a)
     )
     monkeypatch.setattr(
-        fleet, "_Stream", lambda paths, kind: files.extend(paths) or stream(paths, kind)
+        fleet_tables, "_Stream", lambda paths, kind: files.extend(paths) or stream(paths, kind)
     )
     _, tables = _build(logs, out)
     assert [p.rsplit("/", 1)[-1] for p in files] == ["T02_b.cycles.parquet"]
@@ -150,7 +150,7 @@ def test_the_cache_is_not_used_with_other_fleet_options(logs, tmp_path):
 def test_a_cache_that_cannot_be_read_is_none(logs, tmp_path):
     out = tmp_path / "out"
     _build(logs, out)
-    cache = out / "fleet" / fleet.CACHE_FOLDER
+    cache = out / "fleet" / fleet_tables.CACHE_FOLDER
     for path in cache.rglob("*.json"):
         path.write_text("{not json")
     _change(logs / "T01_c.csv")
@@ -169,7 +169,7 @@ def test_a_cache_that_cannot_be_read_is_none(logs, tmp_path):
 def test_the_cache_keeps_one_file_a_truck(logs, tmp_path):
     out = tmp_path / "out"
     _build(logs, out)
-    trucks = out / "fleet" / fleet.CACHE_FOLDER / "trucks"
+    trucks = out / "fleet" / fleet_tables.CACHE_FOLDER / "trucks"
     assert len(list(trucks.glob("*.json"))) == 3
     (logs / "T03_a.csv").unlink()
     _build(logs, out)
@@ -184,9 +184,9 @@ def test_the_out_folder_named_otherwise_keeps_the_cache(logs, tmp_path, monkeypa
     stamps = _stamps(tmp_path / "out")
     monkeypatch.chdir(tmp_path)
     read = []
-    entry = fleet._entry
+    entry = fleet_tables._entry
     monkeypatch.setattr(
-        fleet, "_entry", lambda tid, log, *a: read.append(log) or entry(tid, log, *a)
+        fleet_tables, "_entry", lambda tid, log, *a: read.append(log) or entry(tid, log, *a)
     )
     _build(logs, "out")
     assert read == [] and _stamps(tmp_path / "out") == stamps

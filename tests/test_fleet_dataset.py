@@ -10,8 +10,8 @@ import pyarrow.parquet as pq
 import pytest
 from helpers import SAMPLES
 
-from haulcli import batch, contract
-from haulcli.batch import fleet
+from haulcli import contract, fleet
+from haulcli.fleet import tables as fleet_tables
 from haulcli.io.writers import table_csv
 from haulcli.jobs import ReadOptions
 from haulcli.pipeline import Options
@@ -38,7 +38,7 @@ def _logs(folder):
 @pytest.fixture
 def ran(tmp_path):
     """The batch planned, run, and its fleet tables written; their bytes."""
-    plan = batch.Batch.plan(
+    plan = fleet.Batch.plan(
         [str(_logs(tmp_path / "logs"))],
         tmp_path / "out",
         TRUCK,
@@ -76,7 +76,7 @@ def test_the_dataset_gives_the_tables_the_rows_give(ran):
 def test_the_fleet_s_cycles_are_the_logs_in_the_fleet_s_order(ran):
     plan, _, _ = ran
     table = pq.read_table(plan.fleet_folder / "cycles.parquet")
-    assert table.schema == fleet.cycle_schema()
+    assert table.schema == fleet_tables.cycle_schema()
     logs = table.column("log").to_pylist()
     order = list(dict.fromkeys(logs))
     # Truck, then first time ("" for the log timed in seconds, whose first is a number),
@@ -86,7 +86,7 @@ def test_the_fleet_s_cycles_are_the_logs_in_the_fleet_s_order(ran):
         if job.log not in order:
             continue
         summary = contract.cycle_rows(
-            batch.worker.read_summary(job.outputs.summary) or {}, job.outputs
+            fleet.worker.read_summary(job.outputs.summary) or {}, job.outputs
         )
         mine = table.filter(pa.compute.equal(table.column("log"), job.log))
         assert mine.column("cycle").to_pylist() == [r["cycle"] for r in summary]
@@ -120,7 +120,7 @@ def test_a_stream_passes_over_a_file_not_asked_for(tmp_path):
         ]
         pq.write_table(pa.Table.from_arrays(arrays, schema=table.schema), path)
         files.append(str(path))
-    stream = fleet._Stream(files, "seconds")
+    stream = fleet_tables._Stream(files, "seconds")
     assert stream.take(files[1]).column("cycle").to_pylist() == [1, 1]  # the first passed over
     assert stream.take(files[2]).column("cycle").to_pylist() == [2, 2]
     assert stream.take(files[2]).num_rows == 0  # nothing more

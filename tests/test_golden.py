@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from helpers import SAMPLES
 
-from haulcli.compare import compare
+from haulcli.comparison import compare
 
 GOLDEN = Path(__file__).parent / "golden"
 RTOL, ATOL = 1e-9, 1e-12

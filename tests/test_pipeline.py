@@ -8,7 +8,7 @@ import pytest
 from helpers import SAMPLES, wide_log
 from numpy.testing import assert_allclose
 
-from haulcli.compare import compare
+from haulcli.comparison import compare
 from haulcli.contract import OILSAND_COLUMNS, RIGID_COLUMNS, columns
 from haulcli.errors import HaulError
 from haulcli.io import readers

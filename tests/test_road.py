@@ -127,7 +127,7 @@ def test_the_geojson_loads_with_shapely_and_every_feature_has_every_figure(rigid
     shapely = pytest.importorskip("shapely")
     from shapely.geometry import shape
 
-    from haulcli.batch.road import PLACE_COLUMNS
+    from haulcli.fleet.road import PLACE_COLUMNS
 
     data = json.loads((rigid / "fleet" / "road.geojson").read_text())
     assert data["type"] == "FeatureCollection"

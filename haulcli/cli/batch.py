@@ -73,7 +73,7 @@ from haulcli.cli._options import (
 from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:
-    from haulcli.batch import LogResult
+    from haulcli.fleet import LogResult
 
 #: Trucks shown in the terminal's policy table (then the fleet's row); policy.csv has all.
 TRUCKS_SHOWN = 40
@@ -301,8 +301,8 @@ def batch(
     analyzed; 1: at least one log could not be (the others are); 2: a usage error;
     130/143: interrupted (finished logs are kept and a re-run picks up where it stopped).
     """
-    from haulcli import batch as fleet
-    from haulcli.batch_run import run_batch
+    from haulcli import fleet
+    from haulcli.fleet.run import run_batch
 
     start = time.monotonic()
     passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
@@ -384,7 +384,7 @@ def _run(work, runner, silent: bool) -> list[LogResult]:
         say("[yellow]Warning:[/] {}", note, err=True)
     if work.redo_reason and not silent:
         say("{}", work.redo_reason)
-    from haulcli.batch.worker import CHUNK_CHECK
+    from haulcli.fleet.worker import CHUNK_CHECK
 
     CHUNK_CHECK["check"] = raise_if_signalled  # the logs this process analyzes itself
     sizes = {f.path: _size(f.path) for f in work.found}
@@ -420,7 +420,7 @@ def _loaded_trucks(rows: list[dict]) -> int:
 
 
 def _print_run(work, results, tables, wall, workers, executor, scheduler) -> None:
-    from haulcli import batch as fleet
+    from haulcli import fleet
 
     summary = tables["summary"]
     counts = {s: sum(r.status == s for r in results) for s in ("ok", "skipped")}

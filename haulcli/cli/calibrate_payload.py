@@ -121,7 +121,7 @@ def calibrate_payload(
     not written; 2: fewer than 3 cycles to fit, a log without the on-board channel it is
     calibrated against, or another usage error.
     """
-    from haulcli.batch.worker import truck_id_pattern
+    from haulcli.fleet.worker import truck_id_pattern
     from haulcli.io.writers import os_reason, write_text
     from haulcli.jobs import find_logs
     from haulcli.payload_calibration import calibrate, log_cycles, read_tickets

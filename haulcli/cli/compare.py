@@ -33,7 +33,7 @@ def compare(expected: Expected, actual: Actual, rtol: Rtol = 1e-9, atol: Atol = 
     case, times as instants. A summary's differences are named by key path, a cell of a
     table by its column.
     """
-    from haulcli.compare import compare as compare_outputs
+    from haulcli.comparison import compare as compare_outputs
 
     with user_errors(code=2):
         result = compare_outputs(expected, actual, rtol, atol)

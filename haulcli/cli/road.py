@@ -51,8 +51,8 @@ def road(
 
     Exit code 0: written; 1: no road table in the folder; 2: a usage error.
     """
-    from haulcli.batch.road import road_tables, summary, write_road
     from haulcli.contract import FleetOutputs
+    from haulcli.fleet.road import road_tables, summary, write_road
 
     with user_errors(code=2):
         if not folder.is_dir():

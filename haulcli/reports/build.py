@@ -399,7 +399,7 @@ def read_fleet(fleet: Path) -> dict:
         tables["damage"] = pq.read_table(files.damage).to_pylist()
     tables["road"] = None
     if files.road.is_file():
-        from haulcli.batch.road import places_of, read_fleet_road
+        from haulcli.fleet.road import places_of, read_fleet_road
 
         rows, grid = read_fleet_road(fleet)
         tables["road"] = {"rows": rows, "grid": grid, "places": places_of(rows, grid)}

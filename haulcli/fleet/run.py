@@ -1,8 +1,8 @@
 """A whole batch, from its options to its fleet tables: what ``haulcli batch`` runs and
 :func:`haulcli.api.batch` calls (:func:`run_batch`), so both run the same batch.
 
-The pieces are :mod:`haulcli.batch`'s: the executor started first (its workers start
-while the logs are found), :meth:`~haulcli.batch.Batch.plan`, the run, the fleet tables,
+The pieces are :mod:`haulcli.fleet`'s: the executor started first (its workers start
+while the logs are found), :meth:`~haulcli.fleet.Batch.plan`, the run, the fleet tables,
 the fleet's road files and the reports.
 """
 
@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING
 from haulcli.errors import UsageError
 
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
-    from haulcli.batch import Batch, LogResult
-    from haulcli.batch.executors import Runner
+    from haulcli.fleet import Batch, LogResult
+    from haulcli.fleet.executors import Runner
     from haulcli.jobs import ReadOptions
     from haulcli.pipeline import Options
     from haulcli.profiles import Truck
@@ -33,10 +33,10 @@ class BatchRun:
     """One per log, in the order found."""
     tables: dict
     """The fleet summary and the rows of ``policy.csv`` and ``struts.csv``
-    (:meth:`~haulcli.batch.Batch.write_fleet`)."""
+    (:meth:`~haulcli.fleet.Batch.write_fleet`)."""
     workers: int = 1
     road: dict | None = None
-    """The fleet's road files (:meth:`~haulcli.batch.Batch.write_road`), with ``road``."""
+    """The fleet's road files (:meth:`~haulcli.fleet.Batch.write_road`), with ``road``."""
     reports: dict | None = field(default=None)
     """The reports written (:func:`haulcli.reports.build.report_folder`), with ``report``."""
 
@@ -65,7 +65,7 @@ def run_batch(
     ``jobs`` logs are analyzed at once (default: the CPU count) on ``executor``
     (``process``, or ``dask`` on the cluster at ``scheduler``, a LocalCluster without
     one). ``run``, if given, runs the planned batch on the started runner in place of
-    :meth:`~haulcli.batch.Batch.run` (the command line's progress and messages) and
+    :meth:`~haulcli.fleet.Batch.run` (the command line's progress and messages) and
     returns its results.
 
     Raises
@@ -75,7 +75,7 @@ def run_batch(
     HaulError
         No logs where ``inputs`` say, two logs that would write the same outputs.
     """
-    from haulcli import batch as fleet
+    from haulcli import fleet
     from haulcli.jobs import check_out_folder
 
     if jobs is not None and jobs < 1:

@@ -303,7 +303,7 @@ def road_tables(folder: Path, truck_id_from: str | None = None) -> list[tuple[Pa
     (``truck_id_from``, as batch's ``--truck-id-from``)."""
     import csv
 
-    from haulcli.batch.worker import file_truck_id
+    from haulcli.fleet.worker import file_truck_id
 
     folder = Path(folder)
     known = {}

@@ -11,10 +11,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from haulcli.batch.discovery import Found, discover
-from haulcli.batch.executors import Runner
-from haulcli.batch.fleet import write_fleet
-from haulcli.batch.worker import (
+from haulcli.contract import FleetOutputs
+from haulcli.errors import UsageError
+from haulcli.fleet.discovery import Found, discover
+from haulcli.fleet.executors import Runner
+from haulcli.fleet.tables import write_fleet
+from haulcli.fleet.worker import (
     Job,
     LogResult,
     changed_read_options,
@@ -22,8 +24,6 @@ from haulcli.batch.worker import (
     read_summary,
     truck_id_pattern,
 )
-from haulcli.contract import FleetOutputs
-from haulcli.errors import UsageError
 from haulcli.io.writers import dumps_json
 from haulcli.profiles import Truck
 
@@ -164,9 +164,9 @@ class Batch:
     def write_road(self, results: list[LogResult]) -> dict:
         """Write the fleet's road files into ``<out>/fleet/`` from the road tables of
         the logs analyzed (now or before) without error; see
-        :func:`haulcli.batch.road.write_road`."""
-        from haulcli.batch.road import write_road
-        from haulcli.batch.worker import name_truck_id
+        :func:`haulcli.fleet.road.write_road`."""
+        from haulcli.fleet.road import write_road
+        from haulcli.fleet.worker import name_truck_id
 
         tables = []
         for result, job in zip(results, self.jobs(), strict=True):

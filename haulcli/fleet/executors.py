@@ -17,9 +17,9 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from haulcli.batch import worker
-from haulcli.batch.worker import Job, LogResult, name_truck_id, worker_start
 from haulcli.errors import UsageError
+from haulcli.fleet import worker
+from haulcli.fleet.worker import Job, LogResult, name_truck_id, worker_start
 
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
     import distributed
@@ -77,7 +77,7 @@ def run(
     scheduler: str | None = None,
     on_result: Callable[[LogResult], None] | None = None,
 ) -> list[LogResult]:
-    """Run :func:`~haulcli.batch.worker.run_one` over the jobs on a new
+    """Run :func:`~haulcli.fleet.worker.run_one` over the jobs on a new
     :func:`start_executor`; return the results in the jobs' order (see
     :meth:`Runner.run`)."""
     with start_executor(executor, workers, scheduler) as runner:
@@ -115,7 +115,7 @@ def start_executor(kind: str = "process", workers: int = 1, scheduler: str | Non
 
 
 class Runner:
-    """Runs :func:`~haulcli.batch.worker.run_one` over jobs; this one in this process,
+    """Runs :func:`~haulcli.fleet.worker.run_one` over jobs; this one in this process,
     one job after another."""
 
     def run(
@@ -169,7 +169,7 @@ def checked(jobs: list[Job], done: Callable[[int, LogResult], None]) -> list[tup
     """The jobs whose outputs are not up to date (with their index, marked ``checked``),
     found on threads of this process (hashing a file leaves the interpreter lock to the
     others); ``done(index, result)`` is called with the result of each log up to date,
-    as :func:`~haulcli.batch.worker.run_one` gives it. A ``force`` job is not checked."""
+    as :func:`~haulcli.fleet.worker.run_one` gives it. A ``force`` job is not checked."""
     asked = [i for i, job in enumerate(jobs) if not (job.force or job.checked)]
     found: dict[int, LogResult | None] = {}
     if asked:
@@ -214,7 +214,7 @@ def _signals_held():
 
 
 #: Modules a worker loads before its first log (the forkserver's, a dask worker's).
-_PRELOAD = ["haulcli.batch.worker", "haulcli.jobs", "haulcli.pipeline"]
+_PRELOAD = ["haulcli.fleet.worker", "haulcli.jobs", "haulcli.pipeline"]
 
 #: glibc's ``mallopt`` parameters, and the values a dask worker gets (see :func:`_tune`).
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
@@ -277,7 +277,7 @@ def _warm(dask_worker=None, host_threads: dict | None = None) -> None:
 
 
 def _run_on_dask(job: Job) -> LogResult:
-    """The task of one log on a dask worker: :func:`~haulcli.batch.worker.run_one`, on a
+    """The task of one log on a dask worker: :func:`~haulcli.fleet.worker.run_one`, on a
     worker :func:`_tune`'d (a worker that joined after the client connected has not
     been warmed)."""
     _tune()

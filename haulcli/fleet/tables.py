@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 
 from haulcli import __version__, contract
-from haulcli.batch.worker import Job, LogResult, first_error, name_truck_id, read_summary
 from haulcli.contract import FleetOutputs
+from haulcli.fleet.worker import Job, LogResult, first_error, name_truck_id, read_summary
 from haulcli.io.writers import OutputSet, dumps_json, rows_csv
 from haulcli.pipeline.policy import POLICY_KEYS, finite_number
 from haulcli.profiles import POSITIONS

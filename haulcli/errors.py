@@ -1,4 +1,7 @@
-"""The one exception type the library raises for things a user can fix."""
+"""The one exception type the library raises for things a user can fix, and the
+reason of a failed write as a user is told it."""
+
+from pathlib import Path
 
 
 class HaulError(Exception):
@@ -26,3 +29,16 @@ class HaulError(Exception):
 
 class UsageError(HaulError):
     """A wrong option or option combination (exit code 2), as opposed to bad data."""
+
+
+def os_reason(exc: OSError) -> str:
+    """The operating system's reason for a failed write, with the file it names: ``Is a
+    directory: log.cycles.csv``, for the one line a user is told. Temporaries (hidden,
+    ``.<target>.<random>.tmp``) are named by their target."""
+    reason = exc.strerror or str(exc)
+    if exc.filename:
+        name = Path(exc.filename).name
+        if name.startswith(".") and name.endswith(".tmp"):  # .<target>.<random>.tmp
+            name = name[1:].rsplit(".", 2)[0]
+        reason += f": {name}"
+    return reason

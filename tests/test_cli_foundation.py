@@ -63,7 +63,7 @@ def test_validate_model_fails_when_a_row_is_out(run, monkeypatch):
     from haulcli.reference import Check
 
     bad = Check("x", "case", "q", "m", 1.0, 2.0, None, 0.1, False)
-    monkeypatch.setattr("haulcli.cli.validate.validation_checks", lambda: [bad])
+    monkeypatch.setattr("haulcli.reference.validation_checks", lambda: [bad])
     result = run("validate-model")
     assert result.exit_code == 1 and "1 figures, 1 out of tolerance." in result.stdout
     row = next(line for line in result.stdout.splitlines() if "case" in line and "│ x" in line)

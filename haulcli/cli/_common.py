@@ -10,8 +10,8 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
+from haulcli import api
 from haulcli.errors import HaulError, UsageError
-from haulcli.io.writers import dumps_json
 
 console = Console()
 err_console = Console(stderr=True)
@@ -89,4 +89,4 @@ def plural(count: int, noun: str) -> str:
 
 def print_json(data) -> None:
     """JSON to stdout, stable key order as given, NaN as null, for machines."""
-    sys.stdout.write(dumps_json(data))
+    sys.stdout.write(api.to_json(data))

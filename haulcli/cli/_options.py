@@ -15,14 +15,12 @@ from typing import TYPE_CHECKING, Annotated, cast
 import typer
 from typer.core import TyperArgument, TyperCommand, TyperGroup
 
+from haulcli import api
 from haulcli.contract import DEFAULT_MAX_GAP as DEFAULT_MAX_GAP  # the commands' default
-from haulcli.io.columns import PRESSURE_UNITS, RESAMPLE_METHODS
 from haulcli.profiles import POSITIONS
-from haulcli.synth import FAULTS
 
 if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
-    from haulcli.jobs import ReadOptions
-    from haulcli.pipeline import Options
+    from haulcli.api import Options, ReadOptions
 
 #: ``-h`` is ``--help`` on the app and every command.
 CONTEXT = {"help_option_names": ["-h", "--help"]}
@@ -127,9 +125,9 @@ if TYPE_CHECKING:  # made from the values they offer: to a type checker, a StrEn
     ResampleMethod = StrEnum
 else:
     #: Pressure units the readers convert (kpa, psi, bar, mpa).
-    PressureUnit = _choices("PressureUnit", PRESSURE_UNITS)
+    PressureUnit = _choices("PressureUnit", api.PRESSURE_UNITS)
     #: How ``--resample`` makes a second of a faster log one sample.
-    ResampleMethod = _choices("ResampleMethod", RESAMPLE_METHODS)
+    ResampleMethod = _choices("ResampleMethod", api.RESAMPLE_METHODS)
 
 
 class PayloadCalibration(StrEnum):
@@ -160,7 +158,7 @@ else:
     #: Strut positions LF, RF, LR, RR.
     Position = _choices("Position", POSITIONS)
     #: Faults ``sample`` can inject, and ``all`` of them.
-    Fault = _choices("Fault", (*FAULTS, "all"))
+    Fault = _choices("Fault", (*api.FAULTS, "all"))
 
 DEFAULT_TRUCK = "cat-797b"
 #: The same as ``haulcli.io.validation.MAX_BAD_FRACTION`` (not imported: start-up speed).
@@ -192,13 +190,12 @@ Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but er
 def _unit(value: str) -> str:
     """One ``--units`` value checked (``psi``, ``speed=mph`` ...), in lower case."""
     from haulcli.errors import UsageError
-    from haulcli.io.plan import unit_option
 
     try:
-        unit_option(value)
+        api.parse_unit(value)
     except UsageError:
         raise typer.BadParameter(
-            f"{value!r} is not one of {', '.join(repr(u) for u in PRESSURE_UNITS)}, nor "
+            f"{value!r} is not one of {', '.join(repr(u) for u in api.PRESSURE_UNITS)}, nor "
             "CHANNEL=UNIT with speed=km/h|mph|m/s or payload=t|tons|long-tons|kg"
         ) from None
     return value.strip().lower()
@@ -520,15 +517,12 @@ def read_options(
     positions_tolerance: float,
 ) -> ReadOptions:
     """The read options of a command from its options, one keyword for each field of
-    :class:`~haulcli.jobs.ReadOptions` (none has a default, so a field a command forgets
+    :class:`~haulcli.api.ReadOptions` (none has a default, so a field a command forgets
     to pass, or a renamed one, fails at once; a command without an option passes the
     field's default)."""
-    from haulcli.io.readers import parse_column_map
-    from haulcli.jobs import ReadOptions
-
-    return ReadOptions(
+    return api.read_options(
         units=tuple(_plain(u) for u in units) if units else None,
-        column_map=parse_column_map(column_map),
+        column_map=list(column_map or ()),
         machine=machine,
         strict=strict,
         max_bad_fraction=max_bad_fraction,
@@ -563,19 +557,16 @@ def analysis_options(
     crs: str | None,
 ) -> Options:
     """The analysis options of a command from its options, one keyword for each field of
-    :class:`~haulcli.pipeline.Options` (the ground profile by name), none with a default
+    :class:`~haulcli.api.Options` (the ground profile by name), none with a default
     (as :func:`read_options`)."""
-    from haulcli.pipeline import Options
-    from haulcli.profiles import load_ground
-
-    return Options(
+    return api.analysis_options(
         ground=_plain(ground),
         ground_mode=_plain(ground_mode),
         passes=passes,
         max_gap=max_gap,
         target_payload=target_payload,
         balance=balance,
-        ground_profile=load_ground(ground_profile) if ground_profile else None,
+        ground_profile=ground_profile or None,
         bands=bands,
         payload_calibration=_plain(payload_calibration),
         cycle_columns=cycle_columns,

@@ -7,8 +7,8 @@ import re
 
 import numpy as np
 
+from haulcli import api
 from haulcli.errors import UsageError
-from haulcli.simulation import SWEEPS
 
 _FORCE_UNITS = {"n": 1e-3, "kn": 1.0, "mn": 1e3, "": 1.0}
 
@@ -34,7 +34,7 @@ def parse_load(text: str) -> float:
 
 def parse_sweep(text: str) -> tuple[str, np.ndarray]:
     """``bump=0.02:0.30:0.02`` or ``load=0.8:1.6:0.1`` to (name, values)."""
-    names = "|".join(SWEEPS)
+    names = "|".join(api.SWEEPS)
     match = re.fullmatch(rf"({names})=([0-9.eE+-]+):([0-9.eE+-]+):([0-9.eE+-]+)", text.strip())
     if not match:
         raise UsageError(f"--sweep {text!r}: expected bump=START:STOP:STEP or load=START:STOP:STEP")

@@ -10,11 +10,11 @@ from rich.markup import escape
 from rich.table import Table
 from rich.text import Text
 
+from haulcli import api
 from haulcli.cli._common import plural
-from haulcli.reports.fields import field_groups
 
 if TYPE_CHECKING:
-    from haulcli.io.validation import Problems
+    from haulcli.api import Problems
 
 
 def positions_tables(summary: Mapping[str, Any]) -> list[Table]:
@@ -24,7 +24,7 @@ def positions_tables(summary: Mapping[str, Any]) -> list[Table]:
     band are rows of their own under it."""
     positions = summary["positions"]
     tables: list[Table] = []
-    for title, fields in field_groups(summary):
+    for title, fields in api.summary_fields(summary):
         label = escape(summary["input"]["file"]) if not tables else title
         table = Table(title=label)
         table.add_column("")

@@ -11,6 +11,7 @@ from rich.markup import escape
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from haulcli import api
 from haulcli.cli._common import (
     console,
     err_console,
@@ -81,12 +82,11 @@ from haulcli.cli._report import (
     quality_line,
 )
 from haulcli.contract import POSITIONS, LogOutputs, cycle_rows
-from haulcli.errors import UsageError
-from haulcli.io.writers import os_reason
+from haulcli.errors import UsageError, os_reason
 from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
-    from haulcli.jobs import Result
+    from haulcli.api import LogRun
 
 Plot = Annotated[
     bool,
@@ -131,7 +131,7 @@ def _progress(path: str, silent: bool):
         yield advance
 
 
-def _report(result: Result, quiet: bool) -> None:
+def _report(result: LogRun, quiet: bool) -> None:
     if result.problems.listed and (not quiet or result.failed):
         err_console.print(problem_lines(result.problems, errors_only=quiet))
     if result.failed:
@@ -190,13 +190,6 @@ def analyze(
     Exit code 0: analyzed (warnings allowed); 1: the data stopped the analysis of at least
     one log (the others are still analyzed); 2: a usage error.
     """
-    from haulcli.jobs import (
-        check_out_folder,
-        check_positions_input,
-        check_reference_input,
-        find_logs,
-    )
-
     fmt = renamed(seconds, table_format, "--seconds", "--format", TableFormat.parquet).value
     passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
     with user_errors(code=2):
@@ -234,11 +227,7 @@ def analyze(
             positions=positions,
             positions_tolerance=positions_tolerance,
         )
-        files = find_logs(logs, machine)
-        for path in files:
-            check_reference_input(path, options)
-        check_positions_input(read)
-        check_out_folder(out)
+        files = api.logs_to_analyze(logs, out, options=options, read=read)
     results, unwritten = [], 0
     for path in files:
         current["file"] = path
@@ -260,11 +249,11 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
     """Analyze one log of the command and say what came of it; None where nothing of it
     was written: an option this log contradicts (a ground mode it needs), or outputs that
     could not be written (said on stderr; the other logs go on, and the exit is 1)."""
-    from haulcli.jobs import add_extras, analyze_log
-
     try:
         with _progress(path, quiet or as_json) as advance:
-            result = analyze_log(path, out, profile, options, read, fmt, advance)
+            result = api.analyze_log(
+                path, out, truck=profile, options=options, read=read, seconds=fmt, progress=advance
+            )
     except UsageError as exc:  # an option that does not fit this log (no speed channel)
         say("[bold red]Error:[/] {}: {}", path, error_text(exc), err=True)
         return None
@@ -278,7 +267,7 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
         )
         return None
     if not result.failed:
-        add_extras(result, LogOutputs.of(path, out, fmt, read.machine), plot, report)
+        api.draw_log(result, out, seconds=fmt, machine=read.machine, plot=plot, report=report)
         block: dict = dict(result.summary.get("cycles") or {})
         calibration = block.get("payload_calibration")
         note = calibration.get("note") if calibration else None
@@ -399,8 +388,6 @@ def check(
 
     Exit code 0: clean or warnings only; 1: errors that would stop the analysis; 2: usage.
     """
-    from haulcli.jobs import check_log, find_logs
-
     with user_errors(code=2):
         read = read_options(
             units=units,
@@ -419,11 +406,11 @@ def check(
             positions=None,  # check reads the log alone
             positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
         )
-        files = find_logs(logs, machine)
+        files = api.find_logs(logs, machine=machine)
     results = []
     for path in files:
         current["file"] = path  # named by the guard should something unexpected happen
-        results.append(check_log(path, read, max_gap))
+        results.append(api.check_log(path, read=read, max_gap=max_gap))
     for result in results:
         if as_json:
             if result.failed:  # the problems are in the JSON; stderr still says why exit 1

@@ -20,6 +20,7 @@ from rich.progress import (
 )
 from rich.table import Table
 
+from haulcli import api
 from haulcli.cli._common import console, err_console, plural, print_json, say, user_errors
 from haulcli.cli._guard import Stopped, raise_if_signalled
 from haulcli.cli._options import (
@@ -66,14 +67,14 @@ from haulcli.cli._options import (
     Timezone,
     TruckName,
     Units,
-    analysis_options,
-    read_options,
+    _plain,
     renamed,
 )
+from haulcli.contract import FleetOutputs
 from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:
-    from haulcli.fleet import LogResult
+    from haulcli.api import BatchPlan, BatchResult, LogResult
 
 #: Trucks shown in the terminal's policy table (then the fleet's row); policy.csv has all.
 TRUCKS_SHOWN = 40
@@ -301,94 +302,80 @@ def batch(
     analyzed; 1: at least one log could not be (the others are); 2: a usage error;
     130/143: interrupted (finished logs are kept and a re-run picks up where it stopped).
     """
-    from haulcli import fleet
-    from haulcli.fleet.run import run_batch
-
     start = time.monotonic()
     passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
+    # A wrong option, no logs there, a cluster that cannot be reached: 2. The workers (or
+    # the cluster) start while the logs are found and checked.
     with user_errors(code=2):
-        fleet.check_executor(executor.value, scheduler)
+        api.check_executor(executor.value, scheduler)  # first: where the logs go
         profile = load_truck(truck)
-        options = analysis_options(
-            ground=ground,
-            ground_mode=ground_mode,
+        done = api.batch(
+            inputs,
+            out,
+            truck=profile,
+            ground=_plain(ground),
+            ground_profile=ground_profile or None,
+            jobs=jobs,
+            executor=executor.value,
+            scheduler=scheduler,
+            force=force,
+            truck_id_from=truck_id_from,
+            seconds=seconds.value,
+            road=road,
+            report=report,
+            run=lambda plan: _run(plan, quiet or as_json),
+            ground_mode=_plain(ground_mode),
             passes=passes,
             max_gap=max_gap,
             target_payload=target_payload,
             balance=balance,
-            ground_profile=ground_profile,
             bands=bands,
-            payload_calibration=payload_calibration,
+            payload_calibration=_plain(payload_calibration),
             cycle_columns=cycle_columns,
-            reference=reference,
-            road=road,
+            reference=_plain(reference),
             segment_m=segment,
             crs=crs,
-        )
-        read = read_options(
-            units=units,
-            column_map=column_map,
+            units=tuple(_plain(u) for u in units) if units else None,
+            column_map=list(column_map or ()),
             machine=machine,
             strict=strict,
             max_bad_fraction=max_bad_fraction,
             timezone=timezone,
             time_format=time_format,
             dayfirst=dayfirst,
-            resample=resample,
+            resample=_plain(resample),
             delimiter=delimiter,
-            decimal=decimal,
+            decimal=_plain(decimal),
             sheet=sheet,
             skip_rows=skip_rows,
-            positions=None,  # one positions file is not a fleet's: each log has its own
             positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
-        )
-    # The workers (or the cluster) start while the logs are found and checked.
-    with user_errors(code=2):  # no logs there, a cluster that cannot be reached
-        done = run_batch(
-            inputs,
-            out,
-            profile,
-            options,
-            read,
-            fmt=seconds.value,
-            force=force,
-            truck_id_from=truck_id_from,
-            jobs=jobs,
-            executor=executor.value,
-            scheduler=scheduler,
-            road=road,
-            report=report,
-            run=lambda work, runner: _run(work, runner, quiet or as_json),
-        )
-    work, results, tables, road_files = done.work, done.results, done.tables, done.road
+        )  # positions: one file is not a fleet's, each log has its own
+    results = done.logs
     wall = time.monotonic() - start
     failed = [r for r in results if r.bad]
     if failed:
         err_console.print(_failures_table(results))
     if as_json:
-        print_json(tables["summary"])
+        print_json(done.summary)
     elif not quiet:
-        _print_run(work, results, tables, wall, done.workers, executor, scheduler)
-        if road_files is not None:
+        _print_run(done, wall, executor, scheduler)
+        if done.road is not None:
             from haulcli.cli.road import print_road
 
-            print_road(road_files, console)
+            print_road(done.road, console)
     if failed:
         raise typer.Exit(code=1)
 
 
-def _run(work, runner, silent: bool) -> list[LogResult]:
-    """Run the batch on the runner: its notes and why it redoes every log first, the
-    progress bar and each failure as it comes, a line on how far it got when stopped."""
-    for note in work.notes:
+def _run(plan: BatchPlan, silent: bool) -> list[LogResult]:
+    """Run the planned batch: its notes and why it redoes every log first, the progress
+    bar and each failure as it comes, a line on how far it got when stopped."""
+    for note in plan.notes:
         say("[yellow]Warning:[/] {}", note, err=True)
-    if work.redo_reason and not silent:
-        say("{}", work.redo_reason)
-    from haulcli.fleet.worker import CHUNK_CHECK
-
-    CHUNK_CHECK["check"] = raise_if_signalled  # the logs this process analyzes itself
-    sizes = {f.path: _size(f.path) for f in work.found}
-    finished, stamps = [], work.summary_stamps()
+    if plan.redo_reason and not silent:
+        say("{}", plan.redo_reason)
+    sizes = {path: _size(path) for path in plan.files}
+    finished: list[LogResult] = []
     try:
         with _progress(len(sizes), sum(sizes.values()), silent) as advance:
 
@@ -400,11 +387,11 @@ def _run(work, runner, silent: bool) -> list[LogResult]:
                     _say_failure(result)
 
             with user_errors(code=2):  # a cluster that cannot be reached
-                return work.run(runner, on_result)
+                # check: at every chunk of the logs this process analyzes itself
+                return plan.run(on_result, check=raise_if_signalled)
     except (KeyboardInterrupt, Stopped):
         # Logs a worker finished whose result had not come back yet count too.
-        files = {r.file for r in finished if r.status in ("ok", "skipped", "failed")}
-        done = len(files | work.written_since(stamps))
+        done = plan.done(finished)
         err_console.print(
             f"{done} of {len(sizes)} logs were done before the stop; the same command "
             "goes on from there",
@@ -419,13 +406,11 @@ def _loaded_trucks(rows: list[dict]) -> int:
     return sum(1 for r in rows if r["scope"] == "truck" and r["loads"])
 
 
-def _print_run(work, results, tables, wall, workers, executor, scheduler) -> None:
-    from haulcli import fleet
-
-    summary = tables["summary"]
+def _print_run(done: BatchResult, wall: float, executor: Executor, scheduler) -> None:
+    summary, results, workers = done.summary, done.logs, done.workers
     counts = {s: sum(r.status == s for r in results) for s in ("ok", "skipped")}
     bad = len(results) - counts["ok"] - counts["skipped"]
-    analyzed = fleet.log_seconds(results)
+    analyzed = done.seconds
     where = (
         f"on {escape(scheduler)}"
         if scheduler
@@ -454,17 +439,17 @@ def _print_run(work, results, tables, wall, workers, executor, scheduler) -> Non
             f"{', '.join(warned[:WARNED_SHOWN])}{more}",
             highlight=False,
         )
-    console.print(_policy_table(tables["policy"]))
+    console.print(_policy_table(done.policy))
     verdict = summary["policy"]["verdict"]
     failed = ", ".join(summary["policy"]["failed"])
     console.print(
         f"fleet 10/10/20 verdict: {verdict or 'no loads'}"
         + (f" ({failed})" if failed else "")
-        + f" over {summary['loads']} loads of {_loaded_trucks(tables['policy'])} trucks"
+        + f" over {summary['loads']} loads of {_loaded_trucks(done.policy)} trucks"
         + (f" ({summary['trucks']} in the fleet)" if summary["trucks"] else ""),
         highlight=False,
     )
     for flag in summary["struts_flagged"]:
         say("strut {} {}: {}", flag["truck_id"], flag["position"], flag["state"])
-    names = ", ".join(fleet.FLEET_FILES)
-    say("wrote {}/{{{}}}", work.fleet_folder, names)
+    names = ", ".join(FleetOutputs.TABLES)
+    say("wrote {}/{{{}}}", done.fleet.folder, names)

@@ -10,6 +10,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from haulcli import api
 from haulcli.cli._common import (
     console,
     err_console,
@@ -46,7 +47,7 @@ from haulcli.cli._options import (
     read_options,
     renamed,
 )
-from haulcli.errors import HaulError
+from haulcli.profiles import load_ground, load_truck
 
 
 class Parameter(StrEnum):
@@ -156,12 +157,6 @@ def calibrate_ground(
     could not be read; 2: the measurements cannot determine the parameters asked for, or
     a usage error.
     """
-    from haulcli.calibration import calibrate, read_measurements
-    from haulcli.io.writers import os_reason, write_text
-    from haulcli.pipeline import Options
-    from haulcli.profiles import load_ground, load_truck
-    from haulcli.profiles.ground import ground_toml
-
     parameters = tuple(p.value for p in fit) if fit else ("maxwell_viscosity",)
     base = renamed(ground_profile, base, "--ground-profile", "--from", DEFAULT_GROUND)
     passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
@@ -186,17 +181,28 @@ def calibrate_ground(
         profile = load_truck(truck)
         ground = load_ground(base)
         mode = ground_mode.value if ground_mode is not None else None
-        options = Options("oilsand", mode, passes, max_gap, ground_profile=ground)
-    with user_errors(code=1):
-        measurements = read_measurements(measured, logs)
+        options = api.analysis_options(
+            ground="oilsand",
+            ground_mode=mode,
+            passes=passes,
+            max_gap=max_gap,
+            ground_profile=ground,
+        )
+    # measurements or a log that cannot be read, a profile not written: 1; measurements
+    # that cannot determine the parameters: 2
     with graded_errors():
-        result = calibrate(measurements, profile, ground, options, parameters, name, read)
-    comment = f"{result.ground.description}; written by haulcli calibrate-ground"
-    with user_errors(code=1):
-        try:
-            write_text(out, ground_toml(result.ground, comment))
-        except OSError as exc:
-            raise HaulError(f"--out {out}: cannot write it ({os_reason(exc)})") from None
+        fitted = api.calibrate_ground(
+            measured,
+            logs,
+            out,
+            truck=profile,
+            ground=ground,
+            options=options,
+            read=read,
+            fit=parameters,
+            name=name,
+        )
+    result = fitted.fit
     for warning in result.warnings:
         err_console.print(f"[yellow]Warning:[/] {escape(warning)}", highlight=False)
     if as_json:

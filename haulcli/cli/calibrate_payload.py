@@ -9,6 +9,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from haulcli import api
 from haulcli.cli._common import console, graded_errors, plural, print_json, say, user_errors
 from haulcli.cli._guard import current, raise_if_signalled
 from haulcli.cli._options import (
@@ -36,7 +37,7 @@ from haulcli.cli._options import (
     Units,
     read_options,
 )
-from haulcli.errors import HaulError, UsageError
+from haulcli.profiles import load_truck
 
 #: The panel of the calibration's own options in the help.
 CALIBRATION = "Calibration"
@@ -121,14 +122,6 @@ def calibrate_payload(
     not written; 2: fewer than 3 cycles to fit, a log without the on-board channel it is
     calibrated against, or another usage error.
     """
-    from haulcli.fleet.worker import truck_id_pattern
-    from haulcli.io.writers import os_reason, write_text
-    from haulcli.jobs import find_logs
-    from haulcli.payload_calibration import calibrate, log_cycles, read_tickets
-    from haulcli.pipeline import Options
-    from haulcli.profiles import load_truck
-    from haulcli.profiles.truck import truck_toml
-
     with user_errors(code=2):
         base = load_truck(truck)
         read = read_options(
@@ -148,28 +141,33 @@ def calibrate_payload(
             positions=None,  # the fit reads the logs' pressures and payload alone
             positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
         )
-        pattern = truck_id_pattern(truck_id_from)
-        options = Options(max_gap=max_gap)
-        if out.is_dir():
-            raise UsageError(f"--out {out}: is a folder; give the profile file to write")
-        files = find_logs(logs, machine)
-    with graded_errors():  # a log or the tickets unreadable: 1; too little to fit: 2
-        tickets = read_tickets(weighbridge, timezone) if weighbridge is not None else None
-        cycles = []
-        for path in files:
-            current["file"] = path  # named by the guard should something unexpected happen
-            cycles.append(log_cycles(path, base, options, read, pattern, _each_chunk))
-        current["file"] = None
-        result = calibrate(cycles, base, tickets, str(weighbridge) if weighbridge else None, name)
-    try:
-        write_text(out, truck_toml(result.truck, result.comment()))
-    except OSError as exc:
-        with user_errors(code=1):
-            raise HaulError(f"cannot write {out} ({os_reason(exc)}); nothing was written") from None
+        files = api.find_logs(logs, machine=machine)
+    # A wrong option, too little to fit: 2; a log or the tickets unreadable, the profile
+    # not written: 1.
+    with graded_errors():
+        done = api.calibrate_payload(
+            files,
+            out,
+            truck=base,
+            read=read,
+            weighbridge=weighbridge,
+            name=name,
+            truck_id_from=truck_id_from,
+            max_gap=max_gap,
+            on_log=_naming,
+            progress=_each_chunk,
+        )
+    current["file"] = None
+    result = done.calibration
     if as_json:
         print_json(result.as_dict() | {"written": str(out)})
         return
     _print(result, out)
+
+
+def _naming(path: str) -> None:
+    """Called before each log: named by the guard should something unexpected happen."""
+    current["file"] = path
 
 
 def _each_chunk(_rows: int) -> None:

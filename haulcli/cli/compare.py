@@ -9,6 +9,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from haulcli import api
 from haulcli.cli._common import console, plural, user_errors
 
 Expected = Annotated[
@@ -33,10 +34,8 @@ def compare(expected: Expected, actual: Actual, rtol: Rtol = 1e-9, atol: Atol = 
     case, times as instants. A summary's differences are named by key path, a cell of a
     table by its column.
     """
-    from haulcli.comparison import compare as compare_outputs
-
     with user_errors(code=2):
-        result = compare_outputs(expected, actual, rtol, atol)
+        result = api.compare(expected, actual, rtol=rtol, atol=atol)
     if result.same:
         console.print(
             f"same: {plural(len(result.compared), 'file')} within rtol {rtol:g}, atol {atol:g}"

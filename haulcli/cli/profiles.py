@@ -11,9 +11,10 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from haulcli import api
 from haulcli.cli._common import console, graded_errors, say, user_errors
 from haulcli.cli._options import Command, Group
-from haulcli.errors import HaulError, UsageError
+from haulcli.errors import UsageError
 from haulcli.profiles import (
     Ground,
     Tire,
@@ -210,22 +211,11 @@ def export(name: ProfileName, out: ExportOut = None) -> None:
     """
     import sys
 
-    from haulcli.io.writers import os_reason, write_text
-    from haulcli.profiles.export import profile_toml
-
-    if out is not None:
-        from haulcli.jobs import check_out_path
-
-        with user_errors(code=2):  # before any work, as every command checks its --out
-            check_out_path(out, folder=False)
-    with graded_errors():  # an unknown name: 2; a file that is not a valid profile: 1
-        _kind, text = profile_toml(name)
+    # An --out that cannot be written (checked first) or an unknown name: 2; a file that
+    # is not a valid profile, or a write that failed: 1.
+    with graded_errors():
+        text = api.export_profile(name, out=out)
     if out is None:
         sys.stdout.write(text)
         return
-    try:
-        write_text(out, text)
-    except OSError as exc:
-        with user_errors():
-            raise HaulError(f"cannot write {out} ({os_reason(exc)}); nothing was written") from None
     say("wrote {}", out, err=True)

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from haulcli import api
 from haulcli.cli._common import plural, say, user_errors
 from haulcli.cli._options import Quiet
 from haulcli.contract import LogOutputs
@@ -56,17 +57,15 @@ def report(
 
     Exit code 0: written; 1: some summaries could not be read; 2: not an output folder.
     """
-    from haulcli.reports.build import write_reports
-
     with user_errors(code=2):  # a name that is not a zone, an --out that cannot be written
-        done = write_reports(outputs, out, timezone)
-    for message in done["skipped"]:
+        done = api.write_reports(outputs, out, timezone=timezone)
+    for message in done.skipped:
         say("[yellow]Skipped:[/] {}", message, err=True)
     if not quiet:
-        for _, files in done["logs"]:
+        for _, files in done.logs:
             html = [f for f in files if f.name.endswith(LogOutputs.HTML)]
             say("wrote {} ({})", html[0] if html else files[0], plural(len(files), "file"))
-        if done["fleet"]:
-            say("wrote {} ({})", done["fleet"][-1], plural(len(done["fleet"]), "file"))
-    if done["skipped"]:
+        if done.fleet:
+            say("wrote {} ({})", done.fleet[-1], plural(len(done.fleet), "file"))
+    if done.skipped:
         raise typer.Exit(code=1)

@@ -11,9 +11,9 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from haulcli.cli._common import console, err_console, print_json, say, user_errors
+from haulcli import api
+from haulcli.cli._common import console, err_console, graded_errors, print_json, say
 from haulcli.cli._options import Json, Quiet
-from haulcli.errors import UsageError
 
 Folder = Annotated[
     Path,
@@ -51,30 +51,17 @@ def road(
 
     Exit code 0: written; 1: no road table in the folder; 2: a usage error.
     """
-    from haulcli.contract import FleetOutputs
-    from haulcli.fleet.road import road_tables, summary, write_road
-
-    with user_errors(code=2):
-        if not folder.is_dir():
-            raise UsageError(f"{folder}: not a folder (give an output folder of analyze or batch)")
-    tables = road_tables(folder, truck_id_from)
-    if not tables:
+    with graded_errors():  # not a folder: 2; the road files cannot be written: 1
+        result = api.road(folder, truck_id_from=truck_id_from)
+    if result is None:
         err_console.print(
             f"[bold red]Error:[/] no <stem>.road.parquet below {escape(str(folder))}: analyze "
             "logs with positions (latitude/longitude, x/y or --positions), or with --road",
             highlight=False,
         )
         raise typer.Exit(code=1)
-    with user_errors(code=1):
-        try:
-            fleet = FleetOutputs.below(folder).folder
-            result = write_road(fleet, tables)
-        except OSError as exc:
-            from haulcli.errors import HaulError
-
-            raise HaulError(f"cannot write {fleet} ({exc.strerror or exc})") from None
     if as_json:
-        print_json(summary(result))
+        print_json(api.road_summary(result))
     elif not quiet:
         print_road(result, console, top)
 

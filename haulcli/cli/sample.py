@@ -8,11 +8,10 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from haulcli import synth
-from haulcli.cli._common import console, say, user_errors
+from haulcli import api
+from haulcli.cli._common import console, graded_errors, say, user_errors
 from haulcli.cli._options import Fault, Layout, renamed
-from haulcli.errors import HaulError, UsageError
-from haulcli.io.writers import os_reason
+from haulcli.errors import UsageError
 
 OutFile = Annotated[
     Path,
@@ -61,8 +60,8 @@ OldSeconds = Annotated[int | None, typer.Option("--seconds", min=1, hidden=True)
 if TYPE_CHECKING:  # made from the scenarios' names: to a type checker, a StrEnum
     Scenario = StrEnum
 else:
-    #: The scenarios of :data:`haulcli.synth.SCENARIOS`.
-    Scenario = StrEnum("Scenario", [(name.replace("-", "_"), name) for name in synth.SCENARIOS])
+    #: The scenarios of :data:`haulcli.api.SCENARIOS`.
+    Scenario = StrEnum("Scenario", [(name.replace("-", "_"), name) for name in api.SCENARIOS])
 #: The scenario ``sample`` writes by default.
 FIELD = Scenario("field")
 LogScenario = Annotated[
@@ -162,14 +161,14 @@ def sample(
         _route(out, seed, trucks, days, hours, grading_day)
         return
     chosen = [f.value for f in fault or []]
-    faults = list(synth.FAULTS) if "all" in chosen else chosen
-    with user_errors(code=2):
+    faults = list(api.FAULTS) if "all" in chosen else chosen
+    with user_errors(code=2):  # said as the options' flags, before the library's checks
         if cycles is not None and duration is not None:
             raise UsageError(
                 "give --cycles or --duration, not both: --cycles N writes N whole cycles, "
                 "--duration S as many cycles as fill S seconds"
             )
-        if synth.log_format(out) != "csv" and faults:
+        if api.sample_format(out) != "csv" and faults:
             raise UsageError("faults are injected into CSV logs only: use an --out ending in .csv")
         if layout != Layout.wide and faults:
             raise UsageError(
@@ -177,22 +176,19 @@ def sample(
             )
         if interval != 60 and layout != Layout.trend:
             raise UsageError("--interval is the trend layout's: give it with --layout trend")
-    with user_errors(code=1):
-        try:
-            rows = synth.write(
-                out,
-                cycles or 1,
-                seed,
-                layout.value,
-                faults,
-                duration,
-                scenario.value,
-                speed_channel,
-                truth,
-                interval,
-            )
-        except OSError as exc:
-            raise HaulError(f"cannot write the sample ({os_reason(exc)})") from None
+    with graded_errors():  # a log that could not be written: 1
+        rows = api.sample(
+            out,
+            cycles=cycles,
+            seed=seed,
+            layout=layout.value,
+            interval=interval,
+            duration=duration,
+            fault=faults,
+            scenario=scenario.value,
+            speed_channel=speed_channel,
+            truth=truth,
+        )
     say("wrote {}: {} rows", out, rows)
     if truth is not None:
         say("wrote {}: what each cycle held", truth)
@@ -200,28 +196,21 @@ def sample(
 
 def _route(out: Path, seed: int, trucks: int, days: int, hours: float, grading_day) -> None:
     """``sample --route``: the route's logs into the folder ``out``."""
-    from haulcli import synth_route
-
     with user_errors(code=2):
         if out.exists() and not out.is_dir():
             raise UsageError(f"--out {out}: with --route, a folder for the logs (a file is there)")
-        if grading_day is not None and grading_day >= days:
-            raise UsageError(f"--grading-day {grading_day}: the days are 0 to {days - 1}")
-    with user_errors(code=1):
-        try:
-            written = synth_route.write_route(out, trucks, days, hours, seed, grading_day)
-        except OSError as exc:
-            raise HaulError(f"cannot write the route ({os_reason(exc)})") from None
-    grading = days // 2 if grading_day is None else grading_day
+    with graded_errors():  # a day that is none: 2; logs that could not be written: 1
+        route = api.sample_route(
+            out, seed=seed, trucks=trucks, days=days, hours=hours, grading_day=grading_day
+        )
     say(
         "wrote {} logs into {}: {} trucks × {} days of {} h, the rough stretch graded from day {}",
-        len(written),
+        len(route.files),
         out,
         trucks,
         days,
         f"{hours:g}",
-        grading,
+        route.grading_day,
     )
-    for name in ("pothole", "rough", "soft"):
-        lat, lon = synth_route.feature_centre(name)
+    for name, (lat, lon) in route.features.items():
         console.print(f"  {name}: {lat:.6f}, {lon:.6f}", highlight=False)

@@ -10,7 +10,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from haulcli import simulation as sim
+from haulcli import api
 from haulcli.cli._common import console, err_console, print_json, say, user_errors
 from haulcli.cli._options import (
     ANALYSIS,
@@ -22,7 +22,6 @@ from haulcli.cli._options import (
     renamed,
 )
 from haulcli.cli._parse import parse_force, parse_load, parse_sweep
-from haulcli.contract import SimulateOutputs
 from haulcli.errors import HaulError, UsageError
 from haulcli.profiles import Truck, load_truck
 
@@ -165,21 +164,23 @@ def _static_force(
             "--log needs --at TIME (ISO 8601, or seconds: after the first sample of a "
             "timestamped log)"
         )
-    pressure, when = sim.sample_at(log, at, position)
-    source = {"log": str(log), "at": when, "pressure_kpa": pressure}
-    return pressure * truck.strut(position).cylinder_area_m2, source
+    return api.load_from_log(log, at, truck=truck, position=position)
 
 
-def _road(bump, pothole, step, road, speed, start, length, duration) -> sim.Road:
+def _road(bump, pothole, step, road, speed, start, length, duration) -> api.Road:
     given = [x is not None for x in (bump, pothole, step, road)]
     if sum(given) > 1:
         raise UsageError("give one road input: --bump, --pothole, --step or --road")
-    if road is not None:
-        return sim.profile_road(road, speed, duration)
-    if step is not None:
-        return sim.step_road(step, start, duration or 3.0)
-    height = bump if bump is not None else -abs(pothole) if pothole is not None else 0.0
-    return sim.bump_road(height, start, length, duration or 3.0)
+    return api.road_input(
+        bump_m=bump,
+        pothole_m=pothole,
+        step_m=step,
+        road=road,
+        speed=speed,
+        start_s=start,
+        length_s=length,
+        duration_s=duration,
+    )
 
 
 @contextlib.contextmanager
@@ -231,116 +232,73 @@ def simulate(
     with user_errors(code=2):
         profile = load_truck(truck)
         if out is not None:  # before any work, as every command checks its --out
-            from haulcli.jobs import check_out_path
-
-            check_out_path(out)
+            api.check_out(out)
         spec = parse_sweep(sweep) if sweep else None
         road_input = _road(bump, pothole, step, road, speed, start, length, duration)
         static, source = _static_force(profile, strut, force, load, log, at, spec)
+    # a load the model refuses, a write into --out that fails: 1
     if spec:
         with user_errors(code=1), _naming_the_second(log, at):
-            found = sim.sweep(
-                profile, strut, *spec, road_input, static, thesis_config, start, length
+            found = api.sweep(
+                *spec,
+                truck=profile,
+                position=strut,
+                road=road_input,
+                strut_force_kn=static,
+                thesis_config=thesis_config,
+                start_s=start,
+                length_s=length,
+                out=out,
             )
-        _show_sweep(found, profile, strut, static, road_input, out, as_json)
+        _show_sweep(found, as_json)
         return
     assert static is not None  # None only for a load sweep
     with user_errors(code=1), _naming_the_second(log, at):
-        setup = sim.setup(profile, strut, static, thesis_config)
-        outcome = sim.run(setup, road_input)
-    _show_run(setup, outcome, road_input, source, out, as_json)
-
-
-def _title(setup: sim.Setup, road: sim.Road) -> str:
-    """What a run is, naming which force is the strut's and which each tire's."""
-    force, tires = setup.model.force, setup.tires
-    each = "1 tire" if tires == 1 else f"{tires} tires at {force / tires:.0f} kN each"
-    config = ", thesis configuration" if setup.thesis_config else ""
-    return f"{setup.position} strut carrying {force:.0f} kN ({each}){config}; {road.description}"
-
-
-def _write(out: Path, files: dict) -> list[Path]:
-    """Write ``files`` (name to text or bytes) into ``out`` as one set, all or none, as
-    analyze writes a log's outputs (the folder checked before the run: exit 2); a write
-    that fails is one line and exit 1."""
-    from haulcli.io.writers import OutputSet, os_reason
-
-    try:
-        with OutputSet() as outputs:
-            for name, data in files.items():
-                if isinstance(data, bytes):
-                    outputs.path(out / name).write_bytes(data)
-                else:
-                    outputs.text(out / name, data)
-            written = outputs.targets
-            outputs.commit()
-    except OSError as exc:
-        with user_errors(code=1):
-            raise HaulError(f"--out {out}: cannot write there ({os_reason(exc)})") from None
-    return written
+        run = api.simulate_strut(
+            truck=profile,
+            position=strut,
+            strut_force_kn=static,
+            road=road_input,
+            thesis_config=thesis_config,
+            source=source,
+            out=out,
+        )
+    _show_run(run, as_json)
 
 
 def _wrote(paths: list[Path]) -> None:
     say("wrote {}", ", ".join(str(p) for p in paths))
 
 
-def _show_run(
-    setup: sim.Setup, outcome: sim.Outcome, road: sim.Road, source: dict, out, as_json
-) -> None:
-    """Print one run's peaks (or its summary as JSON); with ``out``, write its time
-    series, summary and figure."""
-    summary = {**outcome.peaks, "parameters": sim.parameters(setup, road) | source}
-    title = _title(setup, road)
-    written = []
-    if out is not None:
-        from haulcli.io.writers import dumps_json
-        from haulcli.reports.figures import save, two_mass_run
-
-        figure = two_mass_run(
-            outcome.table, setup.threshold, title, _note(setup, source), outcome.stop_force
-        )
-        made = SimulateOutputs()
-        files = {
-            made.table: outcome.table.to_csv(index=False),
-            made.summary: dumps_json(summary),
-            made.figure: save(figure),
-        }
-        written = _write(out, files)
+def _show_run(run: api.Simulation, as_json: bool) -> None:
+    """Print one run's peaks (or its summary as JSON)."""
     if as_json:
-        print_json(summary)
+        print_json(run.summary)
         return
-    table = Table("quantity", "value", title=escape(title))
-    for key, value in outcome.peaks.items():
+    table = Table("quantity", "value", title=escape(run.title))
+    for key, value in run.peaks.items():
         table.add_row(
             key,
             "-" if value is None else f"{value:.4g}" if isinstance(value, float) else str(value),
         )
     console.print(table)
+    source = run.source
     if source:
         say(
             "static load: {} at {} kPa in {} at {}",
-            setup.position,
+            run.position,
             f"{source['pressure_kpa']:.0f}",
             source["log"],
             source["at"],
         )
-    _say_the_stop(outcome.peaks)
-    if written:
-        _wrote(written)
+    _say_the_stop(run.peaks)
+    if run.written:
+        _wrote(run.written)
     else:
         err_console.print(
             "[dim]--out FOLDER writes the time series, the summary and the figure[/]",
             highlight=False,
         )
-
-
-def _note(setup: sim.Setup, source: dict) -> str:
-    """The line under a run's figure title: where the load came from, what is per tire."""
-    where = f"load from {source['log']} at {source['at']}; " if source else ""
-    return (
-        f"{where}tire forces per tire; the strut's stop is rigid, at "
-        f"{setup.reference_stroke:g} m of travel (no stroke left)"
-    )
 
 
 def _say_the_stop(peaks: dict) -> None:
@@ -355,21 +313,7 @@ def _say_the_stop(peaks: dict) -> None:
     )
 
 
-def _sweep_title(result: sim.Sweep, truck: Truck, position: str, static, road) -> str:
-    """What a sweep varies and what it holds, naming the strut's and each tire's force."""
-    strut = truck.strut(position)
-    tires = strut.tires
-    if result.name == "bump":
-        each = f"{tires} tires at {static / tires:.0f} kN each" if tires > 1 else "1 tire"
-        return f"{position} strut carrying {static:.0f} kN ({each}): sweep of bump height"
-    one_g = strut.force_1g_kn
-    return (
-        f"{position} strut: sweep of load in g of its {one_g:.0f} kN at 1 g "
-        f"({tires} tires at {one_g / tires:.0f} kN each at 1 g); {road.description}"
-    )
-
-
-def _sweep_table(result: sim.Sweep, title: str) -> Table:
+def _sweep_table(result: api.SweepResult, title: str) -> Table:
     name, unit = result.name, result.unit
     table = Table(
         f"{name} [{unit}]",
@@ -396,51 +340,24 @@ def _sweep_table(result: sim.Sweep, title: str) -> Table:
     return table
 
 
-def _show_sweep(
-    result: sim.Sweep, truck: Truck, position: str, static, road: sim.Road, out, as_json: bool
-) -> None:
-    """Print a sweep's table and where it bottoms out (or the sweep as JSON); with
-    ``out``, write its table as CSV and JSON and its figure."""
-    name, unit, found = result.name, result.unit, result.threshold
-    title = _sweep_title(result, truck, position, static, road)
-    written = []
-    if out is not None:
-        import pandas as pd
-
-        from haulcli.io.writers import dumps_json
-        from haulcli.reports.figures import save, two_mass_sweep
-
-        figure = two_mass_sweep(
-            result.rows,
-            name,
-            unit,
-            truck.bottoming_threshold_m,
-            found,
-            title,
-            "tire forces per tire; the strut's stop is rigid (no stroke left at 0)",
-        )
-        made = SimulateOutputs(name)
-        files = {
-            made.table: pd.DataFrame(result.rows).to_csv(index=False),
-            made.summary: dumps_json(result.as_dict()),
-            made.figure: save(figure),
-        }
-        written = _write(out, files)
+def _show_sweep(result: api.SweepResult, as_json: bool) -> None:
+    """Print a sweep's table and where it bottoms out (or the sweep as JSON)."""
+    unit, found = result.unit, result.threshold
     if as_json:
         print_json(result.as_dict())
         return
-    console.print(_sweep_table(result, title))
+    console.print(_sweep_table(result, result.title))
     if found is None:
         console.print("the strut does not bottom out anywhere in this sweep")
     elif not found["exact"]:
         console.print(f"bottoms out already at {found['value']:g} {unit}, the first value")
     else:
         console.print(
-            f"smallest {name} that bottoms the strut: {found['value']:.4f} {unit} "
+            f"smallest {result.name} that bottoms the strut: {found['value']:.4f} {unit} "
             f"(to {found['tolerance']:g} {unit})"
         )
-    if written:
-        _wrote(written)
+    if result.written:
+        _wrote(result.written)
     else:
         err_console.print(
             "[dim]--out FOLDER writes the sweep's table (CSV, JSON) and its figure[/]",

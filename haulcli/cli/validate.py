@@ -8,13 +8,9 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from haulcli.cli._common import console, print_json, say, user_errors
+from haulcli import api
+from haulcli.cli._common import console, graded_errors, print_json, say
 from haulcli.cli._options import Json
-from haulcli.errors import HaulError, UsageError
-from haulcli.reference import validation_checks
-
-#: Figure formats ``--plot`` writes, by the file's suffix.
-PLOT_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
 
 PlotFile = Annotated[
     Path | None,
@@ -31,17 +27,9 @@ PlotFile = Annotated[
 def validate_model(as_json: Json = False, plot: PlotFile = None) -> None:
     """Reproduce the thesis's tables 3.1–3.3 and its strut values, printed side by side
     (with --plot FILE also drawn); exit 1 if any is out of tolerance."""
-    with user_errors(code=2):
-        fmt = _plot_format(plot)
-        if plot is not None:  # before any work, as every command checks its output
-            from haulcli.jobs import check_out_path
-
-            check_out_path(plot, "plot", folder=False)
-    checks = validation_checks()
-    failed = [c for c in checks if not c.ok]
-    if plot is not None:
-        assert fmt is not None  # a plot's format, checked above
-        _draw(checks, plot, fmt)
+    with graded_errors():  # a --plot it cannot write: 2; a figure that failed to: 1
+        found = api.validate_model(plot=plot)
+    checks, failed = found.checks, found.failed
     if as_json:
         print_json({"checks": [c.as_dict() for c in checks], "failed": len(failed)})
     else:
@@ -53,32 +41,6 @@ def validate_model(as_json: Json = False, plot: PlotFile = None) -> None:
             say("wrote {}", plot)
     if failed:
         raise typer.Exit(code=1)
-
-
-def _plot_format(plot: Path | None) -> str | None:
-    """The figure format of ``--plot FILE`` from its suffix; a suffix it cannot write is
-    refused."""
-    if plot is None:
-        return None
-    fmt = PLOT_FORMATS.get(plot.suffix.lower())
-    if fmt is None:
-        raise UsageError(
-            f"--plot {plot}: writes {', '.join(PLOT_FORMATS)} figures; name the file so"
-        )
-    return fmt
-
-
-def _draw(checks, plot: Path, fmt: str) -> None:
-    """The figure of the checks into ``plot``, atomically; an unwritable file is one line
-    and exit 1."""
-    from haulcli.io.writers import os_reason
-    from haulcli.reports.figures import model_validation, save
-
-    try:
-        save(model_validation(checks), plot, fmt)
-    except OSError as exc:
-        with user_errors(code=1):
-            raise HaulError(f"--plot {plot}: cannot write it ({os_reason(exc)})") from None
 
 
 def _table(checks, wide: bool) -> Table:

@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from haulcli import contract
 from haulcli.contract import LogOutputs
-from haulcli.errors import HaulError, UsageError
-from haulcli.io.writers import dumps_json, os_reason
+from haulcli.errors import HaulError, UsageError, os_reason
+from haulcli.io.writers import dumps_json
 from haulcli.profiles import Truck
 
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found

@@ -596,15 +596,3 @@ def aside_name(target: Path) -> Path:
     set in: a temporary name a sweep of the folder recognises (and puts back if a killed
     process left the target missing)."""
     return target.with_name(f".{target.name}.old-{os.getpid()}.tmp")
-
-
-def os_reason(exc: OSError) -> str:
-    """The OS's reason for a failed write, with the file it names: ``Is a directory:
-    log.cycles.csv``. Temporaries are named by their target."""
-    reason = exc.strerror or str(exc)
-    if exc.filename:
-        name = Path(exc.filename).name
-        if name.startswith(".") and name.endswith(".tmp"):  # .<target>.<random>.tmp
-            name = name[1:].rsplit(".", 2)[0]
-        reason += f": {name}"
-    return reason

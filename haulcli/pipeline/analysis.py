@@ -29,6 +29,7 @@ import pyarrow as pa
 from haulcli import __version__, chain, contract
 from haulcli.errors import UsageError
 from haulcli.models import suspension
+from haulcli.pipeline.background import InOrder
 from haulcli.pipeline.cycles import CycleTracker, balance
 from haulcli.pipeline.cycles.table import PAYLOAD_CALIBRATIONS
 from haulcli.pipeline.envelopes import Envelopes
@@ -249,6 +250,9 @@ class Analysis:
         self._states = True
         #: Rainflow cycles and damage per cycle, state and log (:mod:`.fatigue`).
         self.fatigue = FatigueTally(truck.fatigue, options.max_gap)
+        # Counted beside the rest of each chunk's work, its calls in order (read
+        # self.fatigue once finish has returned).
+        self._fatigue_calls = InOrder(self.fatigue, name="haulcli-fatigue")
         self.cycles = CycleTracker(
             self.profile, has_speed, options.target_payload, states=self._states
         )
@@ -307,7 +311,7 @@ class Analysis:
         codes = numbers = None
         if self._states:
             codes, numbers, rows = self.cycles.take_states(rows=True)
-            self.fatigue.take(codes, rows)
+            self._fatigue_calls.call("take", codes, rows)
             if self.road is not None:
                 self.road.take(codes, contract.CYCLE_STATES)
         if self._held is not None:
@@ -377,7 +381,7 @@ class Analysis:
         speed = None if speed is None else speed[kept]
         raw = chunk.raw
         if raw is None:
-            self.fatigue.add(chunk.seconds[kept], forces[kept], speed)
+            self._fatigue_calls.call("add", chunk.seconds[kept], forces[kept], speed)
             return
         # A log faster than 1 Hz (--resample): its own samples are counted, those of the
         # seconds kept, each plausible one (the screen judged the seconds, not them).
@@ -393,7 +397,8 @@ class Analysis:
                 (pressure > 0) & (pressure >= low) & (pressure <= high), pressure, np.nan
             )
             samples.append(suspension.strut_force(pressure, self.truck.strut(p).cylinder_area_m2))
-        self.fatigue.add(chunk.seconds[kept], np.stack(samples, axis=1), speed, place)
+        forces = np.stack(samples, axis=1)
+        self._fatigue_calls.call("add", chunk.seconds[kept], forces, speed, place)
 
     def _cycles(self, chunk, kept, per_position) -> None:
         """Hand the chunk's strut forces and per-position values to the cycle tracker."""
@@ -536,7 +541,8 @@ class Analysis:
         codes = numbers = rows = None
         if self._states:
             codes, numbers, rows = self.cycles.take_states(rows=True)
-        self.fatigue.take(codes, rows, final=True)
+        self._fatigue_calls.call("take", codes, rows, final=True)
+        self._fatigue_calls.result()
         table = self.cycles.table
         for name, values in self.fatigue.cycle_columns().items():
             table.set_column(name, values)

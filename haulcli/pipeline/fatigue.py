@@ -118,6 +118,11 @@ def segment_cycles(values, segments, passes: int = PASSES):
     ``RainflowCounter().update(segment)`` (:class:`~haulcli.models.fatigue.
     RainflowCounter`); the full cycles come in an order that depends only on the segment.
 
+    A pass takes out every full cycle the four-point rule finds. While that is much of
+    the sequence, the pass is made on all of it; then the reversals left go on a linked
+    list (:func:`_linked_passes`), where a pass looks only where a link changed, so it
+    costs what it takes out, not the length of the sequence.
+
     Parameters
     ----------
     values : ndarray
@@ -137,32 +142,43 @@ def segment_cycles(values, segments, passes: int = PASSES):
     """
     r, seg = segment_reversals(values, segments)
     pairs, pair_seg = [], []
-    for _ in range(passes):
-        index = np.flatnonzero(_candidate_mask(r, seg)) if len(r) >= 4 else r[:0]
+    done, look = 0, None
+    # While a pass takes out much of the sequence, it is done on the whole of it, which
+    # is then closed up; once a pass takes out little, the rest go on a linked list.
+    while done < passes and len(r) >= 4:
+        index = np.flatnonzero(_candidate_mask(r, seg))
         if not len(index):
             break
-        # Of candidates side by side (equal ranges: the same cycle either way) every other.
-        first = np.r_[True, np.diff(index) != 1]
-        lead = index[first][np.cumsum(first) - 1]
-        pick = index[(index - lead) % 2 == 0]
+        pick = index[_every_other(index[1:] != index[:-1] + 1)]
         pairs.append(np.column_stack([r[pick], r[pick + 1]]))
         pair_seg.append(seg[pick])
         drop = np.zeros(len(r), bool)
         drop[pick] = drop[pick + 1] = True
         r, seg = r[~drop], seg[~drop]
-    left = seg[np.flatnonzero(_candidate_mask(r, seg))] if len(r) >= 4 else seg[:0]
+        done += 1
+        if 16 * len(pick) < len(r):
+            # Where links changed: before each run of cycles taken out side by side
+            # (in the closed-up sequence), and after it.
+            opens = np.r_[True, pick[1:] != pick[:-1] + 2]
+            joint = pick[opens] - 1 - 2 * np.flatnonzero(opens)
+            look = np.concatenate([joint - 1, joint, joint + 1])
+            break
+    stuck = done == passes and len(r) >= 4
+    if look is not None and done < passes:
+        r, seg, stuck = _linked_passes(r, seg, look, passes - done, pairs, pair_seg)
+    left = seg[np.flatnonzero(_candidate_mask(r, seg))] if stuck else seg[:0]
     if len(left):  # segments still holding a cycle after the passes: fatpack's loop
         import fatpack
 
-        stuck = np.isin(seg, left)
-        rest_r, rest_s = [r[~stuck]], [seg[~stuck]]
-        for s in np.unique(left):
-            full, residue = fatpack.find_rainflow_cycles(r[seg == s])
+        stuck_at = np.isin(seg, left)
+        rest_r, rest_s = [r[~stuck_at]], [seg[~stuck_at]]
+        for one in np.unique(left):
+            full, residue = fatpack.find_rainflow_cycles(r[seg == one])
             full = np.asarray(full, dtype=float).reshape(-1, 2)
             pairs.append(full)
-            pair_seg.append(np.full(len(full), s, dtype=seg.dtype))
+            pair_seg.append(np.full(len(full), one, dtype=seg.dtype))
             rest_r.append(np.asarray(residue, dtype=float))
-            rest_s.append(np.full(len(residue), s, dtype=seg.dtype))
+            rest_s.append(np.full(len(residue), one, dtype=seg.dtype))
         r, seg = np.concatenate(rest_r), np.concatenate(rest_s)
         order = np.argsort(seg, kind="stable")  # each segment's residue in its order
         r, seg = r[order], seg[order]
@@ -170,6 +186,66 @@ def segment_cycles(values, segments, passes: int = PASSES):
     all_pairs = np.concatenate(pairs) if pairs else np.empty((0, 2))
     all_seg = np.concatenate(pair_seg) if pair_seg else np.empty(0, kind)
     return all_pairs, all_seg, r, seg
+
+
+def _every_other(apart: np.ndarray) -> np.ndarray:
+    """Of candidates one after another (``apart``: whether each after the first is not
+    next to the one before it), every other from the first of each run: side by side
+    they are equal ranges, the same cycle taken either way."""
+    first = np.r_[True, apart]
+    place = np.arange(len(first))
+    lead = place[first][np.cumsum(first) - 1]
+    return (place - lead) % 2 == 0
+
+
+def _linked_passes(r, seg, look, passes: int, pairs: list, pair_seg: list):
+    """The four-point rule's passes on a linked list of the reversals ``r`` (each one's
+    previous and next still standing), looking only at ``look`` (where a full cycle may
+    begin) and then where a link changed: a range that met no new neighbour cannot have
+    become a full cycle, so a pass costs what it takes out. Full cycles and their
+    segments are appended to ``pairs`` and ``pair_seg``; returns the reversals left,
+    their segments, and whether a cycle may be left after ``passes`` passes."""
+    n = len(r)
+    # Node i + 1 is reversal i; nodes 0 and n + 1 stand before and after, in segments of
+    # their own, so no four points across them are ever one segment.
+    y = np.r_[0.0, r, 0.0]
+    s = np.r_[np.int64(-1), seg.astype(np.int64), np.int64(-2)]
+    nxt = np.r_[np.arange(1, n + 2), n + 1]
+    prv = np.r_[0, np.arange(n + 1)]
+    standing = np.ones(n + 2, bool)
+    look = np.asarray(look, np.int64) + 1
+    stuck = True
+    for _ in range(passes):
+        look = np.sort(look)
+        look = look[np.r_[True, look[1:] != look[:-1]] & (look >= 1) & (look <= n)]
+        before, after = prv[look], nxt[look]
+        beyond = nxt[after]
+        width = np.abs(y[after] - y[look])
+        found = (
+            (s[before] == s[look])
+            & (s[look] == s[after])
+            & (s[after] == s[beyond])
+            & (width <= np.abs(y[look] - y[before]))
+            & (width <= np.abs(y[beyond] - y[after]))
+        )
+        begin = look[found]
+        if not len(begin):
+            stuck = False
+            break
+        pick = begin[_every_other(nxt[begin[:-1]] != begin[1:])]
+        end = nxt[pick]
+        pairs.append(np.column_stack([y[pick], y[end]]))
+        pair_seg.append(seg[pick - 1])
+        standing[pick] = standing[end] = False
+        # Cycles taken out one after another close up at once: the node before the
+        # first and the one after the last are linked.
+        opens = np.r_[True, prv[pick[1:]] != end[:-1]]
+        closes = np.r_[opens[1:], True]
+        left_of, right_of = prv[pick[opens]], nxt[end[closes]]
+        nxt[left_of], prv[right_of] = right_of, left_of
+        look = np.concatenate([prv[left_of], left_of, right_of])
+    keep = np.flatnonzero(standing[1 : n + 1])
+    return r[keep], seg[keep], stuck
 
 
 def _candidate_mask(r: np.ndarray, seg: np.ndarray) -> np.ndarray:
@@ -233,7 +309,9 @@ class FatigueTally:
         # The log's count of the cycles' residues joined: its full cycles, its residue.
         self._log_full: list[list[np.ndarray]] = [[] for _ in SERIES]
         self._log_residue = [np.empty(0) for _ in SERIES]
-        self._matrix: list[dict] = [{} for _ in SERIES]  # (range bin, mean bin): [n, D]
+        # The rainflow matrices: (series, range bin, mean bin from _mean_low): [n, D].
+        self._cells = np.zeros((n, 0, 0, 2))
+        self._mean_low = 0
         self._finished: dict | None = None
         #: The most samples a second seen (1: a 1 Hz log; more: counted at its rate).
         self.samples_per_second = 1.0
@@ -327,7 +405,12 @@ class FatigueTally:
 
     def _count(self, forces, km, codes, rows, own=None) -> None:
         """Count cycles ``rows`` (whole, one after another) of every series; ``forces``
-        one a second, or (``own``: each sample's second) the samples of a faster log."""
+        one a second, or (``own``: each sample's second) the samples of a faster log.
+
+        The six series are counted at once: series ``j``'s runs are segments
+        ``j · runs + run`` of one sequence (and its groups ``j · k + group``), so each
+        is counted as on its own, in the same order, and every sum adds the same terms
+        in the same order as a series counted alone."""
         if own is None:
             own = np.arange(len(rows))
         row0 = int(rows[0])
@@ -347,50 +430,79 @@ class FatigueTally:
         run = np.cumsum(change) - 1
         run_group, run_row = groups[change], local[change]
         n = len(SERIES)
+        runs_n = len(run_group)
+        curve = self.curve
+        values = np.stack(list(load_series(forces).values()))  # (series, samples)
+        finite = np.isfinite(values)
+        # N_eq: the seconds with a valid sample of the series (whatever the rate).
+        valid = np.zeros((n, len(rows)), bool)
+        which_series, which_sample = np.nonzero(finite)
+        valid[which_series, own[which_sample]] = True
+        samples = np.stack([np.bincount(second_groups[v], minlength=k) for v in valid]).reshape(
+            n, count, _STATES
+        )
+        # Each series' runs, then their state groups and cycles, as segments of one.
+        y = values[finite]
+        segment = (which_series * runs_n + run[which_sample]).astype(np.int64)
+        pairs, pair_seg, residue, residue_seg = segment_cycles(y, segment)
+        pair_j, pair_run = np.divmod(pair_seg, runs_n)
+        residue_j, residue_run = np.divmod(residue_seg, runs_n)
+        # Each state of each cycle: its runs' full cycles, and its runs' residues joined
+        # (by state, then run) and counted again: their full and half cycles.
+        by_group = residue_j * k + run_group[residue_run]
+        order = np.argsort(by_group, kind="stable")
+        g_pairs, g_seg, g_res, g_res_seg = segment_cycles(residue[order], by_group[order])
+        g_half, g_half_seg = half_cycles(g_res, g_res_seg)
+        state = _sums(
+            curve,
+            n * k,
+            (pairs, pair_j * k + run_group[pair_run], 1.0),
+            (g_pairs, g_seg, 1.0),
+            (g_half, g_half_seg, 0.5),
+        )
+        # Each cycle: every run's full cycles and its runs' residues joined, counted.
+        by_cycle = residue_j * count + run_row[residue_run]
+        c_pairs, c_seg, c_res, c_res_seg = segment_cycles(residue, by_cycle)
+        pair_cycle = pair_j * count + run_row[pair_run]
+        full = _sums(curve, n * count, (pairs, pair_cycle, 1.0), (c_pairs, c_seg, 1.0))
+        c_half, c_half_seg = half_cycles(c_res, c_res_seg)
+        half = _sums(curve, n * count, (c_half, c_half_seg, 0.5))
         out = {f: np.zeros((count, _STATES + 1, n)) for f in _FIELDS}
         log_full = {f: np.zeros((count, n)) for f in _FIELDS}
-        curve = self.curve
-        for j, values in enumerate(load_series(forces).values()):
-            finite = np.isfinite(values)
-            y, runs = values[finite], run[finite]
-            # N_eq: the seconds with a valid sample of the series (whatever the rate).
-            valid = np.bincount(own[finite], minlength=len(rows)) > 0
-            samples = np.bincount(second_groups[valid], minlength=k).reshape(count, _STATES)
-            out["seconds"][:, :_STATES, j] = samples
-            out["seconds"][:, _STATES, j] = samples.sum(axis=1)
-            log_full["seconds"][:, j] = samples.sum(axis=1)
-            pairs, pair_run, residue, residue_run = segment_cycles(y, runs)
-            # Each state of each cycle: its runs' full cycles, and its runs' residues
-            # joined (by state, then run) and counted again: their full and half cycles.
-            by_group = run_group[residue_run]
-            order = np.argsort(by_group, kind="stable")
-            g_pairs, g_seg, g_res, g_res_seg = segment_cycles(residue[order], by_group[order])
-            g_half, g_half_seg = half_cycles(g_res, g_res_seg)
-            state = _sums(
-                curve,
-                k,
-                (pairs, run_group[pair_run], 1.0),
-                (g_pairs, g_seg, 1.0),
-                (g_half, g_half_seg, 0.5),
-            )
-            # Each cycle: every run's full cycles and its runs' residues joined, counted.
-            c_pairs, c_seg, c_res, c_res_seg = segment_cycles(residue, run_row[residue_run])
-            full = _sums(curve, count, (pairs, run_row[pair_run], 1.0), (c_pairs, c_seg, 1.0))
-            c_half, c_half_seg = half_cycles(c_res, c_res_seg)
-            half = _sums(curve, count, (c_half, c_half_seg, 0.5))
-            for f in _FIELDS[1:]:
-                out[f][:, :_STATES, j] = state[f].reshape(count, _STATES)
-                log_full[f][:, j] = full[f]
-                if f == "largest_range_kn":
-                    out[f][:, _STATES, j] = np.maximum(full[f], half[f])
-                else:
-                    out[f][:, _STATES, j] = full[f] + half[f]
-            # The log: the cycles' full cycles, and their residues joined, counted on.
-            joined = np.concatenate([self._log_residue[j], c_res])
-            full, _, self._log_residue[j], _ = segment_cycles(joined, np.zeros(len(joined), int))
-            self._log_full[j].append(full)
-            ranges, means = _ranges(np.concatenate([pairs, c_pairs]))
-            self._bin(j, ranges, means, 1.0, np.concatenate([run_row[pair_run], c_seg]))
+        out["seconds"][:, :_STATES, :] = np.moveaxis(samples, 0, -1)
+        out["seconds"][:, _STATES, :] = samples.sum(axis=2).T
+        log_full["seconds"][:] = samples.sum(axis=2).T
+        for f in _FIELDS[1:]:
+            out[f][:, :_STATES, :] = np.moveaxis(state[f].reshape(n, count, _STATES), 0, -1)
+            cycle_full = full[f].reshape(n, count).T
+            log_full[f][:] = cycle_full
+            if f == "largest_range_kn":
+                out[f][:, _STATES, :] = np.maximum(cycle_full, half[f].reshape(n, count).T)
+            else:
+                out[f][:, _STATES, :] = cycle_full + half[f].reshape(n, count).T
+        # The log: the cycles' full cycles, and their residues joined, counted on.
+        c_res_j = c_res_seg // count
+        joined = np.concatenate(
+            [np.r_[self._log_residue[j], c_res[c_res_j == j]] for j in range(n)]
+        )
+        joined_j = np.repeat(
+            np.arange(n), [len(self._log_residue[j]) + int((c_res_j == j).sum()) for j in range(n)]
+        )
+        l_full, l_seg, l_res, l_res_seg = segment_cycles(joined, joined_j)
+        for j in range(n):
+            self._log_full[j].append(l_full[l_seg == j])
+            self._log_residue[j] = l_res[l_res_seg == j]
+        # The rainflow matrix: each series' cycles' own and the residues' full cycles.
+        c_j, c_cycle = np.divmod(c_seg, count)
+        by_series = np.argsort(np.r_[pair_j, c_j], kind="stable")
+        ranges, means = _ranges(np.concatenate([pairs, c_pairs])[by_series])
+        self._bin(
+            np.r_[pair_j, c_j][by_series],
+            ranges,
+            means,
+            1.0,
+            np.r_[run_row[pair_run], c_cycle][by_series],
+        )
         for i in range(count):  # in cycle order, so the sums do not depend on the chunks
             for f in _FIELDS:
                 if f == "largest_range_kn":
@@ -408,38 +520,49 @@ class FatigueTally:
             }
         )
 
-    def _bin(self, j: int, ranges, means, weight, order: np.ndarray) -> None:
+    def _bin(self, series, ranges, means, weight, order: np.ndarray) -> None:
         """Add cycles of ``ranges`` and ``means`` counted ``weight`` each (a number, or
-        one a cycle) to series ``j``'s rainflow matrix, cycle after cycle (``order``:
-        each cycle's haul cycle, in the order they are to be added)."""
+        one a cycle) to the rainflow matrices of ``series`` (a series' index, or one a
+        cycle), cycle after cycle (``order``: each cycle's haul cycle, in the order they
+        are to be added): each cell adds its haul cycles' sums in their order."""
         if not len(ranges):
             return
+        series = np.broadcast_to(np.asarray(series, np.int64), ranges.shape)
         weight = np.broadcast_to(np.asarray(weight, float), ranges.shape)
         ri, mi = _bin(ranges, RANGE_BIN_KN), _bin(means, MEAN_BIN_KN)
         power = weight * (ranges / self.curve.reference_range_kn) ** self.curve.exponent
         if self.curve.endurance_limit_kn is not None:
             power = np.where(ranges >= self.curve.endurance_limit_kn, power, 0.0)
         damage = power / self.curve.reference_cycles
-        # One int64 key a (cycle, range bin, mean bin), ordered as the three are.
-        low = int(mi.min())
-        ranges_n, means_n = int(ri.max()) + 1, int(mi.max()) - low + 1
-        key = (np.asarray(order, np.int64) * ranges_n + ri) * means_n + (mi - low)
+        self._grow(int(ri.max()) + 1, int(mi.min()), int(mi.max()))
+        cells, low = self._cells, self._mean_low
+        ranges_n, means_n = cells.shape[1], cells.shape[2]
+        # One int64 key a (series, cycle, range bin, mean bin), ordered as the four are.
+        rows = int(np.max(order)) + 1
+        key = ((series * rows + np.asarray(order, np.int64)) * ranges_n + ri) * means_n + (mi - low)
         unique, inverse = np.unique(key, return_inverse=True)
         inverse = inverse.reshape(-1)
         counts = np.bincount(inverse, weight, minlength=len(unique))
         damages = np.bincount(inverse, damage, minlength=len(unique))
-        a_bins = (unique // means_n) % ranges_n
-        b_bins = unique % means_n + low
-        cells = self._matrix[j]
-        for a, b, c, d in zip(
-            a_bins.tolist(), b_bins.tolist(), counts.tolist(), damages.tolist(), strict=True
-        ):
-            cell = cells.get((a, b))
-            if cell is None:
-                cells[(a, b)] = [c, d]
-            else:
-                cell[0] += c
-                cell[1] += d
+        cell = unique % (ranges_n * means_n)
+        at = (unique // (rows * ranges_n * means_n), cell // means_n, cell % means_n)
+        # In key order: each cell's sums added one haul cycle after another.
+        np.add.at(cells[..., 0], at, counts)
+        np.add.at(cells[..., 1], at, damages)
+
+    def _grow(self, ranges_n: int, mean_low: int, mean_high: int) -> None:
+        """Room in the matrices for range bins below ``ranges_n`` and mean bins from
+        ``mean_low`` to ``mean_high``."""
+        cells, low = self._cells, self._mean_low
+        high = low + cells.shape[2] - 1
+        if ranges_n <= cells.shape[1] and mean_low >= low and mean_high <= high:
+            return
+        if not cells.shape[2]:
+            low, high = mean_low, mean_high
+        new_low, new_high = min(low, mean_low), max(high, mean_high)
+        grown = np.zeros((len(SERIES), max(ranges_n, cells.shape[1]), new_high - new_low + 1, 2))
+        grown[:, : cells.shape[1], low - new_low : low - new_low + cells.shape[2]] = cells
+        self._cells, self._mean_low = grown, new_low
 
     def _finish(self) -> None:
         """The log's count: the cycles' own full cycles (:attr:`_total`), and the full
@@ -574,16 +697,11 @@ class FatigueTally:
 
         if self._finished is None:
             raise RuntimeError("FatigueTally: the log's last states were not taken")
-        series, cells = [], []
-        for j, name in enumerate(SERIES):
-            for (a, b), (c, d) in sorted(self._matrix[j].items()):
-                series.append(name)
-                cells.append((a, b, c, d))
-        a, b, c, d = (
-            (np.array(v, float).reshape(-1) for v in zip(*cells, strict=True))
-            if cells
-            else (np.empty(0),) * 4
-        )
+        # Every cell counted, by series, range, mean (its counts are 1 or 1/2 a cycle).
+        j, a, b = np.nonzero(self._cells[..., 0] > 0)
+        c, d = self._cells[j, a, b, 0], self._cells[j, a, b, 1]
+        series = np.asarray(SERIES, dtype=object)[j].tolist()
+        a, b = a.astype(float), (b + self._mean_low).astype(float)
         return pa.table(
             {
                 "series": pa.array(series, pa.string()),

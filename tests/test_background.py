@@ -1,0 +1,70 @@
+"""The in-order calls on a thread of their own (haulcli.pipeline.background)."""
+
+from __future__ import annotations
+
+import gc
+import threading
+import time
+
+import pytest
+
+from haulcli.pipeline.background import InOrder
+
+
+class _Log:
+    def __init__(self):
+        self.seen: list[int] = []
+        self.threads: set[str] = set()
+
+    def add(self, value: int, slow: float = 0.0) -> None:
+        time.sleep(slow)
+        self.threads.add(threading.current_thread().name)
+        self.seen.append(value)
+
+    def fail(self) -> None:
+        raise ValueError("a bad call")
+
+
+def test_calls_are_made_in_order_on_one_other_thread():
+    log = _Log()
+    calls = InOrder(log, depth=2, name="tally-test")
+    for i in range(50):
+        calls.call("add", i, slow=0.001 if i % 7 == 0 else 0.0)
+    assert calls.result() is log
+    assert log.seen == list(range(50))
+    assert log.threads == {"tally-test"}
+
+
+def test_an_error_in_a_call_is_raised_to_the_caller_and_the_later_calls_are_not_made():
+    log = _Log()
+    calls = InOrder(log)
+    calls.call("add", 1)
+    calls.call("fail")
+    deadline = time.monotonic() + 10
+    with pytest.raises(ValueError, match="a bad call"):
+        while time.monotonic() < deadline:  # raised by the next call once it happened
+            calls.call("add", 2)
+            time.sleep(0.01)
+    with pytest.raises(ValueError, match="a bad call"):
+        calls.result()
+    assert log.seen == [1]
+
+
+def test_no_call_after_the_result():
+    calls = InOrder(_Log())
+    calls.result()
+    with pytest.raises(RuntimeError, match="after the result"):
+        calls.call("add", 1)
+
+
+def test_an_owner_dropped_half_way_lets_its_thread_end():
+    calls = InOrder(_Log(), name="tally-dropped")
+    calls.call("add", 1)
+    del calls
+    gc.collect()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        if not any(t.name == "tally-dropped" for t in threading.enumerate()):
+            break
+        time.sleep(0.05)
+    assert not any(t.name == "tally-dropped" for t in threading.enumerate())

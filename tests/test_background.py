@@ -27,39 +27,39 @@ class _Log:
 
 def test_calls_are_made_in_order_on_one_other_thread():
     log = _Log()
-    calls = InOrder(log, depth=2, name="tally-test")
+    calls = InOrder(depth=2, name="tally-test")
     for i in range(50):
-        calls.call("add", i, slow=0.001 if i % 7 == 0 else 0.0)
-    assert calls.result() is log
+        calls.call(log.add, i, slow=0.001 if i % 7 == 0 else 0.0)
+    calls.wait()
     assert log.seen == list(range(50))
     assert log.threads == {"tally-test"}
 
 
 def test_an_error_in_a_call_is_raised_to_the_caller_and_the_later_calls_are_not_made():
     log = _Log()
-    calls = InOrder(log)
-    calls.call("add", 1)
-    calls.call("fail")
+    calls = InOrder()
+    calls.call(log.add, 1)
+    calls.call(log.fail)
     deadline = time.monotonic() + 10
     with pytest.raises(ValueError, match="a bad call"):
         while time.monotonic() < deadline:  # raised by the next call once it happened
-            calls.call("add", 2)
+            calls.call(log.add, 2)
             time.sleep(0.01)
     with pytest.raises(ValueError, match="a bad call"):
-        calls.result()
+        calls.wait()
     assert log.seen == [1]
 
 
-def test_no_call_after_the_result():
-    calls = InOrder(_Log())
-    calls.result()
-    with pytest.raises(RuntimeError, match="after the result"):
-        calls.call("add", 1)
+def test_no_call_after_wait():
+    calls = InOrder()
+    calls.wait()
+    with pytest.raises(RuntimeError, match="after wait"):
+        calls.call(_Log().add, 1)
 
 
 def test_an_owner_dropped_half_way_lets_its_thread_end():
-    calls = InOrder(_Log(), name="tally-dropped")
-    calls.call("add", 1)
+    calls = InOrder(name="tally-dropped")
+    calls.call(_Log().add, 1)
     del calls
     gc.collect()
     deadline = time.monotonic() + 10

@@ -250,9 +250,9 @@ class Analysis:
         self._states = True
         #: Rainflow cycles and damage per cycle, state and log (:mod:`.fatigue`).
         self.fatigue = FatigueTally(truck.fatigue, options.max_gap)
-        # Counted beside the rest of each chunk's work, its calls in order (read
-        # self.fatigue once finish has returned).
-        self._fatigue_calls = InOrder(self.fatigue, name="haulcli-fatigue")
+        # The fatigue count and the envelopes are made beside the rest of each chunk's
+        # work, their calls in order (read them once finish has returned).
+        self._tallies = InOrder(name="haulcli-tallies")
         self.cycles = CycleTracker(
             self.profile, has_speed, options.target_payload, states=self._states
         )
@@ -301,7 +301,8 @@ class Analysis:
             per_position[position] = values
             self._statistics(position, values, valid, seconds, chunk)
         self._cycles(chunk, kept, per_position)
-        self.envelopes.update(seconds, kept, screened.valid, per_position)
+        values = {p: dict(v) for p, v in per_position.items()}  # later keys not seen
+        self._tallies.call(self.envelopes.update, seconds, kept, dict(screened.valid), values)
         placed = self._place(chunk, kept, table) if self.locator is not None else None
         forces = np.stack([per_position[p]["strut_force_kn"] for p in POSITIONS], axis=1)
         speed = _speed(chunk, placed)
@@ -311,7 +312,7 @@ class Analysis:
         codes = numbers = None
         if self._states:
             codes, numbers, rows = self.cycles.take_states(rows=True)
-            self._fatigue_calls.call("take", codes, rows)
+            self._tallies.call(self.fatigue.take, codes, rows)
             if self.road is not None:
                 self.road.take(codes, contract.CYCLE_STATES)
         if self._held is not None:
@@ -381,7 +382,7 @@ class Analysis:
         speed = None if speed is None else speed[kept]
         raw = chunk.raw
         if raw is None:
-            self._fatigue_calls.call("add", chunk.seconds[kept], forces[kept], speed)
+            self._tallies.call(self.fatigue.add, chunk.seconds[kept], forces[kept], speed)
             return
         # A log faster than 1 Hz (--resample): its own samples are counted, those of the
         # seconds kept, each plausible one (the screen judged the seconds, not them).
@@ -398,7 +399,7 @@ class Analysis:
             )
             samples.append(suspension.strut_force(pressure, self.truck.strut(p).cylinder_area_m2))
         forces = np.stack(samples, axis=1)
-        self._fatigue_calls.call("add", chunk.seconds[kept], forces, speed, place)
+        self._tallies.call(self.fatigue.add, chunk.seconds[kept], forces, speed, place)
 
     def _cycles(self, chunk, kept, per_position) -> None:
         """Hand the chunk's strut forces and per-position values to the cycle tracker."""
@@ -541,8 +542,8 @@ class Analysis:
         codes = numbers = rows = None
         if self._states:
             codes, numbers, rows = self.cycles.take_states(rows=True)
-        self._fatigue_calls.call("take", codes, rows, final=True)
-        self._fatigue_calls.result()
+        self._tallies.call(self.fatigue.take, codes, rows, final=True)
+        self._tallies.wait()
         table = self.cycles.table
         for name, values in self.fatigue.cycle_columns().items():
             table.set_column(name, values)

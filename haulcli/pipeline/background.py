@@ -1,12 +1,13 @@
-"""Calls of one object's methods made in order on a thread of their own, so a tally that
-only needs its inputs (the fatigue count) runs beside the rest of a chunk's work.
+"""Calls made in order on a thread of their own, so the tallies that only need a chunk's
+values (the fatigue count, the envelopes) run beside the rest of the chunk's work.
 
 numpy lets go of the interpreter in its loops over arrays, so on a machine with a
 second core the two overlap; on one core they take turns, as they would one after the
-other. The calls are made in the order given, one at a time, so the object's results
+other. The calls are made in the order given, one at a time, so the tallies' results
 are the same as if they had been made in place; at most ``depth`` calls wait, so what is
-held stays a few chunks' inputs. An exception in a call is raised by the next
-:meth:`InOrder.call` or by :meth:`InOrder.result`; the calls after it are not made.
+held stays a few chunks' values. An exception in a call is raised by the next
+:meth:`InOrder.call` or by :meth:`InOrder.wait`; the calls after it are not made. The
+values handed over must not be changed by the caller afterwards.
 """
 
 from __future__ import annotations
@@ -14,66 +15,60 @@ from __future__ import annotations
 import queue
 import threading
 import weakref
-from typing import Any, Generic, TypeVar
-
-T = TypeVar("T")
+from collections.abc import Callable
+from typing import Any
 
 #: How long the thread waits for a call before it checks whether its owner is gone. [s]
 _POLL_S = 0.5
 
+_Call = tuple[Callable[..., Any], tuple, dict]
 
-class InOrder(Generic[T]):
-    """``target``'s methods called in order on one daemon thread.
+
+class InOrder:
+    """Calls made in order on one daemon thread.
 
     Parameters
     ----------
-    target : object
-        The object whose methods are called; it is not to be used otherwise until
-        :meth:`result` has returned it.
     depth : int
         Calls that may wait before :meth:`call` waits for the thread.
     name : str
         The thread's name.
     """
 
-    def __init__(self, target: T, depth: int = 2, name: str = "haulcli-tally"):
-        self._target = target
-        self._calls: queue.Queue[tuple[str, tuple, dict] | None] = queue.Queue(maxsize=depth)
+    def __init__(self, depth: int = 2, name: str = "haulcli-tally"):
+        self._calls: queue.Queue[_Call | None] = queue.Queue(maxsize=depth)
         self._error: BaseException | None = None
         self._done = threading.Event()
         self._closed = False
         stop = threading.Event()
-        work = (target, self._calls, weakref.ref(self), stop)
+        work = (self._calls, weakref.ref(self), stop)
         self._thread = threading.Thread(target=_work, args=work, name=name, daemon=True)
         self._thread.start()
         # An owner dropped half way (an error, a stop) lets its thread end.
         weakref.finalize(self, stop.set)
 
-    def call(self, method: str, *args: Any, **kwargs: Any) -> None:
-        """Have ``target.<method>(*args, **kwargs)`` called after the calls before it."""
+    def call(self, function: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
+        """Have ``function(*args, **kwargs)`` called after the calls before it."""
         if self._closed:
-            raise RuntimeError("InOrder: a call after the result was taken")
+            raise RuntimeError("InOrder: a call after wait")
         self._raise()
-        self._calls.put((method, args, kwargs))
+        self._calls.put((function, args, kwargs))
 
-    def result(self) -> T:
-        """Wait for every call to be made and return the target (raising the first
-        exception a call raised)."""
+    def wait(self) -> None:
+        """Wait for every call to be made (raising the first exception a call raised);
+        no call may follow."""
         if not self._closed:
             self._closed = True
             self._calls.put(None)
             self._done.wait()
         self._raise()
-        return self._target
 
     def _raise(self) -> None:
         if self._error is not None:
             raise self._error
 
 
-def _work(
-    target: Any, calls: queue.Queue, owner: weakref.ref[InOrder], stop: threading.Event
-) -> None:
+def _work(calls: queue.Queue, owner: weakref.ref[InOrder], stop: threading.Event) -> None:
     # The owner is held weakly, so dropping it ends the thread (at the next poll).
     failed = False
     while True:
@@ -90,9 +85,9 @@ def _work(
             return
         if failed:
             continue
-        method, args, kwargs = item
+        function, args, kwargs = item
         try:
-            getattr(target, method)(*args, **kwargs)
+            function(*args, **kwargs)
         except BaseException as error:  # raised to the owner, on its next call
             failed = True
             if me is not None:

@@ -53,6 +53,8 @@ golden: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_analyze.py
 	$(BIN)/python benchmarks/bench_batch.py
+	$(BIN)/python benchmarks/bench_dask.py
+	$(BIN)/python benchmarks/bench_rerun.py
 
 # haulcli batch on a dask cluster (a scheduler and two single-threaded workers started as
 # docs/scaling.md says, or SCHEDULER=tcp://HOST:8786) beside --jobs 1 and --jobs 2.

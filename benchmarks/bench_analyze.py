@@ -20,7 +20,9 @@ then times, each in its own process and best of ``--repeat`` runs:
 
 Prints log-seconds and per-second table rows per wall-clock second, each process's peak
 resident memory, and the ratios of haulcli's times to the peer's and the floors' measured
-in the same run (``x peer`` and ``x floor``: above 1 haulcli is slower). Usage:
+in the same run (``x peer`` and ``x floor``: above 1 haulcli is slower), and the size of
+the summary against that of a log a tenth as long (a summary is not to grow with the
+log). Usage:
 ``python benchmarks/bench_analyze.py [--seconds N] [--repeat N]``.
 """
 
@@ -209,6 +211,7 @@ def main() -> None:
         print(f"{label:34}{n / wall:>12,.0f}{rows}{wall:>8.1f}{rss:>9.0f}{ratios}{note}")
 
     row("floor: read + reductions", reduce_floor, False)
+    sizes: dict[str, int] = {}
     for ground in ("rigid", "oilsand"):
         floor = table_floor[ground]
         versus = peer if ground == "rigid" else None
@@ -228,10 +231,25 @@ def main() -> None:
             versus_floor=reduce_floor,
             note=note,
         )
+        sizes[ground] = (out / f"{log.stem}.summary.json").stat().st_size
     print(
         "\nx peer: against the peer's whole table (for --seconds none too); x floor: "
         "against the table floor, and the reductions floor for --seconds none"
     )
+    # The summary is to stay a summary: about the same size for a log a tenth as long.
+    short = WORK / f"truck_{n // 10}s_seed{args.seed}.parquet"
+    if not short.exists():
+        from haulcli import synth
+
+        synth.write(short, 1, args.seed, seconds=n // 10)
+    for ground, size in sizes.items():
+        command = ["analyze", str(short), "--out", str(out / "short"), "--quiet"]
+        timed(ANALYZE, *command, "--ground", ground, "--seconds", "none")
+        small = (out / "short" / f"{short.stem}.summary.json").stat().st_size
+        print(
+            f"summary ({ground}): {size / 1e3:.0f} KB for {n:,} s, {small / 1e3:.0f} KB for "
+            f"{n // 10:,} s (x{size / small:.2f}; aim: under 200 KB for any length)"
+        )
     version, typer_import = startup(max(args.repeat, 3))
     print(
         f"\nhaulcli --version {version:.2f} s; python -c 'import typer' {typer_import:.2f} s "

@@ -453,10 +453,11 @@ class FatigueTally:
         order = np.argsort(by_group, kind="stable")
         g_pairs, g_seg, g_res, g_res_seg = segment_cycles(residue[order], by_group[order])
         g_half, g_half_seg = half_cycles(g_res, g_res_seg)
+        own = _Terms(curve, pairs, 1.0)  # the runs' own full cycles, in three sums
         state = _sums(
             curve,
             n * k,
-            (pairs, pair_j * k + run_group[pair_run], 1.0),
+            (own, pair_j * k + run_group[pair_run]),
             (g_pairs, g_seg, 1.0),
             (g_half, g_half_seg, 0.5),
         )
@@ -464,7 +465,8 @@ class FatigueTally:
         by_cycle = residue_j * count + run_row[residue_run]
         c_pairs, c_seg, c_res, c_res_seg = segment_cycles(residue, by_cycle)
         pair_cycle = pair_j * count + run_row[pair_run]
-        full = _sums(curve, n * count, (pairs, pair_cycle, 1.0), (c_pairs, c_seg, 1.0))
+        joins = _Terms(curve, c_pairs, 1.0)
+        full = _sums(curve, n * count, (own, pair_cycle), (joins, c_seg))
         c_half, c_half_seg = half_cycles(c_res, c_res_seg)
         half = _sums(curve, n * count, (c_half, c_half_seg, 0.5))
         out = {f: np.zeros((count, _STATES + 1, n)) for f in _FIELDS}
@@ -495,13 +497,14 @@ class FatigueTally:
         # The rainflow matrix: each series' cycles' own and the residues' full cycles.
         c_j, c_cycle = np.divmod(c_seg, count)
         by_series = np.argsort(np.r_[pair_j, c_j], kind="stable")
-        ranges, means = _ranges(np.concatenate([pairs, c_pairs])[by_series])
+        means = _ranges(np.concatenate([pairs, c_pairs])[by_series])[1]
         self._bin(
             np.r_[pair_j, c_j][by_series],
-            ranges,
+            np.r_[own.ranges, joins.ranges][by_series],
             means,
             1.0,
             np.r_[run_row[pair_run], c_cycle][by_series],
+            power=np.r_[own.power, joins.power][by_series],
         )
         for i in range(count):  # in cycle order, so the sums do not depend on the chunks
             for f in _FIELDS:
@@ -520,19 +523,21 @@ class FatigueTally:
             }
         )
 
-    def _bin(self, series, ranges, means, weight, order: np.ndarray) -> None:
+    def _bin(self, series, ranges, means, weight, order: np.ndarray, power=None) -> None:
         """Add cycles of ``ranges`` and ``means`` counted ``weight`` each (a number, or
         one a cycle) to the rainflow matrices of ``series`` (a series' index, or one a
         cycle), cycle after cycle (``order``: each cycle's haul cycle, in the order they
-        are to be added): each cell adds its haul cycles' sums in their order."""
+        are to be added): each cell adds its haul cycles' sums in their order. ``power``:
+        each cycle's damage numerator, if made already (:class:`_Terms`)."""
         if not len(ranges):
             return
         series = np.broadcast_to(np.asarray(series, np.int64), ranges.shape)
         weight = np.broadcast_to(np.asarray(weight, float), ranges.shape)
         ri, mi = _bin(ranges, RANGE_BIN_KN), _bin(means, MEAN_BIN_KN)
-        power = weight * (ranges / self.curve.reference_range_kn) ** self.curve.exponent
-        if self.curve.endurance_limit_kn is not None:
-            power = np.where(ranges >= self.curve.endurance_limit_kn, power, 0.0)
+        if power is None:
+            power = weight * (ranges / self.curve.reference_range_kn) ** self.curve.exponent
+            if self.curve.endurance_limit_kn is not None:
+                power = np.where(ranges >= self.curve.endurance_limit_kn, power, 0.0)
         damage = power / self.curve.reference_cycles
         self._grow(int(ri.max()) + 1, int(mi.min()), int(mi.max()))
         cells, low = self._cells, self._mean_low
@@ -786,19 +791,38 @@ def _bin(values: np.ndarray, width: float) -> np.ndarray:
     return i.astype(np.int64)
 
 
+class _Terms:
+    """Cycles ``pairs`` counted ``count`` each, and each one's terms of the sums: its
+    range, its count, ``n S^m`` and its damage numerator ``n (S / S_ref)^m`` (0 below
+    the endurance limit), made once however many sums they go into."""
+
+    def __init__(self, curve: SNCurve, pairs: np.ndarray, count: float):
+        m = curve.exponent
+        self.ranges = np.abs(pairs[:, 1] - pairs[:, 0])
+        self.counts = np.full(len(pairs), count)
+        self.moment = self.counts * self.ranges**m
+        power = self.counts * (self.ranges / curve.reference_range_kn) ** m
+        if curve.endurance_limit_kn is not None:
+            power = np.where(self.ranges >= curve.endurance_limit_kn, power, 0.0)
+        self.power = power
+
+
 def _sums(curve: SNCurve, k: int, *parts) -> dict:
     """Counts, largest range, damage and moment per group of ``k``, over ``parts``
-    ``(pairs, groups, count)``."""
-    ranges = [_ranges(p)[0] for p, _, _ in parts]
-    counts = [np.full(len(p), c) for p, _, c in parts]
-    groups = [g for _, g, _ in parts]
-    return _sums_of(
-        curve,
-        np.concatenate(ranges),
-        np.concatenate(counts),
-        np.concatenate(groups).astype(np.int64),
-        k,
-    )
+    ``(pairs, groups, count)`` or ``(terms, groups)`` (:class:`_Terms`)."""
+    terms = [p[0] if isinstance(p[0], _Terms) else _Terms(curve, p[0], p[2]) for p in parts]
+    groups = np.concatenate([p[1] for p in parts]).astype(np.int64)
+
+    def joined(name: str) -> np.ndarray:
+        return np.concatenate([getattr(t, name) for t in terms])
+
+    ranges = joined("ranges")
+    cycles = np.bincount(groups, joined("counts"), minlength=k)
+    moment = np.bincount(groups, joined("moment"), minlength=k)
+    damage = np.bincount(groups, joined("power"), minlength=k) / curve.reference_cycles
+    largest = np.zeros(k)
+    np.maximum.at(largest, groups, ranges)
+    return {"cycles": cycles, "largest_range_kn": largest, "damage": damage, "moment": moment}
 
 
 def _sums_of(curve: SNCurve, ranges, counts, groups, k: int) -> dict:

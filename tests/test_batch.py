@@ -285,7 +285,7 @@ def test_a_running_cluster_is_tuned_for_the_logs(run, logs, tmp_path):
     """A cluster started as docs/scaling.md says (nannies with dask's defaults: the
     64 KiB MALLOC_TRIM_THRESHOLD_, the profiler on): the client loads the pipeline on
     its workers once, fixes their allocator and stops their profiler, and the fleet
-    tables are the pool's."""
+    tables, made by one of its workers, are the pool's."""
     import distributed
 
     pool = tmp_path / "pool"
@@ -299,11 +299,15 @@ def test_a_running_cluster_is_tuned_for_the_logs(run, logs, tmp_path):
         (before,) = client.run(_worker_state).values()
         assert not before["tuned"] and before["profiling"]
         out = tmp_path / "dask"
-        result = run(
-            "batch", logs, "--out", out, "--executor", "dask", "--scheduler",
-            cluster.scheduler_address, "-q",
-        )  # fmt: skip
+        with distributed.get_task_stream(client) as stream:
+            result = run(
+                "batch", logs, "--out", out, "--executor", "dask", "--scheduler",
+                cluster.scheduler_address, "-q",
+            )  # fmt: skip
         assert result.exit_code == 0, result.output
+        # The fleet tables were made on the cluster, by a worker beside the outputs.
+        keys = [str(task["key"]) for task in stream.data]
+        assert sum(key.startswith("haulcli-write_fleet-") for key in keys) == 1, keys
         (after,) = client.run(_worker_state).values()
         assert after == {"tuned": True, "pipeline": True, "profiling": False}
     assert _fleet_bytes(pool) == _fleet_bytes(out)

@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from haulcli.errors import UsageError
 from haulcli.fleet import worker
@@ -23,6 +23,8 @@ from haulcli.fleet.worker import Job, LogResult, name_truck_id, worker_start
 
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
     import distributed
+
+T = TypeVar("T")
 
 #: Executors :func:`run` knows.
 EXECUTORS = ("process", "dask")
@@ -152,6 +154,13 @@ class Runner:
         as each finishes."""
         for index, job in jobs:
             done(index, worker.run_one(job))
+
+    def call(self, function: Callable[..., T], *args: Any) -> T:
+        """``function(*args)`` where the batch's work is done, and its result: here in
+        this process (a pool's workers share this machine, its disk and its memory); on
+        a worker of the cluster for :class:`_Dask`, beside the outputs on the cluster's
+        storage. The fleet tables are made so (:meth:`~haulcli.fleet.Batch.write_fleet`)."""
+        return function(*args)
 
     def close(self) -> None:
         """Stop the workers (and a cluster this runner started)."""
@@ -517,6 +526,13 @@ class _Dask(Runner):
                 with contextlib.suppress(Exception):
                     distributed.wait(list(running.futures), timeout=STOP_TIMEOUT_S)
             raise
+
+    def call(self, function: Callable[..., T], *args: Any) -> T:
+        # One task, on whichever worker the scheduler picks: reading every log's outputs
+        # there, not across the network to the client.
+        client = self._ready()
+        key = f"haulcli-{getattr(function, '__name__', 'call')}-{uuid.uuid4().hex}"
+        return client.submit(function, *args, key=key, pure=False).result()
 
     def close(self) -> None:
         self.thread.join()

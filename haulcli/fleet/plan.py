@@ -148,11 +148,14 @@ class Batch:
         process without one); the results in found order (see :meth:`Runner.run`)."""
         return (runner or Runner()).run(self.jobs(), on_result)
 
-    def write_fleet(self, results: list[LogResult]) -> dict:
+    def write_fleet(self, results: list[LogResult], runner: Runner | None = None) -> dict:
         """Write the fleet tables into ``<out>/fleet/`` (all five appear together) from
         the results of :meth:`run` and the logs' outputs; return the fleet summary, and
-        the rows of ``policy.csv`` and ``struts.csv`` (see :func:`write_fleet`)."""
-        return write_fleet(
+        the rows of ``policy.csv`` and ``struts.csv`` (see :func:`write_fleet`). Made
+        where ``runner`` does its work (:meth:`Runner.call`: on the cluster for dask),
+        in this process without one."""
+        return (runner or Runner()).call(
+            write_fleet,
             self.fleet_folder,
             results,
             self.jobs(),
@@ -161,10 +164,10 @@ class Batch:
             self.record(),
         )
 
-    def write_road(self, results: list[LogResult]) -> dict:
+    def write_road(self, results: list[LogResult], runner: Runner | None = None) -> dict:
         """Write the fleet's road files into ``<out>/fleet/`` from the road tables of
-        the logs analyzed (now or before) without error; see
-        :func:`haulcli.fleet.road.write_road`."""
+        the logs analyzed (now or before) without error, where ``runner`` does its work
+        (as :meth:`write_fleet`); see :func:`haulcli.fleet.road.write_road`."""
         from haulcli.fleet.road import write_road
         from haulcli.fleet.worker import name_truck_id
 
@@ -173,4 +176,4 @@ class Batch:
             road = job.outputs.road
             if result.done and road.is_file():
                 tables.append((road, result.truck_id or name_truck_id(job)))
-        return write_road(self.fleet_folder, tables)
+        return (runner or Runner()).call(write_road, self.fleet_folder, tables)

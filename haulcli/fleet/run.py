@@ -86,9 +86,10 @@ def run_batch(
         work = fleet.Batch.plan(inputs, out, truck, options, read, fmt, force, truck_id_from)
         check_out_folder(out)
         results = run(work, runner) if run is not None else work.run(runner)
-    done = BatchRun(work, results, work.write_fleet(results), workers)
-    if road:
-        done.road = work.write_road(results)
+        # Made where the logs were analyzed: on a cluster, by a worker beside the outputs.
+        done = BatchRun(work, results, work.write_fleet(results, runner), workers)
+        if road:
+            done.road = work.write_road(results, runner)
     if report:
         from haulcli.reports.build import report_folder
 

@@ -41,12 +41,15 @@ app(sys.argv[1:], standalone_mode=False)
 """
 
 
-def make_logs(folder: Path, count: int, seconds: int) -> list[Path]:
-    """``count`` day logs, truck by truck (``T01/day01.parquet`` ...), made once."""
+def make_logs(
+    folder: Path, count: int, seconds: int, trucks: int = TRUCKS, day: str = "day{:02}"
+) -> list[Path]:
+    """``count`` day logs of ``seconds`` s, day by day for ``trucks`` trucks
+    (``T01/T01_day01.parquet`` ..., the day named by ``day``), made once."""
     logs = []
     for k in range(count):
-        truck, day = k % TRUCKS + 1, k // TRUCKS + 1
-        logs.append(folder / f"T{truck:02}" / f"T{truck:02}_day{day:02}.parquet")
+        truck, number = k % trucks + 1, k // trucks + 1
+        logs.append(folder / f"T{truck:02}" / f"T{truck:02}_{day.format(number)}.parquet")
     missing = [log for log in logs if not log.exists()]
     if missing:
         from haulcli import synth

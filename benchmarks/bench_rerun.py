@@ -23,12 +23,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import resource
 import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from bench_batch import _children_cpu, make_logs
 
 ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / "bench_output"
@@ -38,30 +39,6 @@ import sys
 from haulcli.cli import app
 app(sys.argv[1:], standalone_mode=False)
 """
-
-
-def make_logs(folder: Path, count: int, seconds: int, trucks: int) -> list[Path]:
-    """``count`` logs, day by day for ``trucks`` trucks (``T01/T01_d001.parquet`` ...),
-    made once."""
-    logs = []
-    for k in range(count):
-        truck, day = k % trucks + 1, k // trucks + 1
-        logs.append(folder / f"T{truck:02}" / f"T{truck:02}_d{day:03}.parquet")
-    missing = [log for log in logs if not log.exists()]
-    if missing:
-        from haulcli import synth
-
-        start = time.perf_counter()
-        for log in missing:
-            log.parent.mkdir(parents=True, exist_ok=True)
-            synth.write(log, 1, 1000 + logs.index(log), seconds=seconds, scenario="mixed")
-        print(f"generated {len(missing)} logs in {time.perf_counter() - start:.0f} s")
-    return logs
-
-
-def _children_cpu() -> float:
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
 
 
 def timed(args: list[str]) -> tuple[float, float, str]:
@@ -100,7 +77,7 @@ def main() -> None:
     )
     args = parser.parse_args()
     folder = WORK / f"rerun_logs_{args.logs}x{args.seconds}s"
-    logs = make_logs(folder, args.logs, args.seconds, args.trucks)
+    logs = make_logs(folder, args.logs, args.seconds, args.trucks, day="d{:03}")
     size = sum(log.stat().st_size for log in logs) / 1e6
     print(
         f"input: {len(logs)} logs of {args.seconds:,} s, {args.trucks} trucks "

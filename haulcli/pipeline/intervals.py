@@ -174,10 +174,10 @@ def oilsand_ground(forces: dict, log, stops: np.ndarray, truck: Truck, ground, p
     ends = log.start + log.length_s
     first = np.full(len(stops), np.nan)
     if standing.any():
-        starts: dict[int, float] = {}
-        for i in np.flatnonzero(standing):
-            starts.setdefault(int(stops[i]), float(log.start[i]))
-        first[standing] = [starts[int(s)] for s in stops[standing]]
+        # Each stop's first interval (in time order) starts it.
+        at = np.flatnonzero(standing)
+        _, lead, which = np.unique(stops[at], return_index=True, return_inverse=True)
+        first[at] = np.asarray(log.start, float)[at[lead]][which.reshape(-1)]
     cycle = np.where(standing, ends - first, float(passes))
     at = {s: chain.oilsand_ground(forces[s], cycle, truck, ground) for s in forces}
     out = {}

@@ -175,9 +175,9 @@ def oilsand_ground(forces: dict, log, stops: np.ndarray, truck: Truck, ground, p
     first = np.full(len(stops), np.nan)
     if standing.any():
         # Each stop's first interval (in time order) starts it.
-        at = np.flatnonzero(standing)
-        _, lead, which = np.unique(stops[at], return_index=True, return_inverse=True)
-        first[at] = np.asarray(log.start, float)[at[lead]][which.reshape(-1)]
+        still = np.flatnonzero(standing)
+        _, lead, which = np.unique(stops[still], return_index=True, return_inverse=True)
+        first[still] = np.asarray(log.start, float)[still[lead]][which.reshape(-1)]
     cycle = np.where(standing, ends - first, float(passes))
     at = {s: chain.oilsand_ground(forces[s], cycle, truck, ground) for s in forces}
     out = {}

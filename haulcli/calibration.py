@@ -117,7 +117,7 @@ def read_measurements(path, logs: list[str]) -> list[Measurement]:
         if log not in names.values():
             log = names.get(log, "")
         if not log:
-            raise HaulError(f"{path}:{line}: log {row.get('log')!r} is not one of the --log files")
+            raise HaulError(f"{path}:{line}: log {row.get('log')!r} is not one of the logs given")
         position = row["position"].strip().upper()
         if position not in POSITIONS:
             raise HaulError(

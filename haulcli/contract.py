@@ -365,11 +365,12 @@ def with_local_times(table, zone: str):
     return table
 
 
-def parse_time(text: str, time_kind: str, what: str = "time") -> float:
+def parse_time(text: str, time_kind: str, what: str = "time", field: str | None = None) -> float:
     """The inverse of :func:`format_time`: a time as a user writes it, in log seconds.
 
     ISO 8601 for timestamped logs (UTC where it has no offset), seconds for logs timed
-    in seconds; ``what`` names the option or column in the message.
+    in seconds; ``what`` names the option or column in the message, ``field`` the
+    option's keyword the error carries.
 
     Raises
     ------
@@ -383,7 +384,7 @@ def parse_time(text: str, time_kind: str, what: str = "time") -> float:
             return float(text)
         except ValueError:
             raise UsageError(
-                f"{what} {text!r}: this log is timed in seconds; give seconds"
+                f"{what} {text!r}: this log is timed in seconds; give seconds", field=field
             ) from None
     import pandas as pd
 
@@ -391,7 +392,8 @@ def parse_time(text: str, time_kind: str, what: str = "time") -> float:
         stamp = pd.Timestamp(text)
     except ValueError:
         raise UsageError(
-            f"{what} {text!r}: expected an ISO 8601 time such as 2024-03-04T06:05:00Z"
+            f"{what} {text!r}: expected an ISO 8601 time such as 2024-03-04T06:05:00Z",
+            field=field,
         ) from None
     stamp = stamp.tz_localize("UTC") if stamp.tzinfo is None else stamp
     return stamp.timestamp()

@@ -18,13 +18,13 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from haulcli import __version__, contract
-from haulcli.contract import DEFAULT_MAX_GAP, EVENT_COLUMNS, LogOutputs, SimulateOutputs
+from haulcli.contract import DEFAULT_MAX_GAP, LogOutputs, SimulateOutputs
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.readers import LogReader
 from haulcli.io.source import EXCEL_SUFFIXES, PARQUET_SUFFIXES
 from haulcli.io.trend import TrendExport
 from haulcli.io.validation import MAX_BAD_FRACTION, Problems, Screen, expected_pressures
-from haulcli.io.writers import OutputSet, TableWriter, dumps_json, rows_csv, write_cycles
+from haulcli.io.writers import OutputSet, TableWriter, dumps_json, table_csv, write_cycles
 from haulcli.pipeline import Analysis, Options
 from haulcli.profiles import POSITIONS, Truck
 
@@ -322,8 +322,9 @@ def _analyzed(analysis, info, quality, problems, paths, outputs) -> contract.Sum
     quality["restarts"] = analysis.restarts
     if analysis.oilsand:
         quality["standing_seconds"] = analysis.standing_seconds
-    events = analysis.event_rows()
-    outputs.text(paths.events, rows_csv(events, EVENT_COLUMNS))
+    table = analysis.event_table()
+    outputs.path(paths.events).write_bytes(table_csv(table))
+    events = table.to_pylist()
     _envelopes(analysis, info, outputs.path(paths.envelopes))
     cycles = analysis.cycles.summary(analysis.time_kind)
     if cycles["count"]:  # the rows go to the cycles files only, never into the summary
@@ -664,7 +665,7 @@ def find_logs(logs: list[str], machine: str | None = None) -> list[str]:
         if name in stems:
             raise HaulError(
                 f"{stems[name]} and {f} would write the same outputs "
-                f"({name}.*): analyze them into different --out folders"
+                f"({name}.*): analyze them into different output folders"
             )
         stems[name] = f
     return files

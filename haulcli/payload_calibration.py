@@ -329,8 +329,9 @@ def onboard_loads(logs: list[LogCycles]) -> Loads:
     if without:
         raise UsageError(
             f"{', '.join(without)}: no on-board payload channel to calibrate against; give "
-            "--weighbridge TICKETS.csv, or leave such logs out (--map payload=COLUMN names "
-            "a channel the reader did not recognise)"
+            "weighbridge='TICKETS.csv', or leave such logs out (map='payload=COLUMN' names "
+            "a channel the reader did not recognise)",
+            field="weighbridge",
         )
     loads = Loads()
     for log in logs:
@@ -360,15 +361,17 @@ def _logs_of_ticket(tickets: list[Ticket], logs: list[LogCycles]) -> list[list[L
         raise UsageError(
             f"tickets name no truck, and the logs are of {len(ids)} trucks "
             f"({', '.join(ids)}): give each ticket its truck, or give logs of one truck "
-            "(--truck-id-from REGEX gives the logs of one truck one id)"
+            "(truck_id_from='REGEX' gives the logs of one truck one id)",
+            field="truck_id_from",
         )
     if named and not named & set(ids) and all(t.truck is not None for t in tickets):
         seen = sorted(named)
         raise UsageError(
             f"no ticket is of the logs' trucks ({', '.join(ids)}); the tickets name "
             f"{', '.join(seen[:10])}{' ...' if len(seen) > 10 else ''}: give "
-            "--truck-id-from REGEX so the logs' truck ids are the tickets' (a long "
-            "export's machine column is its id)"
+            "truck_id_from='REGEX' so the logs' truck ids are the tickets' (a long "
+            "export's machine column is its id)",
+            field="truck_id_from",
         )
     return [
         list(logs) if t.truck is None else [log for log in logs if log.truck_id == t.truck]
@@ -603,7 +606,7 @@ def calibrate(
         raise UsageError(
             f"{len(loads.strut)} whole cycles with {what}: at least {MIN_CYCLES} are needed "
             "to fit a payload calibration"
-            + (f" ({len(not_used)} tickets not used, listed with --json)" if not_used else "")
+            + (f" ({len(not_used)} tickets not used, listed with json=True)" if not_used else "")
         )
     fit = fit_factor(loads.strut, loads.reference, loads.front, loads.rear)
     rejected = set(fit.rejected)

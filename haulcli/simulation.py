@@ -299,17 +299,19 @@ def _target_second(at: str, time_kind: str, first: np.ndarray) -> float:
                 )
             usable = first[np.isfinite(first)]
             if not usable.size:
-                raise HaulError("the log's first rows have no usable time to count --at from")
+                raise HaulError(
+                    "at: the log's first rows have no usable time to count from", field="at"
+                )
             return float(usable[0]) + offset
         try:
-            return parse_time(at, time_kind, "--at")
+            return parse_time(at, time_kind, "at", field="at")
         except UsageError:
             raise UsageError(
                 f"at {at!r}: expected an ISO 8601 time such as 2024-03-04T06:05:00Z, or "
                 "seconds after the log's first sample such as 226",
                 field="at",
             ) from None
-    return parse_time(at, time_kind, "--at")
+    return parse_time(at, time_kind, "at", field="at")
 
 
 def threshold(

@@ -702,7 +702,8 @@ def log_format(path) -> str:
         from haulcli.errors import UsageError
 
         raise UsageError(
-            f"--out {path}: sample writes .csv, .parquet (.pq) or .xlsx logs, not {suffix}"
+            f"out {path}: sample writes .csv, .parquet (.pq) or .xlsx logs, not {suffix}",
+            field="out",
         )
     return LOG_FORMATS[suffix]
 
@@ -778,7 +779,8 @@ def _write_xlsx(path: Path, made) -> int:
                     raise HaulError(
                         f"{path}: an Excel sheet holds {XLSX_MAX_ROWS - 1:,} rows under its "
                         "header and this log has more: write it as .parquet or .csv, or "
-                        "ask for fewer --seconds"
+                        "ask for fewer seconds (duration='SECONDS')",
+                        field="duration",
                     )
                 times = frame.iloc[:, 0]
                 if str(times.dtype).startswith("datetime64"):

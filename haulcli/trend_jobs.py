@@ -178,8 +178,9 @@ def analyze_trend(path: str, source, out: Path, truck, options, read, fmt: str):
 
             raise UsageError(
                 "the trend export has no Ground Speed parameter, so standing and moving "
-                "intervals cannot be told apart: pass --ground-mode standing or "
-                "--ground-mode moving"
+                "intervals cannot be told apart: pass ground_mode='standing' or "
+                "ground_mode='moving'",
+                field="ground_mode",
             )
     info = _input(log, source, path)
     info["read"] = read.record()

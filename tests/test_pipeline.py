@@ -188,8 +188,10 @@ def test_standing_and_moving_from_the_speed_channel(tmp_path):
 
 
 def test_oilsand_without_speed_needs_a_ground_mode(tmp_path):
-    with pytest.raises(HaulError, match="pass --ground-mode standing or --ground-mode moving"):
+    # The library names the keyword; the command line says --ground-mode (test_cli_*).
+    with pytest.raises(HaulError, match="pass ground_mode='standing' or ground_mode='moving'") as e:
         run(wide_log(tmp_path / "log.csv"), tmp_path / "out", ground="oilsand")
+    assert e.value.field == "ground_mode"
 
 
 @pytest.mark.parametrize(

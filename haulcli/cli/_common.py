@@ -43,12 +43,13 @@ def error_text(exc: HaulError) -> str:
     (``exc.field``) names its flag where the library names its keyword."""
     text = str(exc)
     field = exc.field
-    if not field:
-        return text
-    if text.startswith(field) and not text[len(field) : len(field) + 1].isalnum():
+    after = text[len(field) : len(field) + 1] if field else ""
+    if field and text.startswith(field) and not after.isalnum() and after not in "=_":
         text = flag(field) + text[len(field) :]
-    # another option the message points to, keyword='value': --keyword value
-    return re.sub(r"\b([a-z][a-z_]*)='([^'\s]*)'", lambda m: f"{flag(m[1])} {m[2]}", text)
+    # options the message points to: keyword='value' is --keyword value, keyword=True
+    # the switch --keyword
+    text = re.sub(r"\b(?<!-)([a-z][a-z_]*)='([^'\s]*)'", lambda m: f"{flag(m[1])} {m[2]}", text)
+    return re.sub(r"\b(?<!-)([a-z][a-z_]*)=True\b", lambda m: flag(m[1]), text)
 
 
 def say(message: str, *paths, err: bool = False, style: str | None = None) -> None:

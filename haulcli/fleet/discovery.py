@@ -200,6 +200,6 @@ def _refuse_clashes(found: list[Found], out: Path, machine: str | None) -> None:
             raise HaulError(
                 f"{stems[key]} and {f.path} would write the same outputs "
                 f"({Path(f.folder) / outputs.stem}.*): rename one, or batch them into "
-                "different --out folders"
+                "different output folders"
             )
         stems[key] = f.path

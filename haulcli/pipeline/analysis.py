@@ -197,8 +197,9 @@ class Analysis:
         if options.reference == "log":
             if reference_kpa is None:
                 raise UsageError(
-                    "--reference log: the log's own reference pressures are learned before "
-                    "the analysis (haulcli.pipeline.reference.LogReference)"
+                    "reference='log': the log's own reference pressures are learned before "
+                    "the analysis (haulcli.pipeline.reference.LogReference)",
+                    field="reference",
                 )
             truck = with_reference(truck, reference_kpa)
         elif reference_kpa is not None:
@@ -208,7 +209,8 @@ class Analysis:
         if self.oilsand and not has_speed and options.ground_mode is None:
             raise UsageError(
                 "the log has no ground-speed channel, so standing and moving seconds cannot "
-                "be told apart: pass --ground-mode standing or --ground-mode moving"
+                "be told apart: pass ground_mode='standing' or ground_mode='moving'",
+                field="ground_mode",
             )
         bands = options.bands and self.oilsand
         with_cycles = options.cycle_columns
@@ -566,9 +568,9 @@ class Analysis:
     def standing_seconds(self) -> int:
         return self.ground.standing_seconds
 
-    def event_rows(self) -> list[dict]:
-        """Bottoming-out events as rows of the events file, by start time then position."""
-        return [vars(e) for e in self.events.events(self.time_kind)]
+    def event_table(self) -> pa.Table:
+        """Bottoming-out events, the events file's rows, by start time then position."""
+        return self.events.table(self.time_kind)
 
     def position_summary(self) -> dict:
         """Per-position extremes (with when they happened) and bottoming counts."""

@@ -319,7 +319,8 @@ def report_folder(folder, out=None, only_stale: bool = False, timezone=None) -> 
     fleet = folder / FLEET_FOLDER
     if not summaries and not fleet.is_dir():
         raise HaulError(
-            f"{folder}: no <stem>.summary.json below it: give the --out folder of analyze or batch"
+            f"{folder}: no <stem>.summary.json below it: give the folder analyze or batch "
+            "wrote into"
         )
     done, skipped, current, reports = [], [], [], {}
     for path in summaries:

@@ -484,7 +484,7 @@ def log_reference(
 
     Raises
     ------
-    HaulError
+    NoReference
         The log shows no empty truck standing (:meth:`LogReference.pressures`).
     """
     from haulcli.pipeline.reference import LogReference
@@ -557,12 +557,14 @@ def _run(path, reader, screen, truck, options, read, paths, info, outputs, progr
         raise _Stop
     reference = stand_in = None
     if options.reference == "log":
+        from haulcli.pipeline.reference import NoReference
+
         try:
             reference = log_reference(path, read, truck, options.max_gap, progress)
         except UsageError:
             raise
-        except HaulError as exc:  # the log shows no P_u of its own: its data stop it
-            screen.problems.add("no-reference", str(exc))
+        except NoReference as exc:  # the log shows no P_u of its own: its data stop it
+            screen.problems.add("no-reference", exc.problem)
             raise _Stop from None
         if reference is None:  # the data stop the analysis below, which reports why
             reference = stand_in = {p: truck.strut(p).reference_pressure_kpa for p in POSITIONS}

@@ -39,6 +39,26 @@ from haulcli.profiles import POSITIONS, Truck
 REFERENCES = ("profile", "log")
 
 
+class NoReference(HaulError):
+    """The log shows no unloaded reference pressure of its own (``why`` says what it
+    lacks); :attr:`problem` is the log's problem as its summary words it."""
+
+    def __init__(self, why: str):
+        super().__init__(
+            f"reference='log': the log shows {why}, so it has no unloaded reference "
+            "pressure of its own; analyze it with reference='profile'",
+            field="reference",
+        )
+        self.why = why
+
+    @property
+    def problem(self) -> str:
+        return (
+            f"--reference log: the log shows {self.why}, so it has no unloaded reference "
+            "pressure of its own; analyze it with --reference profile"
+        )
+
+
 class LogReference:
     """A log's own reference pressures ``P_u``, learned from its first screened chunks.
 
@@ -80,7 +100,7 @@ class LogReference:
 
         Raises
         ------
-        HaulError
+        NoReference
             The log shows no empty truck standing: no empty and loaded levels in the
             seconds learned from, or fewer than :data:`MIN_SIDE_S` standing empty ones.
         """
@@ -94,10 +114,7 @@ class LogReference:
         else:
             why = None
         if why is not None:
-            raise HaulError(
-                f"--reference log: the log shows {why}, so it has no unloaded reference "
-                "pressure of its own; analyze it with --reference profile"
-            )
+            raise NoReference(why)
         return {
             p: float(v) if s else None for p, v, s in zip(POSITIONS, standing, sampled, strict=True)
         }

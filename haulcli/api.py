@@ -798,8 +798,11 @@ class BatchPlan:
         process (where a stop asked for may be raised)."""
         from haulcli.fleet.worker import CHUNK_CHECK
 
-        CHUNK_CHECK["check"] = check
-        return self._work.run(self._runner, on_result)
+        before, CHUNK_CHECK["check"] = CHUNK_CHECK["check"], check
+        try:
+            return self._work.run(self._runner, on_result)
+        finally:  # a later batch of this process checks nothing of this one's
+            CHUNK_CHECK["check"] = before
 
     def done(self, finished: Iterable[LogResult]) -> int:
         """The logs done (analyzed, up to date, or stopped by their data) of a run

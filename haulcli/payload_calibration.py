@@ -329,7 +329,7 @@ def onboard_loads(logs: list[LogCycles]) -> Loads:
     if without:
         raise UsageError(
             f"{', '.join(without)}: no on-board payload channel to calibrate against; give "
-            "weighbridge='TICKETS.csv', or leave such logs out (map='payload=COLUMN' names "
+            "weighbridge='TICKETS.csv', or leave such logs out (column_map='payload=COLUMN' names "
             "a channel the reader did not recognise)",
             field="weighbridge",
         )
@@ -606,7 +606,7 @@ def calibrate(
         raise UsageError(
             f"{len(loads.strut)} whole cycles with {what}: at least {MIN_CYCLES} are needed "
             "to fit a payload calibration"
-            + (f" ({len(not_used)} tickets not used, listed with json=True)" if not_used else "")
+            + (f" ({len(not_used)} tickets not used)" if not_used else "")
         )
     fit = fit_factor(loads.strut, loads.reference, loads.front, loads.rear)
     rejected = set(fit.rejected)

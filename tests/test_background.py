@@ -68,3 +68,44 @@ def test_an_owner_dropped_half_way_lets_its_thread_end():
             break
         time.sleep(0.05)
     assert not any(t.name == "tally-dropped" for t in threading.enumerate())
+
+
+def test_an_owner_dropped_after_a_call_failed_lets_its_thread_end():
+    # The calls after the failed one are skipped; none may keep the owner alive.
+    log = _Log()
+    calls = InOrder(name="tally-failed")
+    calls.call(log.fail)
+    for _ in range(3):
+        try:
+            calls.call(log.add, 1, slow=0.01)
+        except ValueError:
+            break
+    del calls
+    gc.collect()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        gc.collect()
+        if not any(t.name == "tally-failed" for t in threading.enumerate()):
+            break
+        time.sleep(0.05)
+    assert not any(t.name == "tally-failed" for t in threading.enumerate())
+
+
+def test_a_wait_interrupted_waits_again_the_next_time():
+    log = _Log()
+    calls = InOrder()
+    calls.call(log.add, 1, slow=0.3)
+    done = threading.Event()
+    real = calls._done.wait
+
+    def interrupted(timeout=None):  # the first wait is cut short, as by Ctrl-C
+        if not done.is_set():
+            done.set()
+            raise KeyboardInterrupt
+        return real(timeout)
+
+    calls._done.wait = interrupted  # type: ignore[method-assign]
+    with pytest.raises(KeyboardInterrupt):
+        calls.wait()
+    calls.wait()
+    assert log.seen == [1]

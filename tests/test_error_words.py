@@ -65,9 +65,13 @@ def test_the_scan_finds_a_flag_in_a_raised_error():
             "--reference log: no standing seconds",
         ),
         (UsageError("out x.txt: not a log", field="out"), "--out x.txt: not a log"),
-        (HaulError("3 tickets not used, listed with json=True"), "listed with --json"),
-        (HaulError("give map='payload=COLUMN'"), "give --map payload=COLUMN"),
+        (HaulError("or pass strict=True"), "or pass --strict"),
+        (HaulError("give column_map='payload=COLUMN'"), "give --map payload=COLUMN"),
         (HaulError("log 'a.csv' is not one of the logs given"), "log 'a.csv' is not one"),
+        # user data that looks like a keyword is left as it is
+        (HaulError("runs/a.csv: cannot be read: 12:00,note='late',x"), "note='late'"),
+        (HaulError("logs/speed='fast'.csv: no data row"), "logs/speed='fast'.csv"),
+        (HaulError("cell 'enabled=True' in column flags"), "cell 'enabled=True'"),
     ],
 )
 def test_the_command_line_says_the_flags_of_the_keywords(error, said):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import functools
 import re
 import sys
 
@@ -47,9 +48,39 @@ def error_text(exc: HaulError) -> str:
     if field and text.startswith(field) and not after.isalnum() and after not in "=_":
         text = flag(field) + text[len(field) :]
     # options the message points to: keyword='value' is --keyword value, keyword=True
-    # the switch --keyword
-    text = re.sub(r"\b(?<!-)([a-z][a-z_]*)='([^'\s]*)'", lambda m: f"{flag(m[1])} {m[2]}", text)
-    return re.sub(r"\b(?<!-)([a-z][a-z_]*)=True\b", lambda m: flag(m[1]), text)
+    # the switch --keyword; only the keywords of the command line's options (a path or a
+    # cell of a log that looks like one is left as it is)
+    known = _keywords()
+
+    def valued(m: re.Match[str]) -> str:
+        return f"{flag(m[1])} {m[2]}" if m[1] in known else m[0]
+
+    text = re.sub(r"(?<![-\w/\\.])([a-z][a-z_]*)='([^'\s]*)'", valued, text)
+    return re.sub(
+        r"(?<![-\w/\\.])([a-z][a-z_]*)=True\b",
+        lambda m: flag(m[1]) if m[1] in known else m[0],
+        text,
+    )
+
+
+@functools.cache
+def _keywords() -> frozenset[str]:
+    """The keywords of every option of every command (the parameters' names)."""
+    import typer.main
+
+    from haulcli.cli import app
+
+    names = set(FLAGS)
+
+    def walk(command) -> None:
+        for param in getattr(command, "params", []):
+            if getattr(param, "param_type_name", "") == "option" and param.name:
+                names.add(param.name)
+        for sub in getattr(command, "commands", {}).values():
+            walk(sub)
+
+    walk(typer.main.get_command(app))
+    return frozenset(names)
 
 
 def say(message: str, *paths, err: bool = False, style: str | None = None) -> None:

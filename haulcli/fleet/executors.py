@@ -17,7 +17,7 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
-from haulcli.errors import UsageError
+from haulcli.errors import HaulError, UsageError
 from haulcli.fleet import worker
 from haulcli.fleet.worker import Job, LogResult, name_truck_id, worker_start
 
@@ -482,8 +482,12 @@ class _Dask(Runner):
         self.thread.join()
         self.release()
         if self.client is None:
-            where = f"--scheduler {self.scheduler}" if self.scheduler else "a local dask cluster"
-            raise UsageError(f"{where}: cannot connect ({self.error})")
+            if self.scheduler:
+                raise UsageError(
+                    f"scheduler {self.scheduler}: cannot connect ({self.error})",
+                    field="scheduler",
+                )
+            raise UsageError(f"a local dask cluster: cannot start ({self.error})")
         return self.client
 
     def _run(self, jobs: list[tuple[int, Job]], done) -> None:
@@ -532,7 +536,18 @@ class _Dask(Runner):
         # there, not across the network to the client.
         client = self._ready()
         key = f"haulcli-{getattr(function, '__name__', 'call')}-{uuid.uuid4().hex}"
-        return client.submit(function, *args, key=key, pure=False).result()
+        future = client.submit(function, *args, key=key, pure=False)
+        try:
+            return future.result()
+        except HaulError:
+            raise
+        except Exception as exc:  # the worker died (KilledWorker), the cluster went away
+            name = getattr(function, "__name__", "a task")
+            raise HaulError(f"the cluster could not run {name} ({exc!r})") from exc
+        except BaseException:  # a stop: the task is withdrawn (its outputs are atomic)
+            with _signals_held(), contextlib.suppress(Exception):
+                future.cancel()
+            raise
 
     def close(self) -> None:
         self.thread.join()

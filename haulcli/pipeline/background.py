@@ -39,7 +39,8 @@ class InOrder:
         self._calls: queue.Queue[_Call | None] = queue.Queue(maxsize=depth)
         self._error: BaseException | None = None
         self._done = threading.Event()
-        self._closed = False
+        self._closed = False  # no call may follow
+        self._ended = False  # the end of the calls is queued
         stop = threading.Event()
         work = (self._calls, weakref.ref(self), stop)
         self._thread = threading.Thread(target=_work, args=work, name=name, daemon=True)
@@ -56,11 +57,12 @@ class InOrder:
 
     def wait(self) -> None:
         """Wait for every call to be made (raising the first exception a call raised);
-        no call may follow."""
-        if not self._closed:
-            self._closed = True
+        no call may follow. Interrupted (Ctrl-C), a later ``wait`` waits again."""
+        self._closed = True
+        if not self._ended:
             self._calls.put(None)
-            self._done.wait()
+            self._ended = True
+        self._done.wait()
         self._raise()
 
     def _raise(self) -> None:
@@ -69,7 +71,8 @@ class InOrder:
 
 
 def _work(calls: queue.Queue, owner: weakref.ref[InOrder], stop: threading.Event) -> None:
-    # The owner is held weakly, so dropping it ends the thread (at the next poll).
+    # The owner is held weakly (never across a wait for the next call), so dropping it
+    # ends the thread at the next poll, whether or not a call failed.
     failed = False
     while True:
         try:
@@ -78,10 +81,8 @@ def _work(calls: queue.Queue, owner: weakref.ref[InOrder], stop: threading.Event
             if stop.is_set() or owner() is None:
                 return
             continue
-        me = owner()
         if item is None:
-            if me is not None:
-                me._done.set()
+            _tell(owner, done=True)
             return
         if failed:
             continue
@@ -90,6 +91,16 @@ def _work(calls: queue.Queue, owner: weakref.ref[InOrder], stop: threading.Event
             function(*args, **kwargs)
         except BaseException as error:  # raised to the owner, on its next call
             failed = True
-            if me is not None:
-                me._error = error
-        del me
+            _tell(owner, error=error)
+        del item, function, args, kwargs
+
+
+def _tell(owner: weakref.ref[InOrder], error: BaseException | None = None, done=False) -> None:
+    """Give the owner, if it is still there, a call's error or the end of the calls."""
+    me = owner()
+    if me is None:
+        return
+    if error is not None:
+        me._error = error
+    if done:
+        me._done.set()

@@ -557,7 +557,9 @@ class FatigueTally:
 
     def _grow(self, ranges_n: int, mean_low: int, mean_high: int) -> None:
         """Room in the matrices for range bins below ``ranges_n`` and mean bins from
-        ``mean_low`` to ``mean_high``."""
+        ``mean_low`` to ``mean_high``. Dense: (largest range / 100 kN) × (span of means /
+        500 kN) cells a series, about 4 MB at most for the CAT 797B's forces; a truck of
+        far larger forces needs more, growing with the square of its scale."""
         cells, low = self._cells, self._mean_low
         high = low + cells.shape[2] - 1
         if ranges_n <= cells.shape[1] and mean_low >= low and mean_high <= high:

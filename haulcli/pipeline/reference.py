@@ -51,6 +51,9 @@ class NoReference(HaulError):
         )
         self.why = why
 
+    def __reduce__(self):  # pickled as what it was made of (a worker's error, say)
+        return (NoReference, (self.why,))
+
     @property
     def problem(self) -> str:
         return (

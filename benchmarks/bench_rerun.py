@@ -33,6 +33,10 @@ from bench_batch import _children_cpu, make_logs
 
 ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / "bench_output"
+# Timed as an installation runs: with Python's bytecode caches. An environment that turns
+# them off (PYTHONDONTWRITEBYTECODE) would charge every run the compiling of haulcli's
+# modules (about 0.2 s) that a user's runs pay once.
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 
 BATCH = r"""
 import sys

@@ -90,3 +90,26 @@ def test_series_in_series_out():
 def test_nan_gives_nan():
     _, sink, defl, area = _sand(np.array([np.nan, 1040.0]))
     assert np.isnan([sink[0], defl[0], area[0]]).all() and np.isfinite(area[1])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_runs_at_once_are_each_run_alone_to_the_last_bit(seed):
+    """burgers_strain_runs: every stop of a chunk at once, each stop exactly as
+    burgers_strain gives it alone (short runs, runs of hours past its 300 τ blocks,
+    uneven steps, strains carried in)."""
+    rng = np.random.default_rng(seed)
+    sizes = rng.integers(1, [5, 60, 700, 20_000][seed % 4], int(rng.integers(1, 30)))
+    starts = np.r_[0, np.cumsum(sizes)[:-1]]
+    n = int(sizes.sum())
+    sigma = rng.uniform(0.0, 900.0, n)
+    steps = rng.choice([1.0, 1.0, 2.0, 0.5, 3.0], n)
+    delayed0 = rng.uniform(0, 0.05, len(sizes)) * (rng.random(len(sizes)) < 0.5)
+    permanent0 = rng.uniform(0, 0.05, len(sizes))
+    params = {"kelvin_viscosity": float(rng.choice([150e3, 300e3, 400e3]))}
+    runs = o.burgers_strain_runs(sigma, steps, starts, delayed0, permanent0, **params)
+    for i, (a, size) in enumerate(zip(starts, sizes, strict=True)):
+        part = slice(a, a + size)
+        alone = o.burgers_strain(sigma[part], steps[part], delayed0[i], permanent0[i], **params)
+        assert np.array_equal(runs.delayed[part], alone.delayed)
+        assert np.array_equal(runs.permanent[part], alone.permanent)
+        assert np.array_equal(runs.elastic[part], alone.elastic)

@@ -439,3 +439,111 @@ def burgers_strain(
         delayed=like(delayed, stress),
         permanent=like(permanent, stress),
     )
+
+
+def burgers_strain_runs(
+    stress,
+    time_step,
+    starts,
+    initial_delayed=0.0,
+    initial_permanent=0.0,
+    kelvin_modulus=KELVIN_MODULUS,
+    kelvin_viscosity=KELVIN_VISCOSITY,
+    maxwell_modulus=MAXWELL_MODULUS,
+    maxwell_viscosity=MAXWELL_VISCOSITY,
+):
+    """:func:`burgers_strain` of many runs of samples at once, each run on its own (thesis
+    §6.3): a standing tire's stops, each from its own initial strains.
+
+    Each run's strains are those :func:`burgers_strain` gives for it alone, to the last
+    bit: the runs are laid side by side as the rows of blocks (runs within a factor of
+    two in length together, zeros after their ends) and summed along the rows, which adds
+    each run's samples one after another as a one-dimensional sum does. A run longer
+    than one of :func:`burgers_strain`'s blocks (300 τ) is computed by it on its own.
+
+    Parameters
+    ----------
+    stress, time_step : ndarray
+        Stress held over each step [kPa] and each step's length [s], one value per
+        sample, the runs one after another.
+    starts : ndarray of int
+        Where each run begins (ascending, the first 0).
+    initial_delayed, initial_permanent : float or ndarray
+        Each run's strains before its first sample (one value for all, or one a run). [-]
+    kelvin_modulus, kelvin_viscosity, maxwell_modulus, maxwell_viscosity : float
+        E1 [kPa], η1 [kPa·s], E2 [kPa], η2 [kPa·s], as in :func:`burgers_creep`.
+
+    Returns
+    -------
+    BurgersStrain
+        Arrays over the samples. [-]
+
+    Examples
+    --------
+    Two stops of a minute at 538 kPa, the second starting from strains already there;
+    each is :func:`burgers_strain` of it alone:
+
+    >>> sigma, steps = np.full(120, 538.0), np.ones(120)
+    >>> runs = burgers_strain_runs(sigma, steps, [0, 60], [0.0, 0.01], [0.0, 0.002])
+    >>> alone = burgers_strain(sigma[60:], steps[60:], 0.01, 0.002)
+    >>> bool((runs.delayed[60:] == alone.delayed).all())
+    True
+    """
+    sigma = np.asarray(stress, dtype=float)
+    steps = np.asarray(time_step, dtype=float)
+    starts = np.asarray(starts, dtype=np.int64)
+    k = len(starts)
+    delayed, permanent = np.empty_like(sigma), np.empty_like(sigma)
+    if not k:
+        return BurgersStrain(sigma / maxwell_modulus, delayed, permanent)
+    sizes = np.diff(np.r_[starts, sigma.size])
+    first_d = np.broadcast_to(np.asarray(initial_delayed, dtype=float), (k,))
+    first_p = np.broadcast_to(np.asarray(initial_permanent, dtype=float), (k,))
+    tau = kelvin_viscosity / kelvin_modulus
+    run = np.repeat(np.arange(k), sizes)
+    place = np.arange(sigma.size) - starts[run]
+    # Each run's time at the end of each step, summed as burgers_strain sums it.
+    ends = _run_cumsum(steps, run, place, sizes)
+    forcing = sigma / kelvin_modulus * -np.expm1(-steps / tau)
+    scaled = (ends - 0.0) / tau
+    sums = _run_cumsum(forcing * np.exp(scaled), run, place, sizes)
+    delayed[:] = np.exp(-scaled) * (first_d[run] + sums)
+    flow = _run_cumsum(sigma * steps, run, place, sizes)
+    permanent[:] = first_p[run] + flow / maxwell_viscosity
+    # One block of burgers_strain holds a run whose every step ends before 300 τ; a stop
+    # of hours goes through its blocks.
+    longer = ends[starts + sizes - 1] >= _BLOCK_RETARDATIONS * tau
+    for i in np.flatnonzero(longer):
+        part = slice(starts[i], starts[i] + sizes[i])
+        alone = burgers_strain(
+            sigma[part],
+            steps[part],
+            first_d[i],
+            first_p[i],
+            kelvin_modulus,
+            kelvin_viscosity,
+            maxwell_modulus,
+            maxwell_viscosity,
+        )
+        delayed[part], permanent[part] = alone.delayed, alone.permanent
+    return BurgersStrain(sigma / maxwell_modulus, delayed, permanent)
+
+
+def _run_cumsum(values, run, place, sizes) -> np.ndarray:
+    """The cumulative sum of each run of ``values`` on its own (``run`` and ``place``
+    each value's run and place in it; ``sizes`` the runs'), each the same to the last bit
+    as ``np.cumsum`` of that run alone: runs within a factor of two in length share a
+    block, one a row, zeros after each run's end, summed along the rows."""
+    out = np.empty(len(values))
+    scale = np.log2(np.maximum(sizes, 1)).astype(np.int64)
+    for size in np.unique(scale):
+        rows = np.flatnonzero(scale == size)
+        row_of = np.full(len(sizes), -1)
+        row_of[rows] = np.arange(len(rows))
+        mine = np.flatnonzero(row_of[run] >= 0)
+        block = np.zeros((len(rows), int(sizes[rows].max())))
+        at = (row_of[run[mine]], place[mine])
+        block[at] = values[mine]
+        np.cumsum(block, axis=1, out=block)
+        out[mine] = block[at]
+    return out

@@ -130,22 +130,36 @@ class GroundState:
         return values
 
     def _recursion(self, key, rows, seconds, stress, stops, delayed, permanent, burgers):
-        """Burgers recursion over each stop's samples; one call per stop, none per sample."""
+        """Burgers recursion over each stop's samples, every stop of the chunk at once
+        (:func:`~haulcli.models.oilsand.burgers_strain_runs`, each stop as on its own); a
+        stop the chunk's first continues from the last chunk's memory."""
         memory = self._memory.get(key, _Memory())
-        for segment in np.split(rows, np.flatnonzero(np.diff(stops.stop[rows])) + 1):
-            stop = int(stops.stop[segment[0]])
-            if stop != memory.stop:
-                memory = _Memory(stop=stop, last_seconds=stops.start[segment[0]] - 1.0)
-            times = seconds[segment]
-            steps = np.diff(np.r_[memory.last_seconds, times])
-            strain = oilsand.burgers_strain(
-                stress[segment], steps, memory.delayed, memory.permanent, **burgers
+        stop_of = stops.stop[rows]
+        starts = np.r_[0, np.flatnonzero(np.diff(stop_of)) + 1]
+        k = len(starts)
+        # Each stop's strains and time before its first sample: fresh ground a second
+        # before the stop began, or where the last chunk left the same stop.
+        first_d, first_p = np.zeros(k), np.zeros(k)
+        before = stops.start[rows[starts]] - 1.0
+        if int(stop_of[0]) == memory.stop:
+            first_d[0], first_p[0], before[0] = (
+                memory.delayed,
+                memory.permanent,
+                memory.last_seconds,
             )
-            delayed[segment], permanent[segment] = strain.delayed, strain.permanent
-            memory = _Memory(
-                stop, float(strain.delayed[-1]), float(strain.permanent[-1]), float(times[-1])
-            )
-        self._memory[key] = memory
+        times = seconds[rows]
+        previous = np.r_[np.nan, times[:-1]]
+        previous[starts] = before
+        strain = oilsand.burgers_strain_runs(
+            stress[rows], times - previous, starts, first_d, first_p, **burgers
+        )
+        delayed[rows], permanent[rows] = strain.delayed, strain.permanent
+        self._memory[key] = _Memory(
+            int(stop_of[-1]),
+            float(strain.delayed[-1]),
+            float(strain.permanent[-1]),
+            float(times[-1]),
+        )
 
 
 def _ffill(values: np.ndarray, initial: float) -> np.ndarray:

@@ -453,7 +453,7 @@ class FatigueTally:
         order = np.argsort(by_group, kind="stable")
         g_pairs, g_seg, g_res, g_res_seg = segment_cycles(residue[order], by_group[order])
         g_half, g_half_seg = half_cycles(g_res, g_res_seg)
-        own = _Terms(curve, pairs, 1.0)  # the runs' own full cycles, in three sums
+        own = _Terms.of_pairs(curve, pairs, 1.0)  # the runs' own full cycles, in three sums
         state = _sums(
             curve,
             n * k,
@@ -465,7 +465,7 @@ class FatigueTally:
         by_cycle = residue_j * count + run_row[residue_run]
         c_pairs, c_seg, c_res, c_res_seg = segment_cycles(residue, by_cycle)
         pair_cycle = pair_j * count + run_row[pair_run]
-        joins = _Terms(curve, c_pairs, 1.0)
+        joins = _Terms.of_pairs(curve, c_pairs, 1.0)
         full = _sums(curve, n * count, (own, pair_cycle), (joins, c_seg))
         c_half, c_half_seg = half_cycles(c_res, c_res_seg)
         half = _sums(curve, n * count, (c_half, c_half_seg, 0.5))
@@ -535,9 +535,7 @@ class FatigueTally:
         weight = np.broadcast_to(np.asarray(weight, float), ranges.shape)
         ri, mi = _bin(ranges, RANGE_BIN_KN), _bin(means, MEAN_BIN_KN)
         if power is None:
-            power = weight * (ranges / self.curve.reference_range_kn) ** self.curve.exponent
-            if self.curve.endurance_limit_kn is not None:
-                power = np.where(ranges >= self.curve.endurance_limit_kn, power, 0.0)
+            power = _Terms(self.curve, ranges, weight).power
         damage = power / self.curve.reference_cycles
         self._grow(int(ri.max()) + 1, int(mi.min()), int(mi.max()))
         cells, low = self._cells, self._mean_low
@@ -587,7 +585,7 @@ class FatigueTally:
             ranges, means, counts = ranges[order], means[order], counts[order]
             one = np.zeros(len(ranges), np.int64)
             self._bin(j, ranges, means, counts, one)
-            sums = _sums_of(curve, ranges, counts, one, 1)
+            sums = _sums(curve, 1, (_Terms(curve, ranges, counts), one))
             for f in _FIELDS[1:]:
                 if f == "largest_range_kn":
                     totals[f][j] = max(totals[f][j], sums[f][0])
@@ -794,25 +792,33 @@ def _bin(values: np.ndarray, width: float) -> np.ndarray:
 
 
 class _Terms:
-    """Cycles ``pairs`` counted ``count`` each, and each one's terms of the sums: its
-    range, its count, ``n S^m`` and its damage numerator ``n (S / S_ref)^m`` (0 below
-    the endurance limit), made once however many sums they go into."""
+    """Cycles of ``ranges`` counted ``counts`` each (an array, or one number for all),
+    and each one's terms of the sums: ``n S^m`` and its damage numerator
+    ``n (S / S_ref)^m`` (0 below the endurance limit), made once however many sums they
+    go into. [kN]"""
 
-    def __init__(self, curve: SNCurve, pairs: np.ndarray, count: float):
+    def __init__(self, curve: SNCurve, ranges: np.ndarray, counts):
         m = curve.exponent
-        self.ranges = np.abs(pairs[:, 1] - pairs[:, 0])
-        self.counts = np.full(len(pairs), count)
+        self.ranges = np.asarray(ranges, dtype=float)
+        self.counts = np.broadcast_to(np.asarray(counts, dtype=float), self.ranges.shape)
         self.moment = self.counts * self.ranges**m
         power = self.counts * (self.ranges / curve.reference_range_kn) ** m
         if curve.endurance_limit_kn is not None:
             power = np.where(self.ranges >= curve.endurance_limit_kn, power, 0.0)
         self.power = power
 
+    @classmethod
+    def of_pairs(cls, curve: SNCurve, pairs: np.ndarray, count: float) -> _Terms:
+        """The full or half cycles of (from, to) rows, counted ``count`` each."""
+        return cls(curve, np.abs(pairs[:, 1] - pairs[:, 0]), count)
+
 
 def _sums(curve: SNCurve, k: int, *parts) -> dict:
     """Counts, largest range, damage and moment per group of ``k``, over ``parts``
     ``(pairs, groups, count)`` or ``(terms, groups)`` (:class:`_Terms`)."""
-    terms = [p[0] if isinstance(p[0], _Terms) else _Terms(curve, p[0], p[2]) for p in parts]
+    terms = [
+        p[0] if isinstance(p[0], _Terms) else _Terms.of_pairs(curve, p[0], p[2]) for p in parts
+    ]
     groups = np.concatenate([p[1] for p in parts]).astype(np.int64)
 
     def joined(name: str) -> np.ndarray:
@@ -822,19 +828,6 @@ def _sums(curve: SNCurve, k: int, *parts) -> dict:
     cycles = np.bincount(groups, joined("counts"), minlength=k)
     moment = np.bincount(groups, joined("moment"), minlength=k)
     damage = np.bincount(groups, joined("power"), minlength=k) / curve.reference_cycles
-    largest = np.zeros(k)
-    np.maximum.at(largest, groups, ranges)
-    return {"cycles": cycles, "largest_range_kn": largest, "damage": damage, "moment": moment}
-
-
-def _sums_of(curve: SNCurve, ranges, counts, groups, k: int) -> dict:
-    m = curve.exponent
-    cycles = np.bincount(groups, counts, minlength=k)
-    moment = np.bincount(groups, counts * ranges**m, minlength=k)
-    power = counts * (ranges / curve.reference_range_kn) ** m
-    if curve.endurance_limit_kn is not None:
-        power = np.where(ranges >= curve.endurance_limit_kn, power, 0.0)
-    damage = np.bincount(groups, power, minlength=k) / curve.reference_cycles
     largest = np.zeros(k)
     np.maximum.at(largest, groups, ranges)
     return {"cycles": cycles, "largest_range_kn": largest, "damage": damage, "moment": moment}

@@ -71,22 +71,25 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def timed(args: list[str], repeat: int) -> tuple[float, float]:
-    """Best wall time of ``repeat`` runs of ``haulcli batch ARGS`` in a fresh process,
-    and the CPU time (user + system) of that run (of its own process and the children it
-    waited for: not a pool's workers, which are the forkserver's)."""
-    best = (float("inf"), 0.0)
+def run_batch(args: list[str]) -> tuple[float, float, str]:
+    """Wall time of ``haulcli batch ARGS`` in a fresh process, its CPU time (user +
+    system, of its own process and the children it waited for: not a pool's workers,
+    which are the forkserver's) and what it printed."""
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
-    for _ in range(repeat):
-        cpu, start = _children_cpu(), time.perf_counter()
-        done = subprocess.run(
-            [sys.executable, "-c", BATCH, "batch", *args], capture_output=True, text=True, env=env
-        )
-        wall = time.perf_counter() - start
-        if done.returncode != 0:
-            sys.exit(f"failed ({done.returncode}):\n{done.stdout}\n{done.stderr}")
-        best = min(best, (wall, _children_cpu() - cpu))
-    return best
+    cpu, start = _children_cpu(), time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-c", BATCH, "batch", *args], capture_output=True, text=True, env=env
+    )
+    wall = time.perf_counter() - start
+    if done.returncode != 0:
+        sys.exit(f"failed ({done.returncode}):\n{done.stdout}\n{done.stderr}")
+    return wall, _children_cpu() - cpu, done.stdout
+
+
+def timed(args: list[str], repeat: int) -> tuple[float, float]:
+    """Best wall time of ``repeat`` runs of ``haulcli batch ARGS`` (:func:`run_batch`),
+    and the CPU time of that run."""
+    return min(run_batch(args)[:2] for _ in range(repeat))
 
 
 def main() -> None:

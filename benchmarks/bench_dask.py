@@ -29,18 +29,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench_batch import run_batch
+
 ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / "bench_output"
 # Timed as an installation runs: with Python's bytecode caches. An environment that turns
 # them off (PYTHONDONTWRITEBYTECODE) would charge every run the compiling of haulcli's
 # modules (about 0.2 s) that a user's runs pay once.
 os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
-
-BATCH = r"""
-import sys
-from haulcli.cli import app
-app(sys.argv[1:], standalone_mode=False)
-"""
 
 
 def make_logs(folder: Path, count: int, seconds: int) -> list[Path]:
@@ -113,19 +109,6 @@ def cluster(workers: int):
         shutil.rmtree(folder, ignore_errors=True)
 
 
-def timed(args: list[str]) -> float:
-    """Wall time of ``haulcli batch ARGS`` in a fresh process."""
-    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
-    start = time.perf_counter()
-    done = subprocess.run(
-        [sys.executable, "-c", BATCH, "batch", *args], capture_output=True, text=True, env=env
-    )
-    wall = time.perf_counter() - start
-    if done.returncode != 0:
-        sys.exit(f"failed ({done.returncode}):\n{done.stdout}\n{done.stderr}")
-    return wall
-
-
 def task_seconds(client, since: float) -> tuple[float, int]:
     """Seconds the workers spent computing tasks since ``since`` (the scheduler's task
     stream), and how many tasks."""
@@ -158,6 +141,9 @@ def main() -> None:
     started = contextlib.nullcontext(args.scheduler) if args.scheduler else cluster(2)
     with started as address, distributed.Client(address, timeout="30s") as client:
         threads = sum(client.nthreads().values())
+        # The scheduler keeps a task stream once it is first asked for one: ask now, so
+        # the first round's tasks are in it too.
+        client.get_task_stream()
         print(f"cluster: {address}, {len(client.nthreads())} workers, {threads} threads\n")
         runs = {
             "--jobs 1": ["--jobs", "1"],
@@ -173,7 +159,7 @@ def main() -> None:
                 shutil.rmtree(out, ignore_errors=True)
                 common = [*inputs, "--out", str(out), "--seconds", args.table, "--force"]
                 since = time.time()
-                walls[name].append(timed([*common, "--quiet", *extra]))
+                walls[name].append(run_batch([*common, "--quiet", *extra])[0])
                 if name == "dask cluster":
                     busy.append(task_seconds(client, since)[0])
     median = {name: statistics.median(times) for name, times in walls.items()}

@@ -24,12 +24,11 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
-import subprocess
 import sys
-import time
 from pathlib import Path
 
-from bench_batch import _children_cpu, make_logs
+from bench_batch import make_logs
+from bench_batch import run_batch as timed
 
 ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / "bench_output"
@@ -37,26 +36,6 @@ WORK = ROOT / "bench_output"
 # them off (PYTHONDONTWRITEBYTECODE) would charge every run the compiling of haulcli's
 # modules (about 0.2 s) that a user's runs pay once.
 os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
-
-BATCH = r"""
-import sys
-from haulcli.cli import app
-app(sys.argv[1:], standalone_mode=False)
-"""
-
-
-def timed(args: list[str]) -> tuple[float, float, str]:
-    """Wall time of ``haulcli batch ARGS`` in a fresh process, its CPU time (its own and
-    the children it waited for) and what it printed."""
-    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
-    cpu, start = _children_cpu(), time.perf_counter()
-    done = subprocess.run(
-        [sys.executable, "-c", BATCH, "batch", *args], capture_output=True, text=True, env=env
-    )
-    wall = time.perf_counter() - start
-    if done.returncode != 0:
-        sys.exit(f"failed ({done.returncode}):\n{done.stdout}\n{done.stderr}")
-    return wall, _children_cpu() - cpu, done.stdout
 
 
 def fleet_bytes(out: Path) -> dict[str, bytes]:

@@ -19,7 +19,7 @@ from haulcli import jobs
 from haulcli.cli import _options
 from haulcli.cli._common import error_text
 from haulcli.errors import HaulError, UsageError
-from haulcli.jobs import ReadOptions
+from haulcli.io.options import ReadOptions
 from haulcli.pipeline import Options
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -28,17 +28,40 @@ CYCLE = SAMPLES / "cycle.csv"
 # -- the builders --------------------------------------------------------------------------
 
 
-def test_the_builders_take_every_field_by_keyword_and_none_by_default():
-    for builder, cls in (
-        (_options.read_options, ReadOptions),
-        (_options.analysis_options, Options),
-    ):
-        params = inspect.signature(builder).parameters.values()
-        assert all(p.kind is p.KEYWORD_ONLY and p.default is p.empty for p in params)
-        names = {p.name for p in params}
-        assert names == {f.name for f in dataclasses.fields(cls)}, builder.__name__
+def test_the_builder_takes_every_field_by_keyword_and_none_by_default():
+    params = inspect.signature(_options.analysis_options).parameters.values()
+    assert all(p.kind is p.KEYWORD_ONLY and p.default is p.empty for p in params)
+    assert {p.name for p in params} == {f.name for f in dataclasses.fields(Options)}
     with pytest.raises(TypeError):  # a renamed or forgotten field fails loudly
-        _options.read_options(units=None)
+        _options.analysis_options(ground=None)
+
+
+def test_the_reading_group_declares_every_read_option_once_with_its_default():
+    group = {name: default for name, option, default in _options.READ_OPTIONS if option}
+    fields = {f.name: f for f in dataclasses.fields(ReadOptions)}
+    assert list(group) == list(fields)  # every field, in the dataclass's order
+    for name, default in group.items():
+        field = fields[name]
+        expected = field.default if field.default is not dataclasses.MISSING else None
+        assert default == (expected or None if name == "column_map" else expected), name
+
+
+def test_the_reading_group_takes_the_place_of_read_and_packs_one_read_options():
+    seen = {}
+
+    @_options.reading(positions=False)
+    def command(logs: str, read: ReadOptions = _options.READ, max_gap: float = 1.0):
+        seen.update(read=read, max_gap=max_gap)
+
+    names = list(inspect.signature(command).parameters)
+    assert names[:4] == ["logs", "units", "column_map", "machine"]
+    assert names[4] == "max_gap" and "read" not in names
+    assert not any(n.startswith("positions") for n in names)
+    command("x", strict=True, timezone="America/Edmonton", units=["psi"], max_gap=9.0)
+    assert seen["read"] == ReadOptions(strict=True, timezone="America/Edmonton", units=("psi",))
+    assert seen["max_gap"] == 9.0
+    with pytest.raises(TypeError):  # a command without the read parameter
+        _options.reading()(lambda logs: None)
 
 
 #: A value for each read option, its flag and what ReadOptions holds for it.

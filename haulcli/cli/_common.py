@@ -6,13 +6,14 @@ import contextlib
 import functools
 import re
 import sys
+from pathlib import Path
 
 import typer
 from rich.console import Console
 from rich.markup import escape as _markup_escape
 
 from haulcli import api
-from haulcli.errors import HaulError, UsageError, WriteError
+from haulcli.errors import HaulError, UsageError, WriteError, os_reason
 
 console = Console()
 err_console = Console(stderr=True)
@@ -145,3 +146,19 @@ def plural(count: int, noun: str) -> str:
 def print_json(data) -> None:
     """JSON to stdout, stable key order as given, NaN as null, for machines."""
     sys.stdout.write(api.to_json(data))
+
+
+def write_workbooks(out, display_units: str, logs=None) -> list[Path]:
+    """The ``--xlsx`` workbooks in ``out`` (of ``logs``' summaries, or of every analyzed
+    log and the fleet's), the files written; a failed write (a full disk: the outputs
+    stand, the workbooks cannot) said on stderr, exit 1."""
+    try:
+        return api.write_workbooks(out, display_units=display_units, logs=logs)
+    except OSError as exc:
+        say(
+            "[bold red]Error:[/] cannot write the workbooks in {} ({})",
+            out,
+            os_reason(exc),
+            err=True,
+        )
+        raise typer.Exit(code=1) from None

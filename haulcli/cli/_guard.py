@@ -235,3 +235,14 @@ def main(app) -> None:
             sys.exit(code)
     finally:
         finished(code)
+
+
+def on_log(path: str) -> None:
+    """Called before each log of a command over many: named by the guard should something
+    unexpected happen."""
+    current["file"] = path
+
+
+def on_chunk(_rows: int) -> None:
+    """Called at every chunk of a log: a signal a library swallowed is raised again."""
+    raise_if_signalled()

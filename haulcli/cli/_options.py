@@ -8,6 +8,9 @@ with exit code 2. The library takes plain strings, so commands pass ``.value`` o
 
 from __future__ import annotations
 
+import functools
+import inspect
+from collections.abc import Callable
 from enum import Enum, StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, cast
@@ -16,6 +19,7 @@ import typer
 from typer.core import TyperArgument, TyperCommand, TyperGroup
 
 from haulcli import api
+from haulcli.cli._common import user_errors
 from haulcli.contract import DEFAULT_MAX_GAP as DEFAULT_MAX_GAP  # the commands' default
 from haulcli.contract import DEFAULT_POSITIONS_MAX_GAP as DEFAULT_POSITIONS_MAX_GAP
 from haulcli.profiles import POSITIONS
@@ -32,6 +36,8 @@ CONTEXT = {"help_option_names": ["-h", "--help"]}
 OUTPUTS, ANALYSIS, READING, RUNNING = "Outputs", "Analysis", "Reading", "Running"
 TIMES = "Times"
 POSITIONING = "Positions"
+#: The panel of a calibration's own options (calibrate-payload, fit-truck).
+CALIBRATION = "Calibration"
 
 
 def _no_type(ctx) -> None:
@@ -174,7 +180,7 @@ else:
 DEFAULT_TRUCK = "cat-797b"
 #: The same as ``haulcli.io.validation.MAX_BAD_FRACTION`` (not imported: start-up speed).
 DEFAULT_MAX_BAD_FRACTION = 0.5
-#: The same as the default of ``haulcli.jobs.ReadOptions.positions_tolerance`` (s).
+#: The same as the default of ``haulcli.io.options.ReadOptions.positions_tolerance`` (s).
 DEFAULT_POSITIONS_TOLERANCE = 2.0
 
 Logs = Annotated[
@@ -568,55 +574,90 @@ def _plain(value):
     return value.value if isinstance(value, Enum) else value
 
 
-def read_options(
-    *,
-    units: list[str] | None,
-    column_map: list[str] | None,
-    machine: str | None,
-    strict: bool,
-    max_bad_fraction: float,
-    timezone: str | None,
-    keep_glitches: bool,
-    time_format: str | None,
-    dayfirst: bool | None,
-    resample: ResampleMethod | None,
-    delimiter: str | None,
-    decimal: Decimal | None,
-    sheet: str | None,
-    skip_rows: int | None,
-    positions: str | None,
-    positions_tolerance: float,
-    positions_sheet: str | None,
-    positions_truck: str | None,
-    positions_max_gap: float,
-    positions_offset: str,
-) -> ReadOptions:
-    """The read options of a command from its options, one keyword for each field of
-    :class:`~haulcli.api.ReadOptions` (none has a default, so a field a command forgets
-    to pass, or a renamed one, fails at once; a command without an option passes the
-    field's default)."""
-    return api.read_options(
-        units=tuple(_plain(u) for u in units) if units else None,
-        column_map=list(column_map or ()),
-        machine=machine,
-        strict=strict,
-        max_bad_fraction=max_bad_fraction,
-        keep_glitches=keep_glitches,
-        timezone=timezone,
-        time_format=time_format,
-        dayfirst=dayfirst,
-        resample=_plain(resample),
-        delimiter=delimiter,
-        decimal=_plain(decimal),
-        sheet=sheet,
-        skip_rows=skip_rows,
-        positions=positions,
-        positions_tolerance=positions_tolerance,
-        positions_sheet=positions_sheet,
-        positions_truck=positions_truck,
-        positions_max_gap=positions_max_gap,
-        positions_offset=positions_offset,
-    )
+#: The reading options, one shared group (as sqlite-utils shares its click options): each
+#: field of :class:`~haulcli.api.ReadOptions` with its option and default, in the order
+#: ``--help`` lists them. ``max_gap`` is no read option but every command that reads a
+#: log takes it (the screen's gaps, the models' restarts): the group puts a command's own
+#: ``--max-gap`` after ``--machine``, where each command's help gives it.
+READ_OPTIONS: tuple[tuple[str, object, object], ...] = (
+    ("units", Units, None),
+    ("column_map", ColumnMap, None),
+    ("machine", Machine, None),
+    ("max_gap", None, None),
+    ("strict", Strict, False),
+    ("max_bad_fraction", MaxBadFraction, DEFAULT_MAX_BAD_FRACTION),
+    ("keep_glitches", KeepGlitches, False),
+    ("timezone", Timezone, None),
+    ("time_format", TimeFormat, None),
+    ("dayfirst", DayFirst, None),
+    ("resample", Resample, None),
+    ("delimiter", Delimiter, None),
+    ("decimal", DecimalMark, None),
+    ("sheet", Sheet, None),
+    ("skip_rows", SkipRows, None),
+    ("positions", PositionsFile, None),
+    ("positions_tolerance", PositionsTolerance, DEFAULT_POSITIONS_TOLERANCE),
+    ("positions_sheet", PositionsSheet, None),
+    ("positions_truck", PositionsTruck, None),
+    ("positions_max_gap", PositionsMaxGap, DEFAULT_POSITIONS_MAX_GAP),
+    ("positions_offset", PositionsOffset, "auto"),
+)
+#: What a command's ``read`` parameter holds until :func:`reading` puts the options in
+#: its place.
+READ = cast("ReadOptions", None)
+
+
+def reading(*, positions: bool = True) -> Callable[[Callable[..., None]], Callable[..., None]]:
+    """The reading options of a command, declared once: the command takes ``read:
+    ReadOptions = READ`` and this decorator puts the group's options (without the
+    positions file's where ``positions`` is false: the command reads the log alone) in
+    that parameter's place in its signature, which typer reads, and calls it with the
+    values packed into one :class:`~haulcli.api.ReadOptions` (a wrong value exit 2)."""
+    group = [g for g in READ_OPTIONS if positions or not g[0].startswith("positions")]
+
+    def decorate(command: Callable[..., None]) -> Callable[..., None]:
+        signature = inspect.signature(command)
+        own = dict(signature.parameters)
+        if "read" not in own:
+            raise TypeError(f"{command.__name__} takes no read parameter")
+        annotations = {k: v for k, v in command.__annotations__.items() if k != "read"}
+        options, names = [], []
+        for name, annotation, default in group:
+            if annotation is None:  # the command's own, moved here
+                if name in own:
+                    options.append(own.pop(name))
+                continue
+            names.append(name)
+            annotations[name] = annotation
+            kind = inspect.Parameter.POSITIONAL_OR_KEYWORD
+            options.append(inspect.Parameter(name, kind, default=default, annotation=annotation))
+        params = []
+        for param in own.values():
+            params += options if param.name == "read" else [param]
+
+        @functools.wraps(command)
+        def run(*args, **kwargs):
+            values = {name: kwargs.pop(name) for name in names if name in kwargs}
+            with user_errors(code=2):
+                read = read_options(**values)
+            return command(*args, read=read, **kwargs)
+
+        run.__signature__ = signature.replace(parameters=params)  # type: ignore[attr-defined]
+        run.__annotations__ = annotations
+        return run
+
+    return decorate
+
+
+def read_options(**values) -> ReadOptions:
+    """The read options from the values of the group's options (typer gives a choice as
+    an enum member, repeated options as lists): what the library takes; a field not
+    given keeps its default."""
+    if "units" in values:
+        values["units"] = tuple(_plain(u) for u in values["units"]) if values["units"] else None
+    if "column_map" in values:
+        values["column_map"] = list(values["column_map"] or ())
+    return api.read_options(**{k: _plain(v) for k, v in values.items()})
 
 
 def analysis_options(
@@ -638,7 +679,8 @@ def analysis_options(
 ) -> Options:
     """The analysis options of a command from its options, one keyword for each field of
     :class:`~haulcli.api.Options` (the ground profile by name), none with a default
-    (as :func:`read_options`)."""
+    (a field a command forgets to pass, or a renamed one, fails at once; a command
+    without an option passes the field's default)."""
     return api.analysis_options(
         ground=_plain(ground),
         ground_mode=_plain(ground_mode),
@@ -683,3 +725,22 @@ DisplayUnits = Annotated[
         help="The pressures' unit in the --xlsx workbooks (named in their headers).",
     ),
 ]
+
+
+# What the commands that write a profile share (calibrate-ground, calibrate-payload,
+# fit-truck): each its own help.
+def profile_out(help: str):
+    """``--out FILE``: the profile (TOML) a command writes."""
+    return typer.Option("--out", "-o", metavar="FILE", rich_help_panel=OUTPUTS, help=help)
+
+
+def profile_name(help: str):
+    """``--name NAME``: the name of the profile a command writes."""
+    return typer.Option("--name", metavar="NAME", rich_help_panel=OUTPUTS, help=help)
+
+
+def weighbridge_tickets(help: str):
+    """``--weighbridge TICKETS.csv``: the weighbridge tickets a calibration is fitted to."""
+    return typer.Option(
+        "--weighbridge", metavar="TICKETS.csv", rich_help_panel=CALIBRATION, help=help
+    )

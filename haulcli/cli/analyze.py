@@ -20,23 +20,18 @@ from haulcli.cli._common import (
     print_json,
     say,
     user_errors,
+    write_workbooks,
 )
 from haulcli.cli._guard import current, raise_if_signalled
 from haulcli.cli._options import (
-    DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
-    DEFAULT_POSITIONS_MAX_GAP,
-    DEFAULT_POSITIONS_TOLERANCE,
     DEFAULT_TRUCK,
     OUTPUTS,
+    READ,
     Balance,
     Bands,
-    ColumnMap,
     Crs,
     CycleColumns,
-    DayFirst,
-    DecimalMark,
-    Delimiter,
     DisplayUnit,
     DisplayUnits,
     Ground,
@@ -44,10 +39,7 @@ from haulcli.cli._options import (
     GroundPass,
     GroundProfile,
     Json,
-    KeepGlitches,
     Logs,
-    Machine,
-    MaxBadFraction,
     MaxGap,
     Mode,
     OldFormat,
@@ -55,31 +47,18 @@ from haulcli.cli._options import (
     OutFolder,
     PayloadCalibration,
     PayloadCalibrationFrom,
-    PositionsFile,
-    PositionsMaxGap,
-    PositionsOffset,
-    PositionsSheet,
-    PositionsTolerance,
-    PositionsTruck,
     Quiet,
     Reference,
     ReferenceFrom,
-    Resample,
     Road,
     Seconds,
     SegmentSize,
-    Sheet,
-    SkipRows,
-    Strict,
     TableFormat,
     TargetPayload,
-    TimeFormat,
-    Timezone,
     TruckName,
-    Units,
     Workbook,
     analysis_options,
-    read_options,
+    reading,
     renamed,
 )
 from haulcli.cli._report import (
@@ -97,7 +76,7 @@ from haulcli.errors import UsageError, os_reason
 from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
-    from haulcli.api import LogRun
+    from haulcli.api import LogRun, ReadOptions
 
 Plot = Annotated[
     bool,
@@ -160,6 +139,7 @@ def _report(result: LogRun, quiet: bool) -> None:
             )
 
 
+@reading()
 def analyze(
     logs: Logs,
     out: OutFolder,
@@ -181,27 +161,8 @@ def analyze(
     bands: Bands = False,
     road: Road = False,
     segment: SegmentSize = 25.0,
-    units: Units = None,
-    column_map: ColumnMap = None,
-    machine: Machine = None,
+    read: ReadOptions = READ,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
-    strict: Strict = False,
-    max_bad_fraction: MaxBadFraction = DEFAULT_MAX_BAD_FRACTION,
-    keep_glitches: KeepGlitches = False,
-    timezone: Timezone = None,
-    time_format: TimeFormat = None,
-    dayfirst: DayFirst = None,
-    resample: Resample = None,
-    delimiter: Delimiter = None,
-    decimal: DecimalMark = None,
-    sheet: Sheet = None,
-    skip_rows: SkipRows = None,
-    positions: PositionsFile = None,
-    positions_tolerance: PositionsTolerance = DEFAULT_POSITIONS_TOLERANCE,
-    positions_sheet: PositionsSheet = None,
-    positions_truck: PositionsTruck = None,
-    positions_max_gap: PositionsMaxGap = DEFAULT_POSITIONS_MAX_GAP,
-    positions_offset: PositionsOffset = "auto",
     crs: Crs = None,
     quiet: Quiet = False,
     as_json: Json = False,
@@ -215,7 +176,7 @@ def analyze(
     Exit code 0: analyzed (warnings allowed); 1: the data stopped the analysis of at least
     one log (the others are still analyzed); 2: a usage error.
     """
-    fmt = renamed(seconds, table_format, "--seconds", "--format", TableFormat.parquet).value
+    seconds = renamed(seconds, table_format, "--seconds", "--format", TableFormat.parquet)
     passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
     with user_errors(code=2):
         profile = load_truck(truck)
@@ -235,33 +196,13 @@ def analyze(
             segment_m=segment,
             crs=crs,
         )
-        read = read_options(
-            units=units,
-            column_map=column_map,
-            machine=machine,
-            strict=strict,
-            max_bad_fraction=max_bad_fraction,
-            keep_glitches=keep_glitches,
-            timezone=timezone,
-            time_format=time_format,
-            dayfirst=dayfirst,
-            resample=resample,
-            delimiter=delimiter,
-            decimal=decimal,
-            sheet=sheet,
-            skip_rows=skip_rows,
-            positions=positions,
-            positions_tolerance=positions_tolerance,
-            positions_sheet=positions_sheet,
-            positions_truck=positions_truck,
-            positions_max_gap=positions_max_gap,
-            positions_offset=positions_offset,
-        )
         files = api.logs_to_analyze(logs, out, options=options, read=read)
     results, unwritten = [], 0
     for path in files:
         current["file"] = path
-        result = _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as_json)
+        result = _analyze_one(
+            path, out, profile, options, read, seconds.value, plot, report, quiet, as_json
+        )
         if result is None:
             unwritten += 1
             continue
@@ -282,28 +223,25 @@ def _workbooks(out, results, unit: str, silent: bool) -> None:
     summaries = [
         p for r in results if not r.failed for p in r.outputs if p.name.endswith(LogOutputs.SUMMARY)
     ]
-    try:
-        written = api.write_workbooks(out, display_units=unit, logs=summaries)
-    except OSError as exc:  # a full disk: the outputs stand, the workbook cannot
-        say(
-            "[bold red]Error:[/] cannot write the workbooks in {} ({})",
-            out,
-            os_reason(exc),
-            err=True,
-        )
-        raise typer.Exit(code=1) from None
+    written = write_workbooks(out, unit, logs=summaries)
     if not silent and written:
         say("wrote {}", ", ".join(str(p) for p in written))
 
 
-def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as_json):
+def _analyze_one(path, out, profile, options, read, seconds: str, plot, report, quiet, as_json):
     """Analyze one log of the command and say what came of it; None where nothing of it
     was written: an option this log contradicts (a ground mode it needs), or outputs that
     could not be written (said on stderr; the other logs go on, and the exit is 1)."""
     try:
         with _progress(path, quiet or as_json) as advance:
             result = api.analyze_log(
-                path, out, truck=profile, options=options, read=read, seconds=fmt, progress=advance
+                path,
+                out,
+                truck=profile,
+                options=options,
+                read=read,
+                seconds=seconds,
+                progress=advance,
             )
     except UsageError as exc:  # an option that does not fit this log (no speed channel)
         say("[bold red]Error:[/] {}: {}", path, error_text(exc), err=True)
@@ -319,7 +257,9 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
         return None
     if not result.failed:
         try:
-            api.draw_log(result, out, seconds=fmt, machine=read.machine, plot=plot, report=report)
+            api.draw_log(
+                result, out, seconds=seconds, machine=read.machine, plot=plot, report=report
+            )
         except OSError as exc:  # a full disk: the outputs stand, the figures cannot
             say(
                 "[bold red]Error:[/] {}: cannot write its figures and reports in {} ({}); "
@@ -330,33 +270,40 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
                 err=True,
             )
             return None
-        block: dict = dict(result.summary.get("cycles") or {})
-        calibration = block.get("payload_calibration")
-        note = calibration.get("note") if calibration else None
-        if note and not quiet:
-            err_console.print(f"[yellow]Warning:[/] {escape(f'{path}: {note}')}", highlight=False)
-        profile = (block.get("payload") or {}).get("profile_note")
-        if profile and not quiet:
-            err_console.print(
-                f"[yellow]Warning:[/] {escape(f'{path}: {profile}')}", highlight=False
-            )
+        if not quiet:
+            _notes(result, path)
     _report(result, quiet)
     if not quiet and not as_json and not result.failed:
-        console.print(log_name(result.summary))
-        for table in positions_tables(result.summary):
-            console.print(table)
-        paths = LogOutputs.of(path, out, fmt, read.machine)
-        rows = cycle_rows(result.summary, paths, limit=CYCLES_SHOWN)
-        cycles = cycles_table(result.summary, rows)
-        if cycles is not None:
-            console.print(cycles)
-        console.print(quality_line(result.summary), highlight=False)
-        placing = placing_line(result.summary)
-        if placing:
-            console.print(escape(placing), highlight=False)
-        wrote = ", ".join(str(p) for p in result.outputs)
-        console.print(f"wrote {escape(wrote)}", highlight=False)
+        _print_log(result, LogOutputs.of(path, out, seconds, read.machine))
     return result
+
+
+def _notes(result: LogRun, path: str) -> None:
+    """The warnings on an analyzed log's payload: its calibration's, its profile's."""
+    block: dict = dict(result.summary.get("cycles") or {})
+    calibration = block.get("payload_calibration")
+    note = calibration.get("note") if calibration else None
+    profile = (block.get("payload") or {}).get("profile_note")
+    for text in (note, profile):
+        if text:
+            err_console.print(f"[yellow]Warning:[/] {escape(f'{path}: {text}')}", highlight=False)
+
+
+def _print_log(result: LogRun, paths: LogOutputs) -> None:
+    """An analyzed log on the terminal: its positions, its cycles, its quality, its files."""
+    console.print(log_name(result.summary))
+    for table in positions_tables(result.summary):
+        console.print(table)
+    rows = cycle_rows(result.summary, paths, limit=CYCLES_SHOWN)
+    cycles = cycles_table(result.summary, rows)
+    if cycles is not None:
+        console.print(cycles)
+    console.print(quality_line(result.summary), highlight=False)
+    placing = placing_line(result.summary)
+    if placing:
+        console.print(escape(placing), highlight=False)
+    wrote = ", ".join(str(p) for p in result.outputs)
+    console.print(f"wrote {escape(wrote)}", highlight=False)
 
 
 #: The channels ``check`` lists first, in this order (others after them).
@@ -431,23 +378,11 @@ def _trend_mapping(info: dict, columns: dict, units: dict) -> Table:
     return table
 
 
+@reading(positions=False)
 def check(
     logs: Logs,
-    units: Units = None,
-    column_map: ColumnMap = None,
-    machine: Machine = None,
+    read: ReadOptions = READ,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
-    strict: Strict = False,
-    max_bad_fraction: MaxBadFraction = DEFAULT_MAX_BAD_FRACTION,
-    keep_glitches: KeepGlitches = False,
-    timezone: Timezone = None,
-    time_format: TimeFormat = None,
-    dayfirst: DayFirst = None,
-    resample: Resample = None,
-    delimiter: Delimiter = None,
-    decimal: DecimalMark = None,
-    sheet: Sheet = None,
-    skip_rows: SkipRows = None,
     quiet: Quiet = False,
     as_json: Json = False,
 ) -> None:
@@ -456,29 +391,7 @@ def check(
     Exit code 0: clean or warnings only; 1: errors that would stop the analysis; 2: usage.
     """
     with user_errors(code=2):
-        read = read_options(
-            units=units,
-            column_map=column_map,
-            machine=machine,
-            strict=strict,
-            max_bad_fraction=max_bad_fraction,
-            keep_glitches=keep_glitches,
-            timezone=timezone,
-            time_format=time_format,
-            dayfirst=dayfirst,
-            resample=resample,
-            delimiter=delimiter,
-            decimal=decimal,
-            sheet=sheet,
-            skip_rows=skip_rows,
-            positions=None,  # check reads the log alone
-            positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
-            positions_sheet=None,
-            positions_truck=None,
-            positions_max_gap=DEFAULT_POSITIONS_MAX_GAP,
-            positions_offset="auto",
-        )
-        files = api.find_logs(logs, machine=machine)
+        files = api.find_logs(logs, machine=read.machine)
     results = []
     for path in files:
         current["file"] = path  # named by the guard should something unexpected happen

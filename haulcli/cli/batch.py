@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import time
 from enum import StrEnum
 from pathlib import Path
@@ -20,24 +21,27 @@ from rich.progress import (
 from rich.table import Column, Table
 
 from haulcli import api
-from haulcli.cli._common import console, err_console, escape, plural, print_json, say, user_errors
+from haulcli.cli._common import (
+    console,
+    err_console,
+    escape,
+    plural,
+    print_json,
+    say,
+    user_errors,
+    write_workbooks,
+)
 from haulcli.cli._guard import Stopped, raise_if_signalled
 from haulcli.cli._options import (
-    DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
-    DEFAULT_POSITIONS_MAX_GAP,
-    DEFAULT_POSITIONS_TOLERANCE,
     DEFAULT_TRUCK,
     OUTPUTS,
+    READ,
     RUNNING,
     Balance,
     Bands,
-    ColumnMap,
     Crs,
     CycleColumns,
-    DayFirst,
-    DecimalMark,
-    Delimiter,
     DisplayUnit,
     DisplayUnits,
     Ground,
@@ -45,48 +49,32 @@ from haulcli.cli._options import (
     GroundPass,
     GroundProfile,
     Json,
-    KeepGlitches,
-    Machine,
-    MaxBadFraction,
     MaxGap,
     Mode,
     OldPass,
     OutFolder,
     PayloadCalibration,
     PayloadCalibrationFrom,
-    PositionsFile,
-    PositionsMaxGap,
-    PositionsOffset,
-    PositionsSheet,
-    PositionsTolerance,
-    PositionsTruck,
     Quiet,
     Reference,
     ReferenceFrom,
-    Resample,
     Road,
     RoadsFile,
     Seconds,
     SegmentSize,
-    Sheet,
-    SkipRows,
-    Strict,
     TableFormat,
     TargetPayload,
-    TimeFormat,
-    Timezone,
     TruckName,
-    Units,
     Workbook,
     _plain,
+    reading,
     renamed,
 )
 from haulcli.contract import FleetOutputs
-from haulcli.errors import os_reason
 from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:
-    from haulcli.api import BatchPlan, BatchResult, LogResult
+    from haulcli.api import BatchPlan, BatchResult, LogResult, ReadOptions
 
 #: Trucks shown in the terminal's policy table (then the fleet's row); policy.csv has all.
 TRUCKS_SHOWN = 40
@@ -289,6 +277,7 @@ BatchReport = Annotated[
 ]
 
 
+@reading()
 def batch(
     inputs: Inputs,
     out: OutFolder,
@@ -314,27 +303,8 @@ def batch(
     roads: RoadsFile = None,
     segment: SegmentSize = 25.0,
     crs: Crs = None,
-    units: Units = None,
-    column_map: ColumnMap = None,
-    machine: Machine = None,
+    read: ReadOptions = READ,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
-    strict: Strict = False,
-    max_bad_fraction: MaxBadFraction = DEFAULT_MAX_BAD_FRACTION,
-    keep_glitches: KeepGlitches = False,
-    timezone: Timezone = None,
-    time_format: TimeFormat = None,
-    dayfirst: DayFirst = None,
-    resample: Resample = None,
-    delimiter: Delimiter = None,
-    decimal: DecimalMark = None,
-    sheet: Sheet = None,
-    skip_rows: SkipRows = None,
-    positions: PositionsFile = None,
-    positions_tolerance: PositionsTolerance = DEFAULT_POSITIONS_TOLERANCE,
-    positions_sheet: PositionsSheet = None,
-    positions_truck: PositionsTruck = None,
-    positions_max_gap: PositionsMaxGap = DEFAULT_POSITIONS_MAX_GAP,
-    positions_offset: PositionsOffset = "auto",
     report: BatchReport = False,
     xlsx: Workbook = False,
     display_units: DisplayUnits = DisplayUnit.kpa,
@@ -361,8 +331,7 @@ def batch(
     """
     start = time.monotonic()
     passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
-    # A wrong option, no logs there, a cluster that cannot be reached: 2. The workers (or
-    # the cluster) start while the logs are found and checked.
+    # A wrong option, no logs, no cluster: 2 (the workers start as the logs are found).
     with user_errors(code=2):
         api.check_executor(executor.value, scheduler)  # first: where the logs go
         profile = load_truck(truck)
@@ -394,45 +363,26 @@ def batch(
             reference=_plain(reference),
             segment_m=segment,
             crs=crs,
-            units=tuple(_plain(u) for u in units) if units else None,
-            column_map=list(column_map or ()),
-            machine=machine,
-            strict=strict,
-            max_bad_fraction=max_bad_fraction,
-            keep_glitches=keep_glitches,
-            timezone=timezone,
-            time_format=time_format,
-            dayfirst=dayfirst,
-            resample=_plain(resample),
-            delimiter=delimiter,
-            decimal=_plain(decimal),
-            sheet=sheet,
-            skip_rows=skip_rows,
-            positions=positions,
-            positions_tolerance=positions_tolerance,
-            positions_sheet=positions_sheet,
-            positions_truck=positions_truck,
-            positions_max_gap=positions_max_gap,
-            positions_offset=positions_offset,
+            **dataclasses.asdict(read),
         )
-    results = done.logs
     if xlsx:  # every analyzed log's workbook and the fleet's
-        try:
-            written = api.write_workbooks(out, display_units=display_units.value)
-        except OSError as exc:  # a full disk: the outputs stand, the workbooks cannot
-            say(
-                "[bold red]Error:[/] cannot write the workbooks in {} ({})",
-                out,
-                os_reason(exc),
-                err=True,
-            )
-            raise typer.Exit(code=1) from None
-        if not (quiet or as_json):
-            say("wrote {} workbooks in {}", len(written), out)
-    wall = time.monotonic() - start
-    failed = [r for r in results if r.bad]
+        _workbooks(out, display_units.value, quiet or as_json)
+    _said(done, time.monotonic() - start, executor, scheduler, quiet, as_json)
+
+
+def _workbooks(out, unit: str, silent: bool) -> None:
+    """Every analyzed log's workbook and the fleet's (``--xlsx``)."""
+    written = write_workbooks(out, unit)
+    if not silent:
+        say("wrote {} workbooks in {}", len(written), out)
+
+
+def _said(done: BatchResult, wall: float, executor, scheduler, quiet: bool, as_json: bool):
+    """What a finished batch says: the logs not analyzed, then the run and the fleet (or
+    its JSON); exit 1 where a log could not be analyzed."""
+    failed = [r for r in done.logs if r.bad]
     if failed:
-        err_console.print(_failures_table(results))
+        err_console.print(_failures_table(done.logs))
     if as_json:
         print_json(done.summary)
     elif not quiet:

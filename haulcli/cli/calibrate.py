@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
@@ -20,36 +20,24 @@ from haulcli.cli._common import (
     user_errors,
 )
 from haulcli.cli._options import (
-    DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
-    DEFAULT_POSITIONS_MAX_GAP,
-    DEFAULT_POSITIONS_TOLERANCE,
     DEFAULT_TRUCK,
-    OUTPUTS,
-    ColumnMap,
-    DayFirst,
-    DecimalMark,
-    Delimiter,
+    READ,
     GroundPass,
     Json,
-    KeepGlitches,
-    Machine,
-    MaxBadFraction,
     MaxGap,
     Mode,
     OldPass,
-    Resample,
-    Sheet,
-    SkipRows,
-    Strict,
-    TimeFormat,
-    Timezone,
     TruckName,
-    Units,
-    read_options,
+    profile_name,
+    profile_out,
+    reading,
     renamed,
 )
 from haulcli.profiles import load_ground, load_truck
+
+if TYPE_CHECKING:
+    from haulcli.api import ReadOptions
 
 
 class Parameter(StrEnum):
@@ -83,13 +71,7 @@ Logs = Annotated[
 ]
 Out = Annotated[
     Path,
-    typer.Option(
-        "--out",
-        "-o",
-        metavar="FILE",
-        rich_help_panel=OUTPUTS,
-        help="The ground profile TOML to write.",
-    ),
+    profile_out("The ground profile TOML to write."),
 ]
 Base = Annotated[
     str,
@@ -114,12 +96,11 @@ Fit = Annotated[
 ]
 Name = Annotated[
     str,
-    typer.Option(
-        "--name", metavar="NAME", rich_help_panel=OUTPUTS, help="Name of the fitted ground profile."
-    ),
+    profile_name("Name of the fitted ground profile."),
 ]
 
 
+@reading(positions=False)
 def calibrate_ground(
     measured: Measured,
     logs: Logs,
@@ -131,20 +112,7 @@ def calibrate_ground(
     ground_mode: Mode = None,
     ground_pass: GroundPass = 1,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
-    units: Units = None,
-    column_map: ColumnMap = None,
-    machine: Machine = None,
-    strict: Strict = False,
-    max_bad_fraction: MaxBadFraction = DEFAULT_MAX_BAD_FRACTION,
-    keep_glitches: KeepGlitches = False,
-    timezone: Timezone = None,
-    time_format: TimeFormat = None,
-    dayfirst: DayFirst = None,
-    resample: Resample = None,
-    delimiter: Delimiter = None,
-    decimal: DecimalMark = None,
-    sheet: Sheet = None,
-    skip_rows: SkipRows = None,
+    read: ReadOptions = READ,
     as_json: Json = False,
     base: OldBase = None,
     old_pass: OldPass = None,
@@ -164,28 +132,6 @@ def calibrate_ground(
     base = renamed(ground_profile, base, "--ground-profile", "--from", DEFAULT_GROUND)
     passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
     with user_errors(code=2):
-        read = read_options(
-            units=units,
-            column_map=column_map,
-            machine=machine,
-            strict=strict,
-            max_bad_fraction=max_bad_fraction,
-            keep_glitches=keep_glitches,
-            timezone=timezone,
-            time_format=time_format,
-            dayfirst=dayfirst,
-            resample=resample,
-            delimiter=delimiter,
-            decimal=decimal,
-            sheet=sheet,
-            skip_rows=skip_rows,
-            positions=None,  # the fit reads the logs' pressures alone
-            positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
-            positions_sheet=None,
-            positions_truck=None,
-            positions_max_gap=DEFAULT_POSITIONS_MAX_GAP,
-            positions_offset="auto",
-        )
         profile = load_truck(truck)
         ground = load_ground(base)
         mode = ground_mode.value if ground_mode is not None else None

@@ -3,76 +3,49 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
 
 from haulcli import api
 from haulcli.cli._common import console, escape, graded_errors, plural, print_json, say, user_errors
-from haulcli.cli._guard import current, raise_if_signalled
+from haulcli.cli._guard import current, on_chunk, on_log
 from haulcli.cli._options import (
-    DEFAULT_MAX_BAD_FRACTION,
+    CALIBRATION,
     DEFAULT_MAX_GAP,
-    DEFAULT_POSITIONS_MAX_GAP,
-    DEFAULT_POSITIONS_TOLERANCE,
     DEFAULT_TRUCK,
-    OUTPUTS,
-    ColumnMap,
-    DayFirst,
-    DecimalMark,
-    Delimiter,
+    READ,
     Json,
-    KeepGlitches,
     Logs,
-    Machine,
-    MaxBadFraction,
     MaxGap,
-    Resample,
-    Sheet,
-    SkipRows,
-    Strict,
-    TimeFormat,
-    Timezone,
     TruckName,
-    Units,
-    read_options,
+    profile_name,
+    profile_out,
+    reading,
+    weighbridge_tickets,
 )
 from haulcli.profiles import load_truck
 
-#: The panel of the calibration's own options in the help.
-CALIBRATION = "Calibration"
+if TYPE_CHECKING:
+    from haulcli.api import ReadOptions
 
 Out = Annotated[
     Path,
-    typer.Option(
-        "--out",
-        "-o",
-        metavar="FILE",
-        rich_help_panel=OUTPUTS,
-        help="The calibrated truck profile (TOML) to write.",
-    ),
+    profile_out("The calibrated truck profile (TOML) to write."),
 ]
 Weighbridge = Annotated[
     Path | None,
-    typer.Option(
-        "--weighbridge",
-        metavar="TICKETS.csv",
-        rich_help_panel=CALIBRATION,
-        help="Calibrate against weighbridge tickets instead of the on-board payload channel: "
+    weighbridge_tickets(
+        "Calibrate against weighbridge tickets instead of the on-board payload channel: "
         "a CSV with time (ISO 8601) and tonnes (or net_t, payload_t, weight_t), and truck "
         "where the logs are of several trucks; each ticket is matched to the cycle whose "
-        "start and end hold its time.",
+        "start and end hold its time."
     ),
 ]
 Name = Annotated[
     str | None,
-    typer.Option(
-        "--name",
-        metavar="NAME",
-        rich_help_panel=OUTPUTS,
-        help="Name of the calibrated profile (default <truck>-calibrated).",
-    ),
+    profile_name("Name of the calibrated profile (default <truck>-calibrated)."),
 ]
 TruckIdFrom = Annotated[
     str | None,
@@ -87,6 +60,7 @@ TruckIdFrom = Annotated[
 ]
 
 
+@reading(positions=False)
 def calibrate_payload(
     logs: Logs,
     out: Out,
@@ -94,21 +68,8 @@ def calibrate_payload(
     truck: TruckName = DEFAULT_TRUCK,
     name: Name = None,
     truck_id_from: TruckIdFrom = None,
-    units: Units = None,
-    column_map: ColumnMap = None,
-    machine: Machine = None,
+    read: ReadOptions = READ,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
-    strict: Strict = False,
-    max_bad_fraction: MaxBadFraction = DEFAULT_MAX_BAD_FRACTION,
-    keep_glitches: KeepGlitches = False,
-    timezone: Timezone = None,
-    time_format: TimeFormat = None,
-    dayfirst: DayFirst = None,
-    resample: Resample = None,
-    delimiter: Delimiter = None,
-    decimal: DecimalMark = None,
-    sheet: Sheet = None,
-    skip_rows: SkipRows = None,
     as_json: Json = False,
 ) -> None:
     """Fit the truck profile's payload_calibration to the logs' whole cycles, so that the
@@ -126,29 +87,7 @@ def calibrate_payload(
     """
     with user_errors(code=2):
         base = load_truck(truck)
-        read = read_options(
-            units=units,
-            column_map=column_map,
-            machine=machine,
-            strict=strict,
-            max_bad_fraction=max_bad_fraction,
-            keep_glitches=keep_glitches,
-            timezone=timezone,
-            time_format=time_format,
-            dayfirst=dayfirst,
-            resample=resample,
-            delimiter=delimiter,
-            decimal=decimal,
-            sheet=sheet,
-            skip_rows=skip_rows,
-            positions=None,  # the fit reads the logs' pressures and payload alone
-            positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
-            positions_sheet=None,
-            positions_truck=None,
-            positions_max_gap=DEFAULT_POSITIONS_MAX_GAP,
-            positions_offset="auto",
-        )
-        files = api.find_logs(logs, machine=machine)
+        files = api.find_logs(logs, machine=read.machine)
     # A wrong option, too little to fit: 2; a log or the tickets unreadable, the profile
     # not written: 1.
     with graded_errors():
@@ -161,8 +100,8 @@ def calibrate_payload(
             name=name,
             truck_id_from=truck_id_from,
             max_gap=max_gap,
-            on_log=_naming,
-            progress=_each_chunk,
+            on_log=on_log,
+            progress=on_chunk,
         )
     current["file"] = None
     result = done.calibration
@@ -170,16 +109,6 @@ def calibrate_payload(
         print_json(result.as_dict() | {"written": str(out)})
         return
     _print(result, out)
-
-
-def _naming(path: str) -> None:
-    """Called before each log: named by the guard should something unexpected happen."""
-    current["file"] = path
-
-
-def _each_chunk(_rows: int) -> None:
-    """Called at every chunk of a log: a signal a library swallowed is raised again."""
-    raise_if_signalled()
 
 
 def _number(value, digits: int) -> str:

@@ -3,100 +3,59 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
-import typer
 from rich.markup import escape
 from rich.table import Table
 
 from haulcli import api
 from haulcli.cli._common import console, graded_errors, print_json, say, user_errors
-from haulcli.cli._guard import current, raise_if_signalled
+from haulcli.cli._guard import current, on_chunk, on_log
 from haulcli.cli._options import (
-    DEFAULT_MAX_BAD_FRACTION,
     DEFAULT_MAX_GAP,
-    DEFAULT_POSITIONS_MAX_GAP,
-    DEFAULT_POSITIONS_TOLERANCE,
     DEFAULT_TRUCK,
-    OUTPUTS,
-    ColumnMap,
-    DayFirst,
-    DecimalMark,
-    Delimiter,
+    READ,
     Json,
-    KeepGlitches,
     Logs,
-    Machine,
-    MaxBadFraction,
     MaxGap,
-    Resample,
-    Sheet,
-    SkipRows,
-    Strict,
-    TimeFormat,
-    Timezone,
     TruckName,
-    Units,
-    read_options,
+    profile_name,
+    profile_out,
+    reading,
+    weighbridge_tickets,
 )
 from haulcli.profiles import load_truck
 
-#: The panel of the calibration's own options in the help.
-CALIBRATION = "Calibration"
+if TYPE_CHECKING:
+    from haulcli.api import ReadOptions
 
 Out = Annotated[
     Path,
-    typer.Option(
-        "--out",
-        "-o",
-        metavar="FILE",
-        rich_help_panel=OUTPUTS,
-        help="The fitted truck profile (TOML) to write.",
-    ),
+    profile_out("The fitted truck profile (TOML) to write."),
 ]
 Weighbridge = Annotated[
     Path | None,
-    typer.Option(
-        "--weighbridge",
-        metavar="TICKETS.csv",
-        rich_help_panel=CALIBRATION,
-        help="Refine the areas against weighbridge tickets instead of the on-board payload "
+    weighbridge_tickets(
+        "Refine the areas against weighbridge tickets instead of the on-board payload "
         "channel: a CSV with time (ISO 8601) and tonnes (or net_t, payload_t, weight_t); "
-        "each ticket is matched to the cycle whose start and end hold its time.",
+        "each ticket is matched to the cycle whose start and end hold its time."
     ),
 ]
 Name = Annotated[
     str | None,
-    typer.Option(
-        "--name",
-        metavar="NAME",
-        rich_help_panel=OUTPUTS,
-        help="Name of the fitted profile (default <truck>-fitted).",
-    ),
+    profile_name("Name of the fitted profile (default <truck>-fitted)."),
 ]
 
 
+@reading(positions=False)
 def fit_truck(
     logs: Logs,
     out: Out,
     truck: TruckName = DEFAULT_TRUCK,
     weighbridge: Weighbridge = None,
     name: Name = None,
-    units: Units = None,
-    column_map: ColumnMap = None,
-    machine: Machine = None,
+    read: ReadOptions = READ,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
-    strict: Strict = False,
-    max_bad_fraction: MaxBadFraction = DEFAULT_MAX_BAD_FRACTION,
-    timezone: Timezone = None,
-    time_format: TimeFormat = None,
-    dayfirst: DayFirst = None,
-    resample: Resample = None,
-    delimiter: Delimiter = None,
-    decimal: DecimalMark = None,
-    sheet: Sheet = None,
-    skip_rows: SkipRows = None,
-    keep_glitches: KeepGlitches = False,
     as_json: Json = False,
 ) -> None:
     """Fit a truck's struts to its own logs and write its profile.
@@ -115,29 +74,7 @@ def fit_truck(
     """
     with user_errors(code=2):
         base = load_truck(truck)
-        read = read_options(
-            units=units,
-            column_map=column_map,
-            machine=machine,
-            strict=strict,
-            max_bad_fraction=max_bad_fraction,
-            timezone=timezone,
-            time_format=time_format,
-            dayfirst=dayfirst,
-            resample=resample,
-            delimiter=delimiter,
-            decimal=decimal,
-            sheet=sheet,
-            skip_rows=skip_rows,
-            keep_glitches=keep_glitches,
-            positions=None,  # the fit reads the logs' pressures and payload alone
-            positions_tolerance=DEFAULT_POSITIONS_TOLERANCE,
-            positions_sheet=None,
-            positions_truck=None,
-            positions_max_gap=DEFAULT_POSITIONS_MAX_GAP,
-            positions_offset="auto",
-        )
-        files = api.find_logs(logs, machine=machine)
+        files = api.find_logs(logs, machine=read.machine)
     with graded_errors():
         done = api.fit_truck(
             files,
@@ -147,8 +84,8 @@ def fit_truck(
             weighbridge=weighbridge,
             name=name,
             max_gap=max_gap,
-            on_log=_naming,
-            progress=_each_chunk,
+            on_log=on_log,
+            progress=on_chunk,
         )
     current["file"] = None
     result = done.fit
@@ -170,13 +107,3 @@ def fit_truck(
     else:
         say("refined: {}", result.refinement["how"])
     say("wrote {} (pass it with --truck {})", out, out)
-
-
-def _naming(path: str) -> None:
-    """Called before each log: named by the guard should something unexpected happen."""
-    current["file"] = path
-
-
-def _each_chunk(_rows: int) -> None:
-    """Called at every chunk of a log: a signal a library swallowed is raised again."""
-    raise_if_signalled()

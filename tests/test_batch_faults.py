@@ -577,8 +577,8 @@ def test_a_workbook_declaring_more_rows_than_excel_is_refused_unread(run, made, 
 
 
 def test_a_sheet_without_its_dimension_is_counted_as_it_streams(made, tmp_path):
+    from haulcli.io.formats.workbook import MAX_ROWS, check_declared
     from haulcli.io.validation import ReadError
-    from haulcli.io.workbook import MAX_ROWS, check_declared
 
     book = _workbook(tmp_path / "rows.xlsx", made)
     rows = b"".join(b'<row r="%d"/>' % i for i in range(1, MAX_ROWS + 10))
@@ -603,7 +603,7 @@ def test_a_zip_bomb_workbook_is_refused_unread(run, made, tmp_path):
 
 
 def test_a_csv_line_past_the_cap_is_refused_with_its_number(run, made, tmp_path):
-    from haulcli.io.source import MAX_LINE_BYTES
+    from haulcli.io.formats.csv import MAX_LINE_BYTES
 
     log = tmp_path / "long_line.csv"
     lines = (made / "T01_2024-03-04.csv").read_text().splitlines(keepends=True)[:30]
@@ -617,7 +617,7 @@ def test_a_csv_line_past_the_cap_is_refused_with_its_number(run, made, tmp_path)
 def test_repeated_header_names_are_made_unique_in_linear_time():
     """The names as before (a repeat gets ``\\x00<n>``, the n-th of its name), and 100,000
     repeats of one name take as long as 100,000 names (was quadratic: 17 s for 64 KB)."""
-    from haulcli.io.source import _unique
+    from haulcli.io.formats.csv import _unique
 
     assert _unique(["t", "p", "p", "p", "q", "p"], extra=True) == [
         "t", "p", "p\x002", "p\x003", "q", "p\x004", "",

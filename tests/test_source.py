@@ -54,7 +54,7 @@ def test_missing_file_is_not_a_read_error(tmp_path):
 
 
 def test_skipped_lines_are_counted_beyond_those_kept(tmp_path, monkeypatch):
-    monkeypatch.setattr("haulcli.io.source.INVALID_LINES_KEPT", 2)
+    monkeypatch.setattr("haulcli.io.formats.csv.INVALID_LINES_KEPT", 2)
     skipped = SkippedLines()
     for text in ("1,2", "3", "4,5,6,7"):
         row = SimpleNamespace(text=text, actual_columns=text.count(",") + 1, expected_columns=3)
@@ -76,7 +76,7 @@ def test_skipped_lines_are_counted_beyond_those_kept(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("block", [1, 2, 3, 7, 1 << 20])
 def test_the_transcoder_notes_blank_lines_and_bytes_that_are_not_text(tmp_path, block):
-    from haulcli.io.source import Transcoder
+    from haulcli.io.formats.csv import Transcoder
 
     data = "h,x\r\n1,a\r\n\r\n2,b\n\n\n3,\xe9\n4,d".encode("latin-1")
     (tmp_path / "f.csv").write_bytes(data)

@@ -24,6 +24,7 @@ from haulcli.io.columns import (
     unit_of,
     words,
 )
+from haulcli.io.formats.trend import looks_trend
 from haulcli.io.validation import ReadError
 from haulcli.profiles import POSITIONS
 
@@ -155,8 +156,6 @@ def looks_like_header(cells: Sequence, mapped: Collection[str] = ()) -> bool:
     channels = {fold(n)[0] for n in names} | {c for c in MAPPABLE if c in mapped}
     timed = "time" in channels or "time" in mapped
     if timed and "field" in channels and not set(POSITIONS) & channels:
-        from haulcli.io.trend import looks_trend
-
         if looks_trend(names):  # a trend export: ReadTime, Parameter, Min, Max, Mean ...
             return True
     return timed and bool(set(POSITIONS) & channels or {"field", "value"} <= channels)

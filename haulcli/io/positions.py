@@ -190,50 +190,8 @@ _LAST: dict = {}
 
 
 def _read_feed(path: Path, options, sheet: str | None) -> Feed:
-    from haulcli.io.times import TimeReader
-    from haulcli.io.validation import Problems
-
-    suffix = path.suffix.lower()
-    if sheet is not None and suffix not in WORKBOOK_SUFFIXES:
-        raise UsageError(
-            f"positions_sheet {sheet!r}: {path} is not a workbook", field="positions_sheet"
-        )
-    if suffix in WORKBOOK_SUFFIXES:
-        tables = _workbook_tables(path, sheet)
-    elif suffix in GEOJSON_SUFFIXES:
-        tables = [("", _geojson_table(path))]
-    elif suffix in GPX_SUFFIXES:
-        tables = [("", _gpx_table(path))]
-    else:
-        tables = [("", _table(path))]
-    parts, kinds, time_kinds, rows, units = [], set(), set(), 0, []
-    for name, table in tables:
-        channels = _channels(table.column_names)
-        kind = _kind(channels)
-        if "time" not in channels or kind is None:
-            if len(tables) == 1 and not name:
-                raise _refuse(
-                    path,
-                    "expected a time column and latitude/longitude or x/y columns "
-                    f"(columns: {_names(table.column_names)})",
-                )
-            continue
-        kinds.add(kind)
-        problems = Problems(str(path))
-        reader = TimeReader(channels["time"], options, problems)
-        column = table.column(channels["time"]).combine_chunks()
-        times = reader(column, np.arange(len(column)))
-        time_kinds.add(times.kind)
-        a, b = (_floats(table.column(channels[c])) for c in POSITION_CHANNELS[kind])
-        speed = None
-        if "speed" in channels:
-            speed = _floats(table.column(channels["speed"]))
-            units.append(_speed_unit_of(channels["speed"]))
-        truck = None
-        if "truck" in channels:
-            truck = _texts(table.column(channels["truck"]))
-        parts.append((kind, times, a, b, speed, truck))
-        rows += len(table)
+    tables = _feed_tables(path, sheet)
+    parts, kinds, time_kinds, rows, units = _feed_parts(path, tables, options)
     if not parts:
         described = "; ".join(f"{n}: {_names(t.column_names, 6)}" for n, t in tables)
         raise _refuse(
@@ -267,6 +225,76 @@ def _read_feed(path: Path, options, sheet: str | None) -> Feed:
     speed = speed[good] if speed is not None else None
     trucks, code = np.unique(names.astype(str), return_inverse=True)
     code = code.reshape(-1).astype(np.int64)
+    (code, seconds, a, b, speed), duplicates, repeated, jumps = _cleaned(
+        kind, code, seconds, a, b, speed
+    )
+    feed = Feed(path, kind, seconds, a, b, None, code, [str(t) for t in trucks], time_kind,
+                rows, bad_rows, duplicates, repeated, jumps=jumps,
+                sheets=[n for n, _ in tables if n])  # fmt: skip
+    if speed is not None:
+        _feed_speed(feed, speed, units)
+    return feed
+
+
+def _feed_tables(path: Path, sheet: str | None) -> list:
+    """The fixes' tables, by the file's name: a workbook's sheets (named), or one table of
+    a GeoJSON, GPX, CSV or Parquet file."""
+    suffix = path.suffix.lower()
+    if sheet is not None and suffix not in WORKBOOK_SUFFIXES:
+        raise UsageError(
+            f"positions_sheet {sheet!r}: {path} is not a workbook", field="positions_sheet"
+        )
+    if suffix in WORKBOOK_SUFFIXES:
+        return _workbook_tables(path, sheet)
+    if suffix in GEOJSON_SUFFIXES:
+        return [("", _geojson_table(path))]
+    if suffix in GPX_SUFFIXES:
+        return [("", _gpx_table(path))]
+    return [("", _table(path))]
+
+
+def _feed_parts(path: Path, tables: list, options):
+    """Each table's fixes read: (kind, times, a, b, speed, truck) of those with a time and
+    a position, the kinds of position and of time met, the rows read and the speed
+    columns' units."""
+    from haulcli.io.times import TimeReader
+    from haulcli.io.validation import Problems
+
+    parts, kinds, time_kinds, rows, units = [], set(), set(), 0, []
+    for name, table in tables:
+        channels = _channels(table.column_names)
+        kind = _kind(channels)
+        if "time" not in channels or kind is None:
+            if len(tables) == 1 and not name:
+                raise _refuse(
+                    path,
+                    "expected a time column and latitude/longitude or x/y columns "
+                    f"(columns: {_names(table.column_names)})",
+                )
+            continue
+        kinds.add(kind)
+        problems = Problems(str(path))
+        reader = TimeReader(channels["time"], options, problems)
+        column = table.column(channels["time"]).combine_chunks()
+        times = reader(column, np.arange(len(column)))
+        time_kinds.add(times.kind)
+        a, b = (_floats(table.column(channels[c])) for c in POSITION_CHANNELS[kind])
+        speed = None
+        if "speed" in channels:
+            speed = _floats(table.column(channels["speed"]))
+            units.append(_speed_unit_of(channels["speed"]))
+        truck = None
+        if "truck" in channels:
+            truck = _texts(table.column(channels["truck"]))
+        parts.append((kind, times, a, b, speed, truck))
+        rows += len(table)
+    return parts, kinds, time_kinds, rows, units
+
+
+def _cleaned(kind: str, code, seconds, a, b, speed):
+    """The fixes without exact duplicates (a sheet of repeated rows), a truck's repeated
+    times (the first kept) and lone GPS jumps, sorted by truck, then time: the arrays, the
+    duplicates, the repeats at another place and the jumps dropped."""
     # Exact duplicates (a sheet of repeated rows), then a truck's repeated times.
     cols = [code.astype(float), seconds, a, b] + ([speed] if speed is not None else [])
     stack = np.stack([np.nan_to_num(c, nan=np.inf) for c in cols], axis=1)
@@ -298,20 +326,20 @@ def _read_feed(path: Path, options, sheet: str | None) -> Feed:
         keep = ~jumps
         code, seconds, a, b = code[keep], seconds[keep], a[keep], b[keep]
         speed = speed[keep] if speed is not None else None
-    feed = Feed(path, kind, seconds, a, b, None, code, [str(t) for t in trucks], time_kind,
-                rows, bad_rows, duplicates, repeated, jumps=int(jumps.sum()),
-                sheets=[n for n, _ in tables if n])  # fmt: skip
-    if speed is not None:
-        stated = {u for u in units if u is not None}
-        unit = stated.pop() if len(stated) == 1 else None
-        source = "header" if unit is not None else None
-        if unit is None:
-            unit = _speed_unit_from_values(feed, speed)
-            source = "values" if unit is not None else None
-        if unit is not None:
-            feed.speed_ms = speed * SPEED_UNITS[unit]
-            feed.speed_unit, feed.speed_unit_source = unit, source
-    return feed
+    return (code, seconds, a, b, speed), duplicates, repeated, int(jumps.sum())
+
+
+def _feed_speed(feed: Feed, speed, units: list) -> None:
+    """The fixes' speed in m/s, its unit from the headers, else from the values."""
+    stated = {u for u in units if u is not None}
+    unit = stated.pop() if len(stated) == 1 else None
+    source = "header" if unit is not None else None
+    if unit is None:
+        unit = _speed_unit_from_values(feed, speed)
+        source = "values" if unit is not None else None
+    if unit is not None:
+        feed.speed_ms = speed * SPEED_UNITS[unit]
+        feed.speed_unit, feed.speed_unit_source = unit, source
 
 
 def _channels(names: list[str]) -> dict[str, str]:
@@ -441,8 +469,8 @@ def _workbook_tables(path: Path, sheet: str | None):
     import pyarrow as pa
     import python_calamine
 
-    from haulcli.io.source import PREAMBLE_LINES
-    from haulcli.io.workbook import _cells, _column
+    from haulcli.io.formats.base import PREAMBLE_LINES
+    from haulcli.io.formats.workbook import _cells, _column
 
     try:
         book = python_calamine.CalamineWorkbook.from_path(str(path))
@@ -972,6 +1000,42 @@ def find_offset(fix_s, fa, fb, kind, log_t, log_d, log_unknown, max_gap_s=MAX_GA
     if second is not None and not np.isfinite(r[second]):
         second = None
     # Fine: each fix step's distance against the log's over the step, to the second.
+    fine = _fine_match(fs, step_d, ok_step, log_t, log_d, log_unknown)
+    best_r, best_fine, count = fine(coarse)
+    if not np.isfinite(best_r):
+        out["reason"] = "too few fix steps inside the log to match the clocks"
+        return out
+    out.update(offset_s=float(best_fine), match=round(float(best_r), 3), intervals=count)
+    runner_up = -1.0
+    if second is not None:
+        other_r, other_o, _ = fine(int(lags[second]))
+        if np.isfinite(other_r):
+            runner_up = float(other_r)
+            out["next_best"] = round(runner_up, 3)
+            out["next_best_offset_s"] = float(other_o)
+    clear = best_r >= CLEAR_MATCH and best_r - runner_up >= CLEAR_MARGIN
+    out["clear"] = bool(clear)
+    if not clear:
+        out["reason"] = _unclear(best_r, best_fine, runner_up, out["next_best_offset_s"])
+    return out
+
+
+def _unclear(best_r: float, best_fine: float, runner_up: float, other) -> str:
+    """Why a clock match is not clear: too weak, or about as good at another offset."""
+    return f"the log's ground speed matches the fixes' only {best_r:.2f} at " + (
+        f"{best_fine:+.0f} s, about as well as at {other:+.0f} s ({runner_up:.2f})"
+        if best_r - runner_up < CLEAR_MARGIN
+        else f"{best_fine:+.0f} s"
+    )
+
+
+def _fine_match(fs, step_d, ok_step, log_t, log_d, log_unknown):
+    """The fine match about a lag: ``fine(around)`` gives the best r of each fix step's
+    straight-line distance against the distance the log drove over the step's seconds,
+    within 10 s of ``around``, with its offset and the steps matched."""
+    t0, t1 = float(log_t[0]), float(log_t[-1])
+    g0 = int(np.floor(t0))
+    n_log = int(np.floor(t1)) - g0 + 1
     starts, ends = fs[:-1][ok_step], fs[1:][ok_step]
     dist = step_d[ok_step]
     stride = max(len(starts) // FINE_STEPS, 1)  # a long log: every stride-th step
@@ -1001,28 +1065,7 @@ def find_offset(fix_s, fa, fb, kind, log_t, log_d, log_unknown, max_gap_s=MAX_GA
                 best_o, best_r, count = int(o), rr, int(np.count_nonzero(use))
         return best_r, best_o, count
 
-    best_r, best_fine, count = fine(coarse)
-    if not np.isfinite(best_r):
-        out["reason"] = "too few fix steps inside the log to match the clocks"
-        return out
-    out.update(offset_s=float(best_fine), match=round(float(best_r), 3), intervals=count)
-    runner_up = -1.0
-    if second is not None:
-        other_r, other_o, _ = fine(int(lags[second]))
-        if np.isfinite(other_r):
-            runner_up = float(other_r)
-            out["next_best"] = round(runner_up, 3)
-            out["next_best_offset_s"] = float(other_o)
-    clear = best_r >= CLEAR_MATCH and best_r - runner_up >= CLEAR_MARGIN
-    out["clear"] = bool(clear)
-    if not clear:
-        out["reason"] = f"the log's ground speed matches the fixes' only {best_r:.2f} at " + (
-            f"{best_fine:+.0f} s, about as well as at {out['next_best_offset_s']:+.0f} s "
-            f"({runner_up:.2f})"
-            if best_r - runner_up < CLEAR_MARGIN
-            else f"{best_fine:+.0f} s"
-        )
-    return out
+    return fine
 
 
 def _blocks(values: np.ndarray, size: int) -> np.ndarray:

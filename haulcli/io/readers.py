@@ -8,8 +8,8 @@ Every problem met on the way is added to a :class:`~haulcli.io.validation.Proble
 a bad cell costs only its sample (or, in the time column, its line), and nothing raises
 for bad data except a log that cannot be read at all.
 
-The parts, each with one job: :mod:`~haulcli.io.source` reads the file (and
-:mod:`~haulcli.io.workbook` a workbook), :mod:`~haulcli.io.plan` names each column's
+The parts, each with one job: :mod:`~haulcli.io.source` opens the file in its format
+(:mod:`~haulcli.io.formats`: CSV, Parquet, a workbook), :mod:`~haulcli.io.plan` names each column's
 channel and unit, :mod:`~haulcli.io.convert` turns cells into numbers,
 :mod:`~haulcli.io.times` reads the times, :mod:`~haulcli.io.canonical` converts each
 batch, :mod:`~haulcli.io.pivot` pivots the long layout and :mod:`~haulcli.io.rate`
@@ -28,18 +28,15 @@ from haulcli.io import plan, rate
 from haulcli.io.canonical import BatchConverter
 from haulcli.io.chunk import TIME_TYPE, Chunk
 from haulcli.io.columns import OPTIONAL_CHANNELS
+from haulcli.io.formats.base import BATCH_ROWS, CSV_BLOCK_BYTES
 from haulcli.io.pivot import LongFields, complete_seconds, pivot
 from haulcli.io.plan import parse_column_map
 from haulcli.io.source import Source
 from haulcli.io.times import TimeOptions, check_time_format, zone
-from haulcli.io.trend import TrendExport, looks_trend
+from haulcli.io.trend import TrendExport
 from haulcli.io.validation import Problems, ReadError
 
-__all__ = ["TIME_TYPE", "Chunk", "LogReader", "parse_column_map"]
-
-#: Rows per chunk for Parquet; CSV blocks of this many bytes hold about as many rows.
-BATCH_ROWS = 1 << 16
-CSV_BLOCK_BYTES = 1 << 22
+__all__ = ["BATCH_ROWS", "CSV_BLOCK_BYTES", "TIME_TYPE", "Chunk", "LogReader", "parse_column_map"]
 
 
 def check_resample(method: str | None) -> None:
@@ -118,16 +115,10 @@ class LogReader:
         self._source: Source | None = None
         self._finished = False
         try:
-            mapped = tuple((column_map or {}).values())
-            self._source = Source(path, delimiter, decimal, sheet, skip_rows, mapped)
-            if looks_trend(self._source.headers):  # intervals, not seconds: not ours
-                source, self._source = self._source, None
-                raise TrendExport(source)
-            self.plan = _resolve(self._source, column_map, options)
+            self._source, self.plan = _open(
+                path, column_map, options, delimiter, decimal, sheet, skip_rows
+            )
         except ReadError as exc:
-            if self._source is not None:
-                self._source.close()
-            self._source = None
             self._fail(exc)
         self.format = self._source.format
         self.headers = self._source.headers
@@ -195,7 +186,7 @@ class LogReader:
         """The log as canonical chunks, in file order (the file is read once)."""
         stream = self._pieces()
         if self._long is not None:
-            stream = self._pivoted(stream)
+            stream = _pivoted(self, stream)
         step = None if self.rate_hz is None else 1.0 / self.rate_hz
         if self.resample and step is not None and step < rate.FAST_STEP_S:
             stream = rate.resample(stream, self.resample)
@@ -259,15 +250,6 @@ class LogReader:
         except ReadError as exc:
             self._fail(exc)
 
-    def _pivoted(self, frames) -> Iterator[Chunk]:
-        time_column = self.columns["time"]
-        assert self._long is not None  # only a long log's frames are pivoted
-        for frame in complete_seconds(frames):
-            yield pivot(
-                frame, self.time_kind, self._long.optional, self.problems, time_column,
-                self.missing,
-            )  # fmt: skip
-
     # -- afterwards ------------------------------------------------------------------
 
     def line(self, row: int) -> int:
@@ -280,6 +262,33 @@ class LogReader:
         self._converted.close()
         assert self._source is not None  # open from a successful start on
         self._source.close()
+
+
+def _pivoted(reader: LogReader, frames) -> Iterator[Chunk]:
+    """A long log's sample frames as chunks, second by second."""
+    time_column = reader.columns["time"]
+    assert reader._long is not None  # only a long log's frames are pivoted
+    for frame in complete_seconds(frames):
+        yield pivot(
+            frame, reader.time_kind, reader._long.optional, reader.problems, time_column,
+            reader.missing,
+        )  # fmt: skip
+
+
+def _open(
+    path, column_map, options, delimiter, decimal, sheet, skip_rows
+) -> tuple[Source, plan.ColumnPlan]:
+    """The log's source and its column plan; a trend export handed on, opened
+    (:class:`TrendExport`: intervals, not seconds)."""
+    mapped = tuple((column_map or {}).values())
+    source = Source(path, delimiter, decimal, sheet, skip_rows, mapped)
+    if source.trend:
+        raise TrendExport(source)
+    try:
+        return source, _resolve(source, column_map, options)
+    except ReadError:
+        source.close()
+        raise
 
 
 def _resolve(source: Source, column_map, options) -> plan.ColumnPlan:

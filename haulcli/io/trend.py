@@ -21,7 +21,7 @@ a repeated row (``duplicate-time``); each costs only its row.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,54 +29,15 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from haulcli.errors import HaulError
-from haulcli.io.columns import CHANNEL_KIND, UNITS, fold, words
+from haulcli.io.columns import CHANNEL_KIND, UNITS, fold
+from haulcli.io.formats.base import BATCH_ROWS, CSV_BLOCK_BYTES
+from haulcli.io.formats.trend import STATS, trend_columns
 from haulcli.io.unit_check import PLAUSIBLE_KPA
 from haulcli.io.validation import PLAUSIBLE_CHANNELS, Problems, ReadError
 from haulcli.profiles import POSITIONS
 
-#: The statistics a trend row holds, to the header words that name each.
-STATS = {
-    "samples": {"samples", "count", "n", "sample"},
-    "min": {"min", "minimum"},
-    "max": {"max", "maximum"},
-    "mean": {"mean", "average", "avg"},
-    "median": {"median"},
-}
-#: Statistics a trend export must have (samples and median are used when present).
-NEEDED_STATS = ("min", "max", "mean")
 #: Channels a trend export is read for: the pressures, ground speed and payload.
 CHANNELS = (*POSITIONS, "speed", "payload")
-
-
-def stat_of(header: str) -> str | None:
-    """Which statistic a header names (``Min``, ``Maximum``, ``Samples``), or None."""
-    tokens = words(header)
-    if len(tokens) != 1:
-        return None
-    return next((s for s, names in STATS.items() if tokens[0] in names), None)
-
-
-def trend_columns(headers: Sequence[str]) -> dict[str, str] | None:
-    """The columns of a trend export (``time``, ``field`` and each statistic, to their
-    headers), or None when the headers are not those of one: a time and a parameter
-    column, the statistics of :data:`NEEDED_STATS`, and no pressure column of its own."""
-    columns: dict[str, str] = {}
-    for header in headers:
-        name = str(header).strip()
-        channel, _ = fold(name)
-        if channel in POSITIONS:
-            return None
-        key = channel if channel in ("time", "field") else stat_of(name)
-        if key is not None and key not in columns:
-            columns[key] = name
-    if not {"time", "field", *NEEDED_STATS} <= set(columns):
-        return None
-    return columns
-
-
-def looks_trend(headers: Sequence[str]) -> bool:
-    """Whether the headers are a trend export's (:func:`trend_columns`)."""
-    return trend_columns(headers) is not None
 
 
 @dataclass
@@ -169,13 +130,62 @@ def read_trend(
         A file with no usable interval, or without any strut pressure parameter.
     """
     from haulcli.io.convert import numbers
-    from haulcli.io.plan import field_channel, unit_options
-    from haulcli.io.readers import BATCH_ROWS, CSV_BLOCK_BYTES
     from haulcli.io.time_forms import TimeOptions
 
     columns = trend_columns(source.headers)
     if columns is None:
         raise ReadError("missing-column", "not a trend export")
+    table, rows = _table(source, columns, machine)
+    parameters, met_units, channel_of = _parameters(table, columns, units)
+    times, assumed = _times(
+        table[columns["time"]].combine_chunks(), rows, columns["time"], problems,
+        time_options or TimeOptions(),
+    )  # fmt: skip
+    decimal = getattr(source, "decimal", ".")
+    scale = np.ones(table.num_rows)
+    for channel, unit in met_units.items():
+        if unit is not None:
+            scale[channel_of == CHANNELS.index(channel)] = UNITS[CHANNEL_KIND[channel]][unit]
+    stats = {}
+    for stat in STATS:
+        if stat in columns:
+            values, _ = numbers(
+                table[columns[stat]].combine_chunks(), rows, columns[stat], problems, decimal
+            )
+            stats[stat] = values if stat == "samples" else values * scale
+        else:
+            stats[stat] = np.full(table.num_rows, np.nan)
+    keep = times.good & (channel_of >= 0)
+    keep &= _check_rows(stats, channel_of, rows, problems, columns, keep)
+    if not keep.any():
+        raise ReadError("empty", "no trend row with a usable time and a strut pressure")
+    seconds = times.seconds
+    starts = np.unique(seconds[keep])
+    interval = _interval(starts)
+    length = np.minimum(np.diff(np.r_[starts, starts[-1] + interval]), interval)
+    where = np.searchsorted(starts, seconds)
+    named = (parameters, met_units)
+    channels = _channels(starts, where, keep, channel_of, stats, rows, problems, columns, named)
+    _report_gaps(starts, interval, problems, columns, assumed)
+    _report_missing(channels, problems, columns)
+    source.finish(problems)
+    return TrendLog(
+        starts,
+        length,
+        interval,
+        times.kind or "seconds",
+        channels,
+        columns,
+        parameters,
+        int(table.num_rows),
+        source.format,
+        assumed,
+    )
+
+
+def _table(source, columns: dict[str, str], machine: str | None) -> tuple[pa.Table, np.ndarray]:
+    """The export's rows (of ``machine``'s, where it names machines) and their 0-based
+    rows; refused where it holds none, or several machines and no ``--machine``."""
     names = [c for c in source.headers if c in columns.values()]
     machine_column = next((h for h in source.headers if fold(h)[0] == "name"), None)
     if machine_column:
@@ -206,6 +216,15 @@ def read_trend(
             pc.equal(pc.utf8_trim_whitespace(table[machine_column]), machine), False
         )
         table, rows = table.filter(keep), rows[np.asarray(keep, bool)]
+    return table, rows
+
+
+def _parameters(table: pa.Table, columns: dict[str, str], units):
+    """Every parameter met, to the channel it is read as (None: not read); each channel's
+    unit, as its parameter's name gives it; each row's channel (an index of
+    :data:`CHANNELS`, -1 for none). Refused without a strut pressure parameter."""
+    from haulcli.io.plan import field_channel, unit_options
+
     options = unit_options(units)
     parameters: dict[str, str | None] = {}
     met_units: dict[str, str | None] = {}
@@ -231,33 +250,14 @@ def read_trend(
         )
     indices = encoded.indices.fill_null(len(names)).to_numpy(zero_copy_only=False)
     channel_of = code_of_name[indices]
-    times, assumed = _times(
-        table[columns["time"]].combine_chunks(), rows, columns["time"], problems,
-        time_options or TimeOptions(),
-    )  # fmt: skip
-    decimal = getattr(source, "decimal", ".")
-    scale = np.ones(table.num_rows)
-    for channel, unit in met_units.items():
-        if unit is not None:
-            scale[channel_of == CHANNELS.index(channel)] = UNITS[CHANNEL_KIND[channel]][unit]
-    stats = {}
-    for stat in STATS:
-        if stat in columns:
-            values, _ = numbers(
-                table[columns[stat]].combine_chunks(), rows, columns[stat], problems, decimal
-            )
-            stats[stat] = values if stat == "samples" else values * scale
-        else:
-            stats[stat] = np.full(table.num_rows, np.nan)
-    keep = times.good & (channel_of >= 0)
-    keep &= _check_rows(stats, channel_of, rows, problems, columns, keep)
-    if not keep.any():
-        raise ReadError("empty", "no trend row with a usable time and a strut pressure")
-    seconds = times.seconds
-    starts = np.unique(seconds[keep])
-    interval = _interval(starts)
-    length = np.minimum(np.diff(np.r_[starts, starts[-1] + interval]), interval)
-    where = np.searchsorted(starts, seconds)
+    return parameters, met_units, channel_of
+
+
+def _channels(starts, where, keep, channel_of, stats, rows, problems: Problems, columns, named):
+    """Each channel's statistics spread over the intervals (``where`` each row's), a
+    second row of a channel for one interval dropped as a repeat; ``named`` the
+    parameters and the channels' units (:func:`_parameters`)."""
+    parameters, met_units = named
     channels: dict[str, Channel] = {}
     for channel in CHANNELS:
         mine = np.flatnonzero(keep & (channel_of == CHANNELS.index(channel)))
@@ -289,21 +289,7 @@ def read_trend(
             next(n for n, c in parameters.items() if c == channel),
             met_units.get(channel),
         )
-    _report_gaps(starts, interval, problems, columns, assumed)
-    _report_missing(channels, problems, columns)
-    source.finish(problems)
-    return TrendLog(
-        starts,
-        length,
-        interval,
-        times.kind or "seconds",
-        channels,
-        columns,
-        parameters,
-        int(table.num_rows),
-        source.format,
-        assumed,
-    )
+    return channels
 
 
 def _times(column, rows, name: str, problems: Problems, options):

@@ -382,7 +382,14 @@ class Screen:
             if p in self.absent:
                 valid[p] = np.zeros(len(seconds), bool)
             else:
-                valid[p] = self._pressures(p, chunk, keep)
+                valid[p] = _screen_pressures(
+                    self.problems,
+                    self.columns[p],
+                    chunk.pressure[p],
+                    chunk.text[p],
+                    chunk.row,
+                    keep,
+                )
         self._glitches(chunk, keep, valid, getattr(chunk, "following", None))
         for p in chunk.pressure:
             if p not in self.absent:
@@ -465,28 +472,6 @@ class Screen:
         self.gaps += int(gap.sum())
         self.missing_seconds += float(missing.sum())
 
-    def _pressures(self, position, chunk, keep):
-        values, rows = chunk.pressure[position], chunk.row
-        column = self.columns[position]
-        missing = np.isnan(values) & ~chunk.text[position] & keep
-        nonpositive = (values <= 0) & keep
-        low, high = PLAUSIBLE_KPA
-        implausible = ((values > 0) & ((values < low) | (values > high))) & keep
-        self.problems.add_rows("missing-sample", "a blank or NaN pressure", rows[missing], column)
-        where = np.flatnonzero(nonpositive)
-        self.problems.add_rows(
-            "non-positive", "a zero or negative pressure", rows[where], column, values[where]
-        )
-        where = np.flatnonzero(implausible)
-        self.problems.add_rows(
-            "implausible",
-            f"a pressure outside {_PLAUSIBLE_TEXT}",
-            rows[where],
-            column,
-            values[where],
-        )
-        return keep & (values >= low) & (values <= high)
-
     def finish(self, units: dict, expected: dict | None = None) -> None:
         """File-level checks once every chunk has been screened: is the log mostly bad,
         are its times all one, is the unit plausible?
@@ -496,55 +481,80 @@ class Screen:
         floor check is made.
         """
         self.pressures.check_units(self.problems, units, expected, self.columns, self.absent)
-        self._mostly_bad()
+        _mostly_bad(self)
 
-    def _mostly_bad(self) -> None:
-        limit = self.max_bad_fraction
-        unreadable = self.problems.counts.get("unreadable-time", 0)
-        lines = self.rows + self.repeats + self.backwards + unreadable
-        if self.rows == 1 and self.repeats:
-            self.problems.add(
-                "bad-time",
-                f"all {lines - unreadable} usable times are the same ({self.first_time}): "
-                "no usable seconds",
-                column=self.time_column,
-                value=self.first_time,
+
+def _screen_pressures(problems: Problems, column: str, values, text, rows, keep):
+    """One position's pressures of a chunk screened: blank, non-positive and implausible
+    samples among the kept rows recorded; the kept rows whose sample is usable."""
+    missing = np.isnan(values) & ~text & keep
+    nonpositive = (values <= 0) & keep
+    low, high = PLAUSIBLE_KPA
+    implausible = ((values > 0) & ((values < low) | (values > high))) & keep
+    problems.add_rows("missing-sample", "a blank or NaN pressure", rows[missing], column)
+    where = np.flatnonzero(nonpositive)
+    problems.add_rows(
+        "non-positive", "a zero or negative pressure", rows[where], column, values[where]
+    )
+    where = np.flatnonzero(implausible)
+    problems.add_rows(
+        "implausible",
+        f"a pressure outside {_PLAUSIBLE_TEXT}",
+        rows[where],
+        column,
+        values[where],
+    )
+    return keep & (values >= low) & (values <= high)
+
+
+def _mostly_bad(screen: Screen) -> None:
+    """A log mostly bad, or whose times are all one (at :meth:`Screen.finish`)."""
+    limit = screen.max_bad_fraction
+    unreadable = screen.problems.counts.get("unreadable-time", 0)
+    lines = screen.rows + screen.repeats + screen.backwards + unreadable
+    if screen.rows == 1 and screen.repeats:
+        screen.problems.add(
+            "bad-time",
+            f"all {lines - unreadable} usable times are the same ({screen.first_time}): "
+            "no usable seconds",
+            column=screen.time_column,
+            value=screen.first_time,
+        )
+    elif lines and (lines - screen.rows) / lines > limit:
+        share = (lines - screen.rows) / lines
+        why = "(unreadable, repeated or backwards)"
+        if screen.backwards > limit * lines:  # each line before the one above it
+            why = (
+                f"(their times step back: the log runs backwards, newest first, "
+                f"{screen.backwards} of {lines} lines behind the one above them; haulcli "
+                "reads a log oldest first: sort it by time, or export it oldest first)"
             )
-        elif lines and (lines - self.rows) / lines > limit:
-            share = (lines - self.rows) / lines
-            why = "(unreadable, repeated or backwards)"
-            if self.backwards > limit * lines:  # each line before the one above it
-                why = (
-                    f"(their times step back: the log runs backwards, newest first, "
-                    f"{self.backwards} of {lines} lines behind the one above them; haulcli "
-                    "reads a log oldest first: sort it by time, or export it oldest first)"
-                )
-            self.problems.add(
+        screen.problems.add(
+            "mostly-bad",
+            f"{share:.0%} of the lines have no usable time {why}, more than "
+            f"--max-bad-fraction {limit:g} allows",
+            column=screen.time_column,
+            value=f"{share:.3g}",
+        )
+    for position in POSITIONS:
+        if position in screen.absent or not screen.rows:
+            continue
+        share = screen.pressures.dropped[position] / screen.rows
+        if share > limit:
+            likely = screen.pressures.likely.get(position)
+            cause = (
+                f": the unit looks wrong (it looks like {_UNIT_TEXT.get(likely, likely)}: "
+                f"pass --units {likely})"
+                if likely
+                else ""
+            )
+            screen.problems.add(
                 "mostly-bad",
-                f"{share:.0%} of the lines have no usable time {why}, more than "
-                f"--max-bad-fraction {limit:g} allows",
-                column=self.time_column,
+                f"{share:.0%} of the {position} samples are unusable (blank, text, zero "
+                f"or implausible), more than --max-bad-fraction {limit:g} allows{cause}",
+                column=screen.columns[position],
                 value=f"{share:.3g}",
             )
-        for position in POSITIONS:
-            if position in self.absent or not self.rows:
-                continue
-            share = self.pressures.dropped[position] / self.rows
-            if share > limit:
-                likely = self.pressures.likely.get(position)
-                cause = (
-                    f": the unit looks wrong (it looks like {_UNIT_TEXT.get(likely, likely)}: "
-                    f"pass --units {likely})"
-                    if likely
-                    else ""
-                )
-                self.problems.add(
-                    "mostly-bad",
-                    f"{share:.0%} of the {position} samples are unusable (blank, text, zero "
-                    f"or implausible), more than --max-bad-fraction {limit:g} allows{cause}",
-                    column=self.columns[position],
-                    value=f"{share:.3g}",
-                )
 
 
 def glitches(values: dict, seconds: np.ndarray, step_s: float = 1.0) -> dict:

@@ -3,7 +3,7 @@
 Read with python-calamine: every sheet that holds the log, in order (a VIMS export often
 holds a sheet a day), or the one ``--sheet`` names. A sheet's header is its first row
 that looks like a log's header (a time column and strut pressures, within
-:data:`~haulcli.io.source.PREAMBLE_LINES` rows: a title above it is passed over), or the
+:data:`~haulcli.io.formats.base.PREAMBLE_LINES` rows: a title above it is passed over), or the
 row ``--skip-rows`` says; a units row under it is read as the columns' units. A sheet
 holding no log (a cover sheet: ``Report | VIMS export``) is passed over whatever its
 place; a sheet that does but lacks one of the log's columns (by name, in any order) is
@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
+from haulcli.io.formats.base import PREAMBLE_LINES
 from haulcli.io.validation import Problems, ReadError
 
 #: Excel's own limit of a sheet's rows: a workbook that says it holds more is refused
@@ -130,7 +131,6 @@ def _log_header_row(rows: list[list], skip_rows: int | None, mapped) -> int | No
     """The index of a sheet's log header: row ``skip_rows`` (``--skip-rows``), else the
     first that looks like one within the preamble rows; None where none does."""
     from haulcli.io.plan import looks_like_header
-    from haulcli.io.source import PREAMBLE_LINES
 
     if skip_rows is not None:
         return skip_rows if skip_rows < len(rows) else None
@@ -163,9 +163,10 @@ class Workbook:
         header and data (``empty``).
     """
 
-    def __init__(self, path: Path, sheet: str | None = None, skip_rows=None, mapped=()):
-        from haulcli.io.source import PREAMBLE_LINES
+    #: Numbers are cells of their own: no decimal mark to sniff.
+    decimal = "."
 
+    def __init__(self, path: Path, sheet: str | None = None, skip_rows=None, mapped=()):
         self._book = _open(path)
         self.sheets = list(self._book.sheet_names)
         names = list(self.sheets)
@@ -215,8 +216,6 @@ class Workbook:
     def describe(self) -> str:
         """The workbook's sheets and their first rows, for a message: ``'Cover' (Report,
         VIMS export), 'Data' (...)``."""
-        from haulcli.io.source import PREAMBLE_LINES
-
         parts = []
         for name in self.sheets:
             cells = self.first_rows.get(name)
@@ -253,7 +252,9 @@ class Workbook:
         except Exception as exc:  # a sheet calamine cannot parse
             raise ReadError("unreadable", f"sheet {name!r} cannot be read: {exc}") from None
 
-    def batches(self, columns: list[str], batch_rows: int) -> Iterator[pa.RecordBatch]:
+    def batches(
+        self, columns: list[str], batch_rows: int, block_bytes: int = 0
+    ) -> Iterator[pa.RecordBatch]:
         """The named columns of every sheet in order, ``batch_rows`` rows at a time."""
         for name in self.names:
             rows = self._rows(name)

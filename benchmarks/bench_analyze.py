@@ -205,7 +205,7 @@ def main() -> None:
     log = work / f"truck_{args.seconds}s_seed{args.seed}.parquet"
     if not log.exists():
         start = time.perf_counter()
-        from haulcli import synth
+        from haulcli.synth import cycles as synth
 
         synth.write(log, 1, args.seed, seconds=args.seconds)
         print(
@@ -296,7 +296,7 @@ def main() -> None:
     # The summary is to stay a summary: about the same size for a log a tenth as long.
     short = work / f"truck_{n // 10}s_seed{args.seed}.parquet"
     if not short.exists():
-        from haulcli import synth
+        from haulcli.synth import cycles as synth
 
         synth.write(short, 1, args.seed, seconds=n // 10)
     for ground, size in sizes.items():

@@ -1,7 +1,7 @@
 """Benchmark: haulcli batch over a fleet's day logs, one worker, two, and a dask cluster.
 
 Generates 48 one-day logs (86,400 s each: 8 trucks x 6 days, Parquet) once with
-:mod:`haulcli.synth` and keeps them in ``bench_output/batch_logs/``, then times, each in
+:mod:`haulcli.synth.cycles` and keeps them in ``bench_output/batch_logs/``, then times, each in
 its own process and best of ``--repeat`` runs, ``haulcli batch LOGS --out DIR --seconds
 none --force --quiet`` with:
 
@@ -56,7 +56,7 @@ def make_logs(
         logs.append(folder / f"T{truck:02}" / f"T{truck:02}_{day.format(number)}.parquet")
     missing = [log for log in logs if not log.exists()]
     if missing:
-        from haulcli import synth
+        from haulcli.synth import cycles as synth
 
         start = time.perf_counter()
         for log in missing:

@@ -6,7 +6,7 @@ cluster at ``--scheduler ADDRESS``, and times in the same run, each in its own p
 ``haulcli batch LOGS --out DIR --seconds FMT --force --quiet`` with ``--jobs 1``,
 ``--jobs 2`` and ``--executor dask --scheduler ADDRESS``, the three interleaved, median
 of ``--repeat`` rounds. The logs (``--logs`` of ``--seconds`` s each, Parquet) are made
-once with :mod:`haulcli.synth` under ``bench_output/dask_logs_<seconds>s/``.
+once with :mod:`haulcli.synth.cycles` under ``bench_output/dask_logs_<seconds>s/``.
 
 Prints each wall time, the cluster's against the pool's and one job's, and the tasks'
 time on the workers (from the scheduler's task stream: what the cluster itself spent on
@@ -44,7 +44,7 @@ def make_logs(folder: Path, count: int, seconds: int) -> list[Path]:
     logs = [folder / f"T{k + 1:02}_log.parquet" for k in range(count)]
     missing = [log for log in logs if not log.exists()]
     if missing:
-        from haulcli import synth
+        from haulcli.synth import cycles as synth
 
         folder.mkdir(parents=True, exist_ok=True)
         start = time.perf_counter()

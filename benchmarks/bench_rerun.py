@@ -2,7 +2,7 @@
 
 Generates ``--logs`` short logs (``--seconds`` each, 2,000 by default: the fleet tables'
 and the up-to-date check's costs depend on the number of logs, hardly on their length)
-with :mod:`haulcli.synth` (what ``haulcli sample`` writes), ``--trucks`` trucks a day
+with :mod:`haulcli.synth.cycles` (what ``haulcli sample`` writes), ``--trucks`` trucks a day
 each, kept in ``bench_output/rerun_logs_<N>x<S>s/``; then, each ``haulcli batch LOGS --out
 DIR --quiet`` in a process of its own, the command timed as a user sees it (start-up,
 finding the logs, the up-to-date check of every log and the fleet tables):
@@ -76,7 +76,7 @@ def main() -> None:
     runs["first batch (every log analyzed)"] = timed(common)
     runs["re-run, nothing changed"] = timed(common)
     changed = logs[len(logs) // 2]
-    from haulcli import synth
+    from haulcli.synth import cycles as synth
 
     synth.write(changed, 1, 7, seconds=args.seconds, scenario="mixed")  # other bytes
     runs["re-run, one log changed"] = timed(common)

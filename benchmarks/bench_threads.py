@@ -72,7 +72,7 @@ def main() -> None:
     args.work.mkdir(exist_ok=True)
     log = args.work / f"truck_{args.seconds}s_seed{args.seed}.parquet"
     if not log.exists():
-        from haulcli import synth
+        from haulcli.synth import cycles as synth
 
         start = time.perf_counter()
         synth.write(log, 1, args.seed, seconds=args.seconds)

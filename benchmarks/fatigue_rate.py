@@ -2,7 +2,7 @@
 
 A loaded rear strut (LR of the ``cat-797b`` profile at its 1 g force, 2080 kN) drives over
 random roads of ISO 8608 classes. Its response is haulcli's two-mass model (thesis
-[7.2]–[7.3], :mod:`haulcli.models.dynamics`, built by :func:`haulcli.simulation.setup`):
+[7.2]–[7.3], :mod:`haulcli.models.dynamics`, built by :func:`haulcli.pipeline.simulation.setup`):
 the model is linear, so the long runs are integrated exactly as a linear system
 (``scipy.signal.lsim`` of the same equations, 200 Hz, the road linear between samples),
 and the first ``--check`` seconds of each speed's first road are also run through
@@ -38,9 +38,9 @@ import time
 import numpy as np
 from scipy import signal
 
-from haulcli import simulation
 from haulcli.models import dynamics, fatigue
 from haulcli.models.suspension import N_PER_KN
+from haulcli.pipeline import simulation
 from haulcli.profiles import load_truck
 
 #: ISO 8608 classes: G_d(n0) at n0 = 0.1 cycle/m, the class's geometric mean. [m³]

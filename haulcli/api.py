@@ -53,19 +53,20 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     import polars as pl
     import pyarrow as pa
 
-    from haulcli.comparison import Comparison
     from haulcli.fleet import Batch, LogResult
     from haulcli.fleet.executors import Runner
     from haulcli.io.columns import PRESSURE_UNITS, RESAMPLE_METHODS
+    from haulcli.io.cycle_file import cycle_rows
     from haulcli.io.validation import Problems
     from haulcli.jobs import ReadOptions
     from haulcli.jobs import Result as LogRun
     from haulcli.pipeline import Options
+    from haulcli.pipeline.simulation import SWEEPS, Road
     from haulcli.profiles import Ground, Truck
-    from haulcli.reference import Check
+    from haulcli.reports.comparison import Comparison
     from haulcli.reports.fields import field_groups as summary_fields
-    from haulcli.simulation import SWEEPS, Road
-    from haulcli.synth import FAULTS, SCENARIOS
+    from haulcli.synth.cycles import FAULTS, SCENARIOS
+    from haulcli.thesis import Check
 
     #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
     LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
@@ -105,6 +106,7 @@ __all__ = [
     "check_log",
     "check_out",
     "compare",
+    "cycle_rows",
     "draw_log",
     "export_profile",
     "find_logs",
@@ -139,11 +141,12 @@ _LAZY = {
     "Problems": ("haulcli.io.validation", "Problems"),
     "PRESSURE_UNITS": ("haulcli.io.columns", "PRESSURE_UNITS"),
     "RESAMPLE_METHODS": ("haulcli.io.columns", "RESAMPLE_METHODS"),
-    "FAULTS": ("haulcli.synth", "FAULTS"),
-    "SCENARIOS": ("haulcli.synth", "SCENARIOS"),
-    "SWEEPS": ("haulcli.simulation", "SWEEPS"),
-    "Road": ("haulcli.simulation", "Road"),
+    "FAULTS": ("haulcli.synth.cycles", "FAULTS"),
+    "SCENARIOS": ("haulcli.synth.cycles", "SCENARIOS"),
+    "SWEEPS": ("haulcli.pipeline.simulation", "SWEEPS"),
+    "Road": ("haulcli.pipeline.simulation", "Road"),
     "summary_fields": ("haulcli.reports.fields", "field_groups"),
+    "cycle_rows": ("haulcli.io.cycle_file", "cycle_rows"),
 }
 
 
@@ -167,6 +170,8 @@ def __getattr__(name: str) -> Any:
     - ``summary_fields(summary)``: the per-position quantities of an analyzed log's
       summary in their groups, each with its label, unit and format, as the reports
       show them.
+    - ``cycle_rows(summary, outputs, limit)``: an analyzed log's cycle rows as dicts,
+      read back from its cycles file.
     """
     if name in _LAZY:
         import importlib
@@ -928,7 +933,7 @@ def compare(
 
     Returns
     -------
-    haulcli.comparison.Comparison
+    haulcli.reports.comparison.Comparison
         Its ``differences`` (each with ``file``, ``what`` and ``detail``), the files
         ``compared``, and ``same``.
 
@@ -940,7 +945,7 @@ def compare(
         A path that is missing (``field`` ``expected`` or ``actual``), a file compared
         with a folder, a folder without outputs, a file that cannot be read.
     """
-    from haulcli.comparison import compare as compare_outputs
+    from haulcli.reports.comparison import compare as compare_outputs
 
     return compare_outputs(Path(expected), Path(actual), rtol, atol)
 
@@ -1050,8 +1055,8 @@ def simulate(
     haulcli.errors.HaulError
         A load the model cannot take, two loads or two inputs given.
     """
-    from haulcli import simulation
     from haulcli.errors import UsageError
+    from haulcli.pipeline import simulation
     from haulcli.profiles import Truck, load_truck
 
     profile = truck if isinstance(truck, Truck) else load_truck(str(truck))
@@ -1438,7 +1443,7 @@ class ModelValidation:
 
     Attributes
     ----------
-    checks : list of haulcli.reference.Check
+    checks : list of haulcli.thesis.Check
         Each figure of the thesis's tables 3.1–3.3 and its strut values beside this
         model's (``table``, ``case``, ``quantity``, ``unit``, ``thesis``, ``model``,
         ``measured``, ``tolerance``, ``relative``, ``deviation``, ``ok``, ``as_dict()``).
@@ -1478,7 +1483,7 @@ def validate_model(*, plot: str | os.PathLike[str] | None = None) -> ModelValida
         The figure could not be written (``field`` ``plot``).
     """
     from haulcli.errors import UsageError
-    from haulcli.reference import validation_checks
+    from haulcli.thesis import validation_checks
 
     target = None if plot is None else Path(plot)
     fmt = None
@@ -1551,7 +1556,7 @@ def sample_format(path: str | os.PathLike[str]) -> str:
     haulcli.errors.UsageError
         A suffix it does not write.
     """
-    from haulcli.synth import log_format
+    from haulcli.synth.cycles import log_format
 
     return log_format(path)
 
@@ -1600,8 +1605,8 @@ def sample(
     haulcli.errors.HaulError
         The log could not be written.
     """
-    from haulcli import synth
     from haulcli.errors import UsageError, os_reason
+    from haulcli.synth import cycles as synth
 
     path = Path(out)
     chosen = list(fault)
@@ -1693,8 +1698,8 @@ def sample_route(
     haulcli.errors.HaulError
         The logs could not be written.
     """
-    from haulcli import synth_route
     from haulcli.errors import UsageError, os_reason
+    from haulcli.synth import route as synth_route
 
     folder = Path(out)
     if folder.exists() and not folder.is_dir():
@@ -1777,7 +1782,7 @@ def calibrate_ground(
         A log or the measurements cannot be read; ``out`` cannot be written (``field``
         ``out``).
     """
-    from haulcli.calibration import calibrate, read_measurements
+    from haulcli.calibrate.ground import calibrate, read_measurements
     from haulcli.errors import os_reason
     from haulcli.io.writers import write_text
     from haulcli.profiles.ground import ground_toml
@@ -1799,7 +1804,7 @@ class GroundCalibration:
 
     Attributes
     ----------
-    fit : haulcli.calibration.Fit
+    fit : haulcli.calibrate.ground.Fit
         The fitted ``ground``, its ``parameters`` (name to value and standard error),
         ``residuals``, ``rms_relative`` and ``warnings``.
     written : pathlib.Path
@@ -1816,7 +1821,7 @@ class PayloadCalibration:
 
     Attributes
     ----------
-    calibration : haulcli.payload_calibration.Calibration
+    calibration : haulcli.calibrate.payload.Calibration
         The calibrated ``truck``, the ``fit`` (factor, standard error, spreads, loads
         used and rejected, the per-axle model), what it was fitted ``against``, the
         ``outliers`` and the ``tickets_not_used``.
@@ -1877,10 +1882,10 @@ def calibrate_payload(
     haulcli.errors.HaulError
         A log or the tickets cannot be read; the profile cannot be written.
     """
+    from haulcli.calibrate.payload import calibrate, log_cycles, read_tickets
     from haulcli.errors import UsageError, os_reason
     from haulcli.fleet.worker import truck_id_pattern
     from haulcli.io.writers import write_text
-    from haulcli.payload_calibration import calibrate, log_cycles, read_tickets
     from haulcli.pipeline import Options
     from haulcli.profiles.truck import truck_toml
 
@@ -1910,7 +1915,7 @@ class TruckFitted:
 
     Attributes
     ----------
-    fit : haulcli.truck_fit.TruckFit
+    fit : haulcli.calibrate.truck.TruckFit
         The fitted ``truck``, each fitted ``values`` (value, standard error, basis), the
         ``logs`` used and ``skipped``, the ``refinement`` against a reference.
     written : pathlib.Path
@@ -1936,7 +1941,7 @@ def fit_truck(
     """Fit a truck's struts to its own logs as ``haulcli fit-truck`` does (the tare per
     strut, the area per axle from the model's published weights, refined against the
     on-board payload channel or ``weighbridge`` tickets where there are any:
-    :mod:`haulcli.truck_fit`), and write the fitted profile (TOML, atomically) into
+    :mod:`haulcli.calibrate.truck`), and write the fitted profile (TOML, atomically) into
     ``out``.
 
     Raises
@@ -1947,12 +1952,12 @@ def fit_truck(
     haulcli.errors.HaulError
         A log or the tickets cannot be read; the profile cannot be written.
     """
+    from haulcli.calibrate.payload import read_tickets
+    from haulcli.calibrate.truck import fit_truck as fit
     from haulcli.errors import UsageError, os_reason
     from haulcli.io.writers import write_text
-    from haulcli.payload_calibration import read_tickets
     from haulcli.pipeline import Options
     from haulcli.profiles.truck import truck_toml
-    from haulcli.truck_fit import fit_truck as fit
 
     target = Path(out)
     if target.is_dir():
@@ -2010,8 +2015,8 @@ def road_input(
     haulcli.errors.HaulError
         A road profile that cannot be read.
     """
-    from haulcli import simulation
     from haulcli.errors import UsageError
+    from haulcli.pipeline import simulation
 
     given = [x is not None for x in (bump_m, pothole_m, step_m, road)]
     if sum(given) > 1:
@@ -2044,7 +2049,7 @@ def load_from_log(
     haulcli.errors.HaulError
         The log cannot be read, or has no valid pressure at that time.
     """
-    from haulcli import simulation
+    from haulcli.pipeline import simulation
 
     pressure, when = simulation.sample_at(Path(log), at, position)
     source = {"log": str(log), "at": when, "pressure_kpa": pressure}
@@ -2143,8 +2148,8 @@ def simulate_strut(
     haulcli.errors.HaulError
         A load the model cannot take; ``out`` cannot be written (``field`` ``out``).
     """
-    from haulcli import simulation
     from haulcli.contract import SimulateOutputs
+    from haulcli.pipeline import simulation
     from haulcli.profiles import Truck, load_truck
 
     profile = truck if isinstance(truck, Truck) else load_truck(str(truck))
@@ -2252,8 +2257,8 @@ def sweep(
     haulcli.errors.HaulError
         A load the model cannot take; ``out`` cannot be written (``field`` ``out``).
     """
-    from haulcli import simulation
     from haulcli.contract import SimulateOutputs
+    from haulcli.pipeline import simulation
     from haulcli.profiles import Truck, load_truck
 
     profile = truck if isinstance(truck, Truck) else load_truck(str(truck))

@@ -276,13 +276,13 @@ def test_compare_gives_the_differences_compare_gives(run, tmp_path):
 
 def test_batch_and_compare_are_the_calls_whatever_was_imported_first():
     # The package of a fleet's rooms is haulcli.fleet, the comparison module
-    # haulcli.comparison: haulcli.batch and haulcli.compare are the library's calls, plain
+    # haulcli.reports.comparison: haulcli.batch and haulcli.compare are the library's calls, plain
     # functions, even after those modules are imported.
     import subprocess
     import sys
 
     code = (
-        "import haulcli.comparison, haulcli.fleet, haulcli, inspect, types\n"
+        "import haulcli.reports.comparison, haulcli.fleet, haulcli, inspect, types\n"
         "import haulcli.api as api\n"
         "assert haulcli.batch is api.batch and haulcli.compare is api.compare\n"
         "assert isinstance(haulcli.batch, types.FunctionType)\n"

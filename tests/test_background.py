@@ -8,9 +8,9 @@ import time
 
 import pytest
 
-from haulcli import synth
 from haulcli.io import readers
 from haulcli.pipeline.background import THREADS_ENV, InOrder, threads
+from haulcli.synth import cycles as synth
 
 
 class _Log:

@@ -17,8 +17,9 @@ import pyarrow.parquet as pq
 import pytest
 from helpers import SAMPLES, default_signals, wide_log
 
-from haulcli import fleet, synth
+from haulcli import fleet
 from haulcli.errors import HaulError
+from haulcli.synth import cycles as synth
 
 ROOT = Path(__file__).resolve().parents[1]
 FLEET = ("cycles.parquet", "logs.csv", "policy.csv", "struts.csv", "summary.json")

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from helpers import default_signals
 
-from haulcli import synth
+from haulcli.synth import cycles as synth
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = Path(sys.executable).with_name("haulcli")

@@ -16,6 +16,7 @@ from test_read_workbook import write_xlsx
 
 from haulcli import contract, fleet
 from haulcli.errors import HaulError
+from haulcli.io import cycle_file
 from haulcli.jobs import ReadOptions, find_logs
 
 CLEAN = pd.read_csv(SAMPLES / "cycle.csv")
@@ -97,7 +98,7 @@ def test_batch_reads_a_log_as_analyze_does_with_the_same_read_options(run, semic
     assert summary["input"]["last"] == "2024-03-04T13:16:39Z"
     assert summary["quality"] == expected["quality"]
     assert summary["positions"] == expected["positions"]
-    rows = contract.cycle_rows(summary, contract.LogOutputs(fleet, "euro"))
+    rows = cycle_file.cycle_rows(summary, contract.LogOutputs(fleet, "euro"))
     assert rows and rows[0]["start"].startswith("2024-03-04T13:")
 
 

@@ -15,7 +15,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from haulcli import synth
+from haulcli.synth import cycles as synth
 
 pytest.importorskip(
     "polars", reason="polars is not installed (it is in the dev extra: pip install -e '.[dev]')"

@@ -41,7 +41,7 @@ def test_profiles_show_bad_file(run, tmp_path):
 
 
 def test_validate_model_table(run):
-    from haulcli.reference import validation_checks
+    from haulcli.thesis import validation_checks
 
     result = run("validate-model")
     assert result.exit_code == 0, result.output
@@ -61,10 +61,10 @@ def test_validate_model_json(run):
 
 
 def test_validate_model_fails_when_a_row_is_out(run, monkeypatch):
-    from haulcli.reference import Check
+    from haulcli.thesis import Check
 
     bad = Check("x", "case", "q", "m", 1.0, 2.0, None, 0.1, False)
-    monkeypatch.setattr("haulcli.reference.validation_checks", lambda: [bad])
+    monkeypatch.setattr("haulcli.thesis.validation_checks", lambda: [bad])
     result = run("validate-model")
     assert result.exit_code == 1 and "1 figures, 1 out of tolerance." in result.stdout
     row = next(line for line in result.stdout.splitlines() if "case" in line and "│ x" in line)

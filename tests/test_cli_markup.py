@@ -9,7 +9,7 @@ import shutil
 
 import pytest
 
-from haulcli import synth
+from haulcli.synth import cycles as synth
 
 LOG = "truck[7].csv"
 BAD = "bad[red].csv"  # a name that is also a markup tag

@@ -2,7 +2,7 @@ import json
 
 import pandas as pd
 
-from haulcli.comparison import compare
+from haulcli.reports.comparison import compare
 
 
 def _table(path, values, positions=("LF", "RF")):

@@ -11,14 +11,15 @@ import pyarrow.parquet as pq
 import pytest
 from helpers import SAMPLES
 
-from haulcli import contract, synth
-from haulcli.comparison import compare
+from haulcli import contract
 from haulcli.io import readers
 from haulcli.jobs import ReadOptions, analyze_log
 from haulcli.pipeline import Analysis, Options
 from haulcli.pipeline.cycles import MARGIN, MAX_CYCLE_S
 from haulcli.pipeline.cycles.levels import LEARN_S
 from haulcli.profiles import POSITIONS, load_truck
+from haulcli.reports.comparison import compare
+from haulcli.synth import cycles as synth
 
 TRUCK = load_truck()
 STATES = list(contract.CYCLE_STATES)

@@ -11,10 +11,9 @@ import pytest
 from helpers import wide_log
 from numpy.testing import assert_allclose
 
-from haulcli import contract, synth
-from haulcli.comparison import compare
+from haulcli import contract
 from haulcli.errors import HaulError
-from haulcli.io import readers
+from haulcli.io import cycle_file, readers
 from haulcli.jobs import ReadOptions, analyze_log
 from haulcli.models import suspension
 from haulcli.pipeline import Options
@@ -22,6 +21,8 @@ from haulcli.pipeline.cycles import MAX_CYCLE_S, CycleTracker, balance
 from haulcli.pipeline.cycles.levels import LEARN_MAX_S
 from haulcli.pipeline.policy import verdict
 from haulcli.profiles import POSITIONS, load_truck
+from haulcli.reports.comparison import compare
+from haulcli.synth import cycles as synth
 
 TRUCK = load_truck()
 CYCLES = 8
@@ -230,7 +231,7 @@ def test_target_payload_overrides_the_profile(tmp_path):
 def test_a_log_without_loading_is_one_partial_cycle(tmp_path):
     log = wide_log(tmp_path / "log.csv", n=30)
     result = analyze_log(str(log), tmp_path / "out", TRUCK, Options(), ReadOptions(), "none")
-    rows = contract.cycle_rows(result.summary, contract.LogOutputs.of(str(log), tmp_path / "out"))
+    rows = cycle_file.cycle_rows(result.summary, contract.LogOutputs.of(str(log), tmp_path / "out"))
     assert len(rows) == 1 and rows[0]["partial"] and rows[0]["payload_t"] is None
     assert list(rows[0]) == list(contract.CYCLE_COLUMNS)
     assert result.summary["cycles"]["log_counter"] is None

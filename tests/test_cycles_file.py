@@ -15,7 +15,9 @@ import pytest
 from helpers import SAMPLES, wide_log
 
 from haulcli import contract
-from haulcli.contract import CYCLE_COLUMNS, LogOutputs, csv_digits, cycle_rows, cycles_schema
+from haulcli.contract import CYCLE_COLUMNS, LogOutputs, csv_digits, cycles_schema
+from haulcli.io import cycle_file
+from haulcli.io.cycle_file import cycle_rows
 from haulcli.io.writers import csv_cells, float_strings, rows_csv, table_csv
 from haulcli.jobs import ReadOptions, analyze_log, find_logs
 from haulcli.pipeline import Options
@@ -130,7 +132,7 @@ def test_the_parquet_file_holds_the_csv_s_rows_typed(tmp_path):
     # The values the summary's rows held up to schema 6, the tracker's rows.
     _, analysis = analyze_in_memory(str(SAMPLES / "cycle.csv"), TRUCK, Options(), ReadOptions())
     rows = list(analysis.cycles.table.iter_rows("timestamp"))
-    assert contract.cycle_dicts(table) == cycle_rows({"cycles": {"count": 3}}, paths) == rows
+    assert cycle_file.cycle_dicts(table) == cycle_rows({"cycles": {"count": 3}}, paths) == rows
     assert cycle_rows({"cycles": {"count": 3}}, paths, limit=2) == rows[:2]
     # The CSV reads the same but for empty words, which a CSV cannot tell from blanks, and
     # its numbers rounded to their precision (contract.csv_digits).

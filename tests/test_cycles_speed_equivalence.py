@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_array_equal
 
-from haulcli import synth
 from haulcli.io import readers
 from haulcli.jobs import ReadOptions, analyze_log
 from haulcli.pipeline import Options
 from haulcli.pipeline.cycles import grouped, states
 from haulcli.profiles import load_truck
+from haulcli.synth import cycles as synth
 
 RNG = np.random.default_rng(20240304)
 

@@ -9,9 +9,9 @@ import pytest
 from helpers import SAMPLES
 from numpy.testing import assert_allclose
 
-from haulcli import simulation as sim
 from haulcli.errors import HaulError, UsageError
 from haulcli.models import dynamics, suspension
+from haulcli.pipeline import simulation as sim
 from haulcli.profiles import load_truck
 
 TRUCK = load_truck()

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 from helpers import SAMPLES
 
-from haulcli import chain
-from haulcli.pipeline import envelope_file, envelopes
+from haulcli.pipeline import chain, envelope_file, envelopes
 from haulcli.profiles import POSITIONS, load_truck
 
 TRUCK = load_truck()

@@ -14,8 +14,8 @@ import pytest
 from helpers import SAMPLES, wide_log
 from test_read_workbook import _rows, write_xlsx
 
-from haulcli import chain
 from haulcli.errors import HaulError
+from haulcli.pipeline import chain
 from haulcli.profiles import POSITIONS, load_truck
 
 TRUCK = load_truck()

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from haulcli import contract, synth
+from haulcli import contract
 from haulcli.io import readers
 from haulcli.jobs import ReadOptions, analyze_log
 from haulcli.models import fatigue
@@ -23,6 +23,7 @@ from haulcli.models.fatigue import RainflowCounter, count_cycles, load_series
 from haulcli.pipeline import Options
 from haulcli.pipeline.fatigue import FatigueTally, segment_cycles, segment_reversals
 from haulcli.profiles import POSITIONS, load_truck
+from haulcli.synth import cycles as synth
 
 TRUCK = load_truck()
 CURVE = TRUCK.fatigue
@@ -449,7 +450,7 @@ def test_the_pool_and_dask_write_the_same_fleet_damage(fleet_logs, fleet, tmp_pa
 def route(tmp_path_factory):
     """One truck's 1.5 h on the sample route before grading, analyzed: its road rows and
     its summary."""
-    from haulcli import synth_route
+    from haulcli.synth import route as synth_route
 
     folder = tmp_path_factory.mktemp("route")
     (log,) = synth_route.write_route(folder / "logs", trucks=1, days=1, hours=1.5, seed=3,
@@ -461,7 +462,7 @@ def route(tmp_path_factory):
 def test_the_rough_stretch_costs_more_per_km_than_the_rest_of_the_empty_leg(route):
     from pyproj import Transformer
 
-    from haulcli import synth_route
+    from haulcli.synth import route as synth_route
 
     road, _ = route
     lo, hi = synth_route.FEATURES["rough"]

@@ -18,8 +18,8 @@ import pytest
 from helpers import SAMPLES, default_signals
 from typer.testing import CliRunner
 
-from haulcli import synth
 from haulcli.cli import app
+from haulcli.synth import cycles as synth
 
 CYCLE = str(SAMPLES / "cycle.csv")
 

@@ -12,8 +12,7 @@ from matplotlib.image import AxesImage
 from matplotlib.lines import Line2D
 from test_envelopes import START, TRUCK, feed, pressures
 
-from haulcli import chain
-from haulcli.pipeline import envelopes
+from haulcli.pipeline import chain, envelopes
 from haulcli.profiles import POSITIONS
 from haulcli.reports import figures
 

@@ -20,10 +20,7 @@ from rich.console import Console
 from typer.main import get_command
 from typer.testing import CliRunner
 
-from haulcli import simulation as sim
-from haulcli import synth
 from haulcli.cli import app
-from haulcli.comparison import compare
 from haulcli.contract import (
     CYCLE_COLUMNS,
     LOCAL_CYCLE_COLUMNS,
@@ -34,7 +31,10 @@ from haulcli.contract import (
 from haulcli.jobs import ReadOptions, analyze_log
 from haulcli.models import dynamics
 from haulcli.pipeline import Options
+from haulcli.pipeline import simulation as sim
 from haulcli.profiles import POSITIONS, load_ground, load_truck
+from haulcli.reports.comparison import compare
+from haulcli.synth import cycles as synth
 
 TRUCK = load_truck()
 CYCLE = SAMPLES / "cycle.csv"
@@ -257,7 +257,7 @@ def test_calibrate_ground_warns_of_a_fit_that_does_not_describe_the_measurements
 
 
 def test_a_standard_error_comparable_to_the_value_warns():
-    from haulcli.calibration import fit_warnings
+    from haulcli.calibrate.ground import fit_warnings
 
     [warning] = fit_warnings({"maxwell_viscosity_mpa_s": (1000.0, 900.0)}, 0.05)
     assert warning.startswith("maxwell_viscosity_mpa_s 1000 has a standard error of 900 (90%")
@@ -427,8 +427,8 @@ def test_validate_model_draws_the_thesis_tables_beside_the_model(run, tmp_path):
 
 
 def test_the_validation_figure_reads_every_check(tmp_path):
-    from haulcli.reference import validation_checks
     from haulcli.reports.figures import model_validation
+    from haulcli.thesis import validation_checks
 
     checks = validation_checks()
     tires = [c for c in checks if c.table in ("3.1", "3.2")]

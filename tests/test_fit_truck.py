@@ -7,12 +7,12 @@ import pytest
 from coarse_day import day
 from helpers import wide_log
 
+from haulcli.calibrate.truck import fit_truck
 from haulcli.errors import UsageError
 from haulcli.jobs import ReadOptions, analyze_log
 from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
 from haulcli.profiles import spec as specs
-from haulcli.truck_fit import fit_truck
 
 
 def _log(folder, onboard=True, **kw):

@@ -10,11 +10,12 @@ import shutil
 import pandas as pd
 import pytest
 
-from haulcli import fleet, synth
+from haulcli import fleet
 from haulcli.fleet import tables as fleet_tables
 from haulcli.jobs import ReadOptions
 from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
+from haulcli.synth import cycles as synth
 
 TRUCK = load_truck("cat-797b")
 

@@ -12,6 +12,7 @@ from helpers import SAMPLES
 
 from haulcli import contract, fleet
 from haulcli.fleet import tables as fleet_tables
+from haulcli.io import cycle_file
 from haulcli.io.writers import table_csv
 from haulcli.jobs import ReadOptions
 from haulcli.pipeline import Options
@@ -85,7 +86,7 @@ def test_the_fleet_s_cycles_are_the_logs_in_the_fleet_s_order(ran):
     for job in plan.jobs():
         if job.log not in order:
             continue
-        summary = contract.cycle_rows(
+        summary = cycle_file.cycle_rows(
             fleet.worker.read_summary(job.outputs.summary) or {}, job.outputs
         )
         mine = table.filter(pa.compute.equal(table.column("log"), job.log))

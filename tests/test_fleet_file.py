@@ -9,13 +9,13 @@ import pytest
 from coarse_day import day
 
 from haulcli import api
+from haulcli.calibrate.truck import fit_truck
 from haulcli.errors import HaulError
 from haulcli.fleet.trucks import read_fleet
 from haulcli.jobs import ReadOptions
 from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
 from haulcli.profiles.truck import truck_toml
-from haulcli.truck_fit import fit_truck
 
 # Three makes; each truck's day made by the generator with its own empty weight, split,
 # loads and pressure scale.

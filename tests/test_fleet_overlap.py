@@ -8,7 +8,7 @@ import json
 import pandas as pd
 import pytest
 
-from haulcli import synth
+from haulcli.synth import cycles as synth
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from helpers import SAMPLES
 
-from haulcli.comparison import compare
+from haulcli.reports.comparison import compare
 
 GOLDEN = Path(__file__).parent / "golden"
 RTOL, ATOL = 1e-9, 1e-12

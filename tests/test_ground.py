@@ -10,7 +10,7 @@ from helpers import SAMPLES, wide_log
 from numpy.testing import assert_allclose
 from typer.testing import CliRunner
 
-from haulcli.calibration import Measurement, calibrate
+from haulcli.calibrate.ground import Measurement, calibrate
 from haulcli.cli import app
 from haulcli.contract import BAND_COLUMNS, BANDED_COLUMNS, columns
 from haulcli.errors import HaulError, UsageError

@@ -20,12 +20,14 @@ from helpers import SAMPLES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from haulcli import contract, synth
+from haulcli import contract
+from haulcli.io import cycle_file
 from haulcli.jobs import ReadOptions, analyze_log
 from haulcli.pipeline import Options, policy
 from haulcli.pipeline.cycles import CycleTracker
 from haulcli.pipeline.cycles.levels import learn, otsu
 from haulcli.profiles import POSITIONS, load_truck
+from haulcli.synth import cycles as synth
 
 TRUCK = load_truck()
 #: Cases of the properties: the suite's, or ``make fuzz``'s (scaled as its fuzz tests).
@@ -54,7 +56,7 @@ def _analyze(frame: pd.DataFrame, folder, name="log") -> tuple[dict, list[dict]]
     heldout.write_csv(frame, path)
     result = analyze_log(str(path), folder / "out", TRUCK, Options(), ReadOptions(), "none")
     assert not result.failed, result.summary["problems"]
-    rows = contract.cycle_rows(result.summary, contract.LogOutputs.of(str(path), folder / "out"))
+    rows = cycle_file.cycle_rows(result.summary, contract.LogOutputs.of(str(path), folder / "out"))
     return result.summary, rows
 
 
@@ -187,7 +189,7 @@ def _sample() -> tuple[dict, list[dict]]:
         log = str(SAMPLES / "cycle.csv")
         result = analyze_log(log, Path(folder), TRUCK, Options(), ReadOptions(), "none")
         summary = json.loads(json.dumps(result.summary))
-        return summary, contract.cycle_rows(summary, contract.LogOutputs.of(log, folder))
+        return summary, cycle_file.cycle_rows(summary, contract.LogOutputs.of(log, folder))
 
 
 # -- properties: the same cycles whatever the truck's weight, charge and units ----------

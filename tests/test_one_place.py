@@ -17,7 +17,7 @@ from haulcli.contract import FleetOutputs, LogOutputs, SimulateOutputs
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "haulcli"
 SOURCES = sorted(PACKAGE.rglob("*.py"))
-CONTRACT = PACKAGE / "contract.py"
+CONTRACT = PACKAGE / "contract"
 
 #: File names and endings the contract owns (a figure's ``.png`` is also a plot format).
 NAMES = {
@@ -99,7 +99,7 @@ def _copies(path: Path, root: Path = ROOT) -> list[str]:
 
 @pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_the_contract_is_written_once(path):
-    if path == CONTRACT:
+    if CONTRACT in path.parents:
         return
     assert _copies(path) == []
 

@@ -12,10 +12,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from haulcli import contract, synth
+from haulcli import contract
 from haulcli.errors import UsageError
+from haulcli.io import cycle_file
 from haulcli.pipeline.payload_fit import fit_factor
 from haulcli.profiles import load_truck
+from haulcli.synth import cycles as synth
 
 CYCLES = 20
 # The haul scenario's whole cycles: the last loading's cycle runs to the log's end.
@@ -76,7 +78,7 @@ def _summary(folder, stem):
 
 def _rows(folder, stem):
     """The cycle rows of a log analyzed into ``folder``, from its cycles file."""
-    return contract.cycle_rows(_summary(folder, stem), contract.LogOutputs(folder, stem))
+    return cycle_file.cycle_rows(_summary(folder, stem), contract.LogOutputs(folder, stem))
 
 
 # -- the fit itself ----------------------------------------------------------------------

@@ -8,7 +8,6 @@ import pytest
 from helpers import SAMPLES, wide_log
 from numpy.testing import assert_allclose
 
-from haulcli.comparison import compare
 from haulcli.contract import OILSAND_COLUMNS, RIGID_COLUMNS, columns, csv_digits
 from haulcli.errors import HaulError
 from haulcli.io import readers
@@ -16,6 +15,7 @@ from haulcli.jobs import ReadOptions, analyze_log
 from haulcli.models import oilsand, suspension
 from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
+from haulcli.reports.comparison import compare
 
 TRUCK = load_truck()
 CONTRACT = [

@@ -13,8 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pyproj import Transformer
 
-from haulcli import synth_route
 from haulcli.io import positions as P
+from haulcli.synth import route as synth_route
 
 CRS = synth_route.DISPATCH_CRS
 

@@ -13,7 +13,6 @@ import pytest
 from helpers import wide_log
 from numpy.testing import assert_allclose
 
-from haulcli import synth
 from haulcli.errors import UsageError
 from haulcli.io import readers
 from haulcli.jobs import ReadOptions, analyze_log
@@ -23,6 +22,7 @@ from haulcli.pipeline import reference as ref
 from haulcli.pipeline.cycles.levels import LEARN_S
 from haulcli.profiles import POSITIONS, load_truck
 from haulcli.reports.build import profiles
+from haulcli.synth import cycles as synth
 
 TRUCK = load_truck()
 PRESSURES = [synth.VIMS_HEADERS[p] for p in POSITIONS]

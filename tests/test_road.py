@@ -13,9 +13,9 @@ import pyarrow.parquet as pq
 import pytest
 from pyproj import Transformer
 
-from haulcli import synth_route
 from haulcli.io import readers
 from haulcli.pipeline.road import roughness
+from haulcli.synth import route as synth_route
 
 HAVE_DASK = importlib.util.find_spec("distributed") is not None
 SEGMENT = 25.0

@@ -12,6 +12,7 @@ import pytest
 
 from haulcli import contract
 from haulcli.contract import WORST_CYCLES, LogOutputs
+from haulcli.io import cycle_file
 from haulcli.profiles import POSITIONS
 
 #: The summary's bound, whatever the log's length. [bytes]
@@ -62,7 +63,7 @@ def test_the_worst_cycles_are_the_cycles_file_s(logs):
     summary = _summary(logs, "s200000")
     section, paths = summary["cycles"], LogOutputs(logs, "s200000")
     table = pq.read_table(paths.cycles_parquet)
-    rows = contract.cycle_rows(summary, paths)
+    rows = cycle_file.cycle_rows(summary, paths)
     assert len(rows) == table.num_rows == section["count"]
     worst = section["worst"]
     # The heaviest loads the policy counts, heaviest first.
@@ -89,7 +90,7 @@ def test_the_worst_cycles_are_the_cycles_file_s(logs):
 def test_the_counts_are_the_cycles_file_s(logs):
     summary = _summary(logs, "s200000")
     section = summary["cycles"]
-    rows = contract.cycle_rows(summary, LogOutputs(logs, "s200000"))
+    rows = cycle_file.cycle_rows(summary, LogOutputs(logs, "s200000"))
     placed = sum(r["placement"] not in (None, "ok") for r in rows)
     assert section["badly_placed_cycles"] == placed
     assert section["tkph"]["over_rated_cycles"] == sum(bool(r["tkph_over_rated"]) for r in rows)
@@ -110,7 +111,7 @@ def test_batch_analyzes_again_a_log_of_an_earlier_schema(run, tmp_path):
     assert "skipped 1 log" in again.stdout  # up to date as it is
     # As the previous haulcli left it: schema 6, the rows in the summary, no Parquet file.
     old = json.loads(paths.summary.read_text(encoding="utf-8"))
-    rows = contract.cycle_rows(old, paths)
+    rows = cycle_file.cycle_rows(old, paths)
     old["schema_version"] = 6
     old["cycles"]["rows"] = [list(r.values()) for r in rows]
     paths.summary.write_text(json.dumps(old), encoding="utf-8")
@@ -120,5 +121,5 @@ def test_batch_analyzes_again_a_log_of_an_earlier_schema(run, tmp_path):
     assert "skipped" not in redo.stdout
     new = json.loads(paths.summary.read_text(encoding="utf-8"))
     assert new["schema_version"] == contract.SCHEMA_VERSION and "rows" not in new["cycles"]
-    assert contract.cycle_rows(new, paths) == rows
+    assert cycle_file.cycle_rows(new, paths) == rows
     assert pq.read_table(out / "fleet" / "cycles.parquet").num_rows == len(rows)

@@ -612,7 +612,7 @@ def test_a_truck_unlike_the_profile_is_named_by_its_on_board_payload(tmp_path, l
     heavy = tmp_path / "heavy.csv"
     frame.to_csv(heavy, index=False)
     if layout == "trend":
-        from haulcli import synth
+        from haulcli.synth import cycles as synth
 
         frame["ReadTime"] = pd.to_datetime(frame["ReadTime"])
         trend = pd.concat(list(synth.to_trend(iter([frame]), 60)))

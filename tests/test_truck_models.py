@@ -11,11 +11,10 @@ import pytest
 from coarse_day import day
 from numpy.testing import assert_allclose
 
-from haulcli import chain
 from haulcli.errors import HaulError
 from haulcli.jobs import ReadOptions, analyze_log
 from haulcli.models import suspension
-from haulcli.pipeline import Options
+from haulcli.pipeline import Options, chain
 from haulcli.profiles import POSITIONS, available_trucks, load_truck
 from haulcli.profiles import spec as specs
 

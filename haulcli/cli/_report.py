@@ -57,7 +57,7 @@ def _number(value, digits: int) -> str:
 def cycles_table(summary: Mapping[str, Any], rows: list[dict]) -> Table | None:
     """The haul cycles of one analyzed log: passes, payload, policy, placement of its
     first :data:`CYCLES_SHOWN` ``rows`` (read from its cycles file,
-    :func:`haulcli.contract.cycle_rows`); the caption gives the set's 10/10/20 verdict
+    :func:`haulcli.io.cycle_file.cycle_rows`); the caption gives the set's 10/10/20 verdict
     and any strut flagged."""
     cycles = summary.get("cycles")
     if not cycles or not cycles["count"] or not rows:

@@ -92,7 +92,7 @@ from haulcli.cli._report import (
     problem_lines,
     quality_line,
 )
-from haulcli.contract import POSITIONS, LogOutputs, cycle_rows
+from haulcli.contract import POSITIONS, LogOutputs
 from haulcli.errors import UsageError, os_reason
 from haulcli.profiles import load_truck
 
@@ -346,7 +346,7 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
         for table in positions_tables(result.summary):
             console.print(table)
         paths = LogOutputs.of(path, out, fmt, read.machine)
-        rows = cycle_rows(result.summary, paths, limit=CYCLES_SHOWN)
+        rows = api.cycle_rows(result.summary, paths, limit=CYCLES_SHOWN)
         cycles = cycles_table(result.summary, rows)
         if cycles is not None:
             console.print(cycles)

@@ -28,6 +28,7 @@ import numpy as np
 from haulcli import __version__, contract
 from haulcli.contract import FleetOutputs
 from haulcli.fleet.worker import Job, LogResult, first_error, name_truck_id, read_summary
+from haulcli.io.cycle_file import cycle_rows
 from haulcli.io.writers import OutputSet, dumps_json, rows_csv, sweep
 from haulcli.pipeline.policy import POLICY_KEYS, finite_number
 from haulcli.profiles import POSITIONS
@@ -836,7 +837,7 @@ class FleetCycles:
         """The cycles of one truck's logs (its :func:`_entry`, in the fleet's order).
 
         A log without a ``<stem>.cycles.parquet`` (an earlier haulcli's outputs) gives its
-        rows from its cycles CSV (:func:`contract.cycle_rows`).
+        rows from its cycles CSV (:func:`haulcli.io.cycle_file.cycle_rows`).
 
         Returns
         -------
@@ -862,7 +863,7 @@ class FleetCycles:
                 table = self._streams[kind].take(str(paths.cycles_parquet))
                 read.append((kind, entry, table))
             else:
-                rows = contract.cycle_rows({"cycles": {"count": entry["count"]}}, paths)
+                rows = cycle_rows({"cycles": {"count": entry["count"]}}, paths)
                 read.append((f"csv-{kind}", entry, _rows_table(rows)))
         pieces = []
         for source, group in itertools.groupby(read, key=lambda r: r[0]):

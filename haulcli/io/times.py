@@ -283,3 +283,34 @@ def _cell_text(array: pa.Array, where: np.ndarray) -> list[str]:
 
 
 __all__ = ["TIME_TYPE", "TimeOptions", "TimeReader", "Times", "check_time_format", "zone"]
+
+
+def parse_time(text: str, time_kind: str, what: str = "time", field: str | None = None) -> float:
+    """The inverse of :func:`haulcli.contract.format_time`: a time as a user writes it,
+    in log seconds.
+
+    ISO 8601 for timestamped logs (UTC where it has no offset), seconds for logs timed
+    in seconds; ``what`` names the option or column in the message, ``field`` the
+    option's keyword the error carries.
+
+    Raises
+    ------
+    UsageError
+        The text is not a time of the log's kind.
+    """
+    if time_kind == "seconds":
+        try:
+            return float(text)
+        except ValueError:
+            raise UsageError(
+                f"{what} {text!r}: this log is timed in seconds; give seconds", field=field
+            ) from None
+    try:
+        stamp = pd.Timestamp(text)
+    except ValueError:
+        raise UsageError(
+            f"{what} {text!r}: expected an ISO 8601 time such as 2024-03-04T06:05:00Z",
+            field=field,
+        ) from None
+    stamp = stamp.tz_localize("UTC") if stamp.tzinfo is None else stamp
+    return stamp.timestamp()

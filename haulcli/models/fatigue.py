@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from haulcli.contract import FATIGUE_SERIES
+from haulcli.models.frame import frame_loads
 
 #: Names of the load series :func:`load_series` makes: the strut forces, then the frame's.
 SERIES = FATIGUE_SERIES
@@ -418,35 +419,6 @@ def rainflow_matrix(cycles: Cycles, range_width: float, mean_width: float) -> di
         "mean_hi": mean_edges[col + 1],
         "count": matrix[row, col],
     }
-
-
-def frame_loads(forces) -> dict:
-    """The frame's rack and pitch from the four strut forces, as load series.
-
-    They are the load balance's (:func:`haulcli.pipeline.cycles.balance`, the haul
-    cycles' ``rack_kn`` and ``pitch_kn``): rack ``(LF + RR) − (RF + LR)`` twists the
-    frame across its diagonals, pitch ``(LF + RF) − (LR + RR)`` bends it front to back.
-
-    Parameters
-    ----------
-    forces : ndarray
-        Strut forces, last axis LF, RF, LR, RR. [kN]
-
-    Returns
-    -------
-    dict
-        ``rack`` and ``pitch``. [kN]
-
-    Examples
-    --------
-    >>> loads = frame_loads(np.array([[1000.0, 900.0, 2000.0, 2100.0]]))
-    >>> float(loads["rack"][0]), float(loads["pitch"][0])
-    (200.0, -2200.0)
-    """
-    from haulcli.pipeline.cycles import balance  # the pipeline loads only when used
-
-    each = balance(forces)
-    return {"rack": each["rack_kn"], "pitch": each["pitch_kn"]}
 
 
 def load_series(forces) -> dict:

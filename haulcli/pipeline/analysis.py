@@ -1,7 +1,7 @@
 """The per-second pipeline: screened chunks in, contract rows, events and summary out.
 
 Data flows one way: a reader yields canonical chunks, the screen checks them, and
-:class:`Analysis` sends each chunk through the model chain (:mod:`haulcli.chain`) for
+:class:`Analysis` sends each chunk through the model chain (:mod:`haulcli.pipeline.chain`) for
 every position, hands the results to the pieces that remember across chunks (oil-sand
 ground state, event tracker, extremes, haul cycles, the figures' envelopes) and,
 unless asked not to, builds the chunk's rows of the per-second table (one row per
@@ -26,9 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
-from haulcli import __version__, chain, contract
+from haulcli import __version__, contract
 from haulcli.errors import UsageError
 from haulcli.models import suspension
+from haulcli.pipeline import chain
 from haulcli.pipeline.background import InOrder, threads
 from haulcli.pipeline.cycles import CycleTracker, balance
 from haulcli.pipeline.cycles.table import PAYLOAD_CALIBRATIONS

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from haulcli import chain
+from haulcli.pipeline import chain
 from haulcli.profiles import POSITIONS, Truck
 
 #: Channels kept on any ground: (per-second column, fixed-point scale of its sums).

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from haulcli import chain
 from haulcli.models import oilsand
+from haulcli.pipeline import chain
 from haulcli.profiles import Ground, Truck
 
 #: Below this ground speed a second is standing (the same patch loaded again). [km/h]

@@ -46,8 +46,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from haulcli import chain, contract
+from haulcli import contract
 from haulcli.models import oilsand, suspension
+from haulcli.pipeline import chain
 from haulcli.pipeline.ground import STANDING_SPEED
 from haulcli.profiles import POSITIONS, Truck
 

@@ -11,7 +11,7 @@ fits one factor per axle, ``reference ≈ c_f × front + c_r × rear``, and says
 that model fits significantly better (:class:`PerAxle`).
 
 :class:`~haulcli.pipeline.cycles.table.CycleTable` uses it for ``analyze
---payload-calibration onboard``; :mod:`haulcli.payload_calibration` for ``haulcli
+--payload-calibration onboard``; :mod:`haulcli.calibrate.payload` for ``haulcli
 calibrate-payload``. Nothing here reads files or keeps state; scipy loads only for the
 per-axle test.
 """

@@ -17,6 +17,7 @@ from typing import Any
 from haulcli import contract
 from haulcli.contract import FLEET_FOLDER, FleetOutputs, LogOutputs
 from haulcli.errors import HaulError, UsageError
+from haulcli.io.cycle_file import cycle_rows
 from haulcli.profiles import POSITIONS
 
 #: The figures of a log: key (the file is ``<stem>.<key>.png``, the first ``<stem>.png``),
@@ -186,7 +187,7 @@ def figures_of(paths: LogOutputs, summary: dict | None = None) -> dict:
         return {}
     truck, _, _ = profiles(summary)
     env = read_envelopes(paths)
-    rows = contract.cycle_rows(summary, paths)
+    rows = cycle_rows(summary, paths)
     return log_figures(summary, env, truck, rows, read_rainflow(paths), paths)
 
 
@@ -271,7 +272,7 @@ def write_log_report(
             "no envelopes file beside the outputs: the figures over time need analyze to be "
             "run again with this haulcli"
         )
-    rows = contract.cycle_rows(summary, paths) if ok else []
+    rows = cycle_rows(summary, paths) if ok else []
     rainflow = read_rainflow(paths) if ok else None
     drawn = ok and (html or png)
     images = log_images(summary, env, truck, rows, paths.stem, rainflow, paths) if drawn else []

@@ -522,7 +522,7 @@ def oilsand(env) -> Figure:
 @_styled
 def stroke_deflection(env, truck=None) -> Figure:
     """Available stroke against tire deflection per position: the model curve (thesis
-    Fig. 3.14, from :func:`haulcli.chain.rigid_ground` over a pressure sweep) and the
+    Fig. 3.14, from :func:`haulcli.pipeline.chain.rigid_ground` over a pressure sweep) and the
     log's seconds as a density over it."""
     fig, axes = _figure(10.5, 8.5, 2, 2, top=0.95, bottom=0.75, right=1.3, hspace=0.4, wspace=0.25)
     axes = axes.ravel()
@@ -1155,7 +1155,7 @@ def two_mass_run(table, threshold_m: float, what: str, note: str = "", stop_forc
     Parameters
     ----------
     table : pandas.DataFrame
-        The run's time series, as :func:`haulcli.simulation.run` makes it (``time_s``,
+        The run's time series, as :func:`haulcli.pipeline.simulation.run` makes it (``time_s``,
         ``road_m``, ``stroke_m``, ``tire_force_kn`` per tire).
     threshold_m : float
         The bottoming threshold S_min. [m]
@@ -1259,7 +1259,7 @@ def two_mass_sweep(
     ----------
     rows : list of dict
         One run a row: the value swept under ``name`` and the run's peaks
-        (:func:`haulcli.simulation.sweep`).
+        (:func:`haulcli.pipeline.simulation.sweep`).
     name, unit : str
         What was swept (``bump``, ``load``) and its unit (``m``, ``g``).
     threshold_m : float
@@ -1334,8 +1334,8 @@ def model_validation(checks) -> Figure:
 
     Parameters
     ----------
-    checks : list of haulcli.reference.Check
-        The checks of :func:`haulcli.reference.validation_checks`.
+    checks : list of haulcli.thesis.Check
+        The checks of :func:`haulcli.thesis.validation_checks`.
 
     Returns
     -------

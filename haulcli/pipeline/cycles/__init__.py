@@ -25,7 +25,7 @@ The rooms:
 - :mod:`~haulcli.pipeline.cycles.table`: the cycles kept, their rows and summary.
 """
 
-from haulcli.pipeline.cycles.measure import balance
+from haulcli.models.frame import balance
 from haulcli.pipeline.cycles.tracker import (
     COLUMNS,
     MARGIN,

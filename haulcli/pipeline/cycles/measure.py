@@ -12,6 +12,7 @@ import numpy as np
 
 from haulcli.contract import FATIGUE_CYCLE_COLUMNS
 from haulcli.models import suspension
+from haulcli.models.frame import balance, imbalance
 from haulcli.pipeline import policy
 from haulcli.pipeline.cycles import levels as learned
 from haulcli.pipeline.cycles.grouped import Cycles, all_finite, finite, pick, spreads
@@ -35,39 +36,6 @@ FACE_DUMP_M = 300.0
 FACE_DUMP_S = 120
 #: Each position's axle partner.
 PARTNER = policy.PARTNER
-
-
-def balance(forces) -> dict:
-    """Load balance of strut forces LF, RF, LR, RR (arrays of the last axis 4).
-
-    Parameters
-    ----------
-    forces : ndarray
-        Strut forces, last axis LF, RF, LR, RR. [kN]
-
-    Returns
-    -------
-    dict
-        ``front_share`` and ``left_share`` of the total [-]; ``rack_kn`` (LF+RR)−(RF+LR),
-        ``pitch_kn`` (LF+RF)−(LR+RR), ``bias_kn`` (LF+LR)−(RF+RR). [kN]
-    """
-    lf, rf, lr, rr = np.moveaxis(np.asarray(forces, dtype=float), -1, 0)
-    total = lf + rf + lr + rr
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return {
-            "front_share": (lf + rf) / total,
-            "left_share": (lf + lr) / total,
-            **_imbalance(lf, rf, lr, rr),
-        }
-
-
-def _imbalance(lf, rf, lr, rr) -> dict:
-    """``rack_kn``, ``pitch_kn`` and ``bias_kn`` of :func:`balance`."""
-    return {
-        "rack_kn": (lf + rr) - (rf + lr),
-        "pitch_kn": (lf + rf) - (lr + rr),
-        "bias_kn": (lf + lr) - (rf + rr),
-    }
 
 
 class CycleMeasure:
@@ -258,7 +226,7 @@ class CycleMeasure:
                 out["front_share"].tolist(), out["left_share"].tolist(), some, strict=True
             )
         ]
-        each = _imbalance(*force)
+        each = imbalance(*force)
         for key in ("rack", "pitch", "bias"):
             values = each[f"{key}_kn"]
             out[f"peak_{key}_kn"] = travel.at(values, travel.first_largest(np.abs(values)))

@@ -17,8 +17,9 @@ from __future__ import annotations
 import numpy as np
 
 from haulcli.models import suspension
+from haulcli.models.frame import balance
 from haulcli.pipeline.cycles import levels as learned
-from haulcli.pipeline.cycles.measure import CycleMeasure, balance
+from haulcli.pipeline.cycles.measure import CycleMeasure
 from haulcli.pipeline.cycles.states import (
     STEP_LAG,
     Segments,

@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from haulcli.contract import parse_time
 from haulcli.errors import HaulError, UsageError
+from haulcli.io.times import parse_time
 from haulcli.pipeline import Analysis, Options
 from haulcli.profiles import POSITIONS, Ground, Truck
 

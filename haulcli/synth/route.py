@@ -16,7 +16,7 @@ west and round the west bend. Placed on the way, at the arc lengths of
 - a soft oil-sand patch on the east bend, where loaded trucks bog down and stand for
   :data:`BOG_S` seconds before they pull out.
 
-The strut pressures are built as :mod:`haulcli.synth`'s payload-true cycles are (the
+The strut pressures are built as :mod:`haulcli.synth.cycles`'s payload-true cycles are (the
 profile's empty truck plus the payload's weight, road fluctuation following each gas
 spring's stiffness); the positions come from the loop's geometry, projected to latitude
 and longitude with pyproj (an azimuthal equidistant grid about :data:`ORIGIN`), with
@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from haulcli import synth
 from haulcli.models import suspension
+from haulcli.synth import cycles as synth
 
 #: The loop's centre: latitude, longitude (the Athabasca oil sands). [°]
 ORIGIN = (57.0, -111.5)

@@ -17,10 +17,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from haulcli.chain import rigid_ground
-from haulcli.contract import parse_time
 from haulcli.errors import HaulError, UsageError
+from haulcli.io.times import parse_time
 from haulcli.models import dynamics, suspension
+from haulcli.pipeline.chain import rigid_ground
 from haulcli.profiles import Truck
 
 if TYPE_CHECKING:  # pandas and scipy load only when a run needs them

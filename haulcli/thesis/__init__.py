@@ -52,7 +52,7 @@ class Check:
 
 
 def _rows(filename: str) -> list[dict]:
-    text = (resources.files("haulcli.reference") / filename).read_text(encoding="utf-8")
+    text = (resources.files("haulcli.thesis") / filename).read_text(encoding="utf-8")
     return list(csv.DictReader(text.splitlines()))
 
 

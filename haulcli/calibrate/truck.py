@@ -99,8 +99,8 @@ class TruckFit:
 def _tare(path: str, truck: Truck, options, read, progress) -> tuple[np.ndarray, float] | str:
     """A log's standing-empty pressure per strut and its fluctuation at rest [kPa]; or,
     where it shows none, the reason."""
+    from haulcli.calibrate.payload import uncalibrated
     from haulcli.jobs import analyze_in_memory
-    from haulcli.payload_calibration import uncalibrated
 
     result, analysis = analyze_in_memory(path, uncalibrated(truck), options, read, progress)
     if analysis is None:
@@ -138,7 +138,7 @@ def fit_truck(
     HaulError
         A log cannot be read or its data stop the analysis.
     """
-    from haulcli.payload_calibration import calibrate, log_cycles
+    from haulcli.calibrate.payload import calibrate, log_cycles
 
     spec = base.spec
     if spec is None:

@@ -71,7 +71,7 @@ from haulcli.cli._report import (
     problem_lines,
     quality_line,
 )
-from haulcli.contract import POSITIONS, LogOutputs, cycle_rows
+from haulcli.contract import POSITIONS, LogOutputs
 from haulcli.errors import UsageError, os_reason
 from haulcli.profiles import load_truck
 
@@ -294,7 +294,7 @@ def _print_log(result: LogRun, paths: LogOutputs) -> None:
     console.print(log_name(result.summary))
     for table in positions_tables(result.summary):
         console.print(table)
-    rows = cycle_rows(result.summary, paths, limit=CYCLES_SHOWN)
+    rows = api.cycle_rows(result.summary, paths, limit=CYCLES_SHOWN)
     cycles = cycles_table(result.summary, rows)
     if cycles is not None:
         console.print(cycles)

@@ -15,10 +15,10 @@ from haulcli.cli._common import (
     err_console,
     escape,
     graded_errors,
-    print_json,
     say,
     user_errors,
 )
+from haulcli.cli._fit import print_written
 from haulcli.cli._options import (
     DEFAULT_MAX_GAP,
     DEFAULT_TRUCK,
@@ -160,7 +160,7 @@ def calibrate_ground(
     for warning in result.warnings:
         err_console.print(f"[yellow]Warning:[/] {escape(warning)}", highlight=False)
     if as_json:
-        print_json(result.as_dict() | {"written": str(out)})
+        print_written(result, out)
         return
     table = Table("parameter", "value", "standard error", title=f"fitted {escape(str(name))}")
     for key, (value, error) in result.parameters.items():

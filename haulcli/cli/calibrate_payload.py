@@ -9,8 +9,8 @@ import typer
 from rich.table import Table
 
 from haulcli import api
-from haulcli.cli._common import console, escape, graded_errors, plural, print_json, say, user_errors
-from haulcli.cli._guard import current, on_chunk, on_log
+from haulcli.cli._common import console, escape, plural, say
+from haulcli.cli._fit import fitted, print_written
 from haulcli.cli._options import (
     CALIBRATION,
     DEFAULT_MAX_GAP,
@@ -25,7 +25,6 @@ from haulcli.cli._options import (
     reading,
     weighbridge_tickets,
 )
-from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:
     from haulcli.api import ReadOptions
@@ -85,28 +84,20 @@ def calibrate_payload(
     not written; 2: fewer than 3 cycles to fit, a log without the on-board channel it is
     calibrated against, or another usage error.
     """
-    with user_errors(code=2):
-        base = load_truck(truck)
-        files = api.find_logs(logs, machine=read.machine)
-    # A wrong option, too little to fit: 2; a log or the tickets unreadable, the profile
-    # not written: 1.
-    with graded_errors():
-        done = api.calibrate_payload(
-            files,
-            out,
-            truck=base,
-            read=read,
-            weighbridge=weighbridge,
-            name=name,
-            truck_id_from=truck_id_from,
-            max_gap=max_gap,
-            on_log=on_log,
-            progress=on_chunk,
-        )
-    current["file"] = None
+    done = fitted(
+        api.calibrate_payload,
+        logs,
+        out,
+        truck,
+        read,
+        weighbridge=weighbridge,
+        name=name,
+        truck_id_from=truck_id_from,
+        max_gap=max_gap,
+    )
     result = done.calibration
     if as_json:
-        print_json(result.as_dict() | {"written": str(out)})
+        print_written(result, out)
         return
     _print(result, out)
 

@@ -9,8 +9,8 @@ from rich.markup import escape
 from rich.table import Table
 
 from haulcli import api
-from haulcli.cli._common import console, graded_errors, print_json, say, user_errors
-from haulcli.cli._guard import current, on_chunk, on_log
+from haulcli.cli._common import console, say
+from haulcli.cli._fit import fitted, print_written
 from haulcli.cli._options import (
     DEFAULT_MAX_GAP,
     DEFAULT_TRUCK,
@@ -24,7 +24,6 @@ from haulcli.cli._options import (
     reading,
     weighbridge_tickets,
 )
-from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:
     from haulcli.api import ReadOptions
@@ -72,25 +71,12 @@ def fit_truck(
     not be read, or the profile not written; 2: a profile without published weights, no
     log with the empty truck standing, or another usage error.
     """
-    with user_errors(code=2):
-        base = load_truck(truck)
-        files = api.find_logs(logs, machine=read.machine)
-    with graded_errors():
-        done = api.fit_truck(
-            files,
-            out,
-            truck=base,
-            read=read,
-            weighbridge=weighbridge,
-            name=name,
-            max_gap=max_gap,
-            on_log=on_log,
-            progress=on_chunk,
-        )
-    current["file"] = None
+    done = fitted(
+        api.fit_truck, logs, out, truck, read, weighbridge=weighbridge, name=name, max_gap=max_gap
+    )
     result = done.fit
     if as_json:
-        print_json(result.as_dict() | {"written": str(out)})
+        print_written(result, out)
         return
     table = Table(
         "value", "fitted", "±", "unit", "rests on", title=escape(f"{result.truck.name}: fitted")

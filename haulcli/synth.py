@@ -162,7 +162,7 @@ def _truck():
 
 def _area() -> np.ndarray:
     """Cylinder areas LF, RF, LR, RR of the profile. [m²]"""
-    return np.array([_truck().strut(p).cylinder_area_m2 for p in POSITIONS])
+    return _truck().areas()
 
 
 def _empty() -> np.ndarray:

@@ -30,7 +30,7 @@ from haulcli.profiles import POSITIONS, load_truck
 TRUCK = load_truck()
 #: Cases of the properties: the suite's, or ``make fuzz``'s (scaled as its fuzz tests).
 SCALE = int(os.environ.get("HAULCLI_FUZZ_EXAMPLES") or 100) / 100
-AREA = np.array([TRUCK.strut(p).cylinder_area_m2 for p in POSITIONS])
+AREA = TRUCK.areas()
 STATE_COLUMNS = (
     "cycle",
     "partial",

@@ -404,14 +404,9 @@ class Analysis:
         take = kept[raw.second]
         place = (np.cumsum(kept) - 1)[raw.second[take]]
         low, high = PLAUSIBLE_KPA
-        samples = []
-        for p in POSITIONS:
-            pressure = raw.pressure[p][take]
-            pressure = np.where(
-                (pressure > 0) & (pressure >= low) & (pressure <= high), pressure, np.nan
-            )
-            samples.append(suspension.strut_force(pressure, self.truck.strut(p).cylinder_area_m2))
-        forces = np.stack(samples, axis=1)
+        pressure = np.stack([raw.pressure[p][take] for p in POSITIONS], axis=1)
+        plausible = (pressure > 0) & (pressure >= low) & (pressure <= high)
+        forces = self.truck.forces(np.where(plausible, pressure, np.nan))
         self._tallies.call(self.fatigue.add, chunk.seconds[kept], forces, speed, place)
 
     def _cycles(self, chunk, kept, per_position) -> None:

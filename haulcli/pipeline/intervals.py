@@ -444,8 +444,7 @@ def _cycles(log, per: dict, truck: Truck, options):
     if set(POSITIONS) - set(per):
         missing = ", ".join(p for p in POSITIONS if p not in per)
         return None, f"the payload needs all four struts ({missing} missing)", None
-    area = np.array([truck.strut(p).cylinder_area_m2 for p in POSITIONS])
-    forces = np.column_stack([per[p]["pressure_kpa_mean"] for p in POSITIONS]) * area  # kN
+    forces = truck.forces(np.column_stack([per[p]["pressure_kpa_mean"] for p in POSITIONS]))
     total = forces.sum(axis=1)
     good = np.isfinite(total)
     cut = levels_of.otsu(total[good]) if good.sum() >= 2 * MIN_SIDE_INTERVALS else None
@@ -478,8 +477,8 @@ def _cycles(log, per: dict, truck: Truck, options):
     steady = np.nan_to_num(speed.min, nan=0.0) >= HAUL_SPEED if speed is not None else ones
     # Loaded or empty throughout (the four struts' minima above the threshold, or their
     # maxima below it): the intervals with no loading or dumping in them.
-    lows = np.column_stack([per[p]["pressure_kpa_min"] for p in POSITIONS]) * area
-    highs = np.column_stack([per[p]["pressure_kpa_max"] for p in POSITIONS]) * area
+    lows = truck.forces(np.column_stack([per[p]["pressure_kpa_min"] for p in POSITIONS]))
+    highs = truck.forces(np.column_stack([per[p]["pressure_kpa_max"] for p in POSITIONS]))
     with np.errstate(invalid="ignore"):
         wholly_loaded = loaded & (lows.sum(axis=1) >= cut)
         wholly_empty = good & ~loaded & (highs.sum(axis=1) < cut)

@@ -34,11 +34,6 @@ def profile_fits(truck: Truck, tare_t: float, mean_load_t: float | None) -> bool
     return bool(ok)
 
 
-def areas_m2(truck: Truck) -> np.ndarray:
-    """A profile's cylinder areas LF, RF, LR, RR. [m²]"""
-    return np.array([truck.strut(p).cylinder_area_m2 for p in POSITIONS])
-
-
 def weights_through(
     truck: Truck,
     empty_forces_kn: np.ndarray,
@@ -52,7 +47,7 @@ def weights_through(
     alike; the on-board payload channel's mean ``onboard_t``, where the log has one, is
     the load as it is (it needs no strut area)."""
     pressure_kpa = np.asarray(empty_forces_kn, dtype=float) / area_now_m2
-    forces = pressure_kpa * areas_m2(truck)
+    forces = truck.forces(pressure_kpa)
     tare_t = float(forces.sum() / suspension.G)
     load = onboard_t
     if load is None or not math.isfinite(load):

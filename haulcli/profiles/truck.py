@@ -13,6 +13,8 @@ from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 from haulcli.contract import POSITIONS
 from haulcli.errors import HaulError
 from haulcli.models import suspension, tire
@@ -196,6 +198,15 @@ class Truck:
     def strut(self, position: str) -> Strut:
         """The strut at ``position`` (LF, RF, LR, RR)."""
         return self.struts[position]
+
+    def areas(self) -> np.ndarray:
+        """The struts' cylinder areas ``A_c``, LF, RF, LR, RR (a new array each call). [m²]"""
+        return np.array([self.struts[p].cylinder_area_m2 for p in POSITIONS])
+
+    def forces(self, pressures_kpa) -> np.ndarray:
+        """The strut forces ``F_s = P_s · A_c`` [3.1] of pressures whose last axis is
+        LF, RF, LR, RR (one row of four, or one row a second). [kN]"""
+        return suspension.strut_force(np.asarray(pressures_kpa, dtype=float), self.areas())
 
     @property
     def gas_law(self) -> bool:

@@ -84,7 +84,7 @@ class CycleMeasure:
 
     def __init__(self, truck: Truck, target_t: float):
         self.truck, self.target_t = truck, target_t
-        self._area = np.array([truck.strut(p).cylinder_area_m2 for p in POSITIONS])
+        self._area = truck.areas()
         self._profile_empty = np.array([truck.strut(p).empty_force_kn for p in POSITIONS])
         f, l_ = truck.ideal_front_share, truck.ideal_left_share
         self._ideal = np.array([f * l_, f * (1 - l_), (1 - f) * l_, (1 - f) * (1 - l_)])

@@ -151,7 +151,7 @@ class CycleTracker:
     ):
         self.truck, self.has_speed = truck, has_speed
         self.target_t = float(target_payload_t or truck.target_payload_t)
-        self._area = np.array([truck.strut(p).cylinder_area_m2 for p in POSITIONS])
+        self._area = truck.areas()
         self._profile_empty = np.array([truck.strut(p).empty_force_kn for p in POSITIONS])
         # The states are judged against the levels the log shows (learned from its first
         # seconds, see levels.py), or the profile's where it shows none; never against
@@ -478,7 +478,7 @@ class LevelsTracker:
 
     def __init__(self, truck: Truck, has_speed: bool):
         self.has_speed = has_speed
-        self._area = np.array([truck.strut(p).cylinder_area_m2 for p in POSITIONS])
+        self._area = truck.areas()
         self._profile_empty = np.array([truck.strut(p).empty_force_kn for p in POSITIONS])
         prior = learned.prior(self._profile_empty, truck.target_payload_t)
         self._learner = _Learner(self._area, prior)

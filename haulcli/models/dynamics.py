@@ -197,12 +197,21 @@ def simulate(
     options = {"max_step": max_step, "rtol": 1e-9, "atol": 1e-12}
     if stop_travel is None:
         solution = solve_ivp(free, (0.0, float(t_eval[-1])), y0, t_eval=t_eval, **options)
-        x1, x2, v1, v2 = solution.y
-        contact = None
-    else:
-        x1, x2, v1, v2, contact, impacts = _with_stop(
-            free, y0, t_eval, options, float(stop_travel), (k1, k2, force, m1, m2), road
-        )
+        return _response(truck, road, t_eval, solution.y, None, [])
+    x1, x2, v1, v2, contact, impacts = _with_stop(
+        free, y0, t_eval, options, float(stop_travel), (k1, k2, force, m1, m2), road
+    )
+    return _response(truck, road, t_eval, (x1, x2, v1, v2), contact, impacts)
+
+
+def _response(truck, road, t_eval, states, contact, impacts) -> Response:
+    """The two-mass model's series at ``t_eval`` from its states x1, x2, v1, v2 [m, m/s]
+    and, with a stop (``contact`` not None), the stop's force [N] and its impacts (time,
+    impulse N·s)."""
+    k1 = truck.strut_stiffness * N_PER_KN
+    b1 = truck.strut_damping * N_PER_KN
+    force = truck.force * N_PER_KN
+    x1, x2, v1, v2 = states
     w = -np.asarray(road(t_eval), dtype=float)
     spring = k1 * (x1 - x2) + b1 * (v1 - v2)
     deflection = x2 - w
@@ -222,7 +231,7 @@ def simulate(
         strut_travel=x1 - x2,
         tire_deflection=deflection,
         tire_force=truck.tire_stiffness * deflection,
-        sprung_acceleration=(force - spring - contact_n) / m1,
+        sprung_acceleration=(force - spring - contact_n) / truck.sprung_mass,
         **extra,
     )
 
@@ -241,36 +250,12 @@ def _with_stop(free, y0, t_eval, options, stop, constants, road):
     """
     from scipy.integrate import solve_ivp
 
-    k1, k2, force, m1, m2 = constants
+    m1, m2 = constants[3:]
     end = float(t_eval[-1])
     n = len(t_eval)
     x1, x2, v1, v2, contact = (np.zeros(n) for _ in range(5))
     impacts: list[tuple[float, float]] = []
-
-    def acceleration(t, x2_):  # strut on its stop: the masses move as one on the tires
-        return (force + k2 * (-road(np.asarray(t)) - x2_)) / (m1 + m2)
-
-    def common(t, y):
-        return [y[1], acceleration(t, y[0])]
-
-    def stop_force(t, x2_):
-        return force - k1 * stop - m1 * acceleration(t, x2_)
-
-    def hits(t, y):  # free, armed: the travel reaches the stop
-        return y[0] - y[1] - stop
-
-    def rearms(t, y):  # free, just off the stop: extended enough to meet it again
-        return y[0] - y[1] - (stop - _STOP_SLACK)
-
-    def passes(t, y):  # free, just off the stop: back on it before it extended
-        return y[0] - y[1] - (stop + _STOP_SLACK)
-
-    def releases(t, y):  # on the stop: it no longer pushes
-        return stop_force(t, y[0])
-
-    for event, direction in ((hits, 1), (rearms, -1), (passes, 1), (releases, -1)):
-        # solve_ivp reads an event's options from attributes of the function.
-        event.terminal, event.direction = True, direction  # type: ignore[attr-defined]
+    common, stop_force, hits, rearms, passes, releases = _stop_model(stop, constants, road)
 
     t, done, mode, y = 0.0, 0, "armed", np.asarray(y0, dtype=float)
     for _ in range(_MAX_SWITCHES):
@@ -325,3 +310,37 @@ def _with_stop(free, y0, t_eval, options, stop, constants, road):
             impacts.append((t, m1 * (at[2] - v)))
             mode = "contact" if stop_force(t, at[1]) > 0.0 else "released"
     raise RuntimeError("the strut met and left its stop more often than a run can")
+
+
+def _stop_model(stop, constants, road):
+    """The model on its stop at travel ``stop`` and the solver events that switch it on
+    and off: the masses' common motion, the stop's force [N], and the events hits,
+    rearms, passes (free flight) and releases (on the stop)."""
+    k1, k2, force, m1, m2 = constants
+
+    def acceleration(t, x2_):  # strut on its stop: the masses move as one on the tires
+        return (force + k2 * (-road(np.asarray(t)) - x2_)) / (m1 + m2)
+
+    def common(t, y):
+        return [y[1], acceleration(t, y[0])]
+
+    def stop_force(t, x2_):
+        return force - k1 * stop - m1 * acceleration(t, x2_)
+
+    def hits(t, y):  # free, armed: the travel reaches the stop
+        return y[0] - y[1] - stop
+
+    def rearms(t, y):  # free, just off the stop: extended enough to meet it again
+        return y[0] - y[1] - (stop - _STOP_SLACK)
+
+    def passes(t, y):  # free, just off the stop: back on it before it extended
+        return y[0] - y[1] - (stop + _STOP_SLACK)
+
+    def releases(t, y):  # on the stop: it no longer pushes
+        return stop_force(t, y[0])
+
+    for event, direction in ((hits, 1), (rearms, -1), (passes, 1), (releases, -1)):
+        # solve_ivp reads an event's options from attributes of the function.
+        event.terminal, event.direction = True, direction  # type: ignore[attr-defined]
+
+    return common, stop_force, hits, rearms, passes, releases

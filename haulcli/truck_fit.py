@@ -147,6 +147,26 @@ def fit_truck(
             "to fit the areas from; start from a built-in model (haulcli profiles)",
             field="truck",
         )
+    tares, quiet, used, skipped = _standing_empty(paths, base, options, read, on_log, progress)
+    tare, tare_se, values = _tare_of(tares, quiet)
+    area = _areas_of(spec, tare, tare_se, values)
+    fitted = _with_areas(base, area, tare, name)
+    refinement: dict[str, Any] | None = None
+    cycles = [log_cycles(p, fitted, options, read, None, progress) for p in used]
+    if tickets is not None or all(c.has_onboard for c in cycles):
+        try:
+            calibration = calibrate(cycles, fitted, tickets, tickets_name, fitted.name)
+        except UsageError as exc:
+            refinement = {"how": f"not refined: {exc}", "factor": None}
+        else:
+            area, refinement = _refined(calibration, area, values)
+            fitted = _with_areas(base, area, tare, name)
+    return TruckFit(fitted, values, used, skipped, refinement)
+
+
+def _standing_empty(paths, base: Truck, options, read, on_log, progress):
+    """Each log's standing-empty pressures and fluctuation at rest, the logs that show
+    them and those skipped (with the reason); UsageError where no log shows them."""
     tares, quiet, used, skipped = [], [], [], []
     for path in paths:
         if on_log is not None:
@@ -164,6 +184,12 @@ def fit_truck(
             "no log shows the empty truck standing, so its tare cannot be told"
             + (f" ({reasons})" if reasons else "")
         )
+    return tares, quiet, used, skipped
+
+
+def _tare_of(tares: list, quiet: list) -> tuple[np.ndarray, np.ndarray, list[FittedValue]]:
+    """The tare pressure per strut over the logs, its standard error (the logs' spread
+    and the fluctuation at rest) [kPa], and the fitted values that tell them."""
     tare = np.mean(tares, axis=0)
     n = len(tares)
     spread = np.std(tares, axis=0, ddof=1) if n > 1 else np.zeros(4)
@@ -179,6 +205,13 @@ def fit_truck(
         )
         for i, p in enumerate(POSITIONS)
     ]
+    return tare, tare_se, values
+
+
+def _areas_of(spec, tare: np.ndarray, tare_se: np.ndarray, values: list) -> dict:
+    """Each axle's cylinder area [m²]: the published empty strut load over the tare;
+    its fitted value (with the tare's and the unsprung estimate's error) added to
+    ``values``."""
     empty = specs.strut_loads_kn(spec, spec.empty_weight_t, spec.empty_front_share)
     unsprung = specs.unsprung_t(spec)
     unsprung_kn = {
@@ -203,50 +236,46 @@ def fit_truck(
                 f"({unsprung_kn[axle] / specs.G:.1f} t a strut, ±{UNSPRUNG_UNCERTAINTY:.0%})",
             )
         )
-    fitted = _with_areas(base, area, tare, name)
-    refinement: dict[str, Any] | None = None
-    cycles = [log_cycles(p, fitted, options, read, None, progress) for p in used]
-    if tickets is not None or all(c.has_onboard for c in cycles):
-        try:
-            calibration = calibrate(cycles, fitted, tickets, tickets_name, fitted.name)
-        except UsageError as exc:
-            refinement = {"how": f"not refined: {exc}", "factor": None}
-        else:
-            fit = calibration.fit
-            per_axle = fit.per_axle
-            if per_axle is not None and per_axle.warranted:
-                factors = {"front": per_axle.front_factor, "rear": per_axle.rear_factor}
-                errors = {
-                    "front": per_axle.front_standard_error,
-                    "rear": per_axle.rear_standard_error,
-                }
-                how = f"a factor per axle against {calibration.against}, {fit.used} loads"
-            else:
-                factors = {"front": fit.factor, "rear": fit.factor}
-                errors = {"front": fit.standard_error, "rear": fit.standard_error}
-                why = per_axle.verdict if per_axle is not None else fit.per_axle_note
-                how = f"one factor against {calibration.against}, {fit.used} loads ({why})"
-            area = {k: area[k] * factors[k] for k in area}
-            for k in AXLES:
-                values.append(
-                    FittedValue(
-                        f"refined area {k}",
-                        area[k],
-                        area[k] * errors[k] / factors[k],
-                        "m²",
-                        f"× {factors[k]:.4f} ({how})",
-                    )
-                )
-            fitted = _with_areas(base, area, tare, name)
-            refinement = {
-                "how": how,
-                "factor": fit.factor,
-                "front_factor": factors["front"],
-                "rear_factor": factors["rear"],
-                "per_axle": per_axle.as_dict() if per_axle is not None else None,
-                "loads": fit.used,
-            }
-    return TruckFit(fitted, values, used, skipped, refinement)
+    return area
+
+
+def _refined(calibration, area: dict, values: list) -> tuple[dict, dict[str, Any]]:
+    """The areas refined by a payload calibration's factors (one per axle where
+    warranted, else one), their fitted values added to ``values``, and how."""
+    fit = calibration.fit
+    per_axle = fit.per_axle
+    if per_axle is not None and per_axle.warranted:
+        factors = {"front": per_axle.front_factor, "rear": per_axle.rear_factor}
+        errors = {
+            "front": per_axle.front_standard_error,
+            "rear": per_axle.rear_standard_error,
+        }
+        how = f"a factor per axle against {calibration.against}, {fit.used} loads"
+    else:
+        factors = {"front": fit.factor, "rear": fit.factor}
+        errors = {"front": fit.standard_error, "rear": fit.standard_error}
+        why = per_axle.verdict if per_axle is not None else fit.per_axle_note
+        how = f"one factor against {calibration.against}, {fit.used} loads ({why})"
+    area = {k: area[k] * factors[k] for k in area}
+    for k in AXLES:
+        values.append(
+            FittedValue(
+                f"refined area {k}",
+                area[k],
+                area[k] * errors[k] / factors[k],
+                "m²",
+                f"× {factors[k]:.4f} ({how})",
+            )
+        )
+    refinement = {
+        "how": how,
+        "factor": fit.factor,
+        "front_factor": factors["front"],
+        "rear_factor": factors["rear"],
+        "per_axle": per_axle.as_dict() if per_axle is not None else None,
+        "loads": fit.used,
+    }
+    return area, refinement
 
 
 def _with_areas(base: Truck, area: dict, tare: np.ndarray, name: str | None) -> Truck:

@@ -430,9 +430,7 @@ def _resolution(log, oil_sand: bool, note: str | None, cycles=None) -> dict:
 
 def _cycles(log, per: dict, truck: Truck, options):
     """The haul cycles of the intervals, or (None, why not, None)."""
-    from haulcli.pipeline import policy
-    from haulcli.pipeline.cycles import levels as levels_of
-    from haulcli.pipeline.cycles.table import NUMBERS, TEXT, CycleTable
+    from haulcli.pipeline.cycles.table import NUMBERS, CycleTable
 
     if log.interval_s > MAX_CYCLE_INTERVAL_S:
         return (
@@ -444,6 +442,82 @@ def _cycles(log, per: dict, truck: Truck, options):
     if set(POSITIONS) - set(per):
         missing = ", ".join(p for p in POSITIONS if p not in per)
         return None, f"the payload needs all four struts ({missing} missing)", None
+    load = _load_of(log, per, truck)
+    # An interval without all four struts, or missing intervals, tell nothing: the truck
+    # is as it was before them (a run goes on across them), and a cycle holding them is
+    # partial: its payload is not counted.
+    known = np.where(load.good, np.arange(len(log)), -1)
+    np.maximum.accumulate(known, out=known)
+    state = np.where(known >= 0, load.loaded[np.maximum(known, 0)], False)
+    gap = np.r_[False, np.diff(log.start) > GAP_FACTOR * log.interval_s]
+    begins = state & ~np.r_[False, state[:-1]]
+    first = np.flatnonzero(begins)
+    if not first.size:
+        return None, "no loaded interval", None
+    table = CycleTable(truck, float(options.target_payload or truck.target_payload_t))
+    spans = _Spans(first, len(log))
+    numbers = np.full((spans.k, len(NUMBERS)), np.nan)
+    col = {n: j for j, n in enumerate(NUMBERS)}
+    empty = load.good & ~load.loaded
+    # The loading seen: the interval before it empty, with nothing missing between.
+    before = (first == 0) | gap[first] | ~empty[np.maximum(first - 1, 0)]
+    # A cycle with missing intervals or struts inside it (after its first interval).
+    inside = np.r_[False, np.ones(len(log) - 1, bool)] & ~begins
+    holed = spans.total((gap & inside) | ~load.good) > 0
+    partial = holed.copy()
+    partial[-1] |= not (spans.total(empty) > 0)[-1]
+    counted = ~before & ~holed  # a load seen whole: counted against the policy
+    ends = log.start + log.length_s
+    numbers[:, col["cycle"]] = np.arange(1, spans.k + 1)
+    numbers[:, col["partial"]] = partial | before
+    numbers[:, col["start"]] = log.start[first]
+    numbers[:, col["end"]] = ends[spans.last]
+    numbers[:, col["duration_s"]] = ends[spans.last] - log.start[first]
+    numbers[:, col["loading_s"]] = np.where(counted, log.length_s[first], np.nan)
+    payload, kind = _payloads(log, load, spans, truck, numbers, col)
+    _channels(log, per, spans, numbers, col)
+    table.add(numbers, _texts(payload, counted, kind, table.target_t))
+    if options.payload_calibration == "onboard":  # fitted to the log's own on-board loads
+        table.calibrate_onboard()
+    levels = {
+        "source": load.source,
+        "intervals": int(load.good.sum()),
+        "empty_kn": _rounded(load.empty_level, 2),
+        "loaded_kn": _rounded(load.loaded_level, 2),
+        "threshold_kn": _rounded(load.cut, 2),
+    }
+    return table, None, levels
+
+
+@dataclass
+class _Load:
+    """Each interval's strut forces and its load against the log's two load levels."""
+
+    forces: np.ndarray
+    """The struts' forces at the intervals' mean pressures, LF, RF, LR, RR. [kN]"""
+    good: np.ndarray
+    """The intervals with all four struts."""
+    loaded: np.ndarray
+    """The intervals whose total strut force is at or above the threshold."""
+    wholly_loaded: np.ndarray
+    """Loaded throughout: the four struts' minima at or above the threshold."""
+    wholly_empty: np.ndarray
+    """Empty throughout: the four struts' maxima below the threshold."""
+    steady: np.ndarray
+    """Moving at haul speed throughout (all, without a speed channel)."""
+    cut: float
+    """The threshold between the empty and the loaded truck. [kN]"""
+    source: str
+    """Where the levels come from: ``log`` (learned) or ``profile``."""
+    empty_level: float
+    loaded_level: float
+
+
+def _load_of(log, per: dict, truck: Truck) -> _Load:
+    """The intervals' strut forces and load states, the two levels learned from the
+    intervals' total force (else the profile's empty and loaded truck)."""
+    from haulcli.pipeline.cycles import levels as levels_of
+
     forces = truck.forces(np.column_stack([per[p]["pressure_kpa_mean"] for p in POSITIONS]))
     total = forces.sum(axis=1)
     good = np.isfinite(total)
@@ -457,22 +531,8 @@ def _cycles(log, per: dict, truck: Truck, options):
         prior = levels_of.prior(_profile_empty(truck), truck.target_payload_t)
         cut, source = prior.empty_kn + prior.span_kn / 2, "profile"
         low, high = total[good & (total < cut)], total[good & (total >= cut)]
-    empty_level = float(np.median(low)) if len(low) else float("nan")
-    loaded_level = float(np.median(high)) if len(high) else float("nan")
     loaded = good & (total >= cut)
-    # An interval without all four struts, or missing intervals, tell nothing: the truck
-    # is as it was before them (a run goes on across them), and a cycle holding them is
-    # partial: its payload is not counted.
-    known = np.where(good, np.arange(len(log)), -1)
-    np.maximum.accumulate(known, out=known)
-    state = np.where(known >= 0, loaded[np.maximum(known, 0)], False)
-    gap = np.r_[False, np.diff(log.start) > GAP_FACTOR * log.interval_s]
-    begins = state & ~np.r_[False, state[:-1]]
-    first = np.flatnonzero(begins)
-    if not first.size:
-        return None, "no loaded interval", None
     speed = log.channels.get("speed")
-    onboard = log.channels.get("payload")
     ones = np.ones(len(log), bool)
     steady = np.nan_to_num(speed.min, nan=0.0) >= HAUL_SPEED if speed is not None else ones
     # Loaded or empty throughout (the four struts' minima above the threshold, or their
@@ -482,37 +542,50 @@ def _cycles(log, per: dict, truck: Truck, options):
     with np.errstate(invalid="ignore"):
         wholly_loaded = loaded & (lows.sum(axis=1) >= cut)
         wholly_empty = good & ~loaded & (highs.sum(axis=1) < cut)
-    # The log's empty level: its intervals empty throughout (moving, else any).
-    pick = wholly_empty & steady if (wholly_empty & steady).any() else wholly_empty
-    empty_forces = np.median(forces[pick], axis=0) if pick.any() else None
-    table = CycleTable(truck, float(options.target_payload or truck.target_payload_t))
-    k = len(first)
-    numbers = np.full((k, len(NUMBERS)), np.nan)
-    col = {n: j for j, n in enumerate(NUMBERS)}
-    ends = log.start + log.length_s
-    # Cycle k is the intervals first[k] .. first[k+1]-1: every per-cycle figure is a
-    # reduction over those contiguous ranges (np.*.reduceat), none a loop over cycles.
-    span = slice(first[0], len(log))
-    at = first - first[0]
-    last = np.r_[first[1:], len(log)] - 1
+    return _Load(
+        forces=forces,
+        good=good,
+        loaded=loaded,
+        wholly_loaded=wholly_loaded,
+        wholly_empty=wholly_empty,
+        steady=steady,
+        cut=cut,
+        source=source,
+        empty_level=float(np.median(low)) if len(low) else float("nan"),
+        loaded_level=float(np.median(high)) if len(high) else float("nan"),
+    )
 
-    def total_of(values):
-        return np.add.reduceat(np.asarray(values, float)[span], at, axis=0)
 
-    def median_of(values, mask):
+class _Spans:
+    """Reductions over each cycle's intervals: cycle k is the intervals first[k] ..
+    first[k+1]-1, so every per-cycle figure is a reduction over those contiguous ranges
+    (np.*.reduceat), none a loop over cycles."""
+
+    def __init__(self, first: np.ndarray, n: int):
+        self.first, self.n, self.k = first, n, len(first)
+        self.last = np.r_[first[1:], n] - 1
+        self.cycle_of = np.clip(_cycle_of(first, n), 0, self.k - 1)
+        self._span = slice(first[0], n)
+        self._at = first - first[0]
+
+    def total(self, values):
+        """Per cycle, the sum of ``values`` over its intervals."""
+        return np.add.reduceat(np.asarray(values, float)[self._span], self._at, axis=0)
+
+    def median(self, values, mask):
         """Per cycle, the median of ``values`` (rows; columns apart) over the intervals in
         ``mask`` where they are finite; NaN where none is. One sort, no loop over cycles."""
         values = np.asarray(values, float)
         columns = values.reshape(len(values), -1)
-        out = np.full((k, columns.shape[1]), np.nan)
+        out = np.full((self.k, columns.shape[1]), np.nan)
         for j in range(columns.shape[1]):
             use = np.flatnonzero(
-                mask & np.isfinite(columns[:, j]) & (np.arange(len(log)) >= first[0])
+                mask & np.isfinite(columns[:, j]) & (np.arange(self.n) >= self.first[0])
             )
-            owner, value = cycle_of[use], columns[use, j]
+            owner, value = self.cycle_of[use], columns[use, j]
             order = np.lexsort((value, owner))
             owner, value = owner[order], value[order]
-            count = np.bincount(owner, minlength=k)
+            count = np.bincount(owner, minlength=self.k)
             begin = np.r_[0, np.cumsum(count)[:-1]]
             has = count > 0
             lo = begin + (count - 1) // 2
@@ -520,72 +593,84 @@ def _cycles(log, per: dict, truck: Truck, options):
             out[has, j] = (value[lo[has]] + value[hi[has]]) / 2.0
         return out if values.ndim > 1 else out[:, 0]
 
-    def extreme(values, ufunc, blank):
-        out = ufunc.reduceat(np.where(np.isnan(values), blank, values)[span], at)
+    def extreme(self, values, ufunc, blank):
+        """Per cycle, ``ufunc``'s reduction of ``values`` ignoring NaN (NaN where all are)."""
+        out = ufunc.reduceat(np.where(np.isnan(values), blank, values)[self._span], self._at)
         return np.where(out == blank, np.nan, out)
 
-    empty = good & ~loaded
-    has_empty = total_of(empty) > 0
-    cycle_of = np.clip(_cycle_of(first, len(log)), 0, k - 1)
-    # The loading seen: the interval before it empty, with nothing missing between.
-    before = (first == 0) | gap[first] | ~empty[np.maximum(first - 1, 0)]
-    # A cycle with missing intervals or struts inside it (after its first interval).
-    inside = np.r_[False, np.ones(len(log) - 1, bool)] & ~begins
-    holed = total_of((gap & inside) | ~good) > 0
-    partial = holed.copy()
-    partial[-1] |= not has_empty[-1]
-
-    def prefer(*masks):
+    def prefer(self, *masks):
         """Per cycle, the first of ``masks`` holding any of its intervals."""
         chosen = masks[-1]
         for mask in reversed(masks[:-1]):
-            chosen = np.where((total_of(mask) > 0)[cycle_of], mask, chosen)
+            chosen = np.where((self.total(mask) > 0)[self.cycle_of], mask, chosen)
         return chosen
 
+
+def _payloads(log, load: _Load, spans: _Spans, truck: Truck, numbers, col):
+    """Each cycle's payload (and its front and rear, and the on-board payload's
+    difference) into ``numbers``; the payloads [t] and each one's empty reference."""
     # The payload's intervals: loaded throughout and moving throughout, else loaded
     # throughout (standing loaded: a static weighing). An interval that holds part of the
     # loading or the dump is never one: where a cycle has none, its payload is not told
     # at this resolution. The empty reference likewise, else the log's empty level.
     nothing = np.zeros(len(log), bool)
-    haul = prefer(wholly_loaded & steady, wholly_loaded, nothing)
-    own = prefer(wholly_empty & steady, wholly_empty, nothing)
-    reference = median_of(forces, own)
+    haul = spans.prefer(load.wholly_loaded & load.steady, load.wholly_loaded, nothing)
+    own = spans.prefer(load.wholly_empty & load.steady, load.wholly_empty, nothing)
+    # The log's empty level: its intervals empty throughout (moving, else any).
+    steady_empty = load.wholly_empty & load.steady
+    pick = steady_empty if steady_empty.any() else load.wholly_empty
+    empty_forces = np.median(load.forces[pick], axis=0) if pick.any() else None
+    reference = spans.median(load.forces, own)
     kind = np.where(np.isfinite(reference).all(axis=1), "cycle", "log").astype(object)
     fallback = empty_forces if empty_forces is not None else _profile_empty(truck)
     if empty_forces is None:
         kind[kind == "log"] = "profile"
     reference = np.where(np.isfinite(reference).all(axis=1)[:, None], reference, fallback)
-    carried = truck.payload_calibration * (median_of(forces, haul) - reference) / suspension.G
+    carried = (
+        truck.payload_calibration * (spans.median(load.forces, haul) - reference) / suspension.G
+    )
     payload = carried.sum(axis=1)
-    numbers[:, col["cycle"]] = np.arange(1, k + 1)
-    numbers[:, col["partial"]] = partial | before
-    numbers[:, col["start"]] = log.start[first]
-    numbers[:, col["end"]] = ends[last]
-    numbers[:, col["duration_s"]] = ends[last] - log.start[first]
-    counted = ~before & ~holed  # a load seen whole: counted against the policy
-    numbers[:, col["loading_s"]] = np.where(counted, log.length_s[first], np.nan)
     numbers[:, col["payload_t"]] = payload
     numbers[:, col["payload_front_t"]] = carried[:, :2].sum(axis=1)
     numbers[:, col["payload_rear_t"]] = carried[:, 2:].sum(axis=1)
+    onboard = log.channels.get("payload")
     if onboard is not None:
-        board = median_of(onboard.mean, haul)
+        board = spans.median(onboard.mean, haul)
         numbers[:, col["onboard_payload_t"]] = board
         with np.errstate(invalid="ignore", divide="ignore"):
             numbers[:, col["payload_diff_pct"]] = np.where(
                 board != 0, 100 * (payload - board) / board, np.nan
             )
+    return payload, kind
+
+
+def _channels(log, per: dict, spans: _Spans, numbers, col) -> None:
+    """Each cycle's speeds and each strut's least stroke and greatest g-level into
+    ``numbers``."""
+    speed = log.channels.get("speed")
     if speed is not None:
-        numbers[:, col["max_speed_kmh"]] = extreme(speed.max, np.maximum, -np.inf)
+        numbers[:, col["max_speed_kmh"]] = spans.extreme(speed.max, np.maximum, -np.inf)
         weight = np.where(np.isfinite(speed.mean), log.length_s, 0.0)
         with np.errstate(invalid="ignore", divide="ignore"):
-            numbers[:, col["mean_speed_kmh"]] = total_of(
+            numbers[:, col["mean_speed_kmh"]] = spans.total(
                 np.nan_to_num(speed.mean) * weight
-            ) / total_of(weight)
+            ) / spans.total(weight)
     for p in POSITIONS:
-        numbers[:, col[f"min_stroke_m_{p}"]] = extreme(per[p]["stroke_m_min"], np.minimum, np.inf)
-        numbers[:, col[f"max_g_level_{p}"]] = extreme(per[p]["g_level_max"], np.maximum, -np.inf)
-    target = table.target_t
-    texts = [
+        numbers[:, col[f"min_stroke_m_{p}"]] = spans.extreme(
+            per[p]["stroke_m_min"], np.minimum, np.inf
+        )
+        numbers[:, col[f"max_g_level_{p}"]] = spans.extreme(
+            per[p]["g_level_max"], np.maximum, -np.inf
+        )
+
+
+def _texts(payload, counted, kind, target: float) -> list[tuple]:
+    """Each cycle's text fields: its policy verdict (a load seen whole) and its empty
+    reference; the rest not told at an interval's resolution."""
+    from haulcli.pipeline import policy
+    from haulcli.pipeline.cycles.table import TEXT
+
+    return [
         tuple(
             {
                 "pass_times": (),
@@ -599,17 +684,6 @@ def _cycles(log, per: dict, truck: Truck, options):
         )
         for p, c, r in zip(payload.tolist(), counted.tolist(), kind.tolist(), strict=True)
     ]
-    table.add(numbers, texts)
-    if options.payload_calibration == "onboard":  # fitted to the log's own on-board loads
-        table.calibrate_onboard()
-    levels = {
-        "source": source,
-        "intervals": int(good.sum()),
-        "empty_kn": _rounded(empty_level, 2),
-        "loaded_kn": _rounded(loaded_level, 2),
-        "threshold_kn": _rounded(cut, 2),
-    }
-    return table, None, levels
 
 
 def _cycle_of(first: np.ndarray, n: int) -> np.ndarray:

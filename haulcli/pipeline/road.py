@@ -313,7 +313,9 @@ class RoadTally:
 
     Fed chunk by chunk (:meth:`add`, the kept seconds) and, as the haul cycles close,
     the state of each of those seconds (:meth:`take`); :meth:`finish` joins the passes
-    and :meth:`table` gives the rows of ``<stem>.road.parquet``.
+    and :meth:`table` gives the rows of ``<stem>.road.parquet``. Each second is placed
+    on the road and in its pass here; the finished passes are added up by segment in a
+    :class:`SegmentTotals`.
 
     Parameters
     ----------
@@ -338,8 +340,7 @@ class RoadTally:
         self._blocks: list[_Block] = []
         self._codes = np.empty(0, np.int8)
         self._open: dict | None = None  # the pass the last block ended in, as far as it went
-        self._totals: list = []  # the finished passes added up by segment, direction, leg
-        # and day: a table a block, folded into one every _FOLD_EVERY blocks
+        self._totals = SegmentTotals(self._damage)  # the finished passes added up
         self._pass = 0  # the number of the last pass begun
         self._key: tuple | None = None  # the last second's (ix, iy, leg, day) and its time
         self._previous = np.full(len(POSITIONS), np.nan)  # pressures of the last second
@@ -381,51 +382,18 @@ class RoadTally:
             self._tally(block, state, after, index)
 
     def _tally(self, block: _Block, state: np.ndarray, after: np.ndarray, codes: dict) -> None:
-        import pandas as pd
-
+        """One block's seconds, their states known: each placed on the road and in its
+        pass, the passes finished in it added to the totals."""
         seconds, v = block.seconds, block.values
         n = len(seconds)
         if not n:
             return
         self.seconds += n
-        stopped = [codes["stopped_loaded"], codes["stopped_empty"]]
-        going = np.where(np.isin(state, stopped), -1, state)
-        before = _ffill_codes(going.astype(np.int8), self._going, np.zeros(n, bool))
-        self._going = int(before[-1])
-        on_road = np.isin(state, [codes["travel_loaded"], codes["travel_empty"]])
-        for stop, travel in (
-            ("stopped_loaded", "travel_loaded"),
-            ("stopped_empty", "travel_empty"),
-        ):
-            on_road |= (state == codes[stop]) & (before == codes[travel]) & (after == codes[travel])
-        leg = np.isin(state, [codes[s] for s in LOADED_STATES]).astype(np.int8)
+        on_road, leg = self._on_road(state, after, codes)
         speed = np.asarray(v["speed"], dtype=float)
         step = np.diff(np.r_[self._previous_s, seconds])
         fresh = np.isfinite(step) & (step > 0) & (step <= self.max_gap)
-        if self.located:
-            ix, iy = v["ix"], v["iy"]
-            heading = v["heading"]
-            placed = ix != _UNPLACED
-            self.unplaced += int(np.count_nonzero(~placed))
-        else:
-            # Distance since the cycle's loading: the speed integrated, reset where a
-            # loading begins; a gap adds nothing.
-            travelled = np.where(
-                fresh & np.isfinite(speed), speed / 3.6 * np.where(fresh, step, 0), 0
-            )
-            total = self._distance + np.cumsum(travelled)
-            start = np.r_[self._key is None or state[0] != self._key[4], state[1:] != state[:-1]]
-            loading = (state == codes["loading"]) & start
-            mark = np.where(loading, total, np.nan)
-            if not loading[0]:
-                mark[0] = self._since
-            since = pd.Series(mark).ffill().to_numpy()
-            distance = total - since
-            ix = np.floor(distance / self.segment_m).astype(np.int64)
-            iy = np.zeros(n, np.int64)
-            heading = np.full(n, -1, np.int8)
-            placed = np.isfinite(speed)
-            self._distance, self._since = float(total[-1]), float(since[-1])
+        ix, iy, heading, placed = self._place(v, state, codes, speed, step, fresh)
         day = (
             np.floor(seconds / 86400.0).astype(np.int64)
             if self.timestamp
@@ -438,16 +406,7 @@ class RoadTally:
         index = np.where(fresh & moving & on_road, index, np.nan)
         jolt = np.nan_to_num(index) >= JOLT_INDEX
         index = np.where(jolt, np.nan, index)
-        # Passes: a new one where the cell, the leg or the day changes, or after a gap.
-        key = np.stack([ix, iy, leg.astype(np.int64), day], axis=1)
-        changed = np.ones(n, bool)
-        changed[1:] = np.any(key[1:] != key[:-1], axis=1)
-        if self._key is not None:
-            changed[0] = bool(np.any(key[0] != np.array(self._key[:4], np.int64)))
-        changed |= ~fresh
-        number = self._pass + np.cumsum(changed)
-        self._pass = int(number[-1])
-        self._key = (*key[-1], int(state[-1]))
+        number = self._number(np.stack([ix, iy, leg.astype(np.int64), day], axis=1), fresh, state)
         self._previous = pressure[-1]
         self._previous_s = float(seconds[-1])
         road = on_road & placed
@@ -478,22 +437,118 @@ class RoadTally:
         if self.oilsand:
             frame["rut_depth_m"] = np.asarray(v["rut_depth_m"], dtype=float)[road]
             frame["ground_strain_permanent"] = np.asarray(v["ground_strain_permanent"], float)[road]
-        if not len(frame["pass"]):
-            return
-        passes = _per_pass(frame)
+        if len(frame["pass"]):
+            self._close(_per_pass(frame))
+
+    def _on_road(self, state: np.ndarray, after: np.ndarray, codes: dict):
+        """Which seconds are on the road (travelling, or stopped between two seconds of
+        travel on one leg) and each second's leg (1 loaded, 0 empty)."""
+        n = len(state)
+        stopped = [codes["stopped_loaded"], codes["stopped_empty"]]
+        going = np.where(np.isin(state, stopped), -1, state)
+        before = _ffill_codes(going.astype(np.int8), self._going, np.zeros(n, bool))
+        self._going = int(before[-1])
+        on_road = np.isin(state, [codes["travel_loaded"], codes["travel_empty"]])
+        for stop, travel in (
+            ("stopped_loaded", "travel_loaded"),
+            ("stopped_empty", "travel_empty"),
+        ):
+            on_road |= (state == codes[stop]) & (before == codes[travel]) & (after == codes[travel])
+        leg = np.isin(state, [codes[s] for s in LOADED_STATES]).astype(np.int8)
+        return on_road, leg
+
+    def _place(self, v: dict, state: np.ndarray, codes: dict, speed, step, fresh):
+        """Each second's cell ``ix``, ``iy``, its heading and whether it is placed: on
+        the grid (located), else by the distance since the cycle's loading."""
+        import pandas as pd
+
+        n = len(state)
+        if self.located:
+            ix, iy = v["ix"], v["iy"]
+            placed = ix != _UNPLACED
+            self.unplaced += int(np.count_nonzero(~placed))
+            return ix, iy, v["heading"], placed
+        # Distance since the cycle's loading: the speed integrated, reset where a
+        # loading begins; a gap adds nothing.
+        travelled = np.where(fresh & np.isfinite(speed), speed / 3.6 * np.where(fresh, step, 0), 0)
+        total = self._distance + np.cumsum(travelled)
+        start = np.r_[self._key is None or state[0] != self._key[4], state[1:] != state[:-1]]
+        loading = (state == codes["loading"]) & start
+        mark = np.where(loading, total, np.nan)
+        if not loading[0]:
+            mark[0] = self._since
+        since = pd.Series(mark).ffill().to_numpy()
+        distance = total - since
+        ix = np.floor(distance / self.segment_m).astype(np.int64)
+        iy = np.zeros(n, np.int64)
+        heading = np.full(n, -1, np.int8)
+        self._distance, self._since = float(total[-1]), float(since[-1])
+        return ix, iy, heading, np.isfinite(speed)
+
+    def _number(self, key: np.ndarray, fresh: np.ndarray, state: np.ndarray) -> np.ndarray:
+        """Each second's pass: a new one where the cell, the leg or the day (``key``)
+        changes, or after a gap."""
+        n = len(key)
+        changed = np.ones(n, bool)
+        changed[1:] = np.any(key[1:] != key[:-1], axis=1)
+        if self._key is not None:
+            changed[0] = bool(np.any(key[0] != np.array(self._key[:4], np.int64)))
+        changed |= ~fresh
+        number = self._pass + np.cumsum(changed)
+        self._pass = int(number[-1])
+        self._key = (*key[-1], int(state[-1]))
+        return number
+
+    def _close(self, passes: dict) -> None:
+        """A block's passes: the first joined to the pass the block before ended in, the
+        last kept open if it goes on, the others added to the totals."""
         if self._open is not None:
             if passes["pass"][0] == self._open["pass"][0]:  # the pass goes on here
                 passes = _join_first(self._open, passes)
             else:
-                self._fold(self._open)
+                self._totals.fold(self._open)
         going = passes["pass"] == self._pass  # the block's last second's pass, if on road
         self._open = {k: a[going] for k, a in passes.items()} if going.any() else None
-        self._fold({k: a[~going] for k, a in passes.items()})
+        self._totals.fold({k: a[~going] for k, a in passes.items()})
 
-    def _fold(self, passes: dict) -> None:
-        """Add finished passes to the totals (so the memory is the road's, not the log's):
-        the block's passes grouped by segment, direction, leg and day with numpy (one
-        int64 key a group), kept as a small table, folded into one now and then."""
+    # -- results ---------------------------------------------------------------------
+
+    def finish(self) -> None:
+        """Tally the blocks still waiting (a log whose states all came): a no-op when
+        every second was taken; a block left is an error of the caller."""
+        if self._blocks:
+            raise RuntimeError("road seconds left without their haul-cycle state")
+
+    def table(self):
+        """The log's road rows: one per segment, heading, leg and day (columns
+        :data:`ROAD_KEYS`, ``x_m``/``y_m`` or ``distance_m``, :data:`ROAD_SUMS`,
+        :data:`ROAD_MAXIMA` and the derived figures of :func:`derive`), as a pandas
+        DataFrame ordered by segment."""
+        if self._open is not None:
+            self._totals.fold(self._open)
+            self._open = None
+        return self._totals.table(self.located, self.segment_m, self.oilsand, self.timestamp)
+
+
+class SegmentTotals:
+    """The finished passes of a log added up by segment, direction, leg and day (so
+    the memory is the road's, not the log's): a small table a block, folded into one
+    every few blocks.
+
+    Parameters
+    ----------
+    damage : PassDamage
+        Where each pass's fatigue is counted (taken as its pass is folded).
+    """
+
+    def __init__(self, damage: PassDamage):
+        self._damage = damage
+        self._totals: list = []
+
+    def fold(self, passes: dict) -> None:
+        """Add finished passes to the totals: the block's passes grouped by segment,
+        direction, leg and day with numpy (one int64 key a group), kept as a small
+        table, folded into one now and then."""
         import pandas as pd
 
         if not len(passes["pass"]):
@@ -525,31 +580,16 @@ class RoadTally:
             rows = pd.concat(self._totals)
             self._totals = [rows.groupby(level=_GROUPS, sort=False).agg(_TOTALS)]
 
-    # -- results ---------------------------------------------------------------------
-
-    def finish(self) -> None:
-        """Tally the blocks still waiting (a log whose states all came): a no-op when
-        every second was taken; a block left is an error of the caller."""
-        if self._blocks:
-            raise RuntimeError("road seconds left without their haul-cycle state")
-
-    def table(self):
-        """The log's road rows: one per segment, heading, leg and day (columns
-        :data:`ROAD_KEYS`, ``x_m``/``y_m`` or ``distance_m``, :data:`ROAD_SUMS`,
-        :data:`ROAD_MAXIMA` and the derived figures of :func:`derive`), as a pandas
-        DataFrame ordered by segment."""
+    def table(self, located: bool, segment_m: float, oilsand: bool, timestamp: bool):
+        """The road rows of the totals (see :meth:`RoadTally.table`)."""
         import pandas as pd
 
-        if self._open is not None:
-            self._fold(self._open)
-            self._open = None
-        if not self._totals:
-            return _empty_rows(self.located)
-        rows = pd.concat(self._totals).groupby(level=_GROUPS, sort=True).agg(_TOTALS)
-        rows = rows.reset_index()
-        s = self.segment_m
+        rows = self.rows()
+        if rows is None:
+            return _empty_rows(located)
+        s = segment_m
         out = pd.DataFrame()
-        if self.located:
+        if located:
             out["segment"] = cell_label(rows["ix"], rows["iy"])
             out["x_m"] = (rows["ix"] + 0.5) * s
             out["y_m"] = (rows["iy"] + 0.5) * s
@@ -558,14 +598,24 @@ class RoadTally:
             out["distance_m"] = rows["ix"] * s
         out["heading"] = [HEADINGS[h] if h >= 0 else "" for h in rows["heading"]]
         out["leg"] = [LEGS[g] for g in rows["leg"]]
-        out["day"] = _days(rows["day"], self.timestamp)
+        out["day"] = _days(rows["day"], timestamp)
         for c in ROAD_SUMS:
             out[c] = rows[c]
-        if not self.oilsand:
+        if not oilsand:
             out["rut_depth_m"] = out["ground_strain_permanent"] = np.nan
         for c in ROAD_MAXIMA:
             out[c] = rows[c]
         return derive(out)
+
+    def rows(self):
+        """The totals, one row per segment, direction, leg and day (the group's columns
+        :data:`_GROUPS` beside the sums and maxima), in order; None without a pass."""
+        import pandas as pd
+
+        if not self._totals:
+            return None
+        rows = pd.concat(self._totals).groupby(level=_GROUPS, sort=True).agg(_TOTALS)
+        return rows.reset_index()
 
 
 #: What a road row is kept by, and how its columns add up over passes.

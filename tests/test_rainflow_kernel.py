@@ -122,10 +122,10 @@ def test_the_rainflow_matrix_cells_are_numpys_to_the_bit(monkeypatch):
     made = []
     for compiled in (True, False):
         monkeypatch.setattr(rainflow_kernel, "available", lambda c=compiled: c)
-        t = tally.FatigueTally(load_truck().fatigue, 60.0)
+        t = tally.RainflowMatrix(load_truck().fatigue)
         half = n // 2  # two calls: the second adds to cells the first grew
-        t._bin(series_[:half], ranges[:half], means[:half], weight[:half], cycle[:half])
-        t._bin(series_[half:], ranges[half:], means[half:], weight[half:], cycle[half:])
+        t.bin(series_[:half], ranges[:half], means[:half], weight[:half], cycle[:half])
+        t.bin(series_[half:], ranges[half:], means[half:], weight[half:], cycle[half:])
         made.append((t._cells.copy(), t._mean_low))
     (a, low_a), (b, low_b) = made
     assert low_a == low_b and a.shape == b.shape

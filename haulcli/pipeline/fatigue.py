@@ -282,25 +282,20 @@ def _ranges(pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 # -- the tally -------------------------------------------------------------------------------
 
 
-class FatigueTally:
-    """Rainflow cycles and damage of the load series, per haul cycle, per state of a
-    cycle and over the log, fed as :class:`~haulcli.pipeline.road.RoadTally` is.
-
-    :meth:`add` takes each chunk's kept seconds (their strut forces and ground speed);
-    :meth:`take` the state and cycle row of the next seconds kept, as the haul cycles
-    close (``CycleTracker.take_states(rows=True)``); the seconds of a cycle are counted
-    when the stream has moved on to a later cycle (or the log ends: ``final``).
+class HeldSeconds:
+    """The seconds added and the states taken, held until they meet (the states come as
+    the haul cycles close): each second's strut forces (or a faster log's samples) and
+    distance, matched in order to its state and cycle row; the seconds of the cycle
+    still open are kept for the next states.
 
     Parameters
     ----------
-    curve : SNCurve
-        The truck profile's S-N curve (``truck.fatigue``).
     max_gap : float
         No distance is added across a longer step between seconds. [s]
     """
 
-    def __init__(self, curve: SNCurve, max_gap: float):
-        self.curve, self.max_gap = curve, max_gap
+    def __init__(self, max_gap: float):
+        self.max_gap = max_gap
         self._blocks: deque[list] = deque()  # [forces, distance, start] of seconds added
         self._codes = np.empty(0, np.int8)  # states taken, not yet matched to seconds
         self._rows = np.empty(0, np.int64)
@@ -308,31 +303,8 @@ class FatigueTally:
         self._last_s = np.nan
         #: Whether any second had a ground speed (else distances are unknown).
         self.has_speed = False
-        self._done: list[dict] = []  # per cycle closed: the counts, block by block
-        self._next_row = 0
-        n = len(SERIES)
-        self._total = {f: np.zeros(n) for f in _FIELDS}  # the log's full cycles so far
-        self.distance_km = 0.0
-        self.seconds = 0
-        # The log's count of the cycles' residues joined: its full cycles, its residue.
-        self._log_full: list[list[np.ndarray]] = [[] for _ in SERIES]
-        self._log_residue = [np.empty(0) for _ in SERIES]
-        # The rainflow matrices: (series, range bin, mean bin from _mean_low): [n, D].
-        self._cells = np.zeros((n, 0, 0, 2))
-        self._mean_low = 0
-        self._finished: dict | None = None
         #: The most samples a second seen (1: a 1 Hz log; more: counted at its rate).
         self.samples_per_second = 1.0
-
-    # -- feeding -----------------------------------------------------------------------
-
-    @staticmethod
-    def prepare() -> None:
-        """Load the compiled rainflow count (numba and its cached code, a few tenths of a
-        second), so the first chunk's count does not wait for it."""
-        from haulcli.models import rainflow_kernel
-
-        rainflow_kernel.available()
 
     def add(self, seconds, forces, speed=None, sample_second=None) -> None:
         """The kept seconds of a chunk: their time [s], strut forces ``(n, 4)`` LF, RF,
@@ -358,11 +330,10 @@ class FatigueTally:
         at = None if sample_second is None else np.asarray(sample_second, np.int64)
         self._blocks.append([np.asarray(forces, dtype=float), km / 1000.0, 0, at])
 
-    def take(self, codes, rows, final: bool = False) -> None:
-        """The states (codes of :data:`~haulcli.contract.CYCLE_STATES`) and cycle rows
-        (each second's cycle, counted from 0 in the cycles table's order) of the next
-        seconds added, in order; the cycles now closed are counted. ``final``: the
-        log's last states, every cycle is closed."""
+    def take(self, codes, rows, final: bool = False):
+        """The states and cycle rows of the next seconds added, in order: the seconds of
+        the cycles now closed, ``(forces, km, codes, rows, own)`` (``own`` each sample's
+        second among them), or None where none closed. ``final``: every cycle closes."""
         if codes is not None and len(codes):
             self._codes = np.concatenate([self._codes, np.asarray(codes, np.int8)])
             self._rows = np.concatenate([self._rows, np.asarray(rows, np.int64)])
@@ -391,9 +362,7 @@ class FatigueTally:
         if final and (self._blocks or len(self._codes)):
             raise RuntimeError("fatigue seconds left without their haul-cycle state")
         if not pieces:
-            if final:
-                self._finish()
-            return
+            return None
         # Each piece's samples as indices of its seconds, made one sequence.
         offset, owns = 0, []
         for piece in pieces:
@@ -405,53 +374,61 @@ class FatigueTally:
         own = np.concatenate(owns)
         if not len(rows):
             self._open = None
-            if final:
-                self._finish()
-            return
+            return None
         close = len(rows) if final else int(np.searchsorted(rows, rows[-1], side="left"))
         cut = int(np.searchsorted(own, close))  # the samples of those seconds
-        if close:
-            self._count(forces[:cut], km[:close], codes[:close], rows[:close], own[:cut])
+        closed = (forces[:cut], km[:close], codes[:close], rows[:close], own[:cut])
         self._open = [forces[cut:], km[close:], codes[close:], rows[close:], own[cut:] - close]
         if final:
             self._open = None
-            self._finish()
+        return closed if close else None
 
-    # -- counting ----------------------------------------------------------------------
 
-    def _count(self, forces, km, codes, rows, own=None) -> None:
-        """Count cycles ``rows`` (whole, one after another) of every series; ``forces``
-        one a second, or (``own``: each sample's second) the samples of a faster log.
+class ClosedCycles:
+    """The count of haul cycles just closed (whole, one after another) of every series:
+    per state of each cycle, per cycle, and what the log's count and its rainflow
+    matrices take from them.
 
-        The six series are counted at once: series ``j``'s runs are segments
-        ``j · runs + run`` of one sequence (and its groups ``j · k + group``), so each
-        is counted as on its own, in the same order, and every sum adds the same terms
-        in the same order as a series counted alone."""
+    The six series are counted at once: series ``j``'s runs are segments
+    ``j · runs + run`` of one sequence (and its groups ``j · k + group``), so each is
+    counted as on its own, in the same order, and every sum adds the same terms in the
+    same order as a series counted alone.
+
+    Parameters
+    ----------
+    curve : SNCurve
+        The S-N curve.
+    forces : ndarray
+        The strut forces one a second, or (``own``: each sample's second) the samples
+        of a faster log. [kN]
+    km, codes, local : ndarray
+        Each second's distance [km], state and cycle (from 0, the first of these).
+    own : ndarray, optional
+        Each sample's second.
+    """
+
+    def __init__(self, curve: SNCurve, forces, km, codes, local, own=None):
+        self.curve = curve
         if own is None:
-            own = np.arange(len(rows))
-        row0 = int(rows[0])
-        if row0 != self._next_row:
-            raise RuntimeError(f"fatigue: cycle row {row0} after {self._next_row - 1}")
-        second_local = (rows - row0).astype(np.int64)
-        count = int(second_local[-1]) + 1
-        self._next_row = row0 + count
+            own = np.arange(len(local))
+        second_local = np.asarray(local).astype(np.int64)
+        self.count = count = int(second_local[-1]) + 1
         second_groups = second_local * _STATES + codes.astype(np.int64)  # (cycle, state)
-        k = count * _STATES
-        seconds = np.bincount(second_groups, minlength=k).reshape(count, _STATES)
-        distance = np.bincount(second_groups, km, minlength=k).reshape(count, _STATES)
-        cycle_km = np.bincount(second_local, km, minlength=count)
+        self._k = k = count * _STATES
+        self.state_seconds = np.bincount(second_groups, minlength=k).reshape(count, _STATES)
+        self.state_km = np.bincount(second_groups, km, minlength=k).reshape(count, _STATES)
+        self.cycle_km = np.bincount(second_local, km, minlength=count)
         # The samples counted, each with its second's cycle and state.
-        local, groups = second_local[own], second_groups[own]
+        local_, groups = second_local[own], second_groups[own]
         change = np.r_[True, groups[1:] != groups[:-1]]
         run = np.cumsum(change) - 1
-        run_group, run_row = groups[change], local[change]
+        self._run_group, self._run_row = groups[change], local_[change]
         n = len(SERIES)
-        runs_n = len(run_group)
-        curve = self.curve
+        runs_n = len(self._run_group)
         values = np.stack(list(load_series(forces).values()))  # (series, samples)
         finite = np.isfinite(values)
         # N_eq: the seconds with a valid sample of the series (whatever the rate).
-        valid = np.zeros((n, len(rows)), bool)
+        valid = np.zeros((n, len(local)), bool)
         which_series, which_sample = np.nonzero(finite)
         valid[which_series, own[which_sample]] = True
         samples = np.stack([np.bincount(second_groups[v], minlength=k) for v in valid]).reshape(
@@ -460,33 +437,15 @@ class FatigueTally:
         # Each series' runs, then their state groups and cycles, as segments of one.
         y = values[finite]
         segment = (which_series * runs_n + run[which_sample]).astype(np.int64)
-        pairs, pair_seg, residue, residue_seg = segment_cycles(y, segment)
-        pair_j, pair_run = np.divmod(pair_seg, runs_n)
+        self._pairs, pair_seg, residue, residue_seg = segment_cycles(y, segment)
+        self._pair_j, self._pair_run = np.divmod(pair_seg, runs_n)
         residue_j, residue_run = np.divmod(residue_seg, runs_n)
-        # Each state of each cycle: its runs' full cycles, and its runs' residues joined
-        # (by state, then run) and counted again: their full and half cycles.
-        by_group = residue_j * k + run_group[residue_run]
-        order = np.argsort(by_group, kind="stable")
-        g_pairs, g_seg, g_res, g_res_seg = segment_cycles(residue[order], by_group[order])
-        g_half, g_half_seg = half_cycles(g_res, g_res_seg)
-        own = _Terms.of_pairs(curve, pairs, 1.0)  # the runs' own full cycles, in three sums
-        state = _sums(
-            curve,
-            n * k,
-            (own, pair_j * k + run_group[pair_run]),
-            (g_pairs, g_seg, 1.0),
-            (g_half, g_half_seg, 0.5),
-        )
-        # Each cycle: every run's full cycles and its runs' residues joined, counted.
-        by_cycle = residue_j * count + run_row[residue_run]
-        c_pairs, c_seg, c_res, c_res_seg = segment_cycles(residue, by_cycle)
-        pair_cycle = pair_j * count + run_row[pair_run]
-        joins = _Terms.of_pairs(curve, c_pairs, 1.0)
-        full = _sums(curve, n * count, (own, pair_cycle), (joins, c_seg))
-        c_half, c_half_seg = half_cycles(c_res, c_res_seg)
-        half = _sums(curve, n * count, (c_half, c_half_seg, 0.5))
-        out = {f: np.zeros((count, _STATES + 1, n)) for f in _FIELDS}
-        log_full = {f: np.zeros((count, n)) for f in _FIELDS}
+        self._own = _Terms.of_pairs(curve, self._pairs, 1.0)  # the runs' own full cycles
+        state = self._by_state(residue, residue_j, residue_run)
+        full, half = self._by_cycle(residue, residue_j, residue_run)
+        self.out = {f: np.zeros((count, _STATES + 1, n)) for f in _FIELDS}
+        self.log_full = {f: np.zeros((count, n)) for f in _FIELDS}
+        out, log_full = self.out, self.log_full
         out["seconds"][:, :_STATES, :] = np.moveaxis(samples, 0, -1)
         out["seconds"][:, _STATES, :] = samples.sum(axis=2).T
         log_full["seconds"][:] = samples.sum(axis=2).T
@@ -498,48 +457,140 @@ class FatigueTally:
                 out[f][:, _STATES, :] = np.maximum(cycle_full, half[f].reshape(n, count).T)
             else:
                 out[f][:, _STATES, :] = cycle_full + half[f].reshape(n, count).T
-        # The log: the cycles' full cycles, and their residues joined, counted on.
-        c_res_j = c_res_seg // count
-        joined = np.concatenate(
-            [np.r_[self._log_residue[j], c_res[c_res_j == j]] for j in range(n)]
+
+    def _by_state(self, residue, residue_j, residue_run) -> dict:
+        """Each state of each cycle: its runs' full cycles, and its runs' residues joined
+        (by state, then run) and counted again: their full and half cycles."""
+        k, curve = self._k, self.curve
+        by_group = residue_j * k + self._run_group[residue_run]
+        order = np.argsort(by_group, kind="stable")
+        g_pairs, g_seg, g_res, g_res_seg = segment_cycles(residue[order], by_group[order])
+        g_half, g_half_seg = half_cycles(g_res, g_res_seg)
+        return _sums(
+            curve,
+            len(SERIES) * k,
+            (self._own, self._pair_j * k + self._run_group[self._pair_run]),
+            (g_pairs, g_seg, 1.0),
+            (g_half, g_half_seg, 0.5),
         )
+
+    def _by_cycle(self, residue, residue_j, residue_run) -> tuple[dict, dict]:
+        """Each cycle: every run's full cycles and its runs' residues joined, counted (its
+        full cycles' sums and its residue's half cycles')."""
+        count, curve, n = self.count, self.curve, len(SERIES)
+        by_cycle = residue_j * count + self._run_row[residue_run]
+        self._c_pairs, self._c_seg, self.c_res, self.c_res_seg = segment_cycles(residue, by_cycle)
+        pair_cycle = self._pair_j * count + self._run_row[self._pair_run]
+        self._joins = _Terms.of_pairs(curve, self._c_pairs, 1.0)
+        full = _sums(curve, n * count, (self._own, pair_cycle), (self._joins, self._c_seg))
+        c_half, c_half_seg = half_cycles(self.c_res, self.c_res_seg)
+        half = _sums(curve, n * count, (c_half, c_half_seg, 0.5))
+        return full, half
+
+    def matrix_cycles(self) -> tuple:
+        """The rainflow matrix's cycles of these: each series' cycles' own and the
+        residues' full cycles, as :meth:`RainflowMatrix.bin`'s arguments."""
+        c_j, c_cycle = np.divmod(self._c_seg, self.count)
+        pair_j = self._pair_j
+        by_series = np.argsort(np.r_[pair_j, c_j], kind="stable")
+        means = _ranges(np.concatenate([self._pairs, self._c_pairs])[by_series])[1]
+        return (
+            np.r_[pair_j, c_j][by_series],
+            np.r_[self._own.ranges, self._joins.ranges][by_series],
+            means,
+            1.0,
+            np.r_[self._run_row[self._pair_run], c_cycle][by_series],
+            np.r_[self._own.power, self._joins.power][by_series],
+        )
+
+
+class LogCount:
+    """The log's count per series: the closed cycles' own full cycles summed, cycle
+    after cycle, and their residues joined one after another and counted on (its full
+    cycles, its residue), whose last residue's half cycles are counted at the end.
+
+    Parameters
+    ----------
+    curve : SNCurve
+        The S-N curve.
+    """
+
+    def __init__(self, curve: SNCurve):
+        self.curve = curve
+        n = len(SERIES)
+        self._total = {f: np.zeros(n) for f in _FIELDS}  # the log's full cycles so far
+        # The log's count of the cycles' residues joined: its full cycles, its residue.
+        self._full: list[list[np.ndarray]] = [[] for _ in SERIES]
+        self._residue = [np.empty(0) for _ in SERIES]
+
+    def add(self, closed: ClosedCycles) -> None:
+        """Closed cycles: their full cycles' sums, and their residues joined on."""
+        self._join(closed.c_res, closed.c_res_seg, closed.count)
+        for i in range(closed.count):  # in cycle order: the sums do not depend on chunks
+            for f in _FIELDS:
+                if f == "largest_range_kn":
+                    self._total[f] = np.maximum(self._total[f], closed.log_full[f][i])
+                else:
+                    self._total[f] = self._total[f] + closed.log_full[f][i]
+
+    def _join(self, c_res, c_res_seg, count: int) -> None:
+        """The cycles' residues (``c_res``, by series and cycle ``c_res_seg``) joined to
+        the log's, counted on."""
+        n = len(SERIES)
+        c_res_j = c_res_seg // count
+        joined = np.concatenate([np.r_[self._residue[j], c_res[c_res_j == j]] for j in range(n)])
         joined_j = np.repeat(
-            np.arange(n), [len(self._log_residue[j]) + int((c_res_j == j).sum()) for j in range(n)]
+            np.arange(n), [len(self._residue[j]) + int((c_res_j == j).sum()) for j in range(n)]
         )
         l_full, l_seg, l_res, l_res_seg = segment_cycles(joined, joined_j)
         for j in range(n):
-            self._log_full[j].append(l_full[l_seg == j])
-            self._log_residue[j] = l_res[l_res_seg == j]
-        # The rainflow matrix: each series' cycles' own and the residues' full cycles.
-        c_j, c_cycle = np.divmod(c_seg, count)
-        by_series = np.argsort(np.r_[pair_j, c_j], kind="stable")
-        means = _ranges(np.concatenate([pairs, c_pairs])[by_series])[1]
-        self._bin(
-            np.r_[pair_j, c_j][by_series],
-            np.r_[own.ranges, joins.ranges][by_series],
-            means,
-            1.0,
-            np.r_[run_row[pair_run], c_cycle][by_series],
-            power=np.r_[own.power, joins.power][by_series],
-        )
-        for i in range(count):  # in cycle order, so the sums do not depend on the chunks
-            for f in _FIELDS:
-                if f == "largest_range_kn":
-                    self._total[f] = np.maximum(self._total[f], log_full[f][i])
-                else:
-                    self._total[f] = self._total[f] + log_full[f][i]
-            self.distance_km += float(cycle_km[i])
-        self.seconds += len(rows)
-        self._done.append(
-            {
-                "out": out,
-                "state_seconds": seconds,
-                "state_km": distance,
-                "cycle_km": cycle_km,
-            }
-        )
+            self._full[j].append(l_full[l_seg == j])
+            self._residue[j] = l_res[l_res_seg == j]
 
-    def _bin(self, series, ranges, means, weight, order: np.ndarray, power=None) -> None:
+    def finish(self, matrix: RainflowMatrix) -> dict:
+        """The log's count: the cycles' own full cycles (:attr:`_total`), and the full
+        cycles of their residues joined and its residue's half cycles (binned into
+        ``matrix`` too)."""
+        curve = self.curve
+        totals = {f: self._total[f].copy() for f in _FIELDS}
+        for j in range(len(SERIES)):
+            residue = self._residue[j]
+            half = np.column_stack([residue[:-1], residue[1:]])
+            full = np.concatenate([*self._full[j], np.empty((0, 2))])
+            ranges, means = _ranges(np.concatenate([full, half]))
+            counts = np.r_[np.ones(len(full)), np.full(len(half), 0.5)]
+            # In one order whatever the chunks were (which block met which cycle).
+            order = np.lexsort((counts, means, ranges))
+            ranges, means, counts = ranges[order], means[order], counts[order]
+            one = np.zeros(len(ranges), np.int64)
+            matrix.bin(j, ranges, means, counts, one)
+            sums = _sums(curve, 1, (_Terms(curve, ranges, counts), one))
+            for f in _FIELDS[1:]:
+                if f == "largest_range_kn":
+                    totals[f][j] = max(totals[f][j], sums[f][0])
+                else:
+                    totals[f][j] += sums[f][0]
+        return totals
+
+
+class RainflowMatrix:
+    """The log's rainflow matrices: per series, the cycles (and their damage) by range
+    bin (:data:`RANGE_BIN_KN`) and mean bin (:data:`MEAN_BIN_KN`), dense, grown as
+    cycles come.
+
+    Parameters
+    ----------
+    curve : SNCurve
+        The S-N curve the cells' damage is of.
+    """
+
+    def __init__(self, curve: SNCurve):
+        self.curve = curve
+        # The rainflow matrices: (series, range bin, mean bin from _mean_low): [n, D].
+        self._cells = np.zeros((len(SERIES), 0, 0, 2))
+        self._mean_low = 0
+
+    def bin(self, series, ranges, means, weight, order: np.ndarray, power=None) -> None:
         """Add cycles of ``ranges`` and ``means`` counted ``weight`` each (a number, or
         one a cycle) to the rainflow matrices of ``series`` (a series' index, or one a
         cycle), cycle after cycle (``order``: each cycle's haul cycle, in the order they
@@ -590,29 +641,123 @@ class FatigueTally:
         grown[:, : cells.shape[1], low - new_low : low - new_low + cells.shape[2]] = cells
         self._cells, self._mean_low = grown, new_low
 
+    def table(self):
+        """The matrices' rows (:data:`RAINFLOW_COLUMNS`), a row a non-empty cell, by
+        series, range, mean."""
+        import pyarrow as pa
+
+        # Every cell counted, by series, range, mean (its counts are 1 or 1/2 a cycle).
+        j, a, b = np.nonzero(self._cells[..., 0] > 0)
+        c, d = self._cells[j, a, b, 0], self._cells[j, a, b, 1]
+        series = np.asarray(SERIES, dtype=object)[j].tolist()
+        a, b = a.astype(float), (b + self._mean_low).astype(float)
+        return pa.table(
+            {
+                "series": pa.array(series, pa.string()),
+                "range_lo": a * RANGE_BIN_KN,
+                "range_hi": (a + 1) * RANGE_BIN_KN,
+                "mean_lo": b * MEAN_BIN_KN,
+                "mean_hi": (b + 1) * MEAN_BIN_KN,
+                "count": c,
+                "damage": d,
+            }
+        )
+
+
+class FatigueTally:
+    """Rainflow cycles and damage of the load series, per haul cycle, per state of a
+    cycle and over the log, fed as :class:`~haulcli.pipeline.road.RoadTally` is.
+
+    :meth:`add` takes each chunk's kept seconds (their strut forces and ground speed);
+    :meth:`take` the state and cycle row of the next seconds kept, as the haul cycles
+    close (``CycleTracker.take_states(rows=True)``); the seconds of a cycle are counted
+    when the stream has moved on to a later cycle (or the log ends: ``final``). The
+    seconds wait for their states in a :class:`HeldSeconds`; each set of closed cycles
+    is counted by a :class:`ClosedCycles`; the log's rainflow matrices are a
+    :class:`RainflowMatrix`.
+
+    Parameters
+    ----------
+    curve : SNCurve
+        The truck profile's S-N curve (``truck.fatigue``).
+    max_gap : float
+        No distance is added across a longer step between seconds. [s]
+    """
+
+    def __init__(self, curve: SNCurve, max_gap: float):
+        self.curve, self.max_gap = curve, max_gap
+        self._held = HeldSeconds(max_gap)
+        self._done: list[dict] = []  # per cycle closed: the counts, block by block
+        self._next_row = 0
+        self._log = LogCount(curve)
+        self.distance_km = 0.0
+        self.seconds = 0
+        self.matrix = RainflowMatrix(curve)
+        self._finished: dict | None = None
+
+    @property
+    def has_speed(self) -> bool:
+        """Whether any second had a ground speed (else distances are unknown)."""
+        return self._held.has_speed
+
+    @property
+    def samples_per_second(self) -> float:
+        """The most samples a second seen (1: a 1 Hz log; more: counted at its rate)."""
+        return self._held.samples_per_second
+
+    # -- feeding -----------------------------------------------------------------------
+
+    @staticmethod
+    def prepare() -> None:
+        """Load the compiled rainflow count (numba and its cached code, a few tenths of a
+        second), so the first chunk's count does not wait for it."""
+        from haulcli.models import rainflow_kernel
+
+        rainflow_kernel.available()
+
+    def add(self, seconds, forces, speed=None, sample_second=None) -> None:
+        """The kept seconds of a chunk (see :meth:`HeldSeconds.add`)."""
+        self._held.add(seconds, forces, speed, sample_second)
+
+    def take(self, codes, rows, final: bool = False) -> None:
+        """The states (codes of :data:`~haulcli.contract.CYCLE_STATES`) and cycle rows
+        (each second's cycle, counted from 0 in the cycles table's order) of the next
+        seconds added, in order; the cycles now closed are counted. ``final``: the
+        log's last states, every cycle is closed."""
+        closed = self._held.take(codes, rows, final)
+        if closed is not None:
+            self._count(*closed)
+        if final:
+            self._finish()
+
+    # -- counting ----------------------------------------------------------------------
+
+    def _count(self, forces, km, codes, rows, own=None) -> None:
+        """Count cycles ``rows`` (whole, one after another) of every series; ``forces``
+        one a second, or (``own``: each sample's second) the samples of a faster log."""
+        row0 = int(rows[0])
+        if row0 != self._next_row:
+            raise RuntimeError(f"fatigue: cycle row {row0} after {self._next_row - 1}")
+        closed = ClosedCycles(self.curve, forces, km, codes, rows - row0, own)
+        count = closed.count
+        self._next_row = row0 + count
+        self._log.add(closed)
+        self.matrix.bin(*closed.matrix_cycles())
+        for i in range(count):  # in cycle order, so the sums do not depend on the chunks
+            self.distance_km += float(closed.cycle_km[i])
+        self.seconds += len(rows)
+        self._done.append(
+            {
+                "out": closed.out,
+                "state_seconds": closed.state_seconds,
+                "state_km": closed.state_km,
+                "cycle_km": closed.cycle_km,
+            }
+        )
+
     def _finish(self) -> None:
-        """The log's count: the cycles' own full cycles (:attr:`_total`), and the full
-        cycles of their residues joined and its residue's half cycles."""
-        curve = self.curve
-        totals = {f: self._total[f].copy() for f in _FIELDS}
-        for j in range(len(SERIES)):
-            residue = self._log_residue[j]
-            half = np.column_stack([residue[:-1], residue[1:]])
-            full = np.concatenate([*self._log_full[j], np.empty((0, 2))])
-            ranges, means = _ranges(np.concatenate([full, half]))
-            counts = np.r_[np.ones(len(full)), np.full(len(half), 0.5)]
-            # In one order whatever the chunks were (which block met which cycle).
-            order = np.lexsort((counts, means, ranges))
-            ranges, means, counts = ranges[order], means[order], counts[order]
-            one = np.zeros(len(ranges), np.int64)
-            self._bin(j, ranges, means, counts, one)
-            sums = _sums(curve, 1, (_Terms(curve, ranges, counts), one))
-            for f in _FIELDS[1:]:
-                if f == "largest_range_kn":
-                    totals[f][j] = max(totals[f][j], sums[f][0])
-                else:
-                    totals[f][j] += sums[f][0]
-        self._finished = totals
+        """The log's count (:class:`LogCount`), its last residues' cycles binned."""
+        self._finished = self._log.finish(self.matrix)
 
     # -- results -----------------------------------------------------------------------
 
@@ -656,8 +801,6 @@ class FatigueTally:
         and each of its states' (those it has seconds of), in the cycles' order;
         ``cycle`` and ``start`` the cycles table's columns of the same name (numbers,
         seconds)."""
-        import pyarrow as pa
-
         if len(cycle) != self.count:
             raise RuntimeError(f"fatigue: {self.count} cycles counted, the table has {len(cycle)}")
         n = len(SERIES)
@@ -694,23 +837,7 @@ class FatigueTally:
             "equivalent_range_kn": eq,
             "distance_km": np.repeat(distance, n),
         }
-        schema = damage_schema(time_kind)
-        arrays = []
-        for field in schema:
-            column = columns[field.name]
-            if field.name in ("state", "series"):
-                arrays.append(pa.array(column, pa.string()))
-                continue
-            column = np.asarray(column, float)
-            blank = np.isnan(column)
-            if pa.types.is_timestamp(field.type):
-                ms = np.round(np.where(blank, 0, column) * 1000).astype(np.int64)
-                arrays.append(pa.array(ms, pa.int64(), mask=blank).cast(field.type))
-            elif pa.types.is_integer(field.type):
-                arrays.append(pa.array(np.where(blank, 0, column).astype(np.int64), mask=blank))
-            else:
-                arrays.append(pa.array(column, pa.float64(), from_pandas=True))
-        return pa.Table.from_arrays(arrays, schema=schema)
+        return _arrow(columns, damage_schema(time_kind))
 
     def _joined(self, name: str, empty: tuple) -> np.ndarray:
         parts = [d[name] for d in self._done]
@@ -719,26 +846,9 @@ class FatigueTally:
     def matrix_table(self):
         """``<stem>.rainflow.parquet``'s rows: the log's rainflow matrix of each series, a
         row a non-empty cell (:data:`RAINFLOW_COLUMNS`), by series, range, mean."""
-        import pyarrow as pa
-
         if self._finished is None:
             raise RuntimeError("FatigueTally: the log's last states were not taken")
-        # Every cell counted, by series, range, mean (its counts are 1 or 1/2 a cycle).
-        j, a, b = np.nonzero(self._cells[..., 0] > 0)
-        c, d = self._cells[j, a, b, 0], self._cells[j, a, b, 1]
-        series = np.asarray(SERIES, dtype=object)[j].tolist()
-        a, b = a.astype(float), (b + self._mean_low).astype(float)
-        return pa.table(
-            {
-                "series": pa.array(series, pa.string()),
-                "range_lo": a * RANGE_BIN_KN,
-                "range_hi": (a + 1) * RANGE_BIN_KN,
-                "mean_lo": b * MEAN_BIN_KN,
-                "mean_hi": (b + 1) * MEAN_BIN_KN,
-                "count": c,
-                "damage": d,
-            }
-        )
+        return self.matrix.table()
 
     def summary(self, tonnes: float | None) -> FatigueSummary:
         """The summary's ``fatigue`` block: the curve and its label, the tonnes and km
@@ -749,22 +859,7 @@ class FatigueTally:
         km = float(np.round(self.distance_km, 4)) if self.has_speed else None
         tonnes = None if tonnes is None else float(np.round(tonnes, 3))
         curve = self.curve
-        series: dict[str, FatigueSeries] = {}
-        for j, name in enumerate(SERIES):
-            damage = float(totals["damage"][j]) if totals["seconds"][j] else None
-            series[name] = {
-                "seconds": int(totals["seconds"][j]),
-                "cycles": float(totals["cycles"][j]),
-                # A difference of two forces: to 0.01 kN, without float noise.
-                "largest_range_kn": float(np.round(totals["largest_range_kn"][j], 2))
-                if damage is not None
-                else None,
-                "damage": damage,
-                "moment": float(totals["moment"][j]),
-                "equivalent_range_kn": _number(totals["equivalent_range_kn"][j]),
-                "damage_per_t": damage / tonnes if damage is not None and tonnes else None,
-                "damage_per_km": damage / km if damage is not None and km else None,
-            }
+        series = {name: _series_block(totals, j, tonnes, km) for j, name in enumerate(SERIES)}
         return {
             "label": curve.label,
             "curve": curve_record(curve),
@@ -773,6 +868,25 @@ class FatigueTally:
             "km": km,
             "series": series,
         }
+
+
+def _series_block(totals: dict, j: int, tonnes: float | None, km: float | None) -> FatigueSeries:
+    """The summary's count of series ``j`` of the log's ``totals``, its damage put
+    against the ``tonnes`` hauled and the ``km`` driven."""
+    damage = float(totals["damage"][j]) if totals["seconds"][j] else None
+    return {
+        "seconds": int(totals["seconds"][j]),
+        "cycles": float(totals["cycles"][j]),
+        # A difference of two forces: to 0.01 kN, without float noise.
+        "largest_range_kn": float(np.round(totals["largest_range_kn"][j], 2))
+        if damage is not None
+        else None,
+        "damage": damage,
+        "moment": float(totals["moment"][j]),
+        "equivalent_range_kn": _number(totals["equivalent_range_kn"][j]),
+        "damage_per_t": damage / tonnes if damage is not None and tonnes else None,
+        "damage_per_km": damage / km if damage is not None and km else None,
+    }
 
 
 def curve_record(curve: SNCurve) -> FatigueCurve:
@@ -870,6 +984,29 @@ DAMAGE_COLUMNS = (
 )
 #: Columns of ``<stem>.rainflow.parquet``, in order.
 RAINFLOW_COLUMNS = ("series", "range_lo", "range_hi", "mean_lo", "mean_hi", "count", "damage")
+
+
+def _arrow(columns: dict, schema):
+    """``columns`` (text, or numbers NaN where not known) as an Arrow table of
+    ``schema``: times from seconds to milliseconds, integers and times null where NaN."""
+    import pyarrow as pa
+
+    arrays = []
+    for field in schema:
+        column = columns[field.name]
+        if field.name in ("state", "series"):
+            arrays.append(pa.array(column, pa.string()))
+            continue
+        column = np.asarray(column, float)
+        blank = np.isnan(column)
+        if pa.types.is_timestamp(field.type):
+            ms = np.round(np.where(blank, 0, column) * 1000).astype(np.int64)
+            arrays.append(pa.array(ms, pa.int64(), mask=blank).cast(field.type))
+        elif pa.types.is_integer(field.type):
+            arrays.append(pa.array(np.where(blank, 0, column).astype(np.int64), mask=blank))
+        else:
+            arrays.append(pa.array(column, pa.float64(), from_pandas=True))
+    return pa.Table.from_arrays(arrays, schema=schema)
 
 
 def damage_schema(time_kind: str):

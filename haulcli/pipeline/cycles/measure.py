@@ -84,10 +84,8 @@ class CycleMeasure:
 
     def __init__(self, truck: Truck, target_t: float):
         self.truck, self.target_t = truck, target_t
-        self._area = truck.areas()
         self._profile_empty = np.array([truck.strut(p).empty_force_kn for p in POSITIONS])
-        f, l_ = truck.ideal_front_share, truck.ideal_left_share
-        self._ideal = np.array([f * l_, f * (1 - l_), (1 - f) * l_, (1 - f) * (1 - l_)])
+        self._health = StrutHealth(truck)
         self._previous_empty: np.ndarray | None = None
         #: The truck's levels (set by the tracker before the first cycle is measured):
         #: their empty strut forces are the last-resort empty reference.
@@ -148,7 +146,7 @@ class CycleMeasure:
             out["mean_speed_kmh"] = moving.pairwise_mean(speed)
         out["log_cycle"] = cyc.mode(part["counter"])
         self._positions(cyc, part, codes, out["mean_speed_kmh"], out)
-        self._health(travel, force, mean, out)
+        self._health.measure(travel, force, mean, out)
         rated = self.truck.tire.rated_tkph
         over = np.stack([out[f"tkph_{p}"] > rated if rated else cyc.none() for p in POSITIONS], 1)
         words["tkph_over_rated"] = [
@@ -280,7 +278,25 @@ class CycleMeasure:
                 out[f"{name}_{p}"] = finite(values[:, i])
             out[f"bottoming_s_{p}"] = bottoming[:, i]
 
-    def _health(self, travel, force, mean_force, out: dict) -> None:
+
+class StrutHealth:
+    """The strut-health evidence of each cycle: per strut over the loaded travel, its
+    mean pressure, its ratio to the axle partner's and to the payload's ideal share, and
+    its gas column relative to the partner's.
+
+    Parameters
+    ----------
+    truck : Truck
+        The truck profile: areas, gas law, ideal shares.
+    """
+
+    def __init__(self, truck: Truck):
+        self.truck = truck
+        self._area = truck.areas()
+        f, l_ = truck.ideal_front_share, truck.ideal_left_share
+        self._ideal = np.array([f * l_, f * (1 - l_), (1 - f) * l_, (1 - f) * (1 - l_)])
+
+    def measure(self, travel, force, mean_force, out: dict) -> None:
         """Per strut over the loaded travel (``force``, seconds grouped as ``travel``,
         their ``mean_force``): mean pressure, its ratio to the axle partner and to the
         payload's ideal share, and its gas column relative to the partner's (from the
@@ -304,5 +320,3 @@ class CycleMeasure:
                 share = mean[:, i] * self._area[i] / (total * self._ideal[i])
                 out[f"payload_ratio_{p}"] = finite(share)
                 out[f"charge_ratio_{p}"] = finite(column[:, i] / column[:, j])
-
-    # -- results -------------------------------------------------------------------------

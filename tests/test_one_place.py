@@ -119,7 +119,7 @@ def test_the_scan_finds_a_copy(tmp_path):
 
 def _rooms() -> list[str]:
     """Every package folder of haulcli (``io/``, ``pipeline/cycles/`` ...) and every
-    module beside them (``jobs.py`` ...), the package's ``__init__`` and ``__main__``
+    module beside them (``chain.py`` ...), the package's ``__init__`` and ``__main__``
     aside."""
     rooms = []
     for path in sorted(PACKAGE.rglob("*")):
@@ -140,5 +140,5 @@ def test_every_room_is_on_the_map():
         for room in _rooms()
         if room not in text and (not room.endswith("/") or f"{Path(room).name}/" not in text)
     ]
-    assert "io/" in _rooms() and "jobs.py" in _rooms() and "pipeline/cycles/" in _rooms()
+    assert "io/" in _rooms() and "jobs/" in _rooms() and "pipeline/cycles/" in _rooms()
     assert missing == [], f"not in docs/architecture.md: {missing}"

@@ -2,7 +2,7 @@
 
 ``haulcli calibrate-payload`` analyzes a truck's logs as ``analyze`` does (the same
 reader, screen and :class:`~haulcli.pipeline.Analysis`, :func:`haulcli.jobs.
-analyze_in_memory`), with the profile's ``payload_calibration`` set to 1, and takes the
+analyze_log` in memory), with the profile's ``payload_calibration`` set to 1, and takes the
 whole cycles whose loading the logs hold (:meth:`~haulcli.pipeline.cycles.table.
 CycleTable.whole_loads`). Each gives a strut payload (and its front and rear parts);
 the reference is the logs' on-board payload channel over the same loaded travel, or
@@ -259,9 +259,12 @@ def log_cycles(
         The data stopped the analysis (the first error named).
     """
     from haulcli.fleet.worker import log_truck_id
-    from haulcli.jobs import analyze_in_memory
+    from haulcli.jobs import analyze_log
 
-    result, analysis = analyze_in_memory(path, uncalibrated(truck), options, read, progress)
+    result = analyze_log(
+        path, None, uncalibrated(truck), options, read, "none", progress, intervals=False
+    )
+    analysis = result.analysis
     if analysis is None:
         listed = [p for p in result.problems.listed if p.severity == "error"]
         first = listed[0].message if listed else "see haulcli check"

@@ -99,10 +99,13 @@ class TruckFit:
 def _tare(path: str, truck: Truck, options, read, progress) -> tuple[np.ndarray, float] | str:
     """A log's standing-empty pressure per strut and its fluctuation at rest [kPa]; or,
     where it shows none, the reason."""
-    from haulcli.jobs import analyze_in_memory
+    from haulcli.jobs import analyze_log
     from haulcli.payload_calibration import uncalibrated
 
-    result, analysis = analyze_in_memory(path, uncalibrated(truck), options, read, progress)
+    result = analyze_log(
+        path, None, uncalibrated(truck), options, read, "none", progress, intervals=False
+    )
+    analysis = result.analysis
     if analysis is None:
         listed = [p for p in result.problems.listed if p.severity == "error"]
         first = listed[0].message if listed else "see haulcli check"

@@ -79,7 +79,10 @@ def test_every_option_is_reachable_by_its_keyword():
     # Every analysis and read option of the command line is a keyword of the API.
     analysis = {f.name for f in dataclasses.fields(Options)}
     read = {f.name for f in dataclasses.fields(ReadOptions)}
-    assert read == set(api._READ)
+    with pytest.raises(TypeError) as listed:  # every read option named among the keywords
+        haulcli.check(SAMPLES / "cycle.csv", no_such_option=1)
+    named = set(str(listed.value).split("expected one of ")[1].split(", "))
+    assert read <= named and named - read == {"max_gap", "name", "read"}
     result = haulcli.analyze(SAMPLES / "cycle.csv", seconds=False, balance=True, max_gap=7)
     assert result.summary["parameters"]["max_gap_s"] == 7
     assert "ground" in analysis and "ground_profile" in analysis
@@ -109,8 +112,13 @@ def test_read_log_marks_the_samples_the_screen_refused():
 
 def test_simulate_returns_the_response_and_refuses_two_loads():
     response = haulcli.simulate(position="RR", strut_force_kn=2080.0, bump_m=-0.02)
-    assert response["time_s"].iloc[-1] == pytest.approx(3.0, abs=0.01)
-    assert response.attrs["parameters"]
+    assert response.table["time_s"].iloc[-1] == pytest.approx(3.0, abs=0.01)
+    assert response.table.attrs["parameters"] and response.summary["parameters"]
+    pothole = api.road_input(pothole_m=0.02)  # the same road, given as a road input
+    same = haulcli.simulate(position="RR", strut_force_kn=2080.0, road=pothole)
+    assert same.table.equals(response.table) and same.peaks == response.peaks
+    with pytest.raises(UsageError, match="give one road input"):
+        haulcli.simulate(road=pothole, bump_m=0.02)
     with pytest.raises(UsageError, match="give one static load"):
         haulcli.simulate(strut_force_kn=1000.0, load_g=1.0)
 

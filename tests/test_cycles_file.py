@@ -97,10 +97,9 @@ def test_the_csv_has_the_bytes_the_csv_module_wrote(tmp_path, sample):
 def test_the_arrow_table_writes_the_rows_bytes(tmp_path):
     """The CSV from :meth:`CycleTable.arrow` equals the csv module's CSV of
     :meth:`CycleTable.iter_rows`, for timestamped logs and logs timed in seconds."""
-    from haulcli.jobs import analyze_in_memory
 
     for log in (SAMPLES / "cycle.csv", _seconds_log(tmp_path)):
-        _, analysis = analyze_in_memory(str(log), TRUCK, Options(), ReadOptions())
+        analysis = analyze_log(str(log), None, TRUCK, Options(), ReadOptions()).analysis
         table = analysis.cycles.table
         for kind in ("timestamp", "seconds"):
             rows = list(table.iter_rows(kind))
@@ -119,7 +118,6 @@ def _seconds_log(folder):
 
 
 def test_the_parquet_file_holds_the_csv_s_rows_typed(tmp_path):
-    from haulcli.jobs import analyze_in_memory
 
     _analyze(SAMPLES / "cycle.csv", tmp_path)
     paths = LogOutputs.of(str(SAMPLES / "cycle.csv"), tmp_path)
@@ -128,7 +126,9 @@ def test_the_parquet_file_holds_the_csv_s_rows_typed(tmp_path):
     meta = pq.read_schema(paths.cycles_parquet).metadata
     assert meta[b"haulcli.schema_version"] == str(contract.SCHEMA_VERSION).encode()
     # The values the summary's rows held up to schema 6, the tracker's rows.
-    _, analysis = analyze_in_memory(str(SAMPLES / "cycle.csv"), TRUCK, Options(), ReadOptions())
+    analysis = analyze_log(
+        str(SAMPLES / "cycle.csv"), None, TRUCK, Options(), ReadOptions()
+    ).analysis
     rows = list(analysis.cycles.table.iter_rows("timestamp"))
     assert contract.cycle_dicts(table) == cycle_rows({"cycles": {"count": 3}}, paths) == rows
     assert cycle_rows({"cycles": {"count": 3}}, paths, limit=2) == rows[:2]

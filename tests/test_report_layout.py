@@ -54,7 +54,7 @@ def report(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("layout")
     api.sample(tmp / "T9.csv", cycles=3, seed=9, scenario="overload")
     api.analyze(tmp / "T9.csv").write(tmp / "out")
-    api.write_reports(tmp / "out", tmp / "out")
+    api.report(tmp / "out", tmp / "out")
     return tmp / "out"
 
 

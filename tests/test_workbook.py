@@ -41,7 +41,7 @@ def test_units_come_from_the_column_names():
 
 
 def test_report_xlsx_writes_a_sheet_a_table_with_units_in_the_header(batch, tmp_path):
-    done = api.write_reports(batch, tmp_path, xlsx=True, display_units="psi")
+    done = api.report(batch, tmp_path, xlsx=True, display_units="psi")
     assert not done.skipped
     for name in ("T5.xlsx", "T6.xlsx", "fleet.xlsx"):
         assert list(_sheets(tmp_path / name)) == SHEETS, name

@@ -97,7 +97,7 @@ from haulcli.errors import UsageError, os_reason
 from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
-    from haulcli.api import LogRun
+    from haulcli.api import Result
 
 Plot = Annotated[
     bool,
@@ -142,13 +142,13 @@ def _progress(path: str, silent: bool):
         yield advance
 
 
-def _report(result: LogRun, quiet: bool) -> None:
-    if result.problems.listed and (not quiet or result.failed):
-        err_console.print(problem_lines(result.problems, errors_only=quiet))
+def _report(result: Result, quiet: bool) -> None:
+    if result.found.listed and (not quiet or result.failed):
+        err_console.print(problem_lines(result.found, errors_only=quiet))
     if result.failed:
         err_console.print(
             f"[bold red]Error:[/] {escape(result.file)}: the data stopped the analysis "
-            f"({plural(result.problems.errors, 'error')})",
+            f"({plural(result.found.errors, 'error')})",
             highlight=False,
         )
         if result.kept is not None:
@@ -279,9 +279,7 @@ def analyze(
 
 def _workbooks(out, results, unit: str, silent: bool) -> None:
     """The analyzed logs' workbooks beside their outputs (``--xlsx``)."""
-    summaries = [
-        p for r in results if not r.failed for p in r.outputs if p.name.endswith(LogOutputs.SUMMARY)
-    ]
+    summaries = [r.paths.summary for r in results if not r.failed and r.paths is not None]
     try:
         written = api.write_workbooks(out, display_units=unit, logs=summaries)
     except OSError as exc:  # a full disk: the outputs stand, the workbook cannot
@@ -302,9 +300,14 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
     could not be written (said on stderr; the other logs go on, and the exit is 1)."""
     try:
         with _progress(path, quiet or as_json) as advance:
-            result = api.analyze_log(
-                path, out, truck=profile, options=options, read=read, seconds=fmt, progress=advance
-            )
+            try:
+                result = api.analyze(
+                    path, out, truck=profile, options=options, read=read, seconds=fmt,
+                    progress=advance,
+                )  # fmt: skip
+            except api.AnalysisError as stopped:  # its failed summary is written
+                assert stopped.result is not None
+                result = stopped.result
     except UsageError as exc:  # an option that does not fit this log (no speed channel)
         say("[bold red]Error:[/] {}: {}", path, error_text(exc), err=True)
         return None
@@ -319,7 +322,7 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
         return None
     if not result.failed:
         try:
-            api.draw_log(result, out, seconds=fmt, machine=read.machine, plot=plot, report=report)
+            result.draw(plot=plot, report=report)
         except OSError as exc:  # a full disk: the outputs stand, the figures cannot
             say(
                 "[bold red]Error:[/] {}: cannot write its figures and reports in {} ({}); "
@@ -345,8 +348,8 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
         console.print(log_name(result.summary))
         for table in positions_tables(result.summary):
             console.print(table)
-        paths = LogOutputs.of(path, out, fmt, read.machine)
-        rows = cycle_rows(result.summary, paths, limit=CYCLES_SHOWN)
+        assert result.paths is not None  # analyzed into out
+        rows = cycle_rows(result.summary, result.paths, limit=CYCLES_SHOWN)
         cycles = cycles_table(result.summary, rows)
         if cycles is not None:
             console.print(cycles)
@@ -354,7 +357,7 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
         placing = placing_line(result.summary)
         if placing:
             console.print(escape(placing), highlight=False)
-        wrote = ", ".join(str(p) for p in result.outputs)
+        wrote = ", ".join(str(p) for p in result.files)
         console.print(f"wrote {escape(wrote)}", highlight=False)
     return result
 
@@ -482,19 +485,19 @@ def check(
     results = []
     for path in files:
         current["file"] = path  # named by the guard should something unexpected happen
-        results.append(api.check_log(path, read=read, max_gap=max_gap))
+        results.append(api.check(path, read=read, max_gap=max_gap))
     for result in results:
         if as_json:
             if result.failed:  # the problems are in the JSON; stderr still says why exit 1
                 err_console.print(
                     f"[bold red]Error:[/] {escape(result.file)}: "
-                    f"{plural(result.problems.errors, 'error')} would stop the analysis "
+                    f"{plural(result.found.errors, 'error')} would stop the analysis "
                     "(listed in the JSON)",
                     highlight=False,
                 )
             continue
-        if result.problems.listed and (not quiet or result.failed):
-            err_console.print(problem_lines(result.problems, errors_only=quiet))
+        if result.found.listed and (not quiet or result.failed):
+            err_console.print(problem_lines(result.found, errors_only=quiet))
         if not quiet:
             mapping = column_mapping(result.summary)
             if mapping is not None:

@@ -60,7 +60,7 @@ def report(
     Exit code 0: written; 1: some summaries could not be read; 2: not an output folder.
     """
     with user_errors(code=2):  # a name that is not a zone, an --out that cannot be written
-        done = api.write_reports(
+        done = api.report(
             outputs, out, timezone=timezone, xlsx=xlsx, display_units=display_units.value
         )
     for message in done.skipped:

@@ -253,7 +253,7 @@ def simulate(
         return
     assert static is not None  # None only for a load sweep
     with user_errors(code=1), _naming_the_second(log, at):
-        run = api.simulate_strut(
+        run = api.simulate(
             truck=profile,
             position=strut,
             strut_force_kn=static,

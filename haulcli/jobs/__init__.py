@@ -23,7 +23,6 @@ from haulcli.jobs.discovery import LOG_KINDS, LOG_SUFFIXES, find_logs, is_log_fi
 from haulcli.jobs.log import (
     Result,
     add_extras,
-    analyze_in_memory,
     analyze_log,
     check_log,
     log_reference,
@@ -36,7 +35,6 @@ __all__ = [
     "ReadOptions",
     "Result",
     "add_extras",
-    "analyze_in_memory",
     "analyze_log",
     "check_log",
     "check_out_folder",

@@ -10,7 +10,6 @@ written and the log's earlier outputs are removed.
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import cast
 
 import numpy as np
@@ -18,7 +17,7 @@ import numpy as np
 from haulcli import __version__, contract
 from haulcli.contract import EVENT_COLUMNS, LogOutputs
 from haulcli.io.validation import Problems, ReadError
-from haulcli.io.writers import OutputSet, failed_set, rows_csv, write_cycles
+from haulcli.io.writers import OutputSet, rows_csv, write_cycles
 from haulcli.profiles import POSITIONS
 
 
@@ -147,58 +146,82 @@ def _problems(problems: Problems) -> list[dict]:
     return [p.as_dict() for p in problems.listed]
 
 
-def analyze_trend(path: str, source, out: Path, truck, options, read, fmt: str):
-    """Analyze a trend export's intervals into its outputs; (problems, summary, written
-    paths, the last good summary kept where the data stopped it). ``fmt`` is the
-    per-second format asked for: a trend export has no seconds, so none is written
-    whatever it is, and a per-second file of an earlier run of the same log is removed
-    with the commit."""
+def trend_run(path: str, source, truck, options, read):
+    """Analyze a trend export's intervals: (problems, summary, what writes its tables
+    into a set of outputs, its tables in memory by their outputs' suffixes); the writer
+    None where the data stopped it (only the summary is written). A trend export has no
+    seconds, so no per-second table is written whatever was asked, and a per-second file
+    of an earlier run of the same log is removed with the commit."""
     from haulcli.io.validation import expected_pressures
     from haulcli.pipeline import intervals
 
     problems = Problems(path, strict=read.strict)
-    paths = LogOutputs.of(path, out, fmt, read.machine)
     got = _read(source, problems, read)
     log = units = None
     if got is not None:
         log, units = got
         _screen(log, units, problems, read, expected_pressures(truck))
-        if options.reference == "log" and not problems.errors:
-            problems.add(
-                "no-reference",
-                "--reference log needs the empty truck's standing seconds, which a trend "
-                "export does not have: use the profile's (--reference profile) or a 1 Hz log",
-            )
-        if (
-            options.ground == "oilsand"
-            and "speed" not in log.channels
-            and options.ground_mode is None
-            and not problems.errors
-        ):
-            from haulcli.errors import UsageError
-
-            raise UsageError(
-                "the trend export has no Ground Speed parameter, so standing and moving "
-                "intervals cannot be told apart: pass ground_mode='standing' or "
-                "ground_mode='moving'",
-                field="ground_mode",
-            )
+        _refuse(log, problems, options)
     info = _input(log, source, path)
     info["read"] = read.record()
     info["content_hash"] = contract.file_hash(path) if path != "-" else None
-    kept = None
-    with OutputSet() as outputs:
-        if log is None or problems.errors:  # the last good set kept, else the summary alone
-            summary = contract.summary(info, _quality(problems, log), _problems(problems))
-            kept = failed_set(outputs, paths, summary)
-        else:
-            result = intervals.analyze(log, truck, options)
-            summary = _write(result, log, truck, options, info, problems, paths, outputs)
-            summary["outputs"] = outputs.records()  # what the set's files are: up_to_date
-            outputs.json(paths.summary, summary)
-        written = outputs.targets
-        outputs.commit()
-    return problems, summary, written, kept
+    if log is None or problems.errors:  # the last good set kept, else the summary alone
+        return (
+            problems,
+            contract.summary(info, _quality(problems, log), _problems(problems)),
+            None,
+            {},
+        )
+    result = intervals.analyze(log, truck, options)
+    summary = _summary(result, log, truck, options, info, problems)
+
+    def tables(outputs: OutputSet, paths: LogOutputs) -> None:
+        _write(result, log, info, paths, outputs)
+
+    return problems, summary, tables, _memory(result, log, info)
+
+
+def _memory(result, log, info) -> dict:
+    """The tables of an analyzed trend export in memory, by their outputs' suffixes."""
+    memory = {LogOutputs.INTERVALS: result.table, LogOutputs.EVENTS: _events(result)}
+    if result.cycles is not None and result.cycles.count:
+        memory[LogOutputs.CYCLES_PARQUET] = _cycles(result, log, info)
+    return memory
+
+
+def _events(result):
+    """The events of a trend export as its events file holds them (a table of the rows
+    the interval analysis gives as dicts)."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    text = rows_csv(result.events, EVENT_COLUMNS).encode("utf-8")
+    return pacsv.read_csv(pa.BufferReader(text))
+
+
+def _refuse(log, problems: Problems, options) -> None:
+    """What a trend export cannot give: its own reference pressures (a problem), the
+    standing and moving intervals on oil sand without a ground speed (UsageError)."""
+    if options.reference == "log" and not problems.errors:
+        problems.add(
+            "no-reference",
+            "--reference log needs the empty truck's standing seconds, which a trend "
+            "export does not have: use the profile's (--reference profile) or a 1 Hz log",
+        )
+    if (
+        options.ground == "oilsand"
+        and "speed" not in log.channels
+        and options.ground_mode is None
+        and not problems.errors
+    ):
+        from haulcli.errors import UsageError
+
+        raise UsageError(
+            "the trend export has no Ground Speed parameter, so standing and moving "
+            "intervals cannot be told apart: pass ground_mode='standing' or "
+            "ground_mode='moving'",
+            field="ground_mode",
+        )
 
 
 def _parameters(truck, options, log) -> contract.Parameters:
@@ -208,46 +231,20 @@ def _parameters(truck, options, log) -> contract.Parameters:
     return analysis.parameters()
 
 
-def _write(result, log, truck, options, info, problems, paths, outputs) -> contract.Summary:
-    """The interval table, events and cycles into the set of outputs; the summary."""
-    import pyarrow.parquet as pq
-
+def _summary(result, log, truck, options, info, problems) -> contract.Summary:
+    """The summary of an analyzed trend export (``info`` completed)."""
     info["first"] = contract.format_time(float(log.start[0]), log.time_kind)
     last = float(log.start[-1] + log.length_s[-1] - 1.0)
     info["last"] = contract.format_time(last, log.time_kind)
     quality = _quality(problems, log)
     if options.ground == "oilsand":
         quality["standing_intervals"] = result.standing_intervals
-    meta = {
-        "haulcli.schema_version": str(contract.SCHEMA_VERSION),
-        "haulcli.version": __version__,
-        "haulcli.interval_s": repr(float(log.interval_s)),
-        "haulcli.means": "each _mean column is the quantity at the interval's mean "
-        "pressure (or stress), not the interval's mean of it",
-    }
-    table = result.table.replace_schema_metadata(meta)
-    pq.write_table(table, outputs.path(paths.intervals), compression="snappy")
-    outputs.text(paths.events, rows_csv(result.events, EVENT_COLUMNS))
     cycles = None
     if result.cycles is not None and result.cycles.count:
         cycles = result.cycles.summary(log.time_kind, None)
         cycles["levels"] = result.levels
         cycles["seconds"] = None  # an interval holds several states: not told apart
         quality["cycles"] = cycles["count"]
-        arrow = result.cycles.arrow(log.time_kind)
-        zone = info["read"].get("timezone")
-        if zone and log.time_kind == "timestamp":
-            arrow = contract.with_local_times(arrow, zone)
-        cycle_meta = {"haulcli.schema_version": str(contract.SCHEMA_VERSION)}
-        write_cycles(
-            arrow, outputs.path(paths.cycles), outputs.path(paths.cycles_parquet), cycle_meta
-        )
-    written = {paths.intervals, paths.events, paths.summary}
-    if cycles is not None:
-        written |= {paths.cycles, paths.cycles_parquet}
-    for stale in paths.data_files():  # a 1 Hz run's files of the same stem, if any
-        if stale not in written:
-            outputs.remove(stale)
     parameters = _parameters(truck, options, log)
     summary = contract.summary(
         info,
@@ -265,3 +262,37 @@ def _write(result, log, truck, options, info, problems, paths, outputs) -> contr
     fields = dict(summary)
     ordered = {k: fields[k] for k in [*order, *(k for k in fields if k not in order)]}
     return cast(contract.Summary, ordered)  # the same keys, in the summary file's order
+
+
+def _cycles(result, log, info):
+    """The cycles table of a trend export, with local times where a zone was given."""
+    arrow = result.cycles.arrow(log.time_kind)
+    zone = info["read"].get("timezone")
+    if zone and log.time_kind == "timestamp":
+        arrow = contract.with_local_times(arrow, zone)
+    return arrow
+
+
+def _write(result, log, info, paths: LogOutputs, outputs: OutputSet) -> None:
+    """The interval table, events and cycles into the set of outputs."""
+    import pyarrow.parquet as pq
+
+    meta = {
+        "haulcli.schema_version": str(contract.SCHEMA_VERSION),
+        "haulcli.version": __version__,
+        "haulcli.interval_s": repr(float(log.interval_s)),
+        "haulcli.means": "each _mean column is the quantity at the interval's mean "
+        "pressure (or stress), not the interval's mean of it",
+    }
+    table = result.table.replace_schema_metadata(meta)
+    pq.write_table(table, outputs.path(paths.intervals), compression="snappy")
+    outputs.text(paths.events, rows_csv(result.events, EVENT_COLUMNS))
+    written = {paths.intervals, paths.events, paths.summary}
+    if result.cycles is not None and result.cycles.count:
+        cycle_meta = {"haulcli.schema_version": str(contract.SCHEMA_VERSION)}
+        cycles_csv, cycles_parquet = outputs.path(paths.cycles), outputs.path(paths.cycles_parquet)
+        write_cycles(_cycles(result, log, info), cycles_csv, cycles_parquet, cycle_meta)
+        written |= {paths.cycles, paths.cycles_parquet}
+    for stale in paths.data_files():  # a 1 Hz run's files of the same stem, if any
+        if stale not in written:
+            outputs.remove(stale)

@@ -74,12 +74,13 @@ from haulcli.api._simulate import (
 if TYPE_CHECKING:
     from haulcli.fleet import LogResult
     from haulcli.io.columns import PRESSURE_UNITS, RESAMPLE_METHODS
+    from haulcli.io.cycle_file import cycle_rows
     from haulcli.io.validation import Problems
     from haulcli.jobs import ReadOptions
     from haulcli.pipeline import Options
+    from haulcli.pipeline.simulation import SWEEPS, Road
     from haulcli.reports.fields import field_groups as summary_fields
-    from haulcli.simulation import SWEEPS, Road
-    from haulcli.synth import FAULTS, SCENARIOS
+    from haulcli.synth.cycles import FAULTS, SCENARIOS
 
 __all__ = [
     "FAULTS",
@@ -114,6 +115,7 @@ __all__ = [
     "check_executor",
     "check_out",
     "compare",
+    "cycle_rows",
     "export_profile",
     "find_logs",
     "fit_truck",
@@ -146,11 +148,12 @@ _LAZY = {
     "LogResult": ("haulcli.fleet", "LogResult"),
     "PRESSURE_UNITS": ("haulcli.io.columns", "PRESSURE_UNITS"),
     "RESAMPLE_METHODS": ("haulcli.io.columns", "RESAMPLE_METHODS"),
-    "FAULTS": ("haulcli.synth", "FAULTS"),
-    "SCENARIOS": ("haulcli.synth", "SCENARIOS"),
-    "SWEEPS": ("haulcli.simulation", "SWEEPS"),
-    "Road": ("haulcli.simulation", "Road"),
+    "FAULTS": ("haulcli.synth.cycles", "FAULTS"),
+    "SCENARIOS": ("haulcli.synth.cycles", "SCENARIOS"),
+    "SWEEPS": ("haulcli.pipeline.simulation", "SWEEPS"),
+    "Road": ("haulcli.pipeline.simulation", "Road"),
     "summary_fields": ("haulcli.reports.fields", "field_groups"),
+    "cycle_rows": ("haulcli.io.cycle_file", "cycle_rows"),
 }
 
 
@@ -172,6 +175,8 @@ def __getattr__(name: str) -> Any:
     - ``summary_fields(summary)``: the per-position quantities of an analyzed log's
       summary in their groups, each with its label, unit and format, as the reports
       show them.
+    - ``cycle_rows(summary, outputs, limit)``: an analyzed log's cycle rows as dicts,
+      read back from its cycles file.
     """
     if name in _LAZY:
         import importlib

@@ -74,7 +74,7 @@ def calibrate_ground(
         A log or the measurements cannot be read; ``out`` cannot be written (``field``
         ``out``).
     """
-    from haulcli.calibration import calibrate, read_measurements
+    from haulcli.calibrate.ground import calibrate, read_measurements
     from haulcli.errors import os_reason
     from haulcli.io.writers import write_text
     from haulcli.profiles.ground import ground_toml
@@ -96,7 +96,7 @@ class GroundCalibration:
 
     Attributes
     ----------
-    fit : haulcli.calibration.Fit
+    fit : haulcli.calibrate.ground.Fit
         The fitted ``ground``, its ``parameters`` (name to value and standard error),
         ``residuals``, ``rms_relative`` and ``warnings``.
     written : pathlib.Path
@@ -113,7 +113,7 @@ class PayloadCalibration:
 
     Attributes
     ----------
-    calibration : haulcli.payload_calibration.Calibration
+    calibration : haulcli.calibrate.payload.Calibration
         The calibrated ``truck``, the ``fit`` (factor, standard error, spreads, loads
         used and rejected, the per-axle model), what it was fitted ``against``, the
         ``outliers`` and the ``tickets_not_used``.
@@ -174,10 +174,10 @@ def calibrate_payload(
     haulcli.errors.HaulError
         A log or the tickets cannot be read; the profile cannot be written.
     """
+    from haulcli.calibrate.payload import calibrate, log_cycles, read_tickets
     from haulcli.errors import UsageError, os_reason
     from haulcli.fleet.worker import truck_id_pattern
     from haulcli.io.writers import write_text
-    from haulcli.payload_calibration import calibrate, log_cycles, read_tickets
     from haulcli.pipeline import Options
     from haulcli.profiles.truck import truck_toml
 
@@ -207,7 +207,7 @@ class TruckFitted:
 
     Attributes
     ----------
-    fit : haulcli.truck_fit.TruckFit
+    fit : haulcli.calibrate.truck.TruckFit
         The fitted ``truck``, each fitted ``values`` (value, standard error, basis), the
         ``logs`` used and ``skipped``, the ``refinement`` against a reference.
     written : pathlib.Path
@@ -233,7 +233,7 @@ def fit_truck(
     """Fit a truck's struts to its own logs as ``haulcli fit-truck`` does (the tare per
     strut, the area per axle from the model's published weights, refined against the
     on-board payload channel or ``weighbridge`` tickets where there are any:
-    :mod:`haulcli.truck_fit`), and write the fitted profile (TOML, atomically) into
+    :mod:`haulcli.calibrate.truck`), and write the fitted profile (TOML, atomically) into
     ``out``.
 
     Raises
@@ -244,12 +244,12 @@ def fit_truck(
     haulcli.errors.HaulError
         A log or the tickets cannot be read; the profile cannot be written.
     """
+    from haulcli.calibrate.payload import read_tickets
+    from haulcli.calibrate.truck import fit_truck as fit
     from haulcli.errors import UsageError, os_reason
     from haulcli.io.writers import write_text
-    from haulcli.payload_calibration import read_tickets
     from haulcli.pipeline import Options
     from haulcli.profiles.truck import truck_toml
-    from haulcli.truck_fit import fit_truck as fit
 
     target = Path(out)
     if target.is_dir():

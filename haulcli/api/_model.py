@@ -14,7 +14,7 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     import polars as pl
     import pyarrow as pa
 
-    from haulcli.reference import Check
+    from haulcli.thesis import Check
 
     #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
     LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
@@ -26,7 +26,7 @@ class ModelValidation:
 
     Attributes
     ----------
-    checks : list of haulcli.reference.Check
+    checks : list of haulcli.thesis.Check
         Each figure of the thesis's tables 3.1–3.3 and its strut values beside this
         model's (``table``, ``case``, ``quantity``, ``unit``, ``thesis``, ``model``,
         ``measured``, ``tolerance``, ``relative``, ``deviation``, ``ok``, ``as_dict()``).
@@ -66,7 +66,7 @@ def validate_model(*, plot: str | os.PathLike[str] | None = None) -> ModelValida
         The figure could not be written (``field`` ``plot``).
     """
     from haulcli.errors import UsageError
-    from haulcli.reference import validation_checks
+    from haulcli.thesis import validation_checks
 
     target = None if plot is None else Path(plot)
     fmt = None

@@ -13,7 +13,7 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     import polars as pl
     import pyarrow as pa
 
-    from haulcli.comparison import Comparison
+    from haulcli.reports.comparison import Comparison
 
     #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
     LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
@@ -117,7 +117,7 @@ def compare(
 
     Returns
     -------
-    haulcli.comparison.Comparison
+    haulcli.reports.comparison.Comparison
         Its ``differences`` (each with ``file``, ``what`` and ``detail``), the files
         ``compared``, and ``same``.
 
@@ -129,7 +129,7 @@ def compare(
         A path that is missing (``field`` ``expected`` or ``actual``), a file compared
         with a folder, a folder without outputs, a file that cannot be read.
     """
-    from haulcli.comparison import compare as compare_outputs
+    from haulcli.reports.comparison import compare as compare_outputs
 
     return compare_outputs(Path(expected), Path(actual), rtol, atol)
 

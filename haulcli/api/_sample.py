@@ -28,7 +28,7 @@ def sample_format(path: str | os.PathLike[str]) -> str:
     haulcli.errors.UsageError
         A suffix it does not write.
     """
-    from haulcli.synth import log_format
+    from haulcli.synth.cycles import log_format
 
     return log_format(path)
 
@@ -77,8 +77,8 @@ def sample(
     haulcli.errors.HaulError
         The log could not be written.
     """
-    from haulcli import synth
     from haulcli.errors import UsageError, os_reason
+    from haulcli.synth import cycles as synth
 
     path = Path(out)
     chosen = list(fault)
@@ -170,8 +170,8 @@ def sample_route(
     haulcli.errors.HaulError
         The logs could not be written.
     """
-    from haulcli import synth_route
     from haulcli.errors import UsageError, os_reason
+    from haulcli.synth import route as synth_route
 
     folder = Path(out)
     if folder.exists() and not folder.is_dir():

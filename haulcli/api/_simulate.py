@@ -16,8 +16,8 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     import polars as pl
     import pyarrow as pa
 
+    from haulcli.pipeline.simulation import Road
     from haulcli.profiles import Truck
-    from haulcli.simulation import Road
 
     #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
     LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
@@ -48,8 +48,8 @@ def road_input(
     haulcli.errors.HaulError
         A road profile that cannot be read.
     """
-    from haulcli import simulation
     from haulcli.errors import UsageError
+    from haulcli.pipeline import simulation
 
     given = [x is not None for x in (bump_m, pothole_m, step_m, road)]
     if sum(given) > 1:
@@ -82,7 +82,7 @@ def load_from_log(
     haulcli.errors.HaulError
         The log cannot be read, or has no valid pressure at that time.
     """
-    from haulcli import simulation
+    from haulcli.pipeline import simulation
 
     pressure, when = simulation.sample_at(Path(log), at, position)
     source = {"log": str(log), "at": when, "pressure_kpa": pressure}
@@ -203,8 +203,8 @@ def simulate(
     haulcli.errors.HaulError
         A load the model cannot take; ``out`` cannot be written (``field`` ``out``).
     """
-    from haulcli import simulation
     from haulcli.errors import UsageError
+    from haulcli.pipeline import simulation
     from haulcli.profiles import Truck, load_truck
 
     profile = truck if isinstance(truck, Truck) else load_truck(str(truck))
@@ -269,8 +269,8 @@ def _write_run(out: Path, setup, outcome, summary, title: str, where) -> list[Pa
 
 def _shorthand(bump_m, step_m, start_s: float, length_s: float, duration_s: float) -> Road:
     """The road of :func:`simulate`'s shorthand: a bump (or pothole) or a step."""
-    from haulcli import simulation
     from haulcli.errors import UsageError
+    from haulcli.pipeline import simulation
 
     if bump_m is not None and step_m is not None:
         raise UsageError("bump_m and step_m: give one road input, not both", field="bump_m")
@@ -354,8 +354,8 @@ def sweep(
     haulcli.errors.HaulError
         A load the model cannot take; ``out`` cannot be written (``field`` ``out``).
     """
-    from haulcli import simulation
     from haulcli.contract import SimulateOutputs
+    from haulcli.pipeline import simulation
     from haulcli.profiles import Truck, load_truck
 
     profile = truck if isinstance(truck, Truck) else load_truck(str(truck))

@@ -312,3 +312,29 @@ def test_the_command_reference_is_what_help_says(tmp_path):
     assert fresh == (ROOT / "docs" / "cli.md").read_text(encoding="utf-8"), (
         "docs/cli.md drifted from --help: run make docs"
     )
+
+
+# -- the --xlsx workbooks, written in one place --------------------------------------------
+
+
+@pytest.mark.parametrize("command", ["analyze", "batch"])
+def test_workbooks_that_cannot_be_written_say_so_and_exit_1(command, run, tmp_path, monkeypatch):
+    import errno
+    import shutil
+
+    from haulcli import api
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "o" / "x.xlsx"))
+
+    monkeypatch.setattr(api, "write_workbooks", full)
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    shutil.copy(CYCLE, logs / "cycle.csv")
+    given = [logs / "cycle.csv"] if command == "analyze" else [logs, "--jobs", "1"]
+    result = run(command, *given, "--out", tmp_path / "o", "--seconds", "none", "-q", "--xlsx")
+    assert result.exit_code == 1, result.output
+    said = " ".join(result.stderr.split())
+    assert f"Error: cannot write the workbooks in {tmp_path / 'o'}" in said
+    assert "(No space left on device: x.xlsx)" in said
+    assert list((tmp_path / "o").rglob("cycle.summary.json"))  # the outputs stand

@@ -96,7 +96,3 @@ class ReadOptions:
             "sheet": self.sheet,
             "skip_rows": self.skip_rows,
         }
-
-
-#: The read options' keyword names, in their order.
-FIELDS = tuple(f.name for f in fields(ReadOptions))

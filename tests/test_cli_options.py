@@ -28,12 +28,15 @@ CYCLE = SAMPLES / "cycle.csv"
 # -- the builders --------------------------------------------------------------------------
 
 
-def test_the_builder_takes_every_field_by_keyword_and_none_by_default():
-    params = inspect.signature(_options.analysis_options).parameters.values()
-    assert all(p.kind is p.KEYWORD_ONLY and p.default is p.empty for p in params)
-    assert {p.name for p in params} == {f.name for f in dataclasses.fields(Options)}
-    with pytest.raises(TypeError):  # a renamed or forgotten field fails loudly
-        _options.analysis_options(ground=None)
+def test_the_analysis_group_gives_every_field_of_the_options_once():
+    analysis = {name: default for name, _, default in _options.ANALYSIS_OPTIONS}
+    keywords = _options.analysis_keywords(analysis, passes=2, max_gap=9.0, crs="EPSG:32612")
+    assert set(keywords) == {f.name for f in dataclasses.fields(Options)}
+    assert (keywords["passes"], keywords["max_gap"], keywords["crs"]) == (2, 9.0, "EPSG:32612")
+    assert keywords["ground"] == "rigid" and type(keywords["ground"]) is str  # plain
+    assert keywords["segment_m"] == 25.0
+    with pytest.raises(KeyError):  # a value the group does not give fails loudly
+        _options.analysis_keywords({}, passes=1, max_gap=1.0, crs=None)
 
 
 def test_the_reading_group_declares_every_read_option_once_with_its_default():

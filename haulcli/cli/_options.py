@@ -13,7 +13,7 @@ import inspect
 from collections.abc import Callable
 from enum import Enum, StrEnum
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, cast
+from typing import TYPE_CHECKING, Annotated, Any, TypeAlias, cast
 
 import typer
 from typer.core import TyperArgument, TyperCommand, TyperGroup
@@ -25,7 +25,7 @@ from haulcli.contract import DEFAULT_POSITIONS_MAX_GAP as DEFAULT_POSITIONS_MAX_
 from haulcli.profiles import POSITIONS
 
 if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
-    from haulcli.api import Options, ReadOptions
+    from haulcli.api import ReadOptions
 
 #: ``-h`` is ``--help`` on the app and every command.
 CONTEXT = {"help_option_names": ["-h", "--help"]}
@@ -615,38 +615,53 @@ def reading(*, positions: bool = True) -> Callable[[Callable[..., None]], Callab
     values packed into one :class:`~haulcli.api.ReadOptions` (a wrong value exit 2)."""
     group = [g for g in READ_OPTIONS if positions or not g[0].startswith("positions")]
 
-    def decorate(command: Callable[..., None]) -> Callable[..., None]:
-        signature = inspect.signature(command)
-        own = dict(signature.parameters)
-        if "read" not in own:
-            raise TypeError(f"{command.__name__} takes no read parameter")
-        annotations = {k: v for k, v in command.__annotations__.items() if k != "read"}
-        options, names = [], []
-        for name, annotation, default in group:
-            if annotation is None:  # the command's own, moved here
-                if name in own:
-                    options.append(own.pop(name))
-                continue
-            names.append(name)
-            annotations[name] = annotation
-            kind = inspect.Parameter.POSITIONAL_OR_KEYWORD
-            options.append(inspect.Parameter(name, kind, default=default, annotation=annotation))
-        params = []
-        for param in own.values():
-            params += options if param.name == "read" else [param]
+    def pack(values: dict) -> ReadOptions:
+        with user_errors(code=2):
+            return read_options(**values)
 
-        @functools.wraps(command)
-        def run(*args, **kwargs):
-            values = {name: kwargs.pop(name) for name in names if name in kwargs}
-            with user_errors(code=2):
-                read = read_options(**values)
-            return command(*args, read=read, **kwargs)
+    return lambda command: _grouped(command, "read", group, pack)
 
-        run.__signature__ = signature.replace(parameters=params)  # type: ignore[attr-defined]
-        run.__annotations__ = annotations
-        return run
 
-    return decorate
+def analysing(command: Callable[..., None]) -> Callable[..., None]:
+    """The analysis options analyze and batch share, declared once: the command takes
+    ``analysis: Analysis = ANALYSIS_CHOICES`` and this decorator puts :data:`ANALYSIS_OPTIONS`
+    in that parameter's place, as :func:`reading` does, and calls it with their values
+    by name (checked with the command's own, :func:`analysis_keywords`)."""
+    return _grouped(command, "analysis", ANALYSIS_OPTIONS, dict)
+
+
+def _grouped(command: Callable[..., None], placeholder: str, group, pack) -> Callable[..., None]:
+    """``command`` with the options of ``group`` (name, option, default) in the place of
+    its parameter ``placeholder``, which it is called with: their values packed by
+    ``pack``. An entry without an option is the command's own parameter of that name,
+    moved to this place."""
+    signature = inspect.signature(command)
+    own = dict(signature.parameters)
+    if placeholder not in own:
+        raise TypeError(f"{command.__name__} takes no {placeholder} parameter")
+    annotations = {k: v for k, v in command.__annotations__.items() if k != placeholder}
+    options, names = [], []
+    for name, annotation, default in group:
+        if annotation is None:  # the command's own, moved here
+            if name in own:
+                options.append(own.pop(name))
+            continue
+        names.append(name)
+        annotations[name] = annotation
+        kind = inspect.Parameter.POSITIONAL_OR_KEYWORD
+        options.append(inspect.Parameter(name, kind, default=default, annotation=annotation))
+    params = []
+    for param in own.values():
+        params += options if param.name == placeholder else [param]
+
+    @functools.wraps(command)
+    def run(*args, **kwargs):
+        values = {name: kwargs.pop(name) for name in names if name in kwargs}
+        return command(*args, **{placeholder: pack(values)}, **kwargs)
+
+    run.__signature__ = signature.replace(parameters=params)  # type: ignore[attr-defined]
+    run.__annotations__ = annotations
+    return run
 
 
 def read_options(**values) -> ReadOptions:
@@ -660,43 +675,49 @@ def read_options(**values) -> ReadOptions:
     return api.read_options(**{k: _plain(v) for k, v in values.items()})
 
 
-def analysis_options(
-    *,
-    ground: Ground,
-    ground_mode: GroundMode | None,
-    passes: int,
-    max_gap: float,
-    target_payload: float | None,
-    balance: bool,
-    ground_profile: str | None,
-    bands: bool,
-    payload_calibration: PayloadCalibration,
-    cycle_columns: bool,
-    reference: Reference,
-    road: bool,
-    segment_m: float,
-    crs: str | None,
-) -> Options:
-    """The analysis options of a command from its options, one keyword for each field of
-    :class:`~haulcli.api.Options` (the ground profile by name), none with a default
-    (a field a command forgets to pass, or a renamed one, fails at once; a command
-    without an option passes the field's default)."""
-    return api.analysis_options(
-        ground=_plain(ground),
-        ground_mode=_plain(ground_mode),
-        passes=passes,
-        max_gap=max_gap,
-        target_payload=target_payload,
-        balance=balance,
-        ground_profile=ground_profile or None,
-        bands=bands,
-        payload_calibration=_plain(payload_calibration),
-        cycle_columns=cycle_columns,
-        reference=_plain(reference),
-        road=road,
-        segment_m=segment_m,
-        crs=crs,
-    )
+#: The analysis options analyze and batch share, one group (:func:`analysing`), in the
+#: order ``--help`` lists them.
+ANALYSIS_OPTIONS: tuple[tuple[str, object, object], ...] = (
+    ("ground", GroundKind, Ground.rigid),
+    ("ground_mode", Mode, None),
+    ("ground_pass", GroundPass, 1),
+    ("target_payload", TargetPayload, None),
+    ("payload_calibration", PayloadCalibrationFrom, PayloadCalibration.profile),
+    ("balance", Balance, False),
+    ("cycle_columns", CycleColumns, False),
+    ("reference", ReferenceFrom, Reference.profile),
+    ("ground_profile", GroundProfile, None),
+    ("bands", Bands, False),
+    ("road", Road, False),
+    ("segment", SegmentSize, 25.0),
+)
+#: The values of :data:`ANALYSIS_OPTIONS` by name, as a command is called with them.
+Analysis: TypeAlias = dict[str, Any]
+#: What a command's ``analysis`` parameter holds until :func:`analysing` puts the options
+#: in its place.
+ANALYSIS_CHOICES = cast(Analysis, None)
+
+
+def analysis_keywords(analysis: Analysis, *, passes: int, max_gap: float, crs: str | None) -> dict:
+    """The library's analysis keywords, one for each field of
+    :class:`~haulcli.api.Options` (the ground profile by name): the group's values, and
+    the command's own pass (``--ground-pass`` or its older name), longest gap and grid."""
+    return {
+        "ground": _plain(analysis["ground"]),
+        "ground_mode": _plain(analysis["ground_mode"]),
+        "passes": passes,
+        "max_gap": max_gap,
+        "target_payload": analysis["target_payload"],
+        "balance": analysis["balance"],
+        "ground_profile": analysis["ground_profile"] or None,
+        "bands": analysis["bands"],
+        "payload_calibration": _plain(analysis["payload_calibration"]),
+        "cycle_columns": analysis["cycle_columns"],
+        "reference": _plain(analysis["reference"]),
+        "road": analysis["road"],
+        "segment_m": analysis["segment"],
+        "crs": crs,
+    }
 
 
 Workbook = Annotated[

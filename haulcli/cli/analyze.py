@@ -24,40 +24,28 @@ from haulcli.cli._common import (
 )
 from haulcli.cli._guard import current, raise_if_signalled
 from haulcli.cli._options import (
+    ANALYSIS_CHOICES,
     DEFAULT_MAX_GAP,
     DEFAULT_TRUCK,
     OUTPUTS,
     READ,
-    Balance,
-    Bands,
+    Analysis,
     Crs,
-    CycleColumns,
     DisplayUnit,
     DisplayUnits,
-    Ground,
-    GroundKind,
-    GroundPass,
-    GroundProfile,
     Json,
     Logs,
     MaxGap,
-    Mode,
     OldFormat,
     OldPass,
     OutFolder,
-    PayloadCalibration,
-    PayloadCalibrationFrom,
     Quiet,
-    Reference,
-    ReferenceFrom,
-    Road,
     Seconds,
-    SegmentSize,
     TableFormat,
-    TargetPayload,
     TruckName,
     Workbook,
-    analysis_options,
+    analysing,
+    analysis_keywords,
     reading,
     renamed,
 )
@@ -140,27 +128,17 @@ def _report(result: Result, quiet: bool) -> None:
 
 
 @reading()
+@analysing
 def analyze(
     logs: Logs,
     out: OutFolder,
     seconds: Seconds = TableFormat.parquet,
     truck: TruckName = DEFAULT_TRUCK,
-    ground: GroundKind = Ground.rigid,
-    ground_mode: Mode = None,
-    ground_pass: GroundPass = 1,
     plot: Plot = False,
     report: Report = False,
     xlsx: Workbook = False,
     display_units: DisplayUnits = DisplayUnit.kpa,
-    target_payload: TargetPayload = None,
-    payload_calibration: PayloadCalibrationFrom = PayloadCalibration.profile,
-    balance: Balance = False,
-    cycle_columns: CycleColumns = False,
-    reference: ReferenceFrom = Reference.profile,
-    ground_profile: GroundProfile = None,
-    bands: Bands = False,
-    road: Road = False,
-    segment: SegmentSize = 25.0,
+    analysis: Analysis = ANALYSIS_CHOICES,
     read: ReadOptions = READ,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
     crs: Crs = None,
@@ -177,25 +155,11 @@ def analyze(
     one log (the others are still analyzed); 2: a usage error.
     """
     seconds = renamed(seconds, table_format, "--seconds", "--format", TableFormat.parquet)
-    passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
+    passes = renamed(analysis["ground_pass"], old_pass, "--ground-pass", "--pass", 1)
     with user_errors(code=2):
         profile = load_truck(truck)
-        options = analysis_options(
-            ground=ground,
-            ground_mode=ground_mode,
-            passes=passes,
-            max_gap=max_gap,
-            target_payload=target_payload,
-            balance=balance,
-            ground_profile=ground_profile,
-            bands=bands,
-            payload_calibration=payload_calibration,
-            cycle_columns=cycle_columns,
-            reference=reference,
-            road=road,
-            segment_m=segment,
-            crs=crs,
-        )
+        keywords = analysis_keywords(analysis, passes=passes, max_gap=max_gap, crs=crs)
+        options = api.analysis_options(**keywords)
         files = api.logs_to_analyze(logs, out, options=options, read=read)
     results, unwritten = [], 0
     for path in files:

@@ -33,40 +33,28 @@ from haulcli.cli._common import (
 )
 from haulcli.cli._guard import Stopped, raise_if_signalled
 from haulcli.cli._options import (
+    ANALYSIS_CHOICES,
     DEFAULT_MAX_GAP,
     DEFAULT_TRUCK,
     OUTPUTS,
     READ,
     RUNNING,
-    Balance,
-    Bands,
+    Analysis,
     Crs,
-    CycleColumns,
     DisplayUnit,
     DisplayUnits,
-    Ground,
-    GroundKind,
-    GroundPass,
-    GroundProfile,
     Json,
     MaxGap,
-    Mode,
     OldPass,
     OutFolder,
-    PayloadCalibration,
-    PayloadCalibrationFrom,
     Quiet,
-    Reference,
-    ReferenceFrom,
-    Road,
     RoadsFile,
     Seconds,
-    SegmentSize,
     TableFormat,
-    TargetPayload,
     TruckName,
     Workbook,
-    _plain,
+    analysing,
+    analysis_keywords,
     reading,
     renamed,
 )
@@ -278,6 +266,7 @@ BatchReport = Annotated[
 
 
 @reading()
+@analysing
 def batch(
     inputs: Inputs,
     out: OutFolder,
@@ -289,19 +278,8 @@ def batch(
     fleet: FleetFile = None,
     seconds: Seconds = TableFormat.none,
     truck: TruckName = DEFAULT_TRUCK,
-    ground: GroundKind = Ground.rigid,
-    ground_mode: Mode = None,
-    ground_pass: GroundPass = 1,
-    target_payload: TargetPayload = None,
-    payload_calibration: PayloadCalibrationFrom = PayloadCalibration.profile,
-    balance: Balance = False,
-    cycle_columns: CycleColumns = False,
-    reference: ReferenceFrom = Reference.profile,
-    ground_profile: GroundProfile = None,
-    bands: Bands = False,
-    road: Road = False,
+    analysis: Analysis = ANALYSIS_CHOICES,
     roads: RoadsFile = None,
-    segment: SegmentSize = 25.0,
     crs: Crs = None,
     read: ReadOptions = READ,
     max_gap: MaxGap = DEFAULT_MAX_GAP,
@@ -330,7 +308,7 @@ def batch(
     stopped).
     """
     start = time.monotonic()
-    passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
+    passes = renamed(analysis["ground_pass"], old_pass, "--ground-pass", "--pass", 1)
     # A wrong option, no logs, no cluster: 2 (the workers start as the logs are found).
     with user_errors(code=2):
         api.check_executor(executor.value, scheduler)  # first: where the logs go
@@ -339,8 +317,6 @@ def batch(
             inputs,
             out,
             truck=profile,
-            ground=_plain(ground),
-            ground_profile=ground_profile or None,
             jobs=jobs,
             executor=executor.value,
             scheduler=scheduler,
@@ -348,21 +324,10 @@ def batch(
             truck_id_from=truck_id_from,
             fleet_file=fleet,
             seconds=seconds.value,
-            road=road,
             roads=roads,
             report=report,
             run=lambda plan: _run(plan, quiet or as_json),
-            ground_mode=_plain(ground_mode),
-            passes=passes,
-            max_gap=max_gap,
-            target_payload=target_payload,
-            balance=balance,
-            bands=bands,
-            payload_calibration=_plain(payload_calibration),
-            cycle_columns=cycle_columns,
-            reference=_plain(reference),
-            segment_m=segment,
-            crs=crs,
+            **analysis_keywords(analysis, passes=passes, max_gap=max_gap, crs=crs),
             **dataclasses.asdict(read),
         )
     if xlsx:  # every analyzed log's workbook and the fleet's

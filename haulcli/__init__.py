@@ -22,7 +22,7 @@ in :mod:`haulcli.cli`.
 
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+from haulcli._version import __version__
 
 __all__ = [
     "AnalysisError",

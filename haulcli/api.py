@@ -764,6 +764,7 @@ def batch(
     """
     from haulcli.fleet import check_executor
     from haulcli.fleet.run import run_batch
+    from haulcli.reports.build import BatchReports
 
     check_executor(executor, scheduler)  # first: where the logs go, before how
     # road: each log's segments tallied (as analyze), and the fleet's ranked from them
@@ -789,7 +790,7 @@ def batch(
         executor=executor,
         scheduler=scheduler,
         road=road,
-        report=report,
+        report=BatchReports() if report else None,
         run=None if run is None else lambda work, runner: run(BatchPlan(work, runner)),
         roads=None if roads is None else os.fspath(roads),
         trucks=None if fleet_file is None else str(fleet_file),
@@ -1191,7 +1192,8 @@ def logs_to_analyze(
     haulcli.errors.HaulError
         As :func:`find_logs`.
     """
-    from haulcli.jobs import check_out_folder, check_positions_input, check_reference_input
+    from haulcli.io.writers import check_out_folder
+    from haulcli.jobs import check_positions_input, check_reference_input
 
     files = find_logs(logs, machine=read.machine)
     for path in files:
@@ -1266,7 +1268,7 @@ def draw_log(
     are added to ``run.outputs``. A log the data stopped gets none."""
     if run.failed:
         return
-    from haulcli.jobs import add_extras
+    from haulcli.reports.build import add_extras
 
     add_extras(run, LogOutputs.of(run.file, Path(out), seconds, machine), plot, report)
 
@@ -1782,13 +1784,13 @@ def calibrate_ground(
         A log or the measurements cannot be read; ``out`` cannot be written (``field``
         ``out``).
     """
-    from haulcli.calibrate.ground import calibrate, read_measurements
+    from haulcli.calibrate.ground import fit_ground, read_measurements
     from haulcli.errors import os_reason
     from haulcli.io.writers import write_text
     from haulcli.profiles.ground import ground_toml
 
     measurements = read_measurements(measured, list(logs))
-    result = calibrate(measurements, truck, ground, options, tuple(fit), name, read)
+    result = fit_ground(measurements, truck, ground, options, tuple(fit), name, read)
     comment = f"{result.ground.description}; written by haulcli calibrate-ground"
     target = Path(out)
     try:
@@ -1882,7 +1884,7 @@ def calibrate_payload(
     haulcli.errors.HaulError
         A log or the tickets cannot be read; the profile cannot be written.
     """
-    from haulcli.calibrate.payload import calibrate, log_cycles, read_tickets
+    from haulcli.calibrate.payload import fit_payload, log_cycles, read_tickets
     from haulcli.errors import UsageError, os_reason
     from haulcli.fleet.worker import truck_id_pattern
     from haulcli.io.writers import write_text
@@ -1901,7 +1903,7 @@ def calibrate_payload(
             on_log(path)
         cycles.append(log_cycles(path, truck, options, read, pattern, progress))
     against = str(weighbridge) if weighbridge else None
-    result = calibrate(cycles, truck, tickets, against, name)
+    result = fit_payload(cycles, truck, tickets, against, name)
     try:
         write_text(target, truck_toml(result.truck, result.comment()))
     except OSError as exc:

@@ -12,14 +12,14 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
-from haulcli import __version__, contract
+from haulcli import contract
+from haulcli._version import __version__
 from haulcli.contract import (
     DEFAULT_MAX_GAP,
     DEFAULT_POSITIONS_MAX_GAP,
@@ -45,6 +45,7 @@ from haulcli.io.writers import (
     table_csv,
     write_cycles,
 )
+from haulcli.io.writers import check_out_folder as check_out_folder
 from haulcli.pipeline import Analysis, Options
 from haulcli.pipeline.background import threads
 from haulcli.profiles import POSITIONS, Truck
@@ -860,39 +861,3 @@ def check_out_path(path, field: str = "out", folder: bool = True) -> Path:
         there = "there" if folder else "it"
         raise UsageError(f"{field} {path}: cannot write {there} ({reason})", field=field)
     return path
-
-
-def check_out_folder(out) -> Path:
-    """Make sure ``--out`` is a folder haulcli can write, before any work is done.
-
-    Raises
-    ------
-    UsageError
-        It is a file, below a file, cannot be created, or cannot be written (read-only
-        mount, permissions); the message gives the operating system's reason.
-    """
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"out {out}: is a file, not a folder", field="out")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".haulcli-write-test.", dir=out)
-        try:
-            os.close(fd)
-        finally:
-            os.unlink(probe)
-    except OSError as exc:
-        reason = exc.strerror or str(exc)
-        raise UsageError(f"out {out}: cannot write there ({reason})", field="out") from None
-    return out
-
-
-def add_extras(result: Result, paths: LogOutputs, plot: bool, report: bool) -> None:
-    """The figures (``--plot``) and the HTML and Markdown reports with their figures
-    (``--report``) of an analyzed log, beside its outputs, drawn from its envelopes."""
-    if not (plot or report):
-        return
-    from haulcli.reports.build import write_log_report
-
-    # The summary as written, so the report is the one ``haulcli report`` makes later.
-    result.outputs += write_log_report(paths, html=report, markdown=report, png=True)

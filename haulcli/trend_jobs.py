@@ -15,7 +15,8 @@ from typing import cast
 
 import numpy as np
 
-from haulcli import __version__, contract
+from haulcli import contract
+from haulcli._version import __version__
 from haulcli.contract import EVENT_COLUMNS, LogOutputs
 from haulcli.io.validation import Problems, ReadError
 from haulcli.io.writers import OutputSet, failed_set, rows_csv, write_cycles

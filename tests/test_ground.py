@@ -10,7 +10,7 @@ from helpers import SAMPLES, wide_log
 from numpy.testing import assert_allclose
 from typer.testing import CliRunner
 
-from haulcli.calibrate.ground import Measurement, calibrate
+from haulcli.calibrate.ground import Measurement, fit_ground
 from haulcli.cli import app
 from haulcli.contract import BAND_COLUMNS, BANDED_COLUMNS, columns
 from haulcli.errors import HaulError, UsageError
@@ -147,7 +147,7 @@ def test_calibration_recovers_the_viscosity_from_ruts(tmp_path):
     truth = dataclasses.replace(DEFAULT, maxwell_viscosity_mpa_s=5000.0)
     measured = _measurements(tmp_path, truth, noise=0.01)
     options = Options("oilsand", ground_profile=DEFAULT)
-    fit = calibrate(measured, TRUCK, DEFAULT, options)
+    fit = fit_ground(measured, TRUCK, DEFAULT, options)
     value, error = fit.parameters["maxwell_viscosity_mpa_s"]
     assert abs(value - 5000.0) < 3 * error + 1.0 and 0 < error < 50.0
     assert fit.rms_relative < 0.02 and len(fit.residuals) == len(measured)
@@ -164,7 +164,7 @@ def test_calibration_recovers_three_parameters_from_total_strains(tmp_path):
     measured = _measurements(tmp_path, truth, every=23, kind="ground_strain_total")
     options = Options("oilsand", ground_profile=DEFAULT)
     names = ("maxwell_viscosity", "maxwell_modulus", "kelvin_viscosity")
-    fit = calibrate(measured, TRUCK, DEFAULT, options, names)
+    fit = fit_ground(measured, TRUCK, DEFAULT, options, names)
     assert_allclose(fit.parameters["maxwell_modulus_mpa"][0], 9.0, rtol=1e-4)
     assert_allclose(fit.parameters["kelvin_viscosity_mpa_s"][0], 250.0, rtol=1e-3)
     assert_allclose(fit.parameters["maxwell_viscosity_mpa_s"][0], 6000.0, rtol=1e-3)
@@ -174,13 +174,13 @@ def test_calibration_refuses_what_the_measurements_cannot_determine(tmp_path):
     options = Options("oilsand", ground_profile=DEFAULT)
     ruts = _measurements(tmp_path, DEFAULT)
     with pytest.raises(UsageError, match="depend on maxwell_viscosity alone"):
-        calibrate(ruts, TRUCK, DEFAULT, options, ("maxwell_viscosity", "maxwell_modulus"))
+        fit_ground(ruts, TRUCK, DEFAULT, options, ("maxwell_viscosity", "maxwell_modulus"))
     with pytest.raises(UsageError, match="1 measurements cannot determine 1 parameters"):
-        calibrate(ruts[:1], TRUCK, DEFAULT, options)
+        fit_ground(ruts[:1], TRUCK, DEFAULT, options)
     one = _measurements(tmp_path, DEFAULT, kind="ground_strain_total")[1]
     same = [dataclasses.replace(one, line=k) for k in range(5)]
     with pytest.raises(UsageError, match="one stress and one time"):
-        calibrate(same, TRUCK, DEFAULT, options, ("maxwell_viscosity", "maxwell_modulus"))
+        fit_ground(same, TRUCK, DEFAULT, options, ("maxwell_viscosity", "maxwell_modulus"))
 
 
 def test_calibrate_ground_command_writes_a_profile_analyze_takes(tmp_path):

@@ -236,7 +236,7 @@ def _check_identifiable(measurements: list[Measurement], fit: tuple[str, ...]) -
         )
 
 
-def calibrate(
+def fit_ground(
     measurements: list[Measurement],
     truck: Truck,
     base: Ground,

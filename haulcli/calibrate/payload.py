@@ -8,7 +8,7 @@ CycleTable.whole_loads`). Each gives a strut payload (and its front and rear par
 the reference is the logs' on-board payload channel over the same loaded travel, or
 weighbridge tickets matched to the cycles by time (:func:`read_tickets`,
 :func:`match_tickets`). :func:`~haulcli.pipeline.payload_fit.fit_factor` fits the factor
-robustly, and :func:`calibrate` puts it into a copy of the profile, which
+robustly, and :func:`fit_payload` puts it into a copy of the profile, which
 :func:`~haulcli.profiles.truck.truck_toml` writes for ``--truck FILE``.
 
 A ticket is never guessed onto a cycle: one that falls in no cycle of its truck's logs,
@@ -258,7 +258,7 @@ def log_cycles(
     HaulError
         The data stopped the analysis (the first error named).
     """
-    from haulcli.fleet.worker import log_truck_id
+    from haulcli.io.truck_id import log_truck_id
     from haulcli.jobs import analyze_in_memory
 
     result, analysis = analyze_in_memory(path, uncalibrated(truck), options, read, progress)
@@ -556,7 +556,7 @@ class Calibration:
         }
 
 
-def calibrate(
+def fit_payload(
     logs: list[LogCycles],
     base: Truck,
     tickets: list[Ticket] | None = None,

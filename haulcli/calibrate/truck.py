@@ -138,7 +138,7 @@ def fit_truck(
     HaulError
         A log cannot be read or its data stop the analysis.
     """
-    from haulcli.calibrate.payload import calibrate, log_cycles
+    from haulcli.calibrate.payload import fit_payload, log_cycles
 
     spec = base.spec
     if spec is None:
@@ -208,7 +208,7 @@ def fit_truck(
     cycles = [log_cycles(p, fitted, options, read, None, progress) for p in used]
     if tickets is not None or all(c.has_onboard for c in cycles):
         try:
-            calibration = calibrate(cycles, fitted, tickets, tickets_name, fitted.name)
+            calibration = fit_payload(cycles, fitted, tickets, tickets_name, fitted.name)
         except UsageError as exc:
             refinement = {"how": f"not refined: {exc}", "factor": None}
         else:

@@ -291,6 +291,18 @@ class SimulateOutputs:
         return f"{self.SWEEP_PREFIX}{self.sweep}"
 
 
+def find_summaries(folder: Path) -> list[Path]:
+    """Every ``<stem>.summary.json`` below an output folder of analyze or batch (not the
+    fleet's, :data:`FLEET_FOLDER`), sorted by its path below ``folder``."""
+    folder = Path(folder)
+    found = [
+        p
+        for p in folder.rglob(f"*{LogOutputs.SUMMARY}")
+        if FLEET_FOLDER not in p.relative_to(folder).parts[:-1]
+    ]
+    return sorted(found, key=lambda p: p.relative_to(folder).as_posix())
+
+
 # -- provenance --------------------------------------------------------------------------
 
 

@@ -252,7 +252,7 @@ class LogCounter(TypedDict):
     tolerance_s: float
 
 
-class PayloadCalibration(TypedDict):
+class PayloadFactor(TypedDict):
     """The factor the cycles' payloads carry, and where it came from."""
 
     requested: str  # --payload-calibration: "profile" | "onboard"
@@ -292,7 +292,7 @@ class CyclesSummary(TypedDict, total=False):
     """Seconds in each state; None for a trend export (an interval mixes states)."""
     levels: CycleLevels
     payload: CyclePayload
-    payload_calibration: PayloadCalibration
+    payload_calibration: PayloadFactor
     policy: PayloadPolicy
     badly_placed_cycles: int
     struts: dict[str, StrutHealth]

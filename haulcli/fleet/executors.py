@@ -326,10 +326,8 @@ def _safe_path():
     clone) is not imported in place of haulcli in every worker (``PYTHONSAFEPATH``);
     haulcli's own folder is on its path where this process imported haulcli from the
     current folder (a source tree)."""
-    import haulcli
-
     saved = {k: os.environ.get(k) for k in ("PYTHONSAFEPATH", "PYTHONPATH")}
-    root = str(Path(haulcli.__file__).resolve().parent.parent)
+    root = str(Path(__file__).resolve().parents[2])  # the folder haulcli/ is in
     os.environ["PYTHONSAFEPATH"] = "1"
     with contextlib.suppress(OSError):
         if os.path.samefile(root, os.getcwd()):

@@ -19,6 +19,7 @@ from haulcli.fleet.tables import write_fleet
 from haulcli.fleet.worker import (
     Job,
     LogResult,
+    Reporter,
     changed_read_options,
     parameters,
     read_summary,
@@ -52,7 +53,7 @@ class Batch:
     truck_id_from: str | None = None
     notes: list[str] = dataclasses.field(default_factory=list)
     redo_reason: str | None = None
-    report: bool = False
+    report: Reporter | None = None
     """Each log's report (figures, HTML, Markdown) drawn by the worker that analyzed it,
     or that found its report older than its outputs (``batch --report``)."""
     """Why every log is analyzed again although ``force`` was not given, if it is."""
@@ -124,7 +125,7 @@ class Batch:
     def truck_id(self, found: Found) -> str:
         """The truck id of a log found, from its machine or file name (as a fleet file
         names it)."""
-        from haulcli.fleet.worker import file_truck_id
+        from haulcli.io.truck_id import file_truck_id
 
         return found.machine or file_truck_id(found.path, self.truck_id_from)
 

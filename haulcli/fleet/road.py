@@ -414,7 +414,7 @@ def road_tables(folder: Path, truck_id_from: str | None = None) -> list[tuple[Pa
     (``truck_id_from``, as batch's ``--truck-id-from``)."""
     import csv
 
-    from haulcli.fleet.worker import file_truck_id
+    from haulcli.io.truck_id import file_truck_id
 
     folder = Path(folder)
     known = {}

@@ -20,6 +20,7 @@ from haulcli.fleet.lock import holding
 if TYPE_CHECKING:  # the pipeline loads in the workers and when the logs are found
     from haulcli.fleet import Batch, LogResult
     from haulcli.fleet.executors import Runner
+    from haulcli.fleet.worker import Reporter
     from haulcli.jobs import ReadOptions
     from haulcli.pipeline import Options
     from haulcli.profiles import Truck
@@ -57,7 +58,7 @@ def run_batch(
     executor: str = "process",
     scheduler: str | None = None,
     road: bool = False,
-    report: bool = False,
+    report: Reporter | None = None,
     run: Callable[[Batch, Runner], list[LogResult]] | None = None,
     roads: str | None = None,
     trucks: str | None = None,
@@ -65,7 +66,8 @@ def run_batch(
     """Analyze every log of ``inputs`` (folders, glob patterns, files) into ``out``, as
     ``haulcli batch`` does, then write the fleet tables into ``<out>/fleet/`` (with
     ``road`` its road files, the places named by the ``roads`` file's lines, with
-    ``report`` every report whose log's outputs are newer).
+    ``report`` (:class:`~haulcli.fleet.worker.Reporter`, the reports' drawing) every
+    report whose log's outputs are newer).
 
     ``jobs`` logs are analyzed at once (default: the CPU count) on ``executor``
     (``process``, or ``dask`` on the cluster at ``scheduler``, a LocalCluster without
@@ -84,7 +86,7 @@ def run_batch(
         The fleet tables (or road files) could not be written; the logs' outputs are.
     """
     from haulcli import fleet
-    from haulcli.jobs import check_out_folder
+    from haulcli.io.writers import check_out_folder
 
     if jobs is not None and jobs < 1:
         raise UsageError(f"jobs {jobs}: the logs analyzed at once, at least 1", field="jobs")
@@ -110,11 +112,9 @@ def run_batch(
                 done.road = _fleet(
                     work, lambda: work.write_road(results, runner, roads), "the fleet's road files"
                 )
-        if report:
-            from haulcli.reports.build import report_folder
-
+        if report is not None:
             try:
-                done.reports = report_folder(out, only_stale=True)  # skipped logs' stand
+                done.reports = report.folder(Path(out), only_stale=True)  # skipped logs' stand
             except OSError as exc:
                 raise WriteError(
                     f"cannot write the reports in {out} ({os_reason(exc)}); the logs' "

@@ -25,7 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from haulcli import __version__, contract
+from haulcli import contract
+from haulcli._version import __version__
 from haulcli.contract import FleetOutputs
 from haulcli.fleet.worker import Job, LogResult, first_error, name_truck_id, read_summary
 from haulcli.io.cycle_file import cycle_rows

@@ -15,11 +15,12 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, Protocol
 
 from haulcli import contract
 from haulcli.contract import LogOutputs
-from haulcli.errors import HaulError, UsageError, os_reason
+from haulcli.errors import UsageError, os_reason
+from haulcli.io.truck_id import file_truck_id, log_truck_id
 from haulcli.io.writers import dumps_json
 from haulcli.profiles import Truck
 
@@ -32,6 +33,25 @@ STOP_POLL_S = 1.0
 
 
 # -- one log: the work of a worker --------------------------------------------------------
+
+
+class Reporter(Protocol):
+    """How a batch draws its reports (``batch --report``), given by the layer above that
+    draws them (:class:`haulcli.reports.build.BatchReports`), so the fleet never imports
+    the reports: a log's beside its outputs, by the worker that analyzed it (sent with
+    each job: picklable), and every stale one once the logs are done."""
+
+    def log(self, outputs: LogOutputs) -> list[Path]:
+        """Draw one log's report beside its outputs; the files written."""
+        ...
+
+    def is_current(self, outputs: LogOutputs, folder: Path) -> bool:
+        """Whether the log's report in ``folder`` is newer than the outputs it shows."""
+        ...
+
+    def folder(self, out: Path, only_stale: bool) -> dict:
+        """Every report of the output folder ``out`` (the logs' and the fleet's)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -54,7 +74,7 @@ class Job:
     checked: bool = False
     """Found not up to date already (by the runner, in the main process): analyzed
     without checking again."""
-    report: bool = False
+    report: Reporter | None = None
     """Draw the log's report beside its outputs once it is analyzed (``batch --report``),
     here in the worker, and that of a log up to date whose report is older."""
     report_only: bool = False
@@ -284,9 +304,7 @@ def _run_one(job: Job) -> LogResult:
 def report_is_stale(job: Job) -> bool:
     """Whether a log's report (HTML and Markdown beside its outputs) is missing or older
     than the outputs it is drawn from."""
-    from haulcli.reports.build import report_is_current
-
-    return not report_is_current(job.outputs, Path(job.folder))
+    return job.report is not None and not job.report.is_current(job.outputs, Path(job.folder))
 
 
 def _with_report(job: Job, result: LogResult) -> LogResult:
@@ -294,11 +312,10 @@ def _with_report(job: Job, result: LogResult) -> LogResult:
     took; a report that cannot be written is said, the log's outputs stand."""
     import time
 
-    from haulcli.reports.build import write_log_report
-
+    assert job.report is not None
     start = time.perf_counter()
     try:
-        write_log_report(job.outputs)
+        job.report.log(job.outputs)
     except OSError as exc:
         return replace(result, report_error=f"its report could not be written ({os_reason(exc)})")
     except Exception as exc:  # a bug: said for this log, its outputs stand
@@ -561,53 +578,6 @@ def truck_id(job: Job, summary: Mapping[str, Any]) -> str:
 def name_truck_id(job: Job) -> str:
     """The truck of a log from its file name alone (see :func:`file_truck_id`)."""
     return file_truck_id(job.path, job.truck_id_from)
-
-
-def log_truck_id(
-    path: str, info: Mapping[str, Any], machine: str | None = None, pattern: str | None = None
-) -> str:
-    """The truck of the log at ``path``, whose summary's ``input`` is ``info``: the
-    machine a long export names (``machine``, the ``--machine`` read, else its first),
-    else :func:`file_truck_id`."""
-    column = (info.get("columns") or {}).get("name")
-    if info.get("layout") == "long" and column:
-        name = machine or _first_machine(path, column)
-        if name:
-            return name
-    return file_truck_id(path, pattern)
-
-
-def file_truck_id(path: str, pattern: str | None = None) -> str:
-    """The truck of a log from its file name: the first group of ``pattern``
-    (``--truck-id-from``) where it matches, else the file's stem."""
-    name = Path(path).name
-    if pattern:
-        match = re.search(pattern, name)
-        if match and match.group(1):
-            return match.group(1)
-    return Path(path).stem
-
-
-def _first_machine(path: str, column: str) -> str | None:
-    """The first machine name in a long export's name column."""
-    import pyarrow as pa
-
-    from haulcli.io.source import Source
-
-    try:
-        source = Source(path)
-    except HaulError:
-        return None
-    try:
-        for batch in source.batches([column], 4096, 1 << 16):
-            for value in batch.column(0).to_pylist():
-                if value is not None and str(value).strip():
-                    return str(value).strip()
-    except (HaulError, pa.ArrowException, OSError):
-        return None
-    finally:
-        source.close()
-    return None
 
 
 def truck_id_pattern(pattern: str | None) -> str | None:

@@ -14,6 +14,7 @@ import io
 import json
 import os
 import secrets
+import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -762,3 +763,30 @@ def write_workbook(target, sheets) -> None:
                     else:
                         sheet.write_string(i, j, str(value))
         book.close()
+
+
+def check_out_folder(out) -> Path:
+    """Make sure ``--out`` is a folder haulcli can write, before any work is done.
+
+    Raises
+    ------
+    UsageError
+        It is a file, below a file, cannot be created, or cannot be written (read-only
+        mount, permissions); the message gives the operating system's reason.
+    """
+    from haulcli.errors import UsageError
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"out {out}: is a file, not a folder", field="out")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".haulcli-write-test.", dir=out)
+        try:
+            os.close(fd)
+        finally:
+            os.unlink(probe)
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise UsageError(f"out {out}: cannot write there ({reason})", field="out") from None
+    return out

@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
-from haulcli import __version__, contract
+from haulcli import contract
+from haulcli._version import __version__
 from haulcli.errors import UsageError
 from haulcli.models import suspension
 from haulcli.pipeline import chain

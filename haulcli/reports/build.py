@@ -12,13 +12,16 @@ import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from haulcli import contract
-from haulcli.contract import FLEET_FOLDER, FleetOutputs, LogOutputs
+from haulcli.contract import FLEET_FOLDER, FleetOutputs, LogOutputs, find_summaries
 from haulcli.errors import HaulError, UsageError
 from haulcli.io.cycle_file import cycle_rows
 from haulcli.profiles import POSITIONS
+
+if TYPE_CHECKING:
+    from haulcli.jobs import Result as LogRun
 
 #: The figures of a log: key (the file is ``<stem>.<key>.png``, the first ``<stem>.png``),
 #: heading, and the Markdown image's alternative text.
@@ -302,17 +305,6 @@ def write_log_report(
 # -- a folder of outputs ------------------------------------------------------------------
 
 
-def find_summaries(folder: Path) -> list[Path]:
-    """Every ``<stem>.summary.json`` below ``folder`` (not the fleet's), sorted."""
-    folder = Path(folder)
-    found = [
-        p
-        for p in folder.rglob(f"*{LogOutputs.SUMMARY}")
-        if FLEET_FOLDER not in p.relative_to(folder).parts[:-1]
-    ]
-    return sorted(found, key=lambda p: p.relative_to(folder).as_posix())
-
-
 def outputs_of(summary_path: Path) -> LogOutputs:
     """The outputs beside a summary file (the stem is its name before ``.summary.json``)."""
     return LogOutputs.beside(summary_path)
@@ -437,7 +429,7 @@ def write_reports(
         ``folder`` is not an output folder of analyze or batch.
     """
     from haulcli.io.times import zone
-    from haulcli.jobs import check_out_folder
+    from haulcli.io.writers import check_out_folder
 
     zone(timezone)
     _check_units(units)
@@ -619,3 +611,29 @@ def write_fleet_report(fleet: Path, out: Path, folder: Path, reports: dict | Non
     write_text(target, render_fleet(tables, _fleet_policy(tables), images, links))
     written.append(target)
     return written
+
+
+@dataclass(frozen=True)
+class BatchReports:
+    """The reports a batch draws (``batch --report``; a
+    :class:`haulcli.fleet.worker.Reporter`): each log's by the worker that analyzed it
+    (:func:`write_log_report`), the stale ones' and the fleet's at the end
+    (:func:`report_folder`)."""
+
+    def log(self, outputs: LogOutputs) -> list[Path]:
+        return write_log_report(outputs)
+
+    def is_current(self, outputs: LogOutputs, folder: Path) -> bool:
+        return report_is_current(outputs, folder)
+
+    def folder(self, out: Path, only_stale: bool) -> dict:
+        return report_folder(out, only_stale=only_stale)
+
+
+def add_extras(result: LogRun, paths: LogOutputs, plot: bool, report: bool) -> None:
+    """The figures (``--plot``) and the HTML and Markdown reports with their figures
+    (``--report``) of an analyzed log, beside its outputs, drawn from its envelopes."""
+    if not (plot or report):
+        return
+    # The summary as written, so the report is the one ``haulcli report`` makes later.
+    result.outputs += write_log_report(paths, html=report, markdown=report, png=True)

@@ -347,7 +347,7 @@ def render_log(
 
 
 def _version() -> str:
-    from haulcli import __version__
+    from haulcli._version import __version__
 
     return __version__
 

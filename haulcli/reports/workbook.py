@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from haulcli import contract
-from haulcli.contract import FleetOutputs, LogOutputs, display_pressure
+from haulcli.contract import FleetOutputs, LogOutputs, display_pressure, find_summaries
 
 #: The file name of a log's workbook, beside its report.
 LOG_WORKBOOK = "{stem}.xlsx"
@@ -104,14 +104,13 @@ def fleet_workbook(folder: Path, target: Path, unit: str = "kpa") -> Path:
     every log's events (with its ``log``), the policy per truck, the struts, and the
     road places ranked where the batch has them."""
     from haulcli.io.writers import write_workbook
-    from haulcli.reports.build import find_summaries, outputs_of
 
     fleet = FleetOutputs.below(folder)
     cycle_columns, cycles = _parquet_rows(fleet.cycles)
     events: list[dict] = []
     event_columns = ["log", *contract.EVENT_COLUMNS]
     for path in find_summaries(folder):
-        paths = outputs_of(path)
+        paths = LogOutputs.beside(path)
         log = path.relative_to(folder).as_posix().removesuffix(LogOutputs.SUMMARY)
         events += [{"log": log, **row} for row in _csv_rows(paths.events)]
     road = fleet.road_csv

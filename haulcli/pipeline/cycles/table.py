@@ -19,7 +19,7 @@ from haulcli.contract import (
     CYCLE_INT_COLUMNS,
     CYCLE_TEXT_COLUMNS,
     WORST_CYCLES,
-    PayloadCalibration,
+    PayloadFactor,
     cycles_schema,
     format_time,
     format_times,
@@ -66,7 +66,7 @@ class CycleTable:
         self.truck, self.target_t = truck, target_t
         #: The payload calibration factor the payload columns carry, and where it came
         #: from (the summary's ``cycles.payload_calibration``).
-        self.calibration: PayloadCalibration = {
+        self.calibration: PayloadFactor = {
             "requested": "profile",
             "factor": truck.payload_calibration,
             "source": "profile",

@@ -28,7 +28,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("io",),  # readers, the data screen, writers
     ("pipeline",),  # the per-second pipeline, the model chain, the what-if runs
     ("synth",),  # sample logs
-    ("jobs", "trend_jobs"),  # one log (or trend export) from file to outputs
+    ("jobs",),  # one log (or trend export) from file to outputs, or in memory
     ("calibrate",),  # profiles fitted to a user's logs and measurements
     ("fleet",),  # many logs: a batch, its fleet tables and road
     ("reports",),  # figures and reports drawn from outputs

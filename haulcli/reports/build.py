@@ -630,10 +630,12 @@ class BatchReports:
         return report_folder(out, only_stale=only_stale)
 
 
-def add_extras(result: LogRun, paths: LogOutputs, plot: bool, report: bool) -> None:
+def add_extras(result: LogRun, plot: bool, report: bool) -> None:
     """The figures (``--plot``) and the HTML and Markdown reports with their figures
-    (``--report``) of an analyzed log, beside its outputs, drawn from its envelopes."""
-    if not (plot or report):
+    (``--report``) of a log analyzed into a folder, beside its outputs, drawn from its
+    envelopes (a log the data stopped gets none)."""
+    if not (plot or report) or result.failed or result.paths is None:
         return
+    paths = result.paths
     # The summary as written, so the report is the one ``haulcli report`` makes later.
     result.outputs += write_log_report(paths, html=report, markdown=report, png=True)

@@ -3,15 +3,17 @@
 A library first, with a command line on top (docs/api.md)::
 
     import haulcli
-    result = haulcli.analyze("sample_logs/cycle.csv")   # a path, or a DataFrame
+    result = haulcli.analyze("sample_logs/cycle.csv")   # a path, or a DataFrame; in memory
     result.seconds, result.events, result.cycles, result.summary
+    result.write("out/")                                  # the files haulcli analyze writes
+    haulcli.analyze("sample_logs/cycle.csv", "out/")      # or streamed into out/
     table = haulcli.read_log("sample_logs/cycle.csv")     # the canonical per-second form
     found = haulcli.check("sample_logs/cycle.csv")        # every problem, nothing computed
     fleet = haulcli.batch("logs/", "out/")                # a fleet's logs, as haulcli batch
-    files = haulcli.report("out/")                        # the reports, as haulcli report
+    files = haulcli.report("out/").files                  # the reports, as haulcli report
     same = haulcli.compare("golden/", "out/").same        # as haulcli compare
     truck = haulcli.profiles.truck("cat-797b")
-    response = haulcli.simulate(position="LR", bump_m=0.02)
+    run = haulcli.simulate(position="LR", bump_m=0.02)    # run.table, run.peaks
 
 The physics lives in :mod:`haulcli.models` (pure functions of arrays), truck and tire
 parameters in :mod:`haulcli.profiles`, the per-second pipeline in
@@ -28,7 +30,9 @@ __all__ = [
     "AnalysisError",
     "BatchResult",
     "CheckResult",
+    "Reports",
     "Result",
+    "Simulation",
     "__version__",
     "analyze",
     "batch",
@@ -48,7 +52,9 @@ if TYPE_CHECKING:  # what __getattr__ gives, as a type checker is to see it
         AnalysisError,
         BatchResult,
         CheckResult,
+        Reports,
         Result,
+        Simulation,
         analyze,
         batch,
         check,

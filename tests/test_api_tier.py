@@ -51,6 +51,8 @@ def test_analyze_into_a_folder_streams_the_run_the_command_line_makes(tmp_path, 
     memory = haulcli.analyze(SAMPLES / "cycle.csv")
     assert streamed.cycles.equals(memory.cycles)  # read back from the file: every digit
     assert streamed.seconds.num_rows == memory.seconds.num_rows
+    copied = streamed.write(tmp_path / "copy")  # its files, as they were written
+    assert [p.read_bytes() for p in copied] == [p.read_bytes() for p in streamed.files]
     drawn = streamed.draw(plot=True)
     assert drawn and all(p.suffix == ".png" and p.is_file() for p in drawn)
     assert set(drawn) <= set(streamed.files)

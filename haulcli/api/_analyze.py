@@ -79,6 +79,7 @@ class Result:
         # in memory: JSON values (NaN as None), as the summary file holds them
         self.summary = json.loads(_json(run.summary)) if plain else run.summary
         self._scratch: Any = None
+        self._streamed = not plain  # written as it ran: its tables are its files
 
     @property
     def found(self) -> Problems:
@@ -168,6 +169,8 @@ class Result:
         the data stopped: its failed summary); return their paths."""
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
+        if self._streamed:  # its files, copied
+            return _copy(self.files, folder)
         written = self._run.write(folder)
         self.summary["outputs"] = json.loads(_json(self._run.summary.get("outputs") or {}))
         return written
@@ -230,6 +233,22 @@ class Result:
         assert paths is not None
         made = figures_of(paths, json.loads(_json(self.summary)))
         return {k: f for k, f in made.items() if not which or k in which}
+
+
+def _copy(files: list[Path], folder: Path) -> list[Path]:
+    """``files`` copied into ``folder``, each one atomically."""
+    import shutil
+
+    from haulcli.io.writers import atomic_path
+
+    written = []
+    for source in files:
+        target = folder / source.name
+        if target != source:
+            with atomic_path(target) as tmp:
+                shutil.copyfile(source, tmp)
+        written.append(target)
+    return written
 
 
 def _json(data: Any) -> str:

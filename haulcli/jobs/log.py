@@ -117,15 +117,14 @@ class _Kept:
         import pyarrow as pa
 
         schema = self.schema.with_metadata(self.metadata) if self.metadata else self.schema
-        return (
-            pa.Table.from_batches([], schema)
-            if not self.pieces
-            else (pa.concat_tables(self.pieces).replace_schema_metadata(schema.metadata))
-        )
+        if not self.pieces:
+            return schema.empty_table()
+        return pa.concat_tables(self.pieces).replace_schema_metadata(schema.metadata)
 
     def into(self, outputs: OutputSet, paths: LogOutputs) -> None:
         target = outputs.path(paths.seconds)
-        with TableWriter(target, self.schema, paths.seconds_format, self.metadata) as writer:
+        fmt, background = paths.seconds_format, threads() > 1  # as the run streams it
+        with TableWriter(target, self.schema, fmt, self.metadata, background) as writer:
             for piece in self.pieces:
                 writer.write(piece)
 

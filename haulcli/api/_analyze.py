@@ -9,25 +9,21 @@ import os
 import tempfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias, cast
+from typing import TYPE_CHECKING, Any, cast
 
 from haulcli.api._options import call_options, find_logs, relabel, source_path
 from haulcli.contract import LogOutputs, Summary
 from haulcli.errors import HaulError, UsageError
 
 if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
-    import pandas as pd
-    import polars as pl
     import pyarrow as pa
 
+    from haulcli.api._options import LogSource
     from haulcli.io.validation import Problems
     from haulcli.jobs import ReadOptions
     from haulcli.jobs import Result as LogRun
     from haulcli.pipeline import Options
     from haulcli.profiles import Ground, Truck
-
-    #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
-    LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
 
 #: The per-second formats by :func:`analyze`'s ``seconds`` (True: Parquet, False: none).
 SECONDS_FORMATS = ("parquet", "csv", "none")
@@ -348,7 +344,7 @@ def analyze(
     return result
 
 
-def _run(source, name: str, out: Path | None, *args) -> tuple[LogRun, str]:
+def _run(source: str | LogSource, name: str, out: Path | None, *args: Any) -> tuple[LogRun, str]:
     """The run of :func:`haulcli.jobs.analyze_log` on ``source`` (a table read as the
     Parquet file it would be, in a temporary folder while it is read), and the name
     its summary gives it."""
@@ -376,7 +372,14 @@ def _seconds_format(seconds: bool | str) -> str:
     return str(seconds)
 
 
-def _call(truck, ground, ground_profile, options, read, keywords):
+def _call(
+    truck: str | Truck,
+    ground: str,
+    ground_profile: str | Ground | None,
+    options: Options | None,
+    read: ReadOptions | None,
+    keywords: dict[str, Any],
+) -> tuple[Truck, Options, ReadOptions]:
     """The truck, analysis options and read options of a call of :func:`analyze`: made
     from its keywords, or given made (``options``, ``read``), not both."""
     if options is None and read is None:

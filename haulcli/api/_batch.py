@@ -7,23 +7,16 @@ import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any
 
 from haulcli.api._options import call_options
 from haulcli.api._road import check_roads
 from haulcli.contract import FleetOutputs
 
 if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
-    import pandas as pd
-    import polars as pl
-    import pyarrow as pa
-
     from haulcli.fleet import Batch, LogResult
     from haulcli.fleet.executors import Runner
     from haulcli.profiles import Ground, Truck
-
-    #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
-    LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
 
 
 @dataclass
@@ -195,7 +188,7 @@ def batch(
     return _result(done)
 
 
-def _result(done) -> BatchResult:
+def _result(done: Any) -> BatchResult:
     """What a batch run did, as :class:`BatchResult`: the fleet tables, the road files
     and the reports written, by the workers and after them."""
     fleet = FleetOutputs(done.work.fleet_folder)

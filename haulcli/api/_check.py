@@ -9,22 +9,18 @@ import os
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any
 
 from haulcli.api._analyze import AnalysisError
 from haulcli.api._options import checked_read, read_keywords, refuse_unknown, relabel, source_path
 from haulcli.contract import DEFAULT_MAX_GAP, Summary
 
 if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
-    import pandas as pd
-    import polars as pl
     import pyarrow as pa
 
+    from haulcli.api._options import LogSource
     from haulcli.io.validation import Problems
     from haulcli.jobs import ReadOptions
-
-    #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
-    LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
 
 
 @dataclass

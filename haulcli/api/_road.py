@@ -5,18 +5,10 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import Any
 
 from haulcli.contract import FleetOutputs
 from haulcli.errors import HaulError
-
-if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
-    import pandas as pd
-    import polars as pl
-    import pyarrow as pa
-
-    #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
-    LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
 
 
 def check_roads(roads: str | os.PathLike[str]) -> None:

@@ -6,21 +6,16 @@ import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any
 
 from haulcli.api._options import to_json
 from haulcli.errors import HaulError
 
 if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
     import pandas as pd
-    import polars as pl
-    import pyarrow as pa
 
-    from haulcli.pipeline.simulation import Road
+    from haulcli.pipeline.simulation import Outcome, Road, Setup
     from haulcli.profiles import Truck
-
-    #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
-    LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
 
 
 def road_input(
@@ -227,7 +222,9 @@ def simulate(
     return Simulation(title, outcome.peaks, summary, outcome.table, setup.position, where, written)
 
 
-def _load(profile, position: str, strut_force_kn, load_g) -> float:
+def _load(
+    profile: Truck, position: str, strut_force_kn: float | None, load_g: float | None
+) -> float:
     """The static load of :func:`simulate`: a force, or a share of the 1 g force."""
     from haulcli.errors import UsageError
 
@@ -245,7 +242,10 @@ def _load(profile, position: str, strut_force_kn, load_g) -> float:
     return (1.0 if load_g is None else load_g) * profile.strut(position).force_1g_kn
 
 
-def _write_run(out: Path, setup, outcome, summary, title: str, where) -> list[Path]:
+def _write_run(
+    out: Path, setup: Setup, outcome: Outcome, summary: dict[str, Any], title: str,
+    where: dict[str, Any],
+) -> list[Path]:  # fmt: skip
     """A run's time series, summary and figure written into ``out``, all or none."""
     from haulcli.contract import SimulateOutputs
     from haulcli.reports.figures import save, two_mass_run
@@ -267,7 +267,9 @@ def _write_run(out: Path, setup, outcome, summary, title: str, where) -> list[Pa
     )
 
 
-def _shorthand(bump_m, step_m, start_s: float, length_s: float, duration_s: float) -> Road:
+def _shorthand(
+    bump_m: float | None, step_m: float | None, start_s: float, length_s: float, duration_s: float
+) -> Road:
     """The road of :func:`simulate`'s shorthand: a bump (or pothole) or a step."""
     from haulcli.errors import UsageError
     from haulcli.pipeline import simulation

@@ -77,6 +77,11 @@ class Result:
         self._scratch: Any = None
         self._streamed = not plain  # written as it ran: its tables are its files
 
+    def __repr__(self) -> str:
+        where = "in memory" if self.paths is None else str(self.paths.folder)
+        status = "failed" if self.failed else "ok"
+        return f"<Result {self.file!r}: {status}, {len(self.problems)} problems, {where}>"
+
     @property
     def found(self) -> Problems:
         return self._run.problems

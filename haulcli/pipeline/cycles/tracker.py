@@ -126,6 +126,136 @@ class _Learner:
         self.levels = levels
 
 
+def next_start(seg: Segments, a: int, reliable: int, leading: bool) -> int | None:
+    """The next loading start after buffer second ``a`` of ``seg`` (its seconds
+    before ``reliable`` certain; ``leading``: ``a`` begins the log's first, partial
+    cycle); None while it is not certain.
+
+    After the truck was last emptied, the next load is where the level next reaches
+    loaded; its loading starts at the first pass from the emptying up to there, or,
+    where none is seen first (buckets landing in a gap of the log, on a coarse
+    trend's minute steps, while the truck creeps), where the level last left empty
+    before it. A pass of a later loading never starts this one: every load is a
+    cycle of its own.
+    """
+    if leading and a < len(seg.empty) and seg.empty[a]:
+        emptied = a
+    else:
+        k = int(np.searchsorted(seg.dump_ends, a, side="right"))
+        if k == len(seg.dump_ends):
+            return None
+        emptied = int(seg.dump_ends[k])
+    loaded = np.flatnonzero(seg.loaded[emptied:reliable])
+    if not len(loaded):
+        return None
+    full = emptied + int(loaded[0])
+    empty = np.flatnonzero(seg.empty[emptied:full])
+    left = emptied + (int(empty[-1]) + 1 if len(empty) else 0)
+    j = int(np.searchsorted(seg.passes, emptied, side="left"))
+    if j < len(seg.passes) and seg.passes[j] <= left + STEP_LAG:
+        return int(seg.passes[j])
+    return left
+
+
+class ChunkBuffer:
+    """The chunks' kept seconds made one buffer of channels (a row a position for the
+    strut channels), each strut force and the speed also filled across invalid samples
+    (:func:`~haulcli.pipeline.cycles.states.fill`, from the last ones before the
+    chunk), and the steps of the log's own cycle counter.
+
+    Parameters
+    ----------
+    has_speed : bool
+        Whether the log has a ground-speed channel.
+    profile_empty : ndarray
+        The profile's empty strut forces, filled in before the first valid sample. [kN]
+    """
+
+    def __init__(self, has_speed: bool, profile_empty: np.ndarray):
+        self.has_speed = has_speed
+        self._last_force, self._last_speed = profile_empty.copy(), np.array([0.0])
+        self._counter_steps: list[np.ndarray] = []
+        self._last_counter = np.nan
+
+    def grown(self, old, seconds, speed, channels, payload, counter, keep) -> dict:
+        """``old`` (the seconds still held; None: none) and after it the chunk's rows
+        in ``keep``: ``channels`` the per-position force, stroke, bottoming, g-level and
+        tire force (see :meth:`CycleTracker.update`)."""
+        every = keep.all()
+
+        def kept_rows(values):
+            return np.nan if values is None else values if every else np.asarray(values)[keep]
+
+        # The buffer grows by the chunk's kept rows: the seconds still held, then the new.
+        names = ["seconds", *_WIDE, "payload", "counter"]
+        names += ["speed", "speed_filled"] if self.has_speed else []
+        held = 0 if old is None else len(old["seconds"])
+        size = held + int(keep.sum())
+        buf, new = {}, {}
+        for name in names:
+            buf[name] = np.empty((len(POSITIONS), size) if name in _WIDE else size)
+            if old is not None:
+                buf[name][..., :held] = old[name]
+            new[name] = buf[name][..., held:]
+        new["seconds"][:] = kept_rows(seconds)
+        for name, values in zip(_CHANNELS, channels, strict=True):
+            for i, p in enumerate(POSITIONS):
+                new[name][i] = kept_rows(values[p])
+        new["filled"][:] = fill(new["force"], self._last_force)
+        self._last_force = new["filled"][:, -1].copy()
+        if self.has_speed:
+            new["speed"][:] = kept_rows(speed)
+            new["speed_filled"][:] = fill(new["speed"][None], self._last_speed)[0]
+            self._last_speed = new["speed_filled"][-1:].copy()
+        new["payload"][:] = kept_rows(payload)
+        new["counter"][:] = kept_rows(counter)
+        if counter is not None:
+            self._counter(new["seconds"], new["counter"])
+        return buf
+
+    def counter_steps(self) -> np.ndarray | None:
+        """When the log's cycle counter stepped [s]; None without a counter."""
+        return np.concatenate(self._counter_steps) if self._counter_steps else None
+
+    def _counter(self, seconds: np.ndarray, counter: np.ndarray) -> None:
+        """Record when the log's cycle counter steps."""
+        previous = np.r_[self._last_counter, counter[:-1]]
+        filled = fill(previous[None], np.array([np.nan]))[0]
+        steps = np.isfinite(counter) & np.isfinite(filled) & (counter != filled)
+        self._counter_steps.append(seconds[steps])
+        finite = counter[np.isfinite(counter)]
+        if len(finite):
+            self._last_counter = finite[-1]
+
+
+class StateRecord:
+    """The state codes, cycle numbers and cycle rows of the seconds of the cycles
+    emitted and not yet taken, in the order the seconds were kept (for the per-second
+    table's ``cycle`` and ``state`` columns)."""
+
+    def __init__(self):
+        self._states: list[tuple[np.ndarray, ...]] = []
+
+    def record(self, codes: np.ndarray, spans: list[tuple], count: int) -> None:
+        """Keep the state codes of the seconds of ``spans`` (back to back, as measured,
+        the last rows of the table, ``count`` rows long), each second's cycle number and
+        its cycle's row."""
+        length = np.array([b - a for a, b, *_ in spans])
+        number = np.array([span[-1] for span in spans], dtype=np.int32)
+        rows = np.arange(count - len(spans), count, dtype=np.int64)
+        self._states.append((codes, np.repeat(number, length), np.repeat(rows, length)))
+
+    def take(self, rows: bool = False) -> tuple[np.ndarray, ...]:
+        """The states recorded since the last call (see :meth:`CycleTracker.take_states`)."""
+        taken, self._states = self._states, []
+        width = 3 if rows else 2
+        if not taken:
+            return (np.empty(0, np.int8), np.empty(0, np.int32), np.empty(0, np.int64))[:width]
+        if len(taken) == 1:
+            return taken[0][:width]
+        return tuple(np.concatenate(parts) for parts in list(zip(*taken, strict=True))[:width])
+
+
 class CycleTracker:
     """The haul cycles of one log, fed chunk by chunk (see the module's description).
 
@@ -164,14 +294,11 @@ class CycleTracker:
         #: The cycles found so far.
         self.table = CycleTable(truck, self.target_t)
         self._buffer: dict[str, np.ndarray] | None = None
-        self._last_force, self._last_speed = self._profile_empty.copy(), np.array([0.0])
+        self._chunks = ChunkBuffer(has_speed, self._profile_empty)
         self._offset = self._anchor = self._number = 0
         self._leading = True
-        self._counter_steps: list[np.ndarray] = []
-        self._last_counter = np.nan
-        # With ``states``: (state codes, cycle numbers, cycle rows) of the seconds
-        # emitted and not yet taken, in the order the seconds were kept.
-        self._states: list[tuple[np.ndarray, ...]] | None = [] if states else None
+        # With ``states``: the states of the seconds emitted and not yet taken.
+        self._states = StateRecord() if states else None
 
     # -- feeding -----------------------------------------------------------------------
 
@@ -209,54 +336,15 @@ class CycleTracker:
         keep = np.ones(len(seconds), bool) if kept is None else np.asarray(kept, bool)
         if not keep.any():
             return
-        every = keep.all()
-
-        def kept_rows(values):
-            return np.nan if values is None else values if every else np.asarray(values)[keep]
-
-        # The buffer grows by the chunk's kept rows: the seconds still held, then the new.
-        names = ["seconds", *_WIDE, "payload", "counter"]
-        names += ["speed", "speed_filled"] if self.has_speed else []
-        old = self._buffer
-        held = 0 if old is None else len(old["seconds"])
-        size = held + int(keep.sum())
-        buf, new = {}, {}
-        for name in names:
-            buf[name] = np.empty((len(POSITIONS), size) if name in _WIDE else size)
-            if old is not None:
-                buf[name][..., :held] = old[name]
-            new[name] = buf[name][..., held:]
-        new["seconds"][:] = kept_rows(seconds)
-        for name, values in zip(
-            _CHANNELS, (force, stroke, bottoming, g_level, tire_force), strict=True
-        ):
-            for i, p in enumerate(POSITIONS):
-                new[name][i] = kept_rows(values[p])
-        new["filled"][:] = fill(new["force"], self._last_force)
-        self._last_force = new["filled"][:, -1].copy()
-        if self.has_speed:
-            new["speed"][:] = kept_rows(speed)
-            new["speed_filled"][:] = fill(new["speed"][None], self._last_speed)[0]
-            self._last_speed = new["speed_filled"][-1:].copy()
-        new["payload"][:] = kept_rows(payload)
-        new["counter"][:] = kept_rows(counter)
-        if counter is not None:
-            self._counter(new["seconds"], new["counter"])
-        self._buffer = buf
-        self._seen += size - held
+        held = 0 if self._buffer is None else len(self._buffer["seconds"])
+        channels = (force, stroke, bottoming, g_level, tire_force)
+        self._buffer = self._chunks.grown(
+            self._buffer, seconds, speed, channels, payload, counter, keep
+        )
+        self._seen += len(self._buffer["seconds"]) - held
         if self.levels is None and not self._learn(final=False):
             return
         self._scan(final=False)
-
-    def _counter(self, seconds: np.ndarray, counter: np.ndarray) -> None:
-        """Record when the log's cycle counter steps."""
-        previous = np.r_[self._last_counter, counter[:-1]]
-        filled = fill(previous[None], np.array([np.nan]))[0]
-        steps = np.isfinite(counter) & np.isfinite(filled) & (counter != filled)
-        self._counter_steps.append(seconds[steps])
-        finite = counter[np.isfinite(counter)]
-        if len(finite):
-            self._last_counter = finite[-1]
 
     def finish(self) -> None:
         """The log has ended: close the cycles still open."""
@@ -309,7 +397,7 @@ class CycleTracker:
         a = self._anchor - self._offset
         spans = []  # (start, end, partial, loading, number) of each cycle now certain
         while True:
-            b, cut = self._next_start(seg, a, reliable), False
+            b, cut = next_start(seg, a, reliable, self._leading), False
             if b is None:
                 if reliable - a <= MAX_CYCLE_S:
                     break
@@ -325,56 +413,11 @@ class CycleTracker:
             numbers, words, codes = self._measure.measure(buf, seg, spans)
             self.table.add(numbers, words)
             if self._states is not None:
-                self._record(codes, spans)
+                self._states.record(codes, spans, self.table.count)
         self._anchor = self._offset + a
         drop = max(a - MARGIN, 0)
         self._buffer = {k: v[..., drop:] for k, v in buf.items()}
         self._offset += drop
-
-    def _record(self, codes: np.ndarray, spans: list[tuple]) -> None:
-        """Keep the state codes of the seconds of ``spans`` (back to back, as measured,
-        the last rows of the table), each second's cycle number and its cycle's row."""
-        length = np.array([b - a for a, b, *_ in spans])
-        number = np.array([span[-1] for span in spans], dtype=np.int32)
-        rows = np.arange(self.table.count - len(spans), self.table.count, dtype=np.int64)
-        assert self._states is not None  # recorded only with ``states``
-        self._states.append((codes, np.repeat(number, length), np.repeat(rows, length)))
-
-    def _next_start(self, seg: Segments, a: int, reliable: int) -> int | None:
-        """The next loading start after buffer second ``a``; None while it is not certain.
-
-        After the truck was last emptied, the next load is where the level next reaches
-        loaded; its loading starts at the first pass from the emptying up to there, or,
-        where none is seen first (buckets landing in a gap of the log, on a coarse
-        trend's minute steps, while the truck creeps), where the level last left empty
-        before it. A pass of a later loading never starts this one: every load is a
-        cycle of its own.
-        """
-        if self._leading and a < len(seg.empty) and seg.empty[a]:
-            emptied = a
-        else:
-            k = int(np.searchsorted(seg.dump_ends, a, side="right"))
-            if k == len(seg.dump_ends):
-                return None
-            emptied = int(seg.dump_ends[k])
-        loaded = np.flatnonzero(seg.loaded[emptied:reliable])
-        if not len(loaded):
-            return None
-        full = emptied + int(loaded[0])
-        empty = np.flatnonzero(seg.empty[emptied:full])
-        left = emptied + (int(empty[-1]) + 1 if len(empty) else 0)
-        j = int(np.searchsorted(seg.passes, emptied, side="left"))
-        if j < len(seg.passes) and seg.passes[j] <= left + STEP_LAG:
-            return int(seg.passes[j])
-        return left
-
-    # -- the cycles of one scan ---------------------------------------------------------
-    #
-    # The cycles a scan closes follow one another in the buffer; each quantity is computed
-    # for all of them at once, over the seconds from the first one's start to the last
-    # one's end, with per-cycle sums, extremes, medians and counts (:class:`_Cycles`).
-    # A cycle's sums add its seconds in the order a sum over that cycle alone adds them,
-    # so its numbers do not depend on the cycles computed with it, nor on the chunks.
 
     # -- results -------------------------------------------------------------------------
 
@@ -390,13 +433,7 @@ class CycleTracker:
         """
         if self._states is None:
             raise ValueError("CycleTracker(states=True) records the states of the seconds")
-        taken, self._states = self._states, []
-        width = 3 if rows else 2
-        if not taken:
-            return (np.empty(0, np.int8), np.empty(0, np.int32), np.empty(0, np.int64))[:width]
-        if len(taken) == 1:
-            return taken[0][:width]
-        return tuple(np.concatenate(parts) for parts in list(zip(*taken, strict=True))[:width])
+        return self._states.take(rows)
 
     @property
     def count(self) -> int:
@@ -414,49 +451,17 @@ class CycleTracker:
 
     def summary(self, time_kind: str) -> dict:
         """The cycles section of the summary (:meth:`CycleTable.summary`)."""
-        steps = np.concatenate(self._counter_steps) if self._counter_steps else None
+        steps = self._chunks.counter_steps()
         out = self.table.summary(time_kind, steps)
-        wrong = self._wrong_truck(out["payload"]["mean_t"])
+        wrong = wrong_truck(
+            self.truck, self.levels, self.table, self._area, out["payload"]["mean_t"]
+        )
         if wrong is not None:
             known = out["payload"]["profile_note"]
             out["payload"]["profile_note"] = wrong if known is None else f"{wrong}; {known}"
         levels = (self.levels or self._prior()).record(self._area)
         at = list(out).index("seconds") + 1
         return dict([*list(out.items())[:at], ("levels", levels), *list(out.items())[at:]])
-
-    def _wrong_truck(self, mean_load_t: float | None) -> str | None:
-        """Whether the log's empty truck (its learned empty level, read with this
-        profile's areas) or its mean load lie far outside what the profile's model
-        weighs (:func:`~haulcli.profiles.fits`): a note naming the built-in models that
-        fit them; None where the profile fits, or the log shows no empty truck."""
-        levels = self.levels
-        if levels is None or levels.source != "log":
-            return None
-        tare_t = levels.empty_kn / suspension.G
-        onboard = self.table.column("onboard_payload_t")
-        onboard = onboard[np.isfinite(onboard) & (onboard > 0)]
-        onboard_t = float(onboard.mean()) if onboard.size else None
-        # The on-board channel weighs the loads whatever the struts' areas: the profile is
-        # judged by it where the log has one.
-        if profile_fits(self.truck, tare_t, mean_load_t if onboard_t is None else onboard_t):
-            return None
-        others = [
-            t.name
-            for t in fitting_trucks(levels.empty_forces_kn, self._area, mean_load_t, onboard_t)
-            if t.name != self.truck.name
-        ]
-        load = "" if mean_load_t is None else f" and its loads {mean_load_t:.0f} t on average"
-        if onboard_t is not None:
-            load += f" ({onboard_t:.0f} t on the on-board payload channel)"
-        return (
-            f"the log's empty truck weighs {tare_t:.0f} t on its struts{load}, read with "
-            f"the {self.truck.name} profile, far from what a {self.truck.make_model} weighs "
-            f"({profile_sprung_t(self.truck):.0f} t empty on its struts, "
-            f"{self.truck.target_payload_t:g} t rated): the profile is likely not this "
-            "truck's; models that fit: "
-            + (", ".join(others) if others else "none of the built-in ones")
-            + " (--truck NAME, then haulcli fit-truck)"
-        )
 
 
 class LevelsTracker:
@@ -541,3 +546,37 @@ class LevelsTracker:
         if self.levels is not None:
             self.sampled = np.asarray(np.isfinite(raw[:, : self.levels.seconds]).any(axis=1))
             self._forces, self._speed = [], []
+
+
+def wrong_truck(truck: Truck, levels, table, area, mean_load_t: float | None) -> str | None:
+    """Whether the log's empty truck (its learned ``levels``' empty level, read with
+    this profile's ``area``) or its mean load lie far outside what the profile's model
+    weighs (:func:`~haulcli.profiles.fits`): a note naming the built-in models that
+    fit them; None where the profile fits, or the log shows no empty truck."""
+    if levels is None or levels.source != "log":
+        return None
+    tare_t = levels.empty_kn / suspension.G
+    onboard = table.column("onboard_payload_t")
+    onboard = onboard[np.isfinite(onboard) & (onboard > 0)]
+    onboard_t = float(onboard.mean()) if onboard.size else None
+    # The on-board channel weighs the loads whatever the struts' areas: the profile is
+    # judged by it where the log has one.
+    if profile_fits(truck, tare_t, mean_load_t if onboard_t is None else onboard_t):
+        return None
+    others = [
+        t.name
+        for t in fitting_trucks(levels.empty_forces_kn, area, mean_load_t, onboard_t)
+        if t.name != truck.name
+    ]
+    load = "" if mean_load_t is None else f" and its loads {mean_load_t:.0f} t on average"
+    if onboard_t is not None:
+        load += f" ({onboard_t:.0f} t on the on-board payload channel)"
+    return (
+        f"the log's empty truck weighs {tare_t:.0f} t on its struts{load}, read with "
+        f"the {truck.name} profile, far from what a {truck.make_model} weighs "
+        f"({profile_sprung_t(truck):.0f} t empty on its struts, "
+        f"{truck.target_payload_t:g} t rated): the profile is likely not this "
+        "truck's; models that fit: "
+        + (", ".join(others) if others else "none of the built-in ones")
+        + " (--truck NAME, then haulcli fit-truck)"
+    )

@@ -220,12 +220,55 @@ class CycleTable:
             rejected=len(fit.rejected),
         )
 
+    # -- what is read from them ---------------------------------------------------------
+
+    def iter_rows(self, time_kind: str):
+        """One dict per cycle (the columns :data:`COLUMNS`), times written as ``time_kind``,
+        made a few at a time: the values of the cycles file as Python objects."""
+        return CycleFile(self).iter_rows(time_kind)
+
+    def arrow(self, time_kind: str):
+        """Every cycle as an Arrow table of :func:`~haulcli.contract.cycles_schema`: the
+        table ``<stem>.cycles.parquet`` holds (:meth:`CycleFile.arrow`)."""
+        return CycleFile(self).arrow(time_kind)
+
+    def summary(self, time_kind: str, counter_steps: np.ndarray | None) -> dict:
+        """The cycles section of the summary (:meth:`CycleSummary.summary`)."""
+        return CycleSummary(self).summary(time_kind, counter_steps)
+
+    def worst(self, time_kind: str, n: int = WORST_CYCLES) -> dict:
+        """The worst ``n`` cycles of each kind (:meth:`CycleSummary.worst`)."""
+        return CycleSummary(self).worst(time_kind, n)
+
+    def hauled_t(self) -> float | None:
+        """The payload hauled: the counted loads (:meth:`_counted`) summed, in cycle
+        order; None where there is none. [t]"""
+        loads = self.column("payload_t")[self._counted()]
+        return float(sum(loads.tolist())) if len(loads) else None
+
+    def _counted(self) -> np.ndarray:
+        """Which cycles are counted loads, as :func:`~haulcli.pipeline.policy.counted_rows`
+        counts them: their loading in the log, a strut payload, not a face dump."""
+        k = TEXT.index("load_flags")
+        face = np.array([policy.is_face_dump(t[k]) for t in self._texts], bool)
+        loaded = (self.column("loading_s") > 0) & np.isfinite(self.column("payload_t"))
+        return loaded & ~face.reshape(loaded.shape)
+
+
+class CycleFile:
+    """The cycles file of a :class:`CycleTable`: its rows as Python values
+    (:meth:`iter_rows`) and as the Arrow table ``<stem>.cycles.parquet`` holds and
+    ``<stem>.cycles.csv`` is written from (:meth:`arrow`)."""
+
+    def __init__(self, table: CycleTable):
+        self.table = table
+
     def _values(self, first: int, last: int, time_kind: str) -> list[list]:
         """The values of cycles ``first``..``last`` in the order of :data:`COLUMNS`, one
         list per cycle: blank as None, counts as int, times written as ``time_kind``."""
         if first >= last:
             return []
-        numbers = self._table()[first:last]
+        numbers = self.table._table()[first:last]
         columns: dict[str, Sequence[Any]] = {}
         for j, name in enumerate(NUMBERS):
             values = numbers[:, j].tolist()
@@ -236,7 +279,7 @@ class CycleTable:
         columns["partial"] = [bool(v) for v in columns["partial"]]
         for name in ("start", "end"):
             columns[name] = [format_time(v, time_kind) for v in columns[name]]
-        columns |= dict(zip(TEXT, zip(*self._texts[first:last], strict=True), strict=True))
+        columns |= dict(zip(TEXT, zip(*self.table._texts[first:last], strict=True), strict=True))
         columns["pass_times"] = [
             ";".join(str(format_time(t, time_kind)) for t in times)
             for times in columns["pass_times"]
@@ -246,8 +289,9 @@ class CycleTable:
     def iter_rows(self, time_kind: str):
         """One dict per cycle (the columns :data:`COLUMNS`), times written as ``time_kind``,
         made a few at a time: the values of the cycles file as Python objects."""
-        for first in range(0, self.count, 256):
-            for row in self._values(first, min(first + 256, self.count), time_kind):
+        count = self.table.count
+        for first in range(0, count, 256):
+            for row in self._values(first, min(first + 256, count), time_kind):
                 yield dict(zip(COLUMNS, row, strict=True))
 
     def arrow(self, time_kind: str):
@@ -259,8 +303,8 @@ class CycleTable:
         import pyarrow as pa
 
         schema = cycles_schema(time_kind)
-        numbers = self._table()
-        words = list(zip(*self._texts, strict=True)) if self._texts else [()] * len(TEXT)
+        numbers, texts = self.table._table(), self.table._texts
+        words = list(zip(*texts, strict=True)) if texts else [()] * len(TEXT)
         columns = []
         for field in schema:
             if field.name in TEXT:
@@ -300,22 +344,35 @@ class CycleTable:
         offsets = pa.array(np.r_[0, np.cumsum(sizes)].astype(np.int32))
         return pc.binary_join(pa.ListArray.from_arrays(offsets, text.fill_null("None")), ";")
 
+
+class CycleSummary:
+    """The cycles section of a log's summary, read from a :class:`CycleTable`: counts,
+    payload, policy, placement, struts, TKPH, the log's counter and the worst few
+    cycles."""
+
+    def __init__(self, table: CycleTable):
+        self.table = table
+
     def summary(self, time_kind: str, counter_steps: np.ndarray | None) -> dict:
         """The cycles section of the summary: counts, payload, policy, placement, struts,
         TKPH, the log's counter (the seconds it stepped at; None without a counter)
         against the loading starts, and the worst few cycles (:meth:`worst`). No cycle's
         row: they are in the cycles file, so its size does not grow with the log."""
-        col = self.column
+        col = self.table.column
         payload, onboard = col("payload_t"), col("onboard_payload_t")
-        loads = payload[self._counted()].tolist()
+        loads = payload[self.table._counted()].tolist()
         both = np.isfinite(payload) & np.isfinite(onboard) & (onboard != 0)
         diff = None
         if both.any():
             diff = float(100 * (payload[both].sum() - onboard[both].sum()) / onboard[both].sum())
-        texts = dict(zip(TEXT, zip(*self._texts, strict=True), strict=True)) if self._texts else {}
+        texts = (
+            dict(zip(TEXT, zip(*self.table._texts, strict=True), strict=True))
+            if self.table._texts
+            else {}
+        )
         partial = col("partial").astype(bool)
         return {
-            "count": self.count,
+            "count": self.table.count,
             "whole": int((~partial).sum()),
             "partial": int(partial.sum()),
             "seconds": {s: int(np.nansum(col(f"{s}_s"))) for s in STATES},
@@ -328,16 +385,16 @@ class CycleTable:
                 "onboard_diff_pct": diff,
                 "profile_note": self._profile_note(diff, int(both.sum())),
             },
-            "payload_calibration": dict(self.calibration),
-            "policy": policy.payload_policy(loads, self.target_t),
+            "payload_calibration": dict(self.table.calibration),
+            "policy": policy.payload_policy(loads, self.table.target_t),
             "badly_placed_cycles": sum(t not in (None, "ok") for t in texts.get("placement", ())),
             "struts": policy.strut_health_columns(
                 {c: col(c) for c in policy.HEALTH_COLUMNS},
                 col("cycle").astype(int).tolist(),
-                self.truck.strut_band,
+                self.table.truck.strut_band,
             ),
             "tkph": {
-                "rated": self.truck.tire.rated_tkph,
+                "rated": self.table.truck.tire.rated_tkph,
                 "max": {p: stat(np.max, col(f"tkph_{p}")) for p in POSITIONS},
                 "over_rated_cycles": sum(bool(t) for t in texts.get("tkph_over_rated", ())),
             },
@@ -351,29 +408,15 @@ class CycleTable:
         is likely not this truck's, and the payload, bottoming and policy with it."""
         if diff is None or cycles < PROFILE_MISMATCH_CYCLES or abs(diff) <= PROFILE_MISMATCH_PCT:
             return None
-        if self.calibration.get("source") == "onboard":
+        if self.table.calibration.get("source") == "onboard":
             return None
         return (
             f"the strut payload reads {diff:+.0f} % against the on-board payload over "
             f"{cycles} cycles, more than a payload meter is off: the truck profile "
-            f"({self.truck.name}) may not be this truck's, and the payload, bottoming and "
+            f"({self.table.truck.name}) may not be this truck's, and the payload, bottoming and "
             "10/10/20 verdict with it; give this truck's profile (--truck FILE, from "
             "haulcli profiles export and calibrate-payload) or --payload-calibration onboard"
         )
-
-    def hauled_t(self) -> float | None:
-        """The payload hauled: the counted loads (:meth:`_counted`) summed, in cycle
-        order; None where there is none. [t]"""
-        loads = self.column("payload_t")[self._counted()]
-        return float(sum(loads.tolist())) if len(loads) else None
-
-    def _counted(self) -> np.ndarray:
-        """Which cycles are counted loads, as :func:`~haulcli.pipeline.policy.counted_rows`
-        counts them: their loading in the log, a strut payload, not a face dump."""
-        k = TEXT.index("load_flags")
-        face = np.array([policy.is_face_dump(t[k]) for t in self._texts], bool)
-        loaded = (self.column("loading_s") > 0) & np.isfinite(self.column("payload_t"))
-        return loaded & ~face.reshape(loaded.shape)
 
     def worst(self, time_kind: str, n: int = WORST_CYCLES) -> dict:
         """The worst ``n`` cycles of each kind (``cycles.worst`` of the summary):
@@ -381,7 +424,7 @@ class CycleTable:
         cycles with the smallest ``min_stroke_m_<P>`` of any position, smallest first (the
         position that had it, the first in LF, RF, LR, RR on a tie); ties in cycle order.
         """
-        col = self.column
+        col = self.table.column
         cycle, start, partial = col("cycle"), col("start"), col("partial") != 0
         payload, onboard = col("payload_t"), col("onboard_payload_t")
         k = TEXT.index("policy")
@@ -393,7 +436,7 @@ class CycleTable:
                 "partial": bool(partial[i]),
             }
 
-        counted = np.flatnonzero(self._counted())
+        counted = np.flatnonzero(self.table._counted())
         heavy = counted[np.argsort(-payload[counted], kind="stable")][:n]
         strokes = np.column_stack([col(f"min_stroke_m_{p}") for p in POSITIONS])
         have = np.flatnonzero(np.isfinite(strokes).any(axis=1))
@@ -410,7 +453,7 @@ class CycleTable:
                     "onboard_payload_t": None
                     if np.isnan(onboard[i])
                     else float(np.round(onboard[i], 2)),
-                    "policy": self._texts[i][k],
+                    "policy": self.table._texts[i][k],
                 }
                 for i in heavy.tolist()
             ],
@@ -431,7 +474,7 @@ class CycleTable:
         if steps is None:
             return None
         steps = np.sort(steps)
-        starts = self.column("start")[self.column("loading_s") > 0]
+        starts = self.table.column("start")[self.table.column("loading_s") > 0]
         agree = 0
         if len(steps) and len(starts):
             k = np.clip(np.searchsorted(steps, starts), 1, len(steps))

@@ -14,9 +14,10 @@ from helpers import SAMPLES
 from haulcli import contract
 from haulcli.io import readers
 from haulcli.jobs import ReadOptions, analyze_log
-from haulcli.pipeline import Analysis, Options
+from haulcli.pipeline import Options
 from haulcli.pipeline.cycles import MARGIN, MAX_CYCLE_S
 from haulcli.pipeline.cycles.levels import LEARN_S
+from haulcli.pipeline.rows import SecondsRows
 from haulcli.profiles import POSITIONS, load_truck
 from haulcli.reports.comparison import compare
 from haulcli.synth import cycles as synth
@@ -161,14 +162,14 @@ def test_the_rows_are_held_back_no_longer_than_a_cycle_once_the_levels_are_known
     log = tmp_path / "long.parquet"
     synth.write(log, 0, 5, seconds=LEARN_S + 3 * 3600, scenario="haul")
     held: list[int] = []
-    release = Analysis._release
+    release = SecondsRows.release
 
     def watched(self, *taken):
         out = release(self, *taken)
-        held.append(self._kept - (self._held[0].start if self._held else self._kept))
+        held.append(self._kept - (self.held[0].start if self.held else self._kept))
         return out
 
-    monkeypatch.setattr(Analysis, "_release", watched)
+    monkeypatch.setattr(SecondsRows, "release", watched)
     monkeypatch.setattr(readers, "BATCH_ROWS", 1000)
     _analyze(log, tmp_path / "out", cycle_columns=True)
     chunks = -(-LEARN_S // 1000) + 1

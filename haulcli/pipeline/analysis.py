@@ -19,8 +19,6 @@ joined by the order of the seconds kept; :meth:`Analysis.finish` gives the rest.
 from __future__ import annotations
 
 import dataclasses
-import functools
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +29,7 @@ from haulcli.errors import UsageError
 from haulcli.models import suspension
 from haulcli.pipeline import chain
 from haulcli.pipeline.background import InOrder, threads
-from haulcli.pipeline.cycles import CycleTracker, balance
+from haulcli.pipeline.cycles import CycleTracker
 from haulcli.pipeline.cycles.table import PAYLOAD_CALIBRATIONS
 from haulcli.pipeline.envelopes import Envelopes
 from haulcli.pipeline.events import EventTracker
@@ -39,6 +37,7 @@ from haulcli.pipeline.fatigue import FatigueTally
 from haulcli.pipeline.ground import STANDING_SPEED, GroundState
 from haulcli.pipeline.reference import REFERENCES, with_reference
 from haulcli.pipeline.road import SEGMENT_M, Locator, RoadTally, check_crs
+from haulcli.pipeline.rows import SecondsRows
 from haulcli.pipeline.summary import Extremes
 from haulcli.profiles import POSITIONS, Ground, Truck, load_ground
 
@@ -195,17 +194,7 @@ class Analysis:
     ):
         self.profile, self.options, self.time_kind = truck, options, time_kind
         self.reference_kpa = reference_kpa
-        if options.reference == "log":
-            if reference_kpa is None:
-                raise UsageError(
-                    "reference='log': the log's own reference pressures are learned before "
-                    "the analysis (haulcli.pipeline.reference.LogReference)",
-                    field="reference",
-                )
-            truck = with_reference(truck, reference_kpa)
-        elif reference_kpa is not None:
-            raise ValueError("reference pressures are for Options(reference='log')")
-        self.truck = truck
+        self.truck = truck = _computed_with(truck, options, reference_kpa)
         self.oilsand = options.ground == "oilsand"
         if self.oilsand and not has_speed and options.ground_mode is None:
             raise UsageError(
@@ -214,40 +203,17 @@ class Analysis:
                 field="ground_mode",
             )
         bands = options.bands and self.oilsand
-        with_cycles = options.cycle_columns
-        located = location is not None
         self.location = location
-        self.locator = None
-        if location is not None:
-            self.locator = Locator(location, options.crs, options.segment_m, options.max_gap)
-        self.road = None
-        if located or options.road:
-            self.road = RoadTally(
-                located,
-                options.segment_m,
-                options.max_gap,
-                self.oilsand,
-                time_kind == "timestamp",
-                truck.fatigue,
-            )
-        self.schema = contract.schema(
-            options.ground, time_kind, options.balance, bands, with_cycles, located
-        )
-        self.columns = contract.columns(
-            options.ground, options.balance, bands, with_cycles, located
-        )
-        # The columns computed with the chunk (all but the cycle columns) and their schema.
-        self._computed = contract.columns(options.ground, options.balance, bands, location=located)[
-            2:
-        ]
-        self._placed: dict = {}
-        self._computed_schema = self.schema
+        self._road_feed = RoadFeed(options, location, self.oilsand, time_kind, truck.fatigue)
+        self.locator, self.road = self._road_feed.locator, self._road_feed.road
+        self._rows = SecondsRows(options, time_kind, bands, location is not None)
+        self.schema, self.columns = self._rows.schema, self._rows.columns
         self.ground_profile = options.ground_profile or load_ground()
         self.ground = GroundState(
             truck, self.ground_profile, has_speed, options.ground_mode, options.passes, bands
         )
-        self.extremes = {p: Extremes(self.oilsand, bands) for p in POSITIONS}
-        self.events = EventTracker()
+        self._stats = PositionStats(truck, self.oilsand, bands)
+        self.extremes, self.events = self._stats.extremes, self._stats.events
         self.has_speed = has_speed
         # Every second's state and cycle: the fatigue per cycle and state needs them.
         self._states = True
@@ -264,16 +230,6 @@ class Analysis:
         self._restart_flags = 0
         self.first_seconds = np.nan
         self.last_seconds = np.nan
-        self._held: deque[_Held] | None = None
-        if with_cycles:
-            names = contract.CYCLE_STATE_COLUMNS
-            self._computed_schema = pa.schema([f for f in self.schema if f.name not in names])
-            self._held = deque()
-            self._kept = 0  # seconds kept so far, over the log
-            self._taken = 0  # of those, the seconds whose state the tracker has given
-            self._codes = np.empty(0, np.int8)  # states of the last seconds taken ...
-            self._numbers = np.empty(0, np.int32)  # ... and their cycles
-            self._state_names = pa.array(contract.CYCLE_STATES)
 
     def process(self, chunk, screened, table: bool = True) -> pa.Table | None:
         """Compute one chunk; return its per-second rows (valid samples only), in contract
@@ -306,15 +262,19 @@ class Analysis:
                 values.update(self.ground.values(position, force, valid, seconds, stops))
             values["total_strain"] = chain.total_strain(values, self.truck)
             per_position[position] = values
-            self._statistics(position, values, valid, seconds, chunk)
+            self._stats.update(position, values, valid, seconds, chunk)
         self._cycles(chunk, kept, per_position)
         values = {p: dict(v) for p, v in per_position.items()}  # later keys not seen
         self._tallies.call(self.envelopes.update, seconds, kept, dict(screened.valid), values)
-        placed = self._place(chunk, kept, table) if self.locator is not None else None
+        placed = None
+        if self.locator is not None:
+            placed = self._road_feed.place(chunk, kept)
+            if table:
+                self._rows.place(chunk, placed)
         forces = np.stack([per_position[p]["strut_force_kn"] for p in POSITIONS], axis=1)
         speed = _speed(chunk, placed)
         if self.road is not None:
-            self._road(chunk, kept, screened, per_position, placed, forces, speed)
+            self._road_feed.add(chunk, kept, screened, per_position, placed, forces, speed)
         self._fatigue(chunk, kept, forces, speed)
         codes = numbers = None
         if self._states:
@@ -322,92 +282,18 @@ class Analysis:
             self._tallies.call(self.fatigue.take, codes, rows)
             if self.road is not None:
                 self.road.take(codes, contract.CYCLE_STATES)
-        if self._held is not None:
-            return self._hold(chunk, screened, per_position, table, codes, numbers)
-        return self._table(chunk, screened, per_position) if table else None
-
-    # -- where on the road -------------------------------------------------------------
-
-    def _place(self, chunk, kept, table: bool):
-        """The chunk's seconds on the grid; with ``table``, their per-second columns kept
-        for the rows."""
-        from haulcli.io.columns import POSITION_CHANNELS
-
-        assert self.locator is not None and self.location is not None  # a located log's
-        a, b = (chunk.optional.get(c) for c in POSITION_CHANNELS[self.location])
-        if a is None or b is None:  # a long export's chunk without the field yet
-            a = b = np.full(len(chunk), np.nan)
-        placed = self.locator.place(chunk.seconds, a, b, kept)
-        if not table:
-            return placed
-        from haulcli.pipeline.road import cell_label
-
-        ok = placed.placed
-        ix, iy = placed.ix[ok], placed.iy[ok]
-        index = np.full(len(chunk), -1, np.int32)
-        labels = np.empty(0, str)
-        if len(ix):
-            # One int64 key a cell (the chunk's cells lie within 2³¹ cells of each other).
-            low_x, low_y = ix.min(), iy.min()
-            key = ((ix - low_x) << 32) | (iy - low_y)
-            unique, inverse = np.unique(key, return_inverse=True)
-            labels = cell_label((unique >> 32) + low_x, (unique & 0xFFFFFFFF) + low_y)
-            index[ok] = inverse.reshape(-1)
-        how = chunk.optional.get("placed")  # a position file's: 1 a fix, 2 between two
-        code = np.where(ok, 0, -1).astype(np.int8)
-        if how is not None:
-            code = np.where(ok, np.nan_to_num(how, nan=0.0).astype(np.int8) - 1, -1)
-            code = np.where(code < 0, -1, code).astype(np.int8)
-            code[ok & (code < 0)] = 0  # a fix a screen kept but the file did not say
-        self._placed = {
-            "x_m": placed.x,
-            "y_m": placed.y,
-            "segment": (index, pa.array(labels, pa.string())),
-            "placed": (code, _PLACED_LABELS),
-        }
-        return placed
-
-    def _road(self, chunk, kept, screened, per_position, placed, forces, speed) -> None:
-        """Hand the kept seconds' road inputs to the road tally (``forces`` the chunk's
-        strut forces ``(n, 4)``, ``speed`` its ground speed or None, :func:`_speed`)."""
-
-        def stack(name):
-            return np.stack([per_position[p][name] for p in POSITIONS], axis=1)[kept]
-
-        valid = np.stack([screened.valid[p] for p in POSITIONS], axis=1)[kept]
-        values = {
-            "pressure": stack("pressure_kpa"),
-            "force": forces[kept],
-            "bottoming": np.any(stack("bottoming_out").astype(bool) & valid, axis=1),
-            "g_level": _nanmax(stack("g_level")),
-            "speed": np.full(int(kept.sum()), np.nan) if speed is None else speed[kept],
-        }
-        if placed is not None:
-            for name in ("ix", "iy", "heading"):
-                values[name] = getattr(placed, name)[kept]
-        if self.oilsand:
-            values["rut_depth_m"] = _nanmax(stack("rut_depth_m"))
-            values["ground_strain_permanent"] = _nanmax(stack("ground_strain_permanent"))
-        assert self.road is not None  # tallied with a road
-        self.road.add(chunk.seconds[kept], values)
+        if self._rows.held is not None:
+            return self._rows.hold(chunk, screened, per_position, table, codes, numbers)
+        return self._rows.table(chunk, screened, per_position) if table else None
 
     def _fatigue(self, chunk, kept, forces, speed) -> None:
-        """Hand the kept seconds' strut forces and ground speed to the fatigue tally."""
+        """Hand the kept seconds' strut forces and ground speed to the fatigue tally (a
+        log faster than 1 Hz: its own samples, :func:`_sampled_forces`)."""
         speed = None if speed is None else speed[kept]
-        raw = chunk.raw
-        if raw is None:
+        if chunk.raw is None:
             self._tallies.call(self.fatigue.add, chunk.seconds[kept], forces[kept], speed)
             return
-        # A log faster than 1 Hz (--resample): its own samples are counted, those of the
-        # seconds kept, each plausible one (the screen judged the seconds, not them).
-        from haulcli.io.unit_check import PLAUSIBLE_KPA
-
-        take = kept[raw.second]
-        place = (np.cumsum(kept) - 1)[raw.second[take]]
-        low, high = PLAUSIBLE_KPA
-        pressure = np.stack([raw.pressure[p][take] for p in POSITIONS], axis=1)
-        plausible = (pressure > 0) & (pressure >= low) & (pressure <= high)
-        forces = self.truck.forces(np.where(plausible, pressure, np.nan))
+        forces, place = _sampled_forces(chunk, kept, self.truck)
         self._tallies.call(self.fatigue.add, chunk.seconds[kept], forces, speed, place)
 
     def _cycles(self, chunk, kept, per_position) -> None:
@@ -429,112 +315,6 @@ class Analysis:
             optional.get("cycle"),
             kept,
         )
-
-    def _statistics(self, position, values, valid, seconds, chunk) -> None:
-        bottoming = np.asarray(values["bottoming_out"]) & valid
-        limit = self.truck.strut(position).full_extension_stroke_m
-        topping = None
-        if limit is not None:
-            topping = suspension.topping_out(values["stroke_m"], limit) & valid
-        self.extremes[position].update(values, valid, seconds, bottoming, topping)
-        self.events.update(
-            position,
-            bottoming[valid],
-            seconds[valid],
-            values["stroke_m"][valid],
-            values["pressure_kpa"][valid],
-            {name: channel[valid] for name, channel in chunk.optional.items()},
-        )
-
-    def _table(self, chunk, screened, per_position) -> pa.Table:
-        """The chunk's per-second rows: one per valid sample, by time then position.
-
-        Each column is one ``np.stack`` of the four positions' arrays, side by side, so
-        that the ``(n, 4)`` block read row by row is the table's order; Arrow wraps it
-        without a copy (its type given, so nothing is inferred). Only where a sample is
-        invalid are rows dropped, by one flat index for every column; a chunk with every
-        sample valid takes its times and positions from cached indices.
-        """
-        n, k = len(chunk), len(POSITIONS)
-        valid = np.stack([screened.valid[p] for p in POSITIONS], axis=1).reshape(-1)
-        keep = None if valid.all() else np.flatnonzero(valid)
-        if keep is None:
-            rows, positions = _long_rows(n), _long_positions(n)
-        else:
-            rows = keep // k
-            positions = _long_positions(n).take(pa.array(keep, pa.int64()))
-        arrays = [chunk.time.take(pa.array(rows, pa.int64())), positions]
-        each_second = {}
-        if self.options.balance:
-            forces = np.stack([per_position[p]["strut_force_kn"] for p in POSITIONS], axis=1)
-            each_second = balance(forces)
-        schema = self._computed_schema
-        for name in self._computed:
-            if name in each_second:
-                column = each_second[name][rows]
-            elif name in ("segment", "placed"):
-                index, labels = self._placed[name]
-                kind = pa.int32() if name == "segment" else pa.int8()
-                codes = pa.array(index[rows], kind, mask=index[rows] < 0)
-                arrays.append(pa.DictionaryArray.from_arrays(codes, labels))
-                continue
-            elif name in self._placed:
-                column = self._placed[name][rows]
-            else:
-                column = np.stack([per_position[p][name] for p in POSITIONS], axis=1)
-                column = column.reshape(-1) if keep is None else column.reshape(-1)[keep]
-            arrays.append(pa.array(column, schema.field(name).type))
-        return pa.Table.from_arrays(arrays, schema=schema)
-
-    # -- the cycle columns (cycle_columns) -------------------------------------------------
-
-    def _hold(self, chunk, screened, per_position, table: bool, codes, numbers) -> pa.Table | None:
-        """Hold the chunk's rows back until the cycle tracker has given the state of
-        every second in them; the rows (of this chunk and earlier ones) now complete."""
-        kept = screened.keep
-        count = int(np.count_nonzero(kept))
-        if table:
-            rows = self._table(chunk, screened, per_position)
-            valid = np.stack([screened.valid[p] for p in POSITIONS], axis=1).ravel()
-            second = np.repeat(np.arange(len(chunk)), len(POSITIONS))[valid]
-            # Each row's place among the chunk's kept seconds (a valid sample is kept).
-            place = (np.cumsum(kept) - 1)[second]
-            assert self._held is not None  # rows are held with the cycle columns
-            self._held.append(_Held(rows, self._kept, count, place))
-        self._kept += count
-        return self._release(codes, numbers)
-
-    def _release(self, codes, numbers) -> pa.Table | None:
-        """The held rows whose seconds all have their state now (``codes`` and
-        ``numbers``: the states and cycles taken since the last call), the two columns
-        joined; None where there are none."""
-        if len(codes):
-            self._codes = np.concatenate([self._codes, codes]) if len(self._codes) else codes
-            self._numbers = (
-                np.concatenate([self._numbers, numbers]) if len(self._numbers) else numbers
-            )
-            self._taken += len(codes)
-        since = self._taken - len(self._codes)  # the first second of self._codes
-        done = []
-        while self._held and self._held[0].start + self._held[0].count <= self._taken:
-            held = self._held.popleft()
-            at = held.start - since
-            state = self._codes[at : at + held.count][held.place]
-            cycle = self._numbers[at : at + held.count][held.place]
-            columns = [
-                *held.rows.columns,
-                pa.array(cycle.astype(np.int64)),
-                pa.DictionaryArray.from_arrays(pa.array(state, pa.int8()), self._state_names),
-            ]
-            done.append(pa.Table.from_arrays(columns, schema=self.schema))
-        # The states no held chunk needs any more are dropped.
-        needed = min(self._held[0].start, self._taken) if self._held else self._taken
-        if needed > since:
-            self._codes = self._codes[needed - since :]
-            self._numbers = self._numbers[needed - since :]
-        if not done:
-            return None
-        return done[0] if len(done) == 1 else pa.concat_tables(done)
 
     # -- at the end ------------------------------------------------------------------
 
@@ -560,10 +340,10 @@ class Analysis:
         if self.road is not None:
             self.road.take(codes, contract.CYCLE_STATES, final=True)
             self.road.finish()
-        if self._held is None:
+        if self._rows.held is None:
             return None
-        rest = self._release(codes, numbers)
-        if self._held:  # every second kept is in a cycle: cannot happen
+        rest = self._rows.release(codes, numbers)
+        if self._rows.held:  # every second kept is in a cycle: cannot happen
             raise RuntimeError("per-second rows left without their haul cycle")
         return rest
 
@@ -582,48 +362,194 @@ class Analysis:
 
     def position_summary(self) -> dict:
         """Per-position extremes (with when they happened) and bottoming counts."""
+        return self._stats.summary(self.time_kind)
+
+    def parameters(self) -> contract.Parameters:
+        """What the analysis used, so any output can be traced back to how it was made."""
+        return _parameters(self)
+
+
+class PositionStats:
+    """Each position's extremes (:class:`~haulcli.pipeline.summary.Extremes`) and its
+    bottoming-out events (:class:`~haulcli.pipeline.events.EventTracker`) over the log.
+
+    Parameters
+    ----------
+    truck : Truck
+        The truck the figures are computed with (its full-extension strokes).
+    oilsand, bands : bool
+        Whether the oil-sand quantities (and their bands) are kept.
+    """
+
+    def __init__(self, truck: Truck, oilsand: bool, bands: bool):
+        self.truck = truck
+        self.extremes = {p: Extremes(oilsand, bands) for p in POSITIONS}
+        self.events = EventTracker()
+
+    def update(self, position, values, valid, seconds, chunk) -> None:
+        """One position's values of a chunk: its extremes and bottoming events."""
+        bottoming = np.asarray(values["bottoming_out"]) & valid
+        limit = self.truck.strut(position).full_extension_stroke_m
+        topping = None
+        if limit is not None:
+            topping = suspension.topping_out(values["stroke_m"], limit) & valid
+        self.extremes[position].update(values, valid, seconds, bottoming, topping)
+        self.events.update(
+            position,
+            bottoming[valid],
+            seconds[valid],
+            values["stroke_m"][valid],
+            values["pressure_kpa"][valid],
+            {name: channel[valid] for name, channel in chunk.optional.items()},
+        )
+
+    def summary(self, time_kind: str) -> dict:
+        """Per-position extremes (with when they happened) and bottoming counts."""
         return {
             p: self.extremes[p].summary(
-                self.time_kind,
+                time_kind,
                 self.events.count(p),
                 self.truck.strut(p).full_extension_stroke_m is not None,
             )
             for p in POSITIONS
         }
 
-    def parameters(self) -> contract.Parameters:
-        """What the analysis used, so any output can be traced back to how it was made."""
-        o, t = self.options, self.profile
-        out: contract.Parameters = {
-            "haulcli_version": __version__,
-            "truck": t.name,
-            "truck_source": t.source,
-            "truck_hash": contract.values_hash(t),
-            "ground": o.ground,
-            "ground_profile": self.ground_profile.name if self.oilsand else None,
-            "ground_profile_hash": (
-                contract.values_hash(self.ground_profile) if self.oilsand else None
-            ),
-            "bands": bool(o.bands and self.oilsand),
-            "ground_mode": o.ground_mode,
-            "pass": o.passes,
-            "max_gap_s": o.max_gap,
-            "bottoming_threshold_m": t.bottoming_threshold_m,
-            "damping_frequency_hz": t.damping_frequency_hz,
-            "standing_speed_kmh": STANDING_SPEED if self.oilsand else None,
-            "target_payload_t": self.cycles.target_t,
-            "balance": o.balance,
-            "cycle_columns": o.cycle_columns,
-            "reference": o.reference,
-            "reference_pressure_kpa": {
-                p: self.truck.strut(p).reference_pressure_kpa for p in POSITIONS
-            },
-            "road": o.road,
-            "segment_m": o.segment_m,
-            "location": self.location,
-            "crs": self.locator.crs if self.locator is not None else o.crs,
+
+def _parameters(analysis: Analysis) -> contract.Parameters:
+    """What ``analysis`` used (:meth:`Analysis.parameters`): its profile's name and
+    hash, its options, the ground profile, the reference pressures, the road's grid."""
+    o, t = analysis.options, analysis.profile
+    out: contract.Parameters = {
+        "haulcli_version": __version__,
+        "truck": t.name,
+        "truck_source": t.source,
+        "truck_hash": contract.values_hash(t),
+        "ground": o.ground,
+        "ground_profile": analysis.ground_profile.name if analysis.oilsand else None,
+        "ground_profile_hash": (
+            contract.values_hash(analysis.ground_profile) if analysis.oilsand else None
+        ),
+        "bands": bool(o.bands and analysis.oilsand),
+        "ground_mode": o.ground_mode,
+        "pass": o.passes,
+        "max_gap_s": o.max_gap,
+        "bottoming_threshold_m": t.bottoming_threshold_m,
+        "damping_frequency_hz": t.damping_frequency_hz,
+        "standing_speed_kmh": STANDING_SPEED if analysis.oilsand else None,
+        "target_payload_t": analysis.cycles.target_t,
+        "balance": o.balance,
+        "cycle_columns": o.cycle_columns,
+        "reference": o.reference,
+        "reference_pressure_kpa": {
+            p: analysis.truck.strut(p).reference_pressure_kpa for p in POSITIONS
+        },
+        "road": o.road,
+        "segment_m": o.segment_m,
+        "location": analysis.location,
+        "crs": analysis.locator.crs if analysis.locator is not None else o.crs,
+    }
+    return out
+
+
+class RoadFeed:
+    """A log's seconds on the road: placed on the grid by their positions (a located
+    log's :class:`~haulcli.pipeline.road.Locator`) and, with positions or
+    ``options.road``, handed to the road tally (:class:`~haulcli.pipeline.road.RoadTally`).
+
+    Parameters
+    ----------
+    options : Options
+        The analysis's options (segment, gap, grid, road).
+    location : str or None
+        The log's positions: ``geo``, ``grid``, or None.
+    oilsand : bool
+        Whether rut depth and permanent ground strain are tallied.
+    time_kind : str
+        ``timestamp`` or ``seconds``.
+    curve : SNCurve
+        The truck's S-N curve, for each pass's damage.
+    """
+
+    def __init__(self, options, location: str | None, oilsand: bool, time_kind: str, curve):
+        self.location, self.oilsand = location, oilsand
+        self.locator = None
+        if location is not None:
+            self.locator = Locator(location, options.crs, options.segment_m, options.max_gap)
+        self.road = None
+        if location is not None or options.road:
+            self.road = RoadTally(
+                location is not None,
+                options.segment_m,
+                options.max_gap,
+                oilsand,
+                time_kind == "timestamp",
+                curve,
+            )
+
+    def place(self, chunk, kept):
+        """The chunk's seconds on the grid."""
+        from haulcli.io.columns import POSITION_CHANNELS
+
+        assert self.locator is not None and self.location is not None  # a located log's
+        a, b = (chunk.optional.get(c) for c in POSITION_CHANNELS[self.location])
+        if a is None or b is None:  # a long export's chunk without the field yet
+            a = b = np.full(len(chunk), np.nan)
+        return self.locator.place(chunk.seconds, a, b, kept)
+
+    def add(self, chunk, kept, screened, per_position, placed, forces, speed) -> None:
+        """Hand the kept seconds' road inputs to the road tally (``forces`` the chunk's
+        strut forces ``(n, 4)``, ``speed`` its ground speed or None, :func:`_speed`)."""
+
+        def stack(name):
+            return np.stack([per_position[p][name] for p in POSITIONS], axis=1)[kept]
+
+        valid = np.stack([screened.valid[p] for p in POSITIONS], axis=1)[kept]
+        values = {
+            "pressure": stack("pressure_kpa"),
+            "force": forces[kept],
+            "bottoming": np.any(stack("bottoming_out").astype(bool) & valid, axis=1),
+            "g_level": _nanmax(stack("g_level")),
+            "speed": np.full(int(kept.sum()), np.nan) if speed is None else speed[kept],
         }
-        return out
+        if placed is not None:
+            for name in ("ix", "iy", "heading"):
+                values[name] = getattr(placed, name)[kept]
+        if self.oilsand:
+            values["rut_depth_m"] = _nanmax(stack("rut_depth_m"))
+            values["ground_strain_permanent"] = _nanmax(stack("ground_strain_permanent"))
+        assert self.road is not None  # tallied with a road
+        self.road.add(chunk.seconds[kept], values)
+
+
+def _sampled_forces(chunk, kept, truck: Truck):
+    """A log faster than 1 Hz (--resample): the strut forces of its own samples of the
+    seconds kept, each plausible one (the screen judged the seconds, not them; NaN
+    else), and each sample's place among the kept seconds."""
+    from haulcli.io.unit_check import PLAUSIBLE_KPA
+
+    raw = chunk.raw
+    take = kept[raw.second]
+    place = (np.cumsum(kept) - 1)[raw.second[take]]
+    low, high = PLAUSIBLE_KPA
+    pressure = np.stack([raw.pressure[p][take] for p in POSITIONS], axis=1)
+    plausible = (pressure > 0) & (pressure >= low) & (pressure <= high)
+    return truck.forces(np.where(plausible, pressure, np.nan)), place
+
+
+def _computed_with(truck: Truck, options: Options, reference_kpa: dict | None) -> Truck:
+    """The truck every per-second figure is computed with: the profile, with the log's
+    own reference pressures under ``reference='log'``."""
+    if options.reference == "log":
+        if reference_kpa is None:
+            raise UsageError(
+                "reference='log': the log's own reference pressures are learned before "
+                "the analysis (haulcli.pipeline.reference.LogReference)",
+                field="reference",
+            )
+        return with_reference(truck, reference_kpa)
+    if reference_kpa is not None:
+        raise ValueError("reference pressures are for Options(reference='log')")
+    return truck
 
 
 def planned_parameters(truck: Truck, options: Options) -> dict:
@@ -638,9 +564,6 @@ def planned_parameters(truck: Truck, options: Options) -> dict:
 
 #: Parameters that differ from log to log analyzed with the same options: learned from
 #: the log's data (so its content hash stands for them).
-#: The ``placed`` column's dictionary.
-_PLACED_LABELS = pa.array(contract.PLACED, pa.string())
-
 PER_LOG_PARAMETERS = ("reference_pressure_kpa", "location", "crs")
 
 
@@ -658,47 +581,3 @@ def _nanmax(values: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore"):
         filled = np.where(np.isnan(values), -np.inf, values).max(axis=1, initial=-np.inf)
     return np.where(np.isfinite(filled), filled, np.nan)
-
-
-def _long_rows(n: int) -> np.ndarray:
-    """Each per-second row's second in a chunk of ``n`` seconds with every sample valid:
-    ``0, 0, 0, 0, 1, 1, ...`` (read-only; a view of :func:`_rows_upto`)."""
-    return _rows_upto(_capacity(n))[: len(POSITIONS) * n]
-
-
-def _long_positions(n: int) -> pa.Array:
-    """The ``position`` column of a chunk of ``n`` seconds with every sample valid:
-    ``LF, RF, LR, RR, LF, ...`` (a slice of :func:`_positions_upto`)."""
-    return _positions_upto(_capacity(n)).slice(0, len(POSITIONS) * n)
-
-
-def _capacity(n: int) -> int:
-    """The power of two at or above ``n``: the chunk size the cached indices are made for
-    (chunks are mostly of one size; a CSV log's vary a little)."""
-    return 1 << max(n - 1, 0).bit_length()
-
-
-@functools.lru_cache(maxsize=2)
-def _rows_upto(n: int) -> np.ndarray:
-    rows = np.repeat(np.arange(n), len(POSITIONS))
-    rows.setflags(write=False)
-    return rows
-
-
-@functools.lru_cache(maxsize=2)
-def _positions_upto(n: int) -> pa.Array:
-    codes = np.tile(np.arange(len(POSITIONS)), n)
-    return pa.array(POSITIONS).take(pa.array(codes, pa.int64()))
-
-
-@dataclass
-class _Held:
-    """The per-second rows of one chunk, held back until their states are known."""
-
-    rows: pa.Table
-    start: int
-    """The chunk's first kept second, counted over the log's kept seconds."""
-    count: int
-    """The chunk's kept seconds."""
-    place: np.ndarray
-    """Each row's place among the chunk's kept seconds."""

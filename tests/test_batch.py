@@ -190,14 +190,20 @@ def test_a_rerun_skips_what_is_up_to_date_and_redoes_a_changed_log(run, logs, tm
     assert "4 logs: 4 analyzed, 0 up to date" in forced.stdout
 
 
+#: The interrupted batch's logs: short ones, the batch held at work by
+#: ``HAULCLI_TEST_HOLD_AFTER`` (each process holds its second log after its first chunk
+#: until it is stopped), so some logs are done and some not when the signal comes.
+SLOW_LOGS = 8
+
+
 @pytest.fixture(scope="module")
 def slow_logs(tmp_path_factory):
-    """Enough logs that a batch is still running when it is interrupted."""
+    """Logs of a batch that is still running when it is interrupted."""
     folder = tmp_path_factory.mktemp("slow_logs")
     first = folder / "day" / "truck_00.parquet"
     first.parent.mkdir()
-    synth.write(first, 1, 5, seconds=30_000)
-    for k in range(1, 24):
+    synth.write(first, 1, 5)
+    for k in range(1, SLOW_LOGS):
         shutil.copy(first, folder / "day" / f"truck_{k:02}.parquet")
     return folder
 
@@ -206,9 +212,11 @@ def slow_logs(tmp_path_factory):
 def test_an_interrupted_batch_leaves_no_partial_file_and_resumes(
     run, slow_logs, tmp_path, name, jobs
 ):
+    from haulcli.fleet.worker import HOLD_ENV
+
     out = tmp_path / "out"
     command = [sys.executable, "-m", "haulcli", "batch", slow_logs, "--out", out, "--jobs", jobs]
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env = {**os.environ, "PYTHONPATH": str(ROOT), HOLD_ENV: "1"}
     process = subprocess.Popen(
         [str(c) for c in command],
         stdout=subprocess.PIPE,
@@ -227,10 +235,10 @@ def test_an_interrupted_batch_leaves_no_partial_file_and_resumes(
     assert b"Traceback" not in stderr
     assert _leftovers(out) == []
     done = sorted(out.rglob("*.summary.json"))
-    assert 0 < len(done) < 24
+    assert 0 < len(done) < SLOW_LOGS
     # The count said is what was kept (a finished log whose result was still on its way
     # back from a worker included).
-    assert f"{len(done)} of 24 logs were done before the stop".encode() in stderr
+    assert f"{len(done)} of {SLOW_LOGS} logs were done before the stop".encode() in stderr
     for summary in done:
         assert json.loads(summary.read_text())["quality"]["status"] == "ok"
         assert summary.with_name(summary.name.replace("summary.json", "events.csv")).exists()
@@ -238,8 +246,9 @@ def test_an_interrupted_batch_leaves_no_partial_file_and_resumes(
 
     result = run("batch", slow_logs, "--out", out, "--jobs", "2")
     assert result.exit_code == 0, result.output
-    assert f"24 logs: {24 - len(done)} analyzed, {len(done)} up to date" in result.stdout
-    assert len(list(out.rglob("*.summary.json"))) == 24
+    analyzed = f"{SLOW_LOGS - len(done)} analyzed, {len(done)} up to date"
+    assert f"{SLOW_LOGS} logs: {analyzed}" in result.stdout
+    assert len(list(out.rglob("*.summary.json"))) == SLOW_LOGS
 
 
 # -- fleet tables ----------------------------------------------------------------------------

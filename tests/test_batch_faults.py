@@ -17,6 +17,7 @@ import pytest
 from helpers import default_signals
 
 from haulcli import synth
+from haulcli.fleet.worker import HOLD_ENV
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = Path(sys.executable).with_name("haulcli")
@@ -42,13 +43,21 @@ def logs(made, tmp_path):
 
 @pytest.fixture(scope="module")
 def busy_logs(tmp_path_factory):
-    """Enough logs that a batch of two workers is still at work when it is killed."""
+    """Short logs of a batch that is still at work when it is killed: the batch run with
+    :data:`BUSY` holds each log after its first chunk until it is stopped."""
     folder = tmp_path_factory.mktemp("busy_logs")
     first = folder / "truck_00.parquet"
-    synth.write(first, 1, 5, seconds=30_000)
-    for k in range(1, 12):
+    synth.write(first, 1, 5)
+    for k in range(1, 4):
         shutil.copy(first, folder / f"truck_{k:02}.parquet")
     return folder
+
+
+#: The environment of a batch held at work: every process holds its first log after its
+#: first chunk until the batch is stopped; its per-second table, written chunk by chunk,
+#: is a temporary in the output folder meanwhile.
+BUSY = {**os.environ, HOLD_ENV: "0"}
+BUSY_OPTIONS = ["--seconds", "parquet", "-q"]
 
 
 def _leftovers(out: Path) -> list[str]:
@@ -90,12 +99,13 @@ def test_a_second_batch_started_while_one_runs_refuses(busy_logs, tmp_path):
     """Two real processes into one folder: the second refuses with exit 2 while the
     first runs on, its temporaries untouched; the first is stopped and leaves none."""
     out = tmp_path / "out"
-    command = [str(SCRIPT), "batch", str(busy_logs), "--out", str(out), "-q"]
+    command = [str(SCRIPT), "batch", str(busy_logs), "--out", str(out), *BUSY_OPTIONS]
     first = subprocess.Popen(
         [*command, "--jobs", "1"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         preexec_fn=default_signals,
+        env=BUSY,
     )
     deadline = time.monotonic() + 60
     while not list(out.glob(".*.tmp")) and time.monotonic() < deadline:  # a log in flight
@@ -151,9 +161,15 @@ def _alive(pids: set[int]) -> set[int]:
 
 
 def _start_busy_batch(busy_logs, out, **popen):
-    command = [str(SCRIPT), "batch", str(busy_logs), "--out", str(out), "--jobs", "2", "-q"]
+    command = [str(SCRIPT), "batch", str(busy_logs), "--out", str(out), "--jobs", "2"]
+    command += BUSY_OPTIONS
     process = subprocess.Popen(
-        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=default_signals, **popen
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        preexec_fn=default_signals,
+        env=BUSY,
+        **popen,
     )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:  # the forkserver and its two workers

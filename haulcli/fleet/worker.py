@@ -185,15 +185,32 @@ def _stop_check(job: Job) -> Callable[[], bool]:
 #: raise a signal again that a library swallowed); None in a pool worker.
 CHUNK_CHECK: dict[str, Callable[[], None] | None] = {"check": None}
 
+#: For the test suite's interrupt tests only: with this variable set to ``n`` in the
+#: environment, a process that has finished ``n`` logs holds the next one after its first
+#: chunk until the run is stopped (at most :data:`HOLD_MAX_S`), so that a batch is surely
+#: at work, a temporary of it written, when a test signals it, on a machine of any speed.
+HOLD_ENV = "HAULCLI_TEST_HOLD_AFTER"
+HOLD_MAX_S = 120.0
+#: Logs this process has finished (:func:`run_one`), for :data:`HOLD_ENV`.
+_FINISHED = {"logs": 0}
+
 
 def _raising(asked: Callable[[], bool]) -> Callable[[int], None]:
     check = CHUNK_CHECK["check"]
+    after = os.environ.get(HOLD_ENV)
+    hold = [after is not None and _FINISHED["logs"] >= int(after)]
 
-    def progress(_rows: int) -> None:
+    def progress(rows: int) -> None:
         if check is not None:
             check()
         if asked():
             raise _Stopping
+        if hold[0] and rows:  # the first chunk of the analysis is written
+            hold[0] = False
+            deadline = time.monotonic() + HOLD_MAX_S
+            while time.monotonic() < deadline:
+                progress(0)
+                time.sleep(0.02)
 
     return progress
 
@@ -268,6 +285,7 @@ def run_one(job: Job) -> LogResult:
         return _run_one(job)
     finally:
         _BUSY["jobs"] -= 1
+        _FINISHED["logs"] += 1
 
 
 def _run_one(job: Job) -> LogResult:

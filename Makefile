@@ -18,12 +18,14 @@ demo: $(STAMP)
 	$(BIN)/haulcli analyze sample_logs/cycle.csv --out $(DEMO_OUT)/oilsand --ground oilsand --plot
 	@echo "Outputs are in $(DEMO_OUT)/ (oil-sand run in $(DEMO_OUT)/oilsand/)"
 
+# The whole suite on two worker processes (pytest-xdist; a module's tests on one worker,
+# so its module fixtures are made once), then the ten slowest tests.
 test: $(STAMP)
-	$(BIN)/python -m pytest -q --durations=10
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=10
 
 # The fuzz tests and the haul-cycle properties with many more cases than make test runs
-# (random ones, not the suite's fixed set); HAULCLI_FUZZ_EXAMPLES scales them (100 gives
-# the suite's count).
+# (random ones, not the suite's fixed 20 a property); HAULCLI_FUZZ_EXAMPLES scales them
+# (tests/helpers.py:cases).
 fuzz: $(STAMP)
 	HAULCLI_FUZZ_EXAMPLES=$${HAULCLI_FUZZ_EXAMPLES:-2000} $(BIN)/python -m pytest -q \
 		tests/test_fuzz.py \

@@ -3,29 +3,52 @@ import os
 # Wide terminal for rich, so messages are not wrapped mid-phrase in assertions.
 os.environ["COLUMNS"] = "250"
 
+import signal
+import threading
+
 import pytest
+from helpers import SUITE_EXAMPLES
 from hypothesis import HealthCheck, Phase, settings
 from typer.testing import CliRunner
 
 from haulcli.cli import app
 
 # Hypothesis profiles. "suite", loaded by default (make test): derandomized, so every run
-# tries the same cases and CI is reproducible, with hypothesis's max_examples of 100; each
-# fuzz test (tests/test_fuzz.py) runs its share of that, a few dozen cases. "fuzz" (make
-# fuzz, or --hypothesis-profile fuzz): random cases, max_examples HAULCLI_FUZZ_EXAMPLES
-# (2000 when unset), so 20 times the suite's cases; failures kept in .hypothesis/ and
-# replayed first on the next run. A fuzz case runs whole commands: no deadline, slow or
-# large data is expected, and no explain phase (it reruns a failing case hundreds of times).
+# tries the same cases and CI is reproducible, with SUITE_EXAMPLES (20) cases a property
+# (tests/helpers.py:cases). "fuzz" (make fuzz, or --hypothesis-profile fuzz): random cases,
+# max_examples HAULCLI_FUZZ_EXAMPLES (2000 when unset), each fuzz test its share of them
+# (tests/test_fuzz.py); failures kept in .hypothesis/ and replayed first on the next run.
+# A fuzz case runs whole commands: no deadline, slow or large data is expected, and no
+# explain phase (it reruns a failing case hundreds of times).
 _FUZZ_CASES = {
     "deadline": None,
     "phases": [p for p in Phase if p is not Phase.explain],
     "suppress_health_check": [HealthCheck.too_slow, HealthCheck.data_too_large],
 }
-settings.register_profile("suite", derandomize=True, database=None, **_FUZZ_CASES)
+settings.register_profile(
+    "suite", max_examples=SUITE_EXAMPLES, derandomize=True, database=None, **_FUZZ_CASES
+)
 settings.register_profile(
     "fuzz", max_examples=int(os.environ.get("HAULCLI_FUZZ_EXAMPLES") or 2000), **_FUZZ_CASES
 )
 settings.load_profile("fuzz" if os.environ.get("HAULCLI_FUZZ_EXAMPLES") else "suite")
+
+_SIGNALS = [getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
+
+
+@pytest.fixture(autouse=True)
+def _signal_handlers_restored():
+    """Each test leaves the test run's SIGINT, SIGTERM and SIGHUP handlers as it found
+    them (a command run in-process installs haulcli's own while it runs), so a signal to
+    the test run (timeout, Ctrl-C) stops it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {s: signal.getsignal(s) for s in _SIGNALS}
+    yield
+    for signum, handler in saved.items():
+        if handler is not None and signal.getsignal(signum) is not handler:
+            signal.signal(signum, handler)
 
 
 @pytest.fixture

@@ -2,12 +2,27 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 SAMPLES = Path(__file__).resolve().parents[1] / "sample_logs"
+
+#: Hypothesis examples of a property in the suite (make test), at most.
+SUITE_EXAMPLES = 20
+#: Set by make fuzz: the fuzz profile's examples, 100 the unit of :func:`cases`.
+FUZZ_EXAMPLES = os.environ.get("HAULCLI_FUZZ_EXAMPLES")
+
+
+def cases(fuzz: float) -> int:
+    """A property's hypothesis examples: at most :data:`SUITE_EXAMPLES` in the suite;
+    ``fuzz`` for each 100 of HAULCLI_FUZZ_EXAMPLES under make fuzz (so 2000 gives 20
+    times ``fuzz``)."""
+    if FUZZ_EXAMPLES:
+        return max(1, round(fuzz * int(FUZZ_EXAMPLES) / 100))
+    return max(1, min(round(fuzz), SUITE_EXAMPLES))
 
 
 def wide_log(

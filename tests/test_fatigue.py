@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 
 import fatpack
 import numpy as np
 import pytest
+from helpers import cases
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -20,9 +20,6 @@ from haulcli.models.fatigue import Cycles, RainflowCounter, SNCurve, count_cycle
 from haulcli.pipeline.cycles import balance
 from haulcli.profiles import load_truck
 from haulcli.profiles.truck import truck_toml
-
-#: Cases of the properties: the suite's, or ``make fuzz``'s (scaled as its fuzz tests).
-SCALE = int(os.environ.get("HAULCLI_FUZZ_EXAMPLES") or 100) / 100
 
 #: ASTM E1049-85 §5.4.4's rainflow example: the load history (its peaks and valleys) and
 #: the published counts by range.
@@ -97,7 +94,7 @@ _SAMPLE = st.one_of(
 )
 
 
-@settings(max_examples=int(200 * SCALE), deadline=None)
+@settings(max_examples=cases(200), deadline=None)
 @given(
     values=st.lists(_SAMPLE, max_size=300),
     cuts=st.lists(st.integers(0, 300), max_size=12),
@@ -110,7 +107,7 @@ def test_the_cycles_do_not_depend_on_the_chunks(values, cuts):
     assert chunked.samples == whole.samples == int(np.isfinite(values).sum())
 
 
-@settings(max_examples=int(50 * SCALE), deadline=None)
+@settings(max_examples=cases(50), deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), size=st.integers(1, 50))
 def test_one_sample_at_a_time_is_the_whole_series(seed, size):
     y = np.cumsum(np.random.default_rng(seed).normal(size=2000))

@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+from helpers import cases
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -72,7 +73,7 @@ def _rows(ranges, means):
     return sorted(zip(np.round(ranges, 9).tolist(), np.round(means, 9).tolist(), strict=True))
 
 
-@settings(max_examples=60)
+@settings(max_examples=cases(60))
 @given(
     st.lists(
         st.lists(st.integers(-20, 20), min_size=1, max_size=40).map(

@@ -13,8 +13,7 @@ the clean log's table.
 An edit is a small tuple, so a failing case prints as a short reproducer: the base log
 and the edits applied to it. How many cases run comes from the loaded hypothesis
 profile (tests/conftest.py): each fuzz test runs its share of the profile's
-``max_examples``, so the suite's profile gives a few dozen per test and ``make fuzz``
-thousands in all.
+``max_examples`` (the suite's profile: 20 each), so ``make fuzz`` runs thousands in all.
 """
 
 from __future__ import annotations
@@ -33,7 +32,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
-from helpers import SAMPLES
+from helpers import SAMPLES, SUITE_EXAMPLES
 from hypothesis import given, note, reject, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
@@ -44,8 +43,10 @@ RUNNER = CliRunner()
 
 
 def examples(share: float) -> settings:
-    """Settings for one fuzz test: ``share`` of the loaded profile's ``max_examples``."""
-    return settings(max_examples=max(1, round(settings.default.max_examples * share)))
+    """Settings for one fuzz test: the suite's :data:`SUITE_EXAMPLES`, or ``share`` of a
+    larger loaded profile's ``max_examples`` (make fuzz)."""
+    total = settings.default.max_examples
+    return settings(max_examples=max(1, round(total * share)) if total > SUITE_EXAMPLES else total)
 
 
 # -- the sample logs ---------------------------------------------------------------------

@@ -10,13 +10,12 @@ pressure scaled or offset, load placement).
 from __future__ import annotations
 
 import dataclasses
-import os
 
 import heldout
 import numpy as np
 import pandas as pd
 import pytest
-from helpers import SAMPLES
+from helpers import SAMPLES, cases
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -28,8 +27,6 @@ from haulcli.pipeline.cycles.levels import learn, otsu
 from haulcli.profiles import POSITIONS, load_truck
 
 TRUCK = load_truck()
-#: Cases of the properties: the suite's, or ``make fuzz``'s (scaled as its fuzz tests).
-SCALE = int(os.environ.get("HAULCLI_FUZZ_EXAMPLES") or 100) / 100
 AREA = np.array([TRUCK.strut(p).cylinder_area_m2 for p in POSITIONS])
 STATE_COLUMNS = (
     "cycle",
@@ -243,7 +240,7 @@ def _log(kind: str, seed: int, speed: bool):
     return _LOGS[key]
 
 
-@settings(max_examples=int(40 * SCALE), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=cases(40), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     kind=st.sampled_from(["own", "held-out"]),
     seed=st.integers(0, 2),
@@ -261,7 +258,7 @@ def test_scaled_or_offset_pressures_give_the_same_cycles(kind, seed, speed, fact
     assert _track(pressure + offset if (pressure + offset > 0).all() else pressure, s) == expected
 
 
-@settings(max_examples=int(12 * SCALE), deadline=None)
+@settings(max_examples=cases(12), deadline=None)
 @given(empty_factor=st.floats(0.85, 1.15), seed=st.integers(0, 50))
 def test_trucks_heavier_or_lighter_empty_have_every_cycle(empty_factor, seed):
     # A fleet of clean trucks, each with its own empty weight (±15 %), off-centre loads

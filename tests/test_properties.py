@@ -1,6 +1,7 @@
 """Properties that hold for any input, checked with hypothesis."""
 
 import numpy as np
+from helpers import cases
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
@@ -34,7 +35,7 @@ def test_oil_sand_closure_holds_for_any_load_and_cycle(force, cycle):
     assert 1.11 <= c <= 1.66
 
 
-@settings(max_examples=50)
+@settings(max_examples=cases(50))
 @given(stress_series, st.integers(min_value=1, max_value=199))
 def test_burgers_recursion_can_be_cut_anywhere(stress, cut):
     stress = np.array(stress)

@@ -13,6 +13,7 @@ import sys
 import fatpack
 import numpy as np
 import pytest
+from helpers import cases
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -21,9 +22,6 @@ from haulcli.pipeline import fatigue as tally
 from haulcli.profiles import load_truck
 
 pytestmark = pytest.mark.skipif(not rainflow_kernel.available(), reason="numba not installed")
-
-#: Cases of the properties: the suite's, or ``make fuzz``'s (scaled as its fuzz tests).
-SCALE = int(os.environ.get("HAULCLI_FUZZ_EXAMPLES") or 100) / 100
 
 
 def _fatpack(part: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -57,7 +55,7 @@ def series(draw) -> np.ndarray:
     return 1000.0 + y * scale
 
 
-@settings(max_examples=max(1, round(20 * SCALE)), deadline=None)
+@settings(max_examples=cases(20), deadline=None)
 @given(st.lists(series(), min_size=1, max_size=6), st.integers(1, 5))
 def test_each_segment_is_fatpacks_count_exactly(parts, spacing):
     values = np.concatenate(parts)

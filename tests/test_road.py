@@ -389,8 +389,25 @@ def test_the_pool_and_dask_give_identical_road_tables(route, rigid, run, tmp_pat
         assert (out / "fleet" / name).read_bytes() == (rigid / "fleet" / name).read_bytes(), name
 
 
-def test_the_fleet_report_has_the_map_and_the_ranked_table(rigid, run, tmp_path):
-    result = run("report", rigid, "--out", tmp_path)
+@pytest.fixture(scope="module")
+def rigid_report(rigid, tmp_path_factory):
+    """The reports of the rigid batch, drawn once with ``-q``: the result and the
+    warnings raised while drawing them (read by the tests below, never changed)."""
+    import warnings
+
+    from typer.testing import CliRunner
+
+    from haulcli.cli import app
+
+    out = tmp_path_factory.mktemp("rigid_report")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = CliRunner().invoke(app, ["report", str(rigid), "--out", str(out), "-q"])
+    return out, result, caught
+
+
+def test_the_fleet_report_has_the_map_and_the_ranked_table(rigid_report):
+    tmp_path, result, _ = rigid_report
     assert result.exit_code == 0, result.output
     html = (tmp_path / "fleet.report.html").read_text()
     assert 'id="road"' in html and "Where to send the grader" in html
@@ -398,14 +415,10 @@ def test_the_fleet_report_has_the_map_and_the_ranked_table(rigid, run, tmp_path)
     assert (tmp_path / "fleet.road-trend.png").exists()
 
 
-def test_report_quiet_is_silent(rigid, run, tmp_path):
+def test_report_quiet_is_silent(rigid_report):
     """Seen: ``report -q`` printed matplotlib's "Ignoring fixed y limits to fulfill fixed
     data aspect" four times, drawing the road map."""
-    import warnings
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        result = run("report", rigid, "--out", tmp_path, "-q")
+    _, result, caught = rigid_report
     assert result.exit_code == 0 and result.output == ""
     assert [str(w.message) for w in caught if "matplotlib" in w.filename] == []
 

@@ -17,7 +17,7 @@ from haulcli.contract import FleetOutputs, LogOutputs, SimulateOutputs
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "haulcli"
 SOURCES = sorted(PACKAGE.rglob("*.py"))
-CONTRACT = PACKAGE / "contract.py"
+CONTRACT = PACKAGE / "contract"
 
 #: File names and endings the contract owns (a figure's ``.png`` is also a plot format).
 NAMES = {
@@ -99,7 +99,7 @@ def _copies(path: Path, root: Path = ROOT) -> list[str]:
 
 @pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_the_contract_is_written_once(path):
-    if path == CONTRACT:
+    if CONTRACT in path.parents:
         return
     assert _copies(path) == []
 
@@ -119,7 +119,7 @@ def test_the_scan_finds_a_copy(tmp_path):
 
 def _rooms() -> list[str]:
     """Every package folder of haulcli (``io/``, ``pipeline/cycles/`` ...) and every
-    module beside them (``jobs.py`` ...), the package's ``__init__`` and ``__main__``
+    module beside them (``chain.py`` ...), the package's ``__init__`` and ``__main__``
     aside."""
     rooms = []
     for path in sorted(PACKAGE.rglob("*")):
@@ -140,5 +140,5 @@ def test_every_room_is_on_the_map():
         for room in _rooms()
         if room not in text and (not room.endswith("/") or f"{Path(room).name}/" not in text)
     ]
-    assert "io/" in _rooms() and "jobs.py" in _rooms() and "pipeline/cycles/" in _rooms()
+    assert "io/" in _rooms() and "jobs/" in _rooms() and "pipeline/cycles/" in _rooms()
     assert missing == [], f"not in docs/architecture.md: {missing}"

@@ -1,7 +1,7 @@
 """The per-second pipeline: screened chunks in, contract rows, events and summary out.
 
 Data flows one way: a reader yields canonical chunks, the screen checks them, and
-:class:`Analysis` sends each chunk through the model chain (:mod:`haulcli.chain`) for
+:class:`Analysis` sends each chunk through the model chain (:mod:`haulcli.pipeline.chain`) for
 every position, hands the results to the pieces that remember across chunks (oil-sand
 ground state, event tracker, extremes, haul cycles, the figures' envelopes) and,
 unless asked not to, builds the chunk's rows of the per-second table (one row per
@@ -26,9 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
-from haulcli import __version__, chain, contract
+from haulcli import __version__, contract
 from haulcli.errors import UsageError
 from haulcli.models import suspension
+from haulcli.pipeline import chain
 from haulcli.pipeline.background import InOrder, threads
 from haulcli.pipeline.cycles import CycleTracker, balance
 from haulcli.pipeline.cycles.table import PAYLOAD_CALIBRATIONS
@@ -404,14 +405,9 @@ class Analysis:
         take = kept[raw.second]
         place = (np.cumsum(kept) - 1)[raw.second[take]]
         low, high = PLAUSIBLE_KPA
-        samples = []
-        for p in POSITIONS:
-            pressure = raw.pressure[p][take]
-            pressure = np.where(
-                (pressure > 0) & (pressure >= low) & (pressure <= high), pressure, np.nan
-            )
-            samples.append(suspension.strut_force(pressure, self.truck.strut(p).cylinder_area_m2))
-        forces = np.stack(samples, axis=1)
+        pressure = np.stack([raw.pressure[p][take] for p in POSITIONS], axis=1)
+        plausible = (pressure > 0) & (pressure >= low) & (pressure <= high)
+        forces = self.truck.forces(np.where(plausible, pressure, np.nan))
         self._tallies.call(self.fatigue.add, chunk.seconds[kept], forces, speed, place)
 
     def _cycles(self, chunk, kept, per_position) -> None:

@@ -1,20 +1,17 @@
-"""How a log is read: the reading options every command takes, checked once."""
+"""How a log is read: the read options, declared once (every field a command-line option
+and a keyword of the library's calls), checked where they are made."""
 
 from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field, fields
 
-from haulcli.contract import (
-    DEFAULT_POSITIONS_MAX_GAP,
-)
+from haulcli.contract import DEFAULT_POSITIONS_MAX_GAP
 from haulcli.errors import UsageError
-from haulcli.io.validation import (
-    MAX_BAD_FRACTION,
-)
-from haulcli.io.writers import (
-    dumps_json,
-)
+from haulcli.io.validation import MAX_BAD_FRACTION
+
+#: The default of :attr:`ReadOptions.positions_tolerance` (s).
+POSITIONS_TOLERANCE = 2.0
 
 
 @dataclass(frozen=True)
@@ -40,7 +37,7 @@ class ReadOptions:
     sheet: str | None = None
     skip_rows: int | None = None
     positions: str | None = None
-    positions_tolerance: float = 2.0
+    positions_tolerance: float = POSITIONS_TOLERANCE
     positions_sheet: str | None = None
     positions_truck: str | None = None
     positions_max_gap: float = DEFAULT_POSITIONS_MAX_GAP
@@ -78,6 +75,7 @@ class ReadOptions:
         compares it: JSON values, the units and the column map sorted, the delimiter as
         its character."""
         from haulcli.io.source import delimiter_option
+        from haulcli.io.writers import dumps_json
 
         record = {f.name: getattr(self, f.name) for f in fields(self)}
         record["column_map"] = dict(sorted(self.column_map.items()))

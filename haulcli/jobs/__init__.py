@@ -23,7 +23,6 @@ from haulcli.jobs.checks import (
 from haulcli.jobs.discovery import LOG_KINDS, LOG_SUFFIXES, find_logs, is_log_file
 from haulcli.jobs.log import (
     Result,
-    add_extras,
     analyze_log,
     check_log,
     log_reference,
@@ -34,7 +33,6 @@ __all__ = [
     "LOG_SUFFIXES",
     "ReadOptions",
     "Result",
-    "add_extras",
     "analyze_log",
     "check_log",
     "check_out_folder",

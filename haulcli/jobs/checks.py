@@ -4,11 +4,11 @@ written, ``reference='log'`` is not asked of stdin, a positions file serves a lo
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 from haulcli.errors import UsageError
 from haulcli.io.options import ReadOptions
+from haulcli.io.writers import check_out_folder as check_out_folder
 from haulcli.pipeline import Options
 
 
@@ -74,28 +74,3 @@ def check_out_path(path, field: str = "out", folder: bool = True) -> Path:
         there = "there" if folder else "it"
         raise UsageError(f"{field} {path}: cannot write {there} ({reason})", field=field)
     return path
-
-
-def check_out_folder(out) -> Path:
-    """Make sure ``--out`` is a folder haulcli can write, before any work is done.
-
-    Raises
-    ------
-    UsageError
-        It is a file, below a file, cannot be created, or cannot be written (read-only
-        mount, permissions); the message gives the operating system's reason.
-    """
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"out {out}: is a file, not a folder", field="out")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".haulcli-write-test.", dir=out)
-        try:
-            os.close(fd)
-        finally:
-            os.unlink(probe)
-    except OSError as exc:
-        reason = exc.strerror or str(exc)
-        raise UsageError(f"out {out}: cannot write there ({reason})", field="out") from None
-    return out

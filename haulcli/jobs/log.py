@@ -117,15 +117,14 @@ class _Kept:
         import pyarrow as pa
 
         schema = self.schema.with_metadata(self.metadata) if self.metadata else self.schema
-        return (
-            pa.Table.from_batches([], schema)
-            if not self.pieces
-            else (pa.concat_tables(self.pieces).replace_schema_metadata(schema.metadata))
-        )
+        if not self.pieces:
+            return schema.empty_table()
+        return pa.concat_tables(self.pieces).replace_schema_metadata(schema.metadata)
 
     def into(self, outputs: OutputSet, paths: LogOutputs) -> None:
         target = outputs.path(paths.seconds)
-        with TableWriter(target, self.schema, paths.seconds_format, self.metadata) as writer:
+        fmt, background = paths.seconds_format, threads() > 1  # as the run streams it
+        with TableWriter(target, self.schema, fmt, self.metadata, background) as writer:
             for piece in self.pieces:
                 writer.write(piece)
 
@@ -420,16 +419,3 @@ def _warn_after(analysis, screen, reader, positions, info) -> None:
         )
     if positions is not None:
         info["positions"] = positions.record()
-
-
-def add_extras(result: Result, plot: bool, report: bool) -> None:
-    """The figures (``--plot``) and the HTML and Markdown reports with their figures
-    (``--report``) of a log analyzed into a folder, beside its outputs, drawn from its
-    envelopes (a log the data stopped gets none)."""
-    if not (plot or report) or result.failed or result.paths is None:
-        return
-    paths = result.paths
-    from haulcli.reports.build import write_log_report
-
-    # The summary as written, so the report is the one ``haulcli report`` makes later.
-    result.outputs += write_log_report(paths, html=report, markdown=report, png=True)

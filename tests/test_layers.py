@@ -162,9 +162,9 @@ def circles(edges: dict[str, set[str]]) -> list[list[str]]:
 
 EDGES = graph()
 ROOMS = sorted({room(m) for m in EDGES})
-#: A circle still open, issue 33's restructure of io/ to break it (readers ↔ trend, plan):
-#: strict, so the test says so the moment the circle is gone and the mark must go.
-OPEN = {"io": "io's readers, plan and trend import one another (issue 33, io/ restructure)"}
+#: A circle still open, and the work to break it: strict, so the test says so the moment
+#: the circle is gone and the mark must go (none open).
+OPEN: dict[str, str] = {}
 
 
 def _case(name: str):

@@ -75,8 +75,8 @@ if TYPE_CHECKING:
     from haulcli.fleet import LogResult
     from haulcli.io.columns import PRESSURE_UNITS, RESAMPLE_METHODS
     from haulcli.io.cycle_file import cycle_rows
+    from haulcli.io.options import ReadOptions
     from haulcli.io.validation import Problems
-    from haulcli.jobs import ReadOptions
     from haulcli.pipeline import Options
     from haulcli.pipeline.simulation import SWEEPS, Road
     from haulcli.reports.fields import field_groups as summary_fields
@@ -142,7 +142,7 @@ __all__ = [
 #: Names this module gives from the rooms that hold them, loaded on first use (so
 #: ``import haulcli.api`` stays light): the option types, and the values options take.
 _LAZY = {
-    "ReadOptions": ("haulcli.jobs", "ReadOptions"),
+    "ReadOptions": ("haulcli.io.options", "ReadOptions"),
     "Options": ("haulcli.pipeline", "Options"),
     "Problems": ("haulcli.io.validation", "Problems"),
     "LogResult": ("haulcli.fleet", "LogResult"),
@@ -160,7 +160,7 @@ _LAZY = {
 def __getattr__(name: str) -> Any:
     """The names of :data:`_LAZY`, imported where they live on first use:
 
-    - ``ReadOptions`` (:class:`haulcli.jobs.ReadOptions`): how a log is read, checked;
+    - ``ReadOptions`` (:class:`haulcli.io.options.ReadOptions`): how a log is read, checked;
       made from keywords by :func:`read_options`.
     - ``Options`` (:class:`haulcli.pipeline.Options`): how a log is analyzed, checked;
       made from keywords by :func:`analysis_options`.

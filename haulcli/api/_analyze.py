@@ -19,8 +19,8 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     import pyarrow as pa
 
     from haulcli.api._options import LogSource
+    from haulcli.io.options import ReadOptions
     from haulcli.io.validation import Problems
-    from haulcli.jobs import ReadOptions
     from haulcli.jobs import Result as LogRun
     from haulcli.pipeline import Options
     from haulcli.profiles import Ground, Truck
@@ -305,7 +305,7 @@ def analyze(
         The analysis options of :class:`haulcli.pipeline.Options` (``ground_mode``,
         ``passes``, ``max_gap``, ``target_payload``, ``balance``, ``bands``,
         ``payload_calibration``, ``cycle_columns``, ``reference``, ``road``,
-        ``segment_m``, ``crs``) and the read options of :class:`haulcli.jobs.ReadOptions`
+        ``segment_m``, ``crs``) and the read options of :class:`haulcli.io.options.ReadOptions`
         (``units``, ``column_map``, ``machine``, ``strict``, ``max_bad_fraction``,
         ``timezone``, ``time_format``, ``dayfirst``, ``resample``, ``delimiter``,
         ``decimal``, ``sheet``, ``skip_rows``, ``positions``, ``positions_tolerance``).
@@ -397,7 +397,7 @@ def _call(
             f"unexpected keyword option {given[0]!r} beside options= and read=: give the "
             "options made (analysis_options, read_options) or as keywords, not both"
         )
-    from haulcli.jobs import ReadOptions
+    from haulcli.io.options import ReadOptions
     from haulcli.pipeline import Options
     from haulcli.profiles import Truck, load_truck
 

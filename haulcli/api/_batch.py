@@ -150,12 +150,11 @@ def batch(
         Runs the planned batch in place of the library (as ``haulcli batch`` does, for
         its progress): given the :class:`BatchPlan`, it returns ``plan.run``'s results.
     fleet_file : str, os.PathLike or None
-        A fleet file (CSV: ``truck_id``, ``profile``, optional ``model`` and ``site``):
-        each truck's logs analyzed with its profile (:mod:`haulcli.fleet.trucks`), the
-        fleet's policy also per model; a truck without a row uses ``truck``.
+        A fleet file (CSV: ``truck_id``, ``profile``, optional ``model``, ``site``): each
+        truck's logs analyzed with its profile (:mod:`haulcli.fleet.trucks`), the fleet's
+        policy also per model; a truck without a row uses ``truck``.
     **options
-        The analysis and read options :func:`analyze` takes, but ``positions`` (a
-        fleet's logs each carry their own).
+        The analysis and read options of :func:`analyze`, but ``positions`` (each log's).
 
     Returns a :class:`BatchResult`: each log's result and the fleet's tables; a log that
     cannot be analyzed is among ``failed`` with the reason, the others analyzed all the
@@ -166,19 +165,17 @@ def batch(
     """
     from haulcli.fleet import check_executor
     from haulcli.fleet.run import run_batch
+    from haulcli.jobs import check_positions_input
     from haulcli.reports.build import BatchReports
 
     check_executor(executor, scheduler)  # first: where the logs go, before how
-    # road: each log's segments tallied (as analyze), and the fleet's ranked from them
     if roads is not None:  # the places named: the fleet's road files are made
         road = True
         check_roads(roads)
-    call = dict(options, road=road)
+    call = dict(options, road=road)  # each log's segments tallied, the fleet's ranked
     profile, analysis, read = call_options(truck, ground, ground_profile, call, batch)
-    if read.positions is not None:
-        from haulcli.jobs import check_positions_input
-
-        check_positions_input(read)  # read once here, and once in each worker process
+    if read.positions is not None:  # read once here, and once in each worker process
+        check_positions_input(read)
     made = None if run is None else lambda work, runner: run(BatchPlan(work, runner))
     done = run_batch(
         _log_paths(logs), Path(out), profile, analysis, read, fmt=seconds, force=force,

@@ -13,7 +13,7 @@ from haulcli.contract import DEFAULT_MAX_GAP
 from haulcli.errors import HaulError
 
 if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
-    from haulcli.jobs import ReadOptions
+    from haulcli.io.options import ReadOptions
     from haulcli.pipeline import Options
     from haulcli.profiles import Ground, Truck
 

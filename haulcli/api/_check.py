@@ -19,8 +19,8 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     import pyarrow as pa
 
     from haulcli.api._options import LogSource
+    from haulcli.io.options import ReadOptions
     from haulcli.io.validation import Problems
-    from haulcli.jobs import ReadOptions
 
 
 @dataclass
@@ -83,7 +83,7 @@ def check(
         The read options made and checked already (:func:`read_options`), in place of
         their keywords.
     **read_options
-        The read options of :class:`haulcli.jobs.ReadOptions`, as :func:`analyze`
+        The read options of :class:`haulcli.io.options.ReadOptions`, as :func:`analyze`
         takes them (``units``, ``column_map``, ``machine``, ``strict``,
         ``max_bad_fraction``, ``timezone``, ``time_format``, ``dayfirst``,
         ``resample``, ``delimiter``, ``decimal``, ``sheet``, ``skip_rows``,
@@ -140,7 +140,7 @@ def read_log(
     max_gap : float
         Gaps longer than this are reported (as ``haulcli check --max-gap``). [s]
     **read_options
-        The read options of :class:`haulcli.jobs.ReadOptions`.
+        The read options of :class:`haulcli.io.options.ReadOptions`.
 
     Raises
     ------

@@ -1,5 +1,5 @@
 """The options every call checks alike: the reading options and the analysis options
-by their keywords (one declaration: the fields of :class:`haulcli.jobs.ReadOptions` and
+by their keywords (one declaration: the fields of :class:`haulcli.io.options.ReadOptions` and
 :class:`haulcli.pipeline.Options`), a unit, an output path, the logs of a command."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     import polars as pl
     import pyarrow as pa
 
-    from haulcli.jobs import ReadOptions
+    from haulcli.io.options import ReadOptions
     from haulcli.pipeline import Options
     from haulcli.profiles import Ground, Truck
 
@@ -26,9 +26,9 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
 
 
 def read_keywords() -> tuple[str, ...]:
-    """The reading options' keywords: the fields of :class:`haulcli.jobs.ReadOptions`,
+    """The reading options' keywords: the fields of :class:`haulcli.io.options.ReadOptions`,
     where they are declared once."""
-    from haulcli.jobs import ReadOptions
+    from haulcli.io.options import ReadOptions
 
     return tuple(f.name for f in dataclasses.fields(ReadOptions))
 
@@ -76,8 +76,8 @@ def refuse_unknown(options: dict[str, Any], known: set[str], call: Callable[...,
 
 def checked_read(options: dict[str, Any]) -> ReadOptions:
     """The read options among ``options`` (taken out of it), validated
-    (:class:`haulcli.jobs.ReadOptions`: a wrong value is a UsageError)."""
-    from haulcli.jobs import ReadOptions
+    (:class:`haulcli.io.options.ReadOptions`: a wrong value is a UsageError)."""
+    from haulcli.io.options import ReadOptions
 
     read = {k: options.pop(k) for k in read_keywords() if k in options}
     if "column_map" in read:

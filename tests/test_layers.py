@@ -251,3 +251,40 @@ def test_a_circle_is_found_through_an_import_inside_a_function():
         ["haulcli.models.fatigue", "haulcli.pipeline.chain", "haulcli.pipeline.cycles"]
     ]
     assert circles({**edges, "haulcli.pipeline.chain": set()}) == []
+
+
+def public_definitions(package: Path = PACKAGE, kinds=(ast.ClassDef,)) -> dict[str, list[str]]:
+    """Each public class (or function, by ``kinds``) at the top of a module of the
+    package, by name: the modules that define one of that name."""
+    found: dict[str, list[str]] = {}
+    for name, path in modules(package).items():
+        for node in ast.parse(path.read_text(encoding="utf-8")).body:
+            if isinstance(node, kinds) and not node.name.startswith("_"):
+                found.setdefault(node.name, []).append(name)
+    return found
+
+
+#: Classes two rooms still define under one name, each room's own to rename (issue 33):
+#: the command line's choices beside the API's result, the API's result beside one run's.
+SHARED_CLASS_NAMES = {
+    "Cycles": ("haulcli.models.fatigue", "haulcli.pipeline.cycles.grouped"),
+    "Ground": ("haulcli.cli._options", "haulcli.profiles.ground"),
+    "PayloadCalibration": ("haulcli.api._calibrate", "haulcli.cli._options"),
+    "Result": ("haulcli.api._analyze", "haulcli.jobs.log"),
+}
+
+
+def test_a_class_name_means_one_thing():
+    shared = {
+        name: tuple(sorted(where))
+        for name, where in public_definitions().items()
+        if len(where) > 1 and SHARED_CLASS_NAMES.get(name) != tuple(sorted(where))
+    }
+    assert shared == {}
+
+
+def test_each_fit_of_calibrate_has_its_own_name():
+    calibrate = PACKAGE / "calibrate"
+    functions = public_definitions(calibrate, (ast.FunctionDef,))
+    assert {name: where for name, where in functions.items() if len(where) > 1} == {}
+    assert {"fit_ground", "fit_payload", "fit_truck"} <= set(functions)

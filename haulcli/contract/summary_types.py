@@ -183,7 +183,7 @@ class PayloadPolicy(TypedDict, total=False):
     failed: list[str]
 
 
-class StrutHealth(TypedDict):
+class StrutHealthSummary(TypedDict):
     """One strut over the cycles: its state and the evidence (``pipeline.policy``)."""
 
     state: str | None
@@ -295,7 +295,7 @@ class CyclesSummary(TypedDict, total=False):
     payload_calibration: PayloadFactor
     policy: PayloadPolicy
     badly_placed_cycles: int
-    struts: dict[str, StrutHealth]
+    struts: dict[str, StrutHealthSummary]
     tkph: CycleTkph
     log_counter: LogCounter | None
     worst: WorstCycles

@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 from helpers import default_signals
 
+from haulcli.fleet.worker import HOLD_ENV
 from haulcli.synth import cycles as synth
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -42,13 +43,21 @@ def logs(made, tmp_path):
 
 @pytest.fixture(scope="module")
 def busy_logs(tmp_path_factory):
-    """Enough logs that a batch of two workers is still at work when it is killed."""
+    """Short logs of a batch that is still at work when it is killed: the batch run with
+    :data:`BUSY` holds each log after its first chunk until it is stopped."""
     folder = tmp_path_factory.mktemp("busy_logs")
     first = folder / "truck_00.parquet"
-    synth.write(first, 1, 5, seconds=30_000)
-    for k in range(1, 12):
+    synth.write(first, 1, 5)
+    for k in range(1, 4):
         shutil.copy(first, folder / f"truck_{k:02}.parquet")
     return folder
+
+
+#: The environment of a batch held at work: every process holds its first log after its
+#: first chunk until the batch is stopped; its per-second table, written chunk by chunk,
+#: is a temporary in the output folder meanwhile.
+BUSY = {**os.environ, HOLD_ENV: "0"}
+BUSY_OPTIONS = ["--seconds", "parquet", "-q"]
 
 
 def _leftovers(out: Path) -> list[str]:
@@ -90,12 +99,13 @@ def test_a_second_batch_started_while_one_runs_refuses(busy_logs, tmp_path):
     """Two real processes into one folder: the second refuses with exit 2 while the
     first runs on, its temporaries untouched; the first is stopped and leaves none."""
     out = tmp_path / "out"
-    command = [str(SCRIPT), "batch", str(busy_logs), "--out", str(out), "-q"]
+    command = [str(SCRIPT), "batch", str(busy_logs), "--out", str(out), *BUSY_OPTIONS]
     first = subprocess.Popen(
         [*command, "--jobs", "1"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         preexec_fn=default_signals,
+        env=BUSY,
     )
     deadline = time.monotonic() + 60
     while not list(out.glob(".*.tmp")) and time.monotonic() < deadline:  # a log in flight
@@ -151,9 +161,15 @@ def _alive(pids: set[int]) -> set[int]:
 
 
 def _start_busy_batch(busy_logs, out, **popen):
-    command = [str(SCRIPT), "batch", str(busy_logs), "--out", str(out), "--jobs", "2", "-q"]
+    command = [str(SCRIPT), "batch", str(busy_logs), "--out", str(out), "--jobs", "2"]
+    command += BUSY_OPTIONS
     process = subprocess.Popen(
-        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=default_signals, **popen
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        preexec_fn=default_signals,
+        env=BUSY,
+        **popen,
     )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:  # the forkserver and its two workers
@@ -577,8 +593,8 @@ def test_a_workbook_declaring_more_rows_than_excel_is_refused_unread(run, made, 
 
 
 def test_a_sheet_without_its_dimension_is_counted_as_it_streams(made, tmp_path):
+    from haulcli.io.formats.workbook import MAX_ROWS, check_declared
     from haulcli.io.validation import ReadError
-    from haulcli.io.workbook import MAX_ROWS, check_declared
 
     book = _workbook(tmp_path / "rows.xlsx", made)
     rows = b"".join(b'<row r="%d"/>' % i for i in range(1, MAX_ROWS + 10))
@@ -603,7 +619,7 @@ def test_a_zip_bomb_workbook_is_refused_unread(run, made, tmp_path):
 
 
 def test_a_csv_line_past_the_cap_is_refused_with_its_number(run, made, tmp_path):
-    from haulcli.io.source import MAX_LINE_BYTES
+    from haulcli.io.formats.csv import MAX_LINE_BYTES
 
     log = tmp_path / "long_line.csv"
     lines = (made / "T01_2024-03-04.csv").read_text().splitlines(keepends=True)[:30]
@@ -617,7 +633,7 @@ def test_a_csv_line_past_the_cap_is_refused_with_its_number(run, made, tmp_path)
 def test_repeated_header_names_are_made_unique_in_linear_time():
     """The names as before (a repeat gets ``\\x00<n>``, the n-th of its name), and 100,000
     repeats of one name take as long as 100,000 names (was quadratic: 17 s for 64 KB)."""
-    from haulcli.io.source import _unique
+    from haulcli.io.formats.csv import _unique
 
     assert _unique(["t", "p", "p", "p", "q", "p"], extra=True) == [
         "t", "p", "p\x002", "p\x003", "q", "p\x004", "",

@@ -21,6 +21,7 @@ from haulcli.contract import (
     LogOutputs,
 )
 from haulcli.errors import HaulError, UsageError
+from haulcli.io.options import ReadOptions
 from haulcli.io.trend import TrendExport
 from haulcli.io.validation import (
     Problems,
@@ -33,7 +34,6 @@ from haulcli.io.writers import (
     failed_set,
 )
 from haulcli.jobs.checks import check_reference_input
-from haulcli.jobs.options import ReadOptions
 from haulcli.jobs.outputs import analyzed_summary, memory_tables, seconds_metadata, write_tables
 from haulcli.jobs.placing import location_kind, log_positions, positions_problems
 from haulcli.jobs.reading import input_info, open_log, problem_dicts, quality_of
@@ -117,15 +117,14 @@ class _Kept:
         import pyarrow as pa
 
         schema = self.schema.with_metadata(self.metadata) if self.metadata else self.schema
-        return (
-            pa.Table.from_batches([], schema)
-            if not self.pieces
-            else (pa.concat_tables(self.pieces).replace_schema_metadata(schema.metadata))
-        )
+        if not self.pieces:
+            return schema.empty_table()
+        return pa.concat_tables(self.pieces).replace_schema_metadata(schema.metadata)
 
     def into(self, outputs: OutputSet, paths: LogOutputs) -> None:
         target = outputs.path(paths.seconds)
-        with TableWriter(target, self.schema, paths.seconds_format, self.metadata) as writer:
+        fmt, background = paths.seconds_format, threads() > 1  # as the run streams it
+        with TableWriter(target, self.schema, fmt, self.metadata, background) as writer:
             for piece in self.pieces:
                 writer.write(piece)
 

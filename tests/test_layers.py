@@ -162,14 +162,6 @@ def circles(edges: dict[str, set[str]]) -> list[list[str]]:
 
 EDGES = graph()
 ROOMS = sorted({room(m) for m in EDGES})
-#: A circle still open, issue 33's restructure of io/ to break it (readers ↔ trend, plan):
-#: strict, so the test says so the moment the circle is gone and the mark must go.
-OPEN = {"io": "io's readers, plan and trend import one another (issue 33, io/ restructure)"}
-
-
-def _case(name: str):
-    mark = pytest.mark.xfail(strict=True, reason=OPEN[name]) if name in OPEN else ()
-    return pytest.param(name, marks=mark, id=name)
 
 
 def test_every_room_is_on_the_table():
@@ -181,7 +173,7 @@ def test_a_room_imports_only_its_layer_and_below(name):
     assert upward(EDGES, name) == []
 
 
-@pytest.mark.parametrize("name", [_case(r) for r in ROOMS])
+@pytest.mark.parametrize("name", ROOMS)
 def test_no_circle_of_modules_runs_through_a_room(name):
     found = [c for c in circles(EDGES) if any(room(m) == name for m in c)]
     assert found == []

@@ -29,7 +29,7 @@ from haulcli.pipeline import Analysis, Options
 from haulcli.profiles import POSITIONS, Ground, Truck
 
 if TYPE_CHECKING:  # the readers load when a log is read
-    from haulcli.jobs import ReadOptions
+    from haulcli.io.options import ReadOptions
 
 #: What a measurement may give, and which parameters it can determine.
 MEASURED = {
@@ -259,7 +259,7 @@ def fit_ground(
     """
     from scipy.optimize import least_squares
 
-    from haulcli.jobs import ReadOptions
+    from haulcli.io.options import ReadOptions
 
     read = read if read is not None else ReadOptions()
     _check_identifiable(measurements, fit)

@@ -426,3 +426,36 @@ def test_spaces_after_the_commas_of_the_header(tmp_path):
     reader, problems, pressure, *_ = read(path)
     assert_allclose(pressure["LR"], 15000.0) and not problems.counts
     assert reader.headers == ["time", "LF", "RF", "LR", "RR"]
+
+
+def test_a_newest_first_log_is_read_sorted_with_a_warning(tmp_path, monkeypatch):
+    """Seen: a newest-first export was refused ("100% of the lines have no usable
+    time"). It is read whole and sorted, oldest first, in any number of batches, each
+    sample beside its own time and line, with one warning saying how many rows."""
+    monkeypatch.setattr(readers, "BATCH_ROWS", 7)  # several batches, as a long export has
+    n = 30
+    seconds = np.arange(n, dtype=float)[::-1] * 2.0  # a 0.5 Hz log, newest first
+    lf = 9000.0 + 10 * seconds  # each pressure tells its own time
+    path = wide_log(tmp_path / "newest.csv", [lf, 9100.0, 15000.0, 14800.0], n=n, time=seconds)
+    reader, problems, pressure, got, chunks = read(path)
+    assert_allclose(got, np.arange(n) * 2.0)
+    assert_allclose(pressure["LF"], 9000.0 + 10 * got)
+    assert reader.rate_hz == 0.5
+    assert reader.line(int(chunks[0].row[0])) == n + 1  # the oldest: the file's last line
+    assert problems.counts["newest-first"] == 1
+    assert not problems.counts.get("time-backwards") and not problems.counts.get("mostly-bad")
+    (said,) = [p for p in problems.listed if p.kind == "newest-first"]
+    assert said.severity == "warning" and f"({n} rows" in said.message
+    assert "read sorted by time, oldest first" in said.message
+
+
+def test_a_clock_stepping_back_in_a_forward_log_is_not_sorted(tmp_path):
+    """A forward log whose clock steps back 5 s once keeps today's handling: the lines
+    that overlap seconds already read are dropped (time-backwards, the repeat
+    duplicate-time), nothing sorted."""
+    seconds = np.r_[np.arange(20.0), np.arange(15.0, 40.0)]
+    path = wide_log(tmp_path / "step.csv", n=len(seconds), time=seconds)
+    _, problems, _, got, _ = read(path)
+    assert "newest-first" not in problems.counts
+    assert problems.counts["time-backwards"] == 4  # 15..18 behind 19; 19 is a repeat
+    assert problems.counts["duplicate-time"] == 1

@@ -22,6 +22,7 @@ from collections.abc import Generator, Iterator
 from typing import NoReturn
 
 import numpy as np
+import pyarrow as pa
 
 from haulcli.errors import HaulError, UsageError
 from haulcli.io import plan, rate
@@ -40,6 +41,9 @@ __all__ = ["TIME_TYPE", "Chunk", "LogReader", "parse_column_map"]
 #: Rows per chunk for Parquet; CSV blocks of this many bytes hold about as many rows.
 BATCH_ROWS = 1 << 16
 CSV_BLOCK_BYTES = 1 << 22
+#: The share of a log's first steps that step back for it to be read as a newest-first
+#: export (sorted, with a warning) rather than a forward log whose clock stepped back.
+NEWEST_FIRST = 0.9
 
 
 def check_resample(method: str | None) -> None:
@@ -159,6 +163,8 @@ class LogReader:
         self._converted = self._convert()
         self._error: HaulError | None = None
         self._ahead = self._peek()
+        if self._long is None and _newest_first(self._ahead):
+            self._ahead = self._oldest_first()
         self.rate_hz = _rate_of(self._ahead, self._long is not None)
 
     def _fail(self, error: ReadError) -> NoReturn:
@@ -225,6 +231,26 @@ class LogReader:
         except HaulError as exc:
             self._error = exc  # recorded; raised when chunks() reaches it
         return ahead
+
+    def _oldest_first(self) -> list:
+        """A newest-first export read whole and sorted by time (stably: repeats keep
+        their order), with a warning saying so; its rows keep their lines' numbers."""
+        pieces = [c for c in self._ahead if len(c)]
+        try:
+            pieces += [c for c in self._converted if len(c)]
+        except HaulError as exc:
+            self._error = exc  # recorded; raised when chunks() reaches it
+        whole = pieces[0]
+        for piece in pieces[1:]:
+            whole = rate.concat(whole, piece)
+        order = np.argsort(whole.seconds, kind="stable")
+        self.problems.add(
+            "newest-first",
+            f"the log runs newest first ({len(order)} rows, each before the one above it): "
+            "read sorted by time, oldest first",
+            column=self.columns["time"],
+        )
+        return [_in_order(whole, order)]
 
     def _pieces(self) -> Iterator:
         while self._ahead:
@@ -309,6 +335,29 @@ def _report_missing(problems: Problems, missing: list[str]) -> None:
             f"for it with --map {position}=COLUMN)",
             column=position,
         )
+
+
+def _newest_first(pieces: list) -> bool:
+    """Whether a log's first chunks run newest first: at least :data:`NEWEST_FIRST`
+    of the steps between their distinct times step back (a clock correction in a log
+    read forward is a few steps; it stays the screen's ``time-backwards``)."""
+    seconds = np.concatenate([c.seconds for c in pieces]) if pieces else np.empty(0)
+    steps = np.diff(seconds[np.isfinite(seconds)])
+    steps = steps[steps != 0]
+    return steps.size >= 2 and np.count_nonzero(steps < 0) >= NEWEST_FIRST * steps.size
+
+
+def _in_order(chunk: Chunk, order: np.ndarray) -> Chunk:
+    """The rows of ``chunk`` in ``order`` (indices)."""
+    return Chunk(
+        chunk.time.take(pa.array(order)),
+        chunk.seconds[order],
+        chunk.row[order],
+        {p: v[order] for p, v in chunk.pressure.items()},
+        {p: v[order] for p, v in chunk.text.items()},
+        {c: v[order] for c, v in chunk.optional.items()},
+        chunk.absent,
+    )
 
 
 def _rate_of(pieces: list, long: bool) -> float | None:

@@ -91,6 +91,10 @@ KINDS = {
         "a speed, payload, cycle or position value out of range (dropped)",
     ),
     "duplicate-time": ("warning", "a repeated timestamp (the repeat is dropped)"),
+    "newest-first": (
+        "warning",
+        "a log that runs newest first, each line before the one above it (read sorted by time)",
+    ),
     "time-backwards": (
         "warning",
         "a line whose time steps back (a clock correction): it overlaps seconds already "

@@ -73,6 +73,10 @@ STYLE: dict[RcKeyType, Any] = {
     "svg.fonttype": "path",
     "pdf.fonttype": 42,
     "path.simplify": True,
+    # glyphs drawn as the font has them, at whole pixels: FreeType's auto-hinter at
+    # eight times the width (matplotlib's default) is a fifth of a figure's drawing time
+    "text.hinting": "no_hinting",
+    "text.hinting_factor": 1,
     "image.interpolation": "nearest",
     "legend.frameon": False,
 }

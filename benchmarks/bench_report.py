@@ -1,0 +1,139 @@
+"""Benchmark: the CPU seconds a log's report costs (figures, HTML, Markdown), before and after.
+
+Writes ``--logs`` sample logs (``haulcli sample``: ``--cycles`` haul cycles each, the
+scenarios in turn: field, leak, overload, off-centre) and analyzes each once into
+``bench_output/report_logs/`` (no report); then times
+:func:`haulcli.reports.build.write_log_report` on every log's outputs, in a process of
+its own per tree, for this tree and for the haulcli of ``--before`` (a git revision,
+default the one before the report's cost was cut; checked out with ``git archive`` into
+the work folder), the two alternating ``--repeat`` times in the same run so that a
+machine's load weighs on both alike. One report per process is drawn first and not timed
+(matplotlib's fonts and caches, as every run of a batch worker pays once).
+
+Prints the CPU seconds a log (best of the repeats, the median over the logs) of each
+tree, and the ratio. Usage:
+``python benchmarks/bench_report.py [--logs N] [--cycles N] [--repeat N] [--before REV]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+WORK = ROOT / "bench_output"
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+#: The haulcli before the report's figures' text was drawn unhinted. Measured on 2 busy
+#: CPUs (load 10): 2.10 s a log before, 1.98 s after (0.94).
+BEFORE = "4fcff84682517c43f92e4c530f7f7fb8ba361e39"
+SCENARIOS = ("field", "leak", "overload", "off-centre")
+
+TIMED = r"""
+import json, sys, time
+from pathlib import Path
+from haulcli.contract import LogOutputs
+from haulcli.reports.build import write_log_report
+stems, out = json.loads(sys.argv[1]), Path(sys.argv[2])
+first = stems[0]
+write_log_report(LogOutputs(Path(first[0]), first[1]), out / "warm")
+took = []
+for folder, stem in stems:
+    start = time.process_time()
+    write_log_report(LogOutputs(Path(folder), stem), out / stem)
+    took.append(time.process_time() - start)
+print(json.dumps(took))
+"""
+
+
+def haulcli(*args: str) -> None:
+    subprocess.run([sys.executable, "-m", "haulcli", *args], check=True, capture_output=True)
+
+
+def make_outputs(folder: Path, logs: int, cycles: int) -> list[tuple[str, str]]:
+    """``logs`` sample logs analyzed once each into ``folder``: (outputs folder, stem)."""
+    done = []
+    for i in range(logs):
+        stem = f"log{i:02}"
+        log = folder / f"{stem}.csv"
+        out = folder / stem
+        if not (out / f"{stem}.summary.json").is_file():
+            scenario = SCENARIOS[i % len(SCENARIOS)]
+            haulcli("sample", "--out", str(log), "--cycles", str(cycles), "--seed", str(i),
+                    "--scenario", scenario)  # fmt: skip
+            haulcli("analyze", str(log), "--out", str(out), "--quiet")
+        done.append((str(out), stem))
+    return done
+
+
+def tree_of(rev: str, work: Path) -> Path:
+    """The haulcli package of git revision ``rev``, unpacked below ``work``."""
+    target = work / f"tree_{rev[:12]}"
+    if not (target / "haulcli").is_dir():
+        shutil.rmtree(target, ignore_errors=True)
+        target.mkdir(parents=True)
+        archive = subprocess.run(
+            ["git", "-C", str(ROOT), "archive", "--format=tar", rev, "haulcli"],
+            check=True,
+            capture_output=True,
+        ).stdout
+        with tempfile.TemporaryFile() as fh:
+            fh.write(archive)
+            fh.seek(0)
+            with tarfile.open(fileobj=fh) as tar:
+                tar.extractall(target, filter="data")
+    return target
+
+
+def timed(tree: Path, stems, out: Path) -> list[float]:
+    env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir(parents=True)
+    run = subprocess.run(
+        [sys.executable, "-c", TIMED, json.dumps(stems), str(out)],
+        check=True,
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=str(out),
+    )
+    return json.loads(run.stdout.splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--logs", type=int, default=4, help="logs to report (default 4)")
+    parser.add_argument("--cycles", type=int, default=4, help="haul cycles a log (default 4)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each tree (default 3)")
+    parser.add_argument("--before", default=BEFORE, help="git revision to compare against")
+    args = parser.parse_args()
+    work = WORK / "report_logs"
+    work.mkdir(parents=True, exist_ok=True)
+    stems = make_outputs(work, args.logs, args.cycles)
+    trees = {f"before ({args.before[:10]})": tree_of(args.before, work), "after (this tree)": ROOT}
+    best: dict[str, list[float]] = {name: [float("inf")] * len(stems) for name in trees}
+    for _ in range(args.repeat):
+        for name, tree in trees.items():
+            took = timed(tree, stems, work / "reports" / name.split()[0])
+            best[name] = [min(a, b) for a, b in zip(best[name], took, strict=True)]
+    print(
+        f"{len(stems)} logs of {args.cycles} haul cycles, {os.cpu_count()} CPUs, best of "
+        f"{args.repeat}; CPU seconds a log's report (figures, HTML, Markdown):"
+    )
+    per_log = {name: statistics.median(times) for name, times in best.items()}
+    for name, seconds in per_log.items():
+        each = ", ".join(f"{t:.2f}" for t in best[name])
+        print(f"  {name:<26} {seconds:6.3f} s a log  (logs: {each})")
+    before, after = per_log.values()
+    print(f"  after / before: {after / before:.2f}")
+
+
+if __name__ == "__main__":
+    main()

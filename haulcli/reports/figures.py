@@ -1149,6 +1149,27 @@ def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1, strict=True))
 
 
+def _run_stroke(ax, t, stroke, threshold_m: float, contact) -> np.ndarray:
+    """The simulated strut's available stroke, its threshold and stop, and where it
+    bottoms out; returns the seconds below the threshold (their indices)."""
+    ax.plot(t, stroke, color=_STROKE)
+    ax.axhline(threshold_m, color=ALARM, ls="--", lw=1.0)
+    ax.axhline(0.0, color="black", lw=1.4)
+    below = np.flatnonzero(stroke < threshold_m)
+    if below.size:
+        ax.plot(t[below[0]], stroke[below[0]], ls="none", marker="v", ms=7, color=ALARM)
+        words = f"bottoms out at {t[below[0]]:.3f} s"
+        if contact:
+            words += f"; on its stop from {t[contact[0][0]]:.3f} s"
+        ax.set_title(words, loc="right", fontsize=8, color=ALARM)
+    else:
+        ax.set_title("no bottoming", loc="right", fontsize=8, color="0.3")
+    ax.set_ylim(bottom=-0.004)
+    ax.set_ylabel("stroke [m]")
+    ax.set_title("available stroke of the strut", loc="left")
+    return below
+
+
 @_styled
 def two_mass_run(table, threshold_m: float, what: str, note: str = "", stop_force=None) -> Figure:
     """A run of the two-mass model (``haulcli simulate``) over time: the road, the
@@ -1182,26 +1203,10 @@ def two_mass_run(table, threshold_m: float, what: str, note: str = "", stop_forc
     axes[0].plot(t, table["road_m"], color="0.3")
     axes[0].set_ylabel("road [m]")
     axes[0].set_title("road under the tires", loc="left")
-    stroke = table["stroke_m"].to_numpy(dtype=float)
-    ax = axes[1]
-    ax.plot(t, stroke, color=_STROKE)
-    ax.axhline(threshold_m, color=ALARM, ls="--", lw=1.0)
-    ax.axhline(0.0, color="black", lw=1.4)
     for first, last in contact:
         for a in axes[1:]:
             a.axvspan(t[first], t[last], color=_STOP, alpha=0.15, lw=0)
-    below = np.flatnonzero(stroke < threshold_m)
-    if below.size:
-        ax.plot(t[below[0]], stroke[below[0]], ls="none", marker="v", ms=7, color=ALARM)
-        words = f"bottoms out at {t[below[0]]:.3f} s"
-        if contact:
-            words += f"; on its stop from {t[contact[0][0]]:.3f} s"
-        ax.set_title(words, loc="right", fontsize=8, color=ALARM)
-    else:
-        ax.set_title("no bottoming", loc="right", fontsize=8, color="0.3")
-    ax.set_ylim(bottom=-0.004)
-    ax.set_ylabel("stroke [m]")
-    ax.set_title("available stroke of the strut", loc="left")
+    below = _run_stroke(axes[1], t, table["stroke_m"].to_numpy(dtype=float), threshold_m, contact)
     ax = axes[2]
     tire = table["tire_force_kn"].to_numpy(dtype=float)
     ax.plot(t, tire, color=_TIRE)
@@ -1383,26 +1388,7 @@ def model_validation(checks) -> Figure:
                     0.02, 0.95, f"inflation {inflations[0]:g} kPa" if inflations else "",
                     transform=ax.transAxes, va="top", fontsize=8.5, color="0.25",
                 )  # fmt: skip
-    ax = fig.add_subplot(strip[0, 0])
-    labels = [_check_group(k) for k in checks]
-    groups = list(dict.fromkeys(labels))
-    y_of = {g: i for i, g in enumerate(groups)}
-    share = np.array([k.deviation / k.tolerance if k.tolerance else np.nan for k in checks])
-    y = np.array([y_of[label] for label in labels], dtype=float)
-    ok = np.array([k.ok for k in checks])
-    ax.axvspan(-1.0, 1.0, color="#2ca02c", alpha=0.12, lw=0)
-    ax.axvline(0.0, color="0.3", lw=0.8)
-    ax.plot(share[ok], y[ok], ls="none", marker="o", ms=5, color="#2ca02c", alpha=0.8)
-    ax.plot(share[~ok], y[~ok], ls="none", marker="D", ms=6, color=ALARM)
-    reach = np.nanmax(np.abs(share)) if np.isfinite(share).any() else 1.0
-    ax.set_xlim(-max(1.25, reach * 1.1), max(1.25, reach * 1.1))
-    ax.set_yticks(range(len(groups)), groups)
-    ax.set_ylim(len(groups) - 0.5, -0.5)
-    ax.set_xlabel("haulcli − thesis, as a share of the tolerance (inside ±1: reproduced)")
-    ax.set_title(
-        f"every check: {int(ok.sum())} of {len(checks)} within tolerance", loc="left",
-        color="0.1" if ok.all() else ALARM,
-    )  # fmt: skip
+    _deviation_strip(fig.add_subplot(strip[0, 0]), checks)
     _title(
         fig,
         "haulcli against the thesis's published tables",
@@ -1430,6 +1416,30 @@ def model_validation(checks) -> Figure:
         ],
     )
     return fig
+
+
+def _deviation_strip(ax, checks) -> None:
+    """Every validation check's deviation from the thesis as a share of its tolerance,
+    a row per table, quantity and tolerance."""
+    labels = [_check_group(k) for k in checks]
+    groups = list(dict.fromkeys(labels))
+    y_of = {g: i for i, g in enumerate(groups)}
+    share = np.array([k.deviation / k.tolerance if k.tolerance else np.nan for k in checks])
+    y = np.array([y_of[label] for label in labels], dtype=float)
+    ok = np.array([k.ok for k in checks])
+    ax.axvspan(-1.0, 1.0, color="#2ca02c", alpha=0.12, lw=0)
+    ax.axvline(0.0, color="0.3", lw=0.8)
+    ax.plot(share[ok], y[ok], ls="none", marker="o", ms=5, color="#2ca02c", alpha=0.8)
+    ax.plot(share[~ok], y[~ok], ls="none", marker="D", ms=6, color=ALARM)
+    reach = np.nanmax(np.abs(share)) if np.isfinite(share).any() else 1.0
+    ax.set_xlim(-max(1.25, reach * 1.1), max(1.25, reach * 1.1))
+    ax.set_yticks(range(len(groups)), groups)
+    ax.set_ylim(len(groups) - 0.5, -0.5)
+    ax.set_xlabel("haulcli − thesis, as a share of the tolerance (inside ±1: reproduced)")
+    ax.set_title(
+        f"every check: {int(ok.sum())} of {len(checks)} within tolerance", loc="left",
+        color="0.1" if ok.all() else ALARM,
+    )  # fmt: skip
 
 
 def _check_group(check) -> str:
@@ -1468,7 +1478,6 @@ def road_map(places, grid: dict, meta: dict, top: int = 5, roads=None) -> Figure
     segment's colour is on its bar. Without grid positions (the road as distance along
     the cycle) each leg is a strip of bins."""
     from matplotlib.collections import LineCollection, PolyCollection
-    from matplotlib.colors import Normalize, PowerNorm
     from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
     panels = list(ROAD_PANELS)
@@ -1504,18 +1513,7 @@ def road_map(places, grid: dict, meta: dict, top: int = 5, roads=None) -> Figure
                             bbox={"fc": "white", "ec": "none", "alpha": 0.7, "pad": 1})  # fmt: skip
         ax.add_collection(PolyCollection(squares[~known], facecolors="0.85", edgecolors="none"))
         if known.any():
-            low, high = float(np.nanmin(values[known])), float(np.nanmax(values[known]))
-            high = high if high > low else low + 1e-12
-            typical = float(np.nanquantile(values[known], 0.98))
-            skewed = low >= 0 and high - low > 3 * max(typical - low, 1e-12)
-            norm = PowerNorm(0.5, low, high) if skewed else Normalize(low, high)
-            cells = PolyCollection(squares[known], array=values[known], cmap="viridis",
-                                   edgecolors="none", norm=norm)  # fmt: skip
-            ax.add_collection(cells)
-            bar = fig.colorbar(cells, ax=ax, shrink=0.8, pad=0.02)
-            bar.ax.yaxis.set_major_formatter(
-                matplotlib.ticker.FuncFormatter(lambda v, _p, f=fmt: f.format(v))
-            )
+            _road_cells(fig, ax, squares[known], values[known], fmt)
         else:
             _no_data(ax, f"no {title}")
         marks = sorted(zip(places["rank"][ranked], x[ranked], y[ranked], strict=True))
@@ -1551,6 +1549,25 @@ def road_map(places, grid: dict, meta: dict, top: int = 5, roads=None) -> Figure
         f"red: the {top} first segments to grade (numbered on the priority panel)",
     )
     return fig
+
+
+def _road_cells(fig: Figure, ax, squares, values, fmt: str) -> None:
+    """The segments that have a figure, coloured from the smallest to the largest (a
+    square-root scale where the largest stands far above the rest), with their bar."""
+    from matplotlib.collections import PolyCollection
+    from matplotlib.colors import Normalize, PowerNorm
+
+    low, high = float(np.nanmin(values)), float(np.nanmax(values))
+    high = high if high > low else low + 1e-12
+    typical = float(np.nanquantile(values, 0.98))
+    skewed = low >= 0 and high - low > 3 * max(typical - low, 1e-12)
+    norm = PowerNorm(0.5, low, high) if skewed else Normalize(low, high)
+    cells = PolyCollection(squares, array=values, cmap="viridis", edgecolors="none", norm=norm)
+    ax.add_collection(cells)
+    bar = fig.colorbar(cells, ax=ax, shrink=0.8, pad=0.02)
+    bar.ax.yaxis.set_major_formatter(
+        matplotlib.ticker.FuncFormatter(lambda v, _p, f=fmt: f.format(v))
+    )
 
 
 def _road_lines(roads, grid: dict, cx: float, cy: float) -> list:

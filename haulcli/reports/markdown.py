@@ -68,9 +68,28 @@ def render(
     PNGs beside it to embed (``figure``: one file, shown as stroke and pressure); with
     ``zone`` (an IANA name) the times also on that zone's clock, beside UTC; ``rows``
     the log's cycle rows (the cycles file's) for the haul-cycle section."""
-    cycle_rows = list(rows or [])
     figures = list(figures) or ([(figure, "stroke and pressure over time")] if figure else [])
-    figure = figures[0][0] if figures else None
+    lines = _opening(summary, zone)
+    lines += _events(summary, zone)
+    lines += _cycles(summary, list(rows or []), zone)
+    lines += _struts(summary)
+    if figures:
+        lines += [f"![{_text(figures[0][1])}]({_link(figures[0][0])})", ""]
+    lines += _quality(summary)
+    lines += _fatigue(summary.get("fatigue"))
+    if len(figures) > 1:
+        lines += ["## Figures", ""]
+        for name, alt in figures[1:]:
+            lines += [f"![{_text(alt)}]({_link(name)})", ""]
+    params = summary["parameters"]
+    lines += ["## Inputs: the parameters of the analysis", ""]
+    lines += _table(["parameter", "value"], [[k, _value(v)] for k, v in params.items()]) + [""]
+    return "\n".join(lines)
+
+
+def _opening(summary: dict, zone: str | None) -> list[str]:
+    """The title, the log's span and truck, what intervals can tell (a trend export),
+    and what was found."""
     source, params, quality = summary["input"], summary["parameters"], summary["quality"]
     local = ""
     if zone:
@@ -100,36 +119,43 @@ def render(
         ["", "found", "what to do"],
         [[marks[f.level], _text(f.what), _text(f.action or "–")] for f in findings(summary)],
     ) + [""]
+    return lines
+
+
+def _events(summary: dict, zone: str | None) -> list[str]:
+    """The deepest bottoming-out events."""
     events = summary["events"]["worst"]
     count = summary["events"]["count"]
-    lines += ["## Bottoming-out events", ""]
+    lines = ["## Bottoming-out events", ""]
     if not count:
-        lines += [f"None: the stroke stayed above {params['bottoming_threshold_m']} m.", ""]
-    else:
-        cells = [
-            [
-                e["position"],
-                str(e["start"]),
-                *([str(local_time(e["start"], zone))] if zone else []),
-                f"{e['duration_s']:g}",
-                f"{e['min_stroke_m']:.4f}",
-                f"{e['peak_pressure_kpa']:,.0f}",
-                "-" if e.get("cycle") is None else str(e["cycle"]),
-            ]
-            for e in events
+        threshold = summary["parameters"]["bottoming_threshold_m"]
+        return lines + [f"None: the stroke stayed above {threshold} m.", ""]
+    cells = [
+        [
+            e["position"],
+            str(e["start"]),
+            *([str(local_time(e["start"], zone))] if zone else []),
+            f"{e['duration_s']:g}",
+            f"{e['min_stroke_m']:.4f}",
+            f"{e['peak_pressure_kpa']:,.0f}",
+            "-" if e.get("cycle") is None else str(e["cycle"]),
         ]
-        headers = ["position", "start", *([f"start ({zone})"] if zone else [])]
-        headers += ["duration (s)", "min stroke (m)", "peak pressure (kPa)", "cycle"]
-        lines += _table(headers, cells)
-        if count > len(events):
-            lines += [
-                "",
-                f"The {len(events)} deepest of {count}, deepest first; the events file has "
-                "them all.",
-            ]
-        lines.append("")
-    lines += _cycles(summary, cycle_rows, zone)
-    lines += ["## Struts and tires", ""]
+        for e in events
+    ]
+    headers = ["position", "start", *([f"start ({zone})"] if zone else [])]
+    headers += ["duration (s)", "min stroke (m)", "peak pressure (kPa)", "cycle"]
+    lines += _table(headers, cells)
+    if count > len(events):
+        lines += [
+            "",
+            f"The {len(events)} deepest of {count}, deepest first; the events file has them all.",
+        ]
+    return lines + [""]
+
+
+def _struts(summary: dict) -> list[str]:
+    """Each position's struts and tires (and ground on oil sand) figures."""
+    lines = ["## Struts and tires", ""]
     for _, fields in field_groups(summary):
         headers = ["position"] + [f"{f.label} ({f.detail})" for f in fields]
         cells = [
@@ -137,13 +163,17 @@ def render(
             for position, entry in summary["positions"].items()
         ]
         lines += _table(headers, cells) + [""]
-    if figure:
-        lines += [f"![{_text(figures[0][1])}]({_link(figure)})", ""]
+    return lines
+
+
+def _quality(summary: dict) -> list[str]:
+    """The data quality: status, gaps, problem counts and dropped samples."""
+    quality = summary["quality"]
     gaps, seconds = quality.get("gaps", 0), quality.get("missing_seconds", 0)
     missing = f"{_plural(gaps, 'gap')} ({number(seconds)} {_s('second', seconds)} missing)"
-    if resolution:
+    if summary.get("resolution"):
         missing = f"{_plural(quality['problems'].get('gap', 0), 'gap')} between intervals"
-    lines += [
+    lines = [
         "## Data quality",
         "",
         f"Status **{quality['status']}**: {quality['errors']} errors, "
@@ -156,35 +186,33 @@ def render(
     dropped = quality.get("dropped_samples", {})
     if any(dropped.values()):
         lines += ["Dropped samples: " + ", ".join(f"{p} {n}" for p, n in dropped.items()), ""]
-    fatigue = summary.get("fatigue")
-    if fatigue:
-        label = fatigue["label"]
-        lines += [
-            "## Fatigue",
-            "",
-            f"Rainflow cycles and Miner damage on the truck's S-N curve (m = "
-            f"{fatigue['curve']['exponent']:g}): every damage is a **{label}**.",
-            "",
+    return lines
+
+
+def _fatigue(fatigue: dict | None) -> list[str]:
+    """Rainflow cycles and Miner damage per series, where the log has them."""
+    if not fatigue:
+        return []
+    label = fatigue["label"]
+    lines = [
+        "## Fatigue",
+        "",
+        f"Rainflow cycles and Miner damage on the truck's S-N curve (m = "
+        f"{fatigue['curve']['exponent']:g}): every damage is a **{label}**.",
+        "",
+    ]
+    headers = ["series", "cycles", label, "equivalent range (kN)", f"{label} per km"]
+    cells = [
+        [
+            name,
+            number(entry.get("cycles"), "{:,.1f}"),
+            number(entry.get("damage"), "{:.4g}"),
+            number(entry.get("equivalent_range_kn"), "{:,.1f}"),
+            number(entry.get("damage_per_km"), "{:.4g}"),
         ]
-        headers = ["series", "cycles", label, "equivalent range (kN)", f"{label} per km"]
-        cells = [
-            [
-                name,
-                number(entry.get("cycles"), "{:,.1f}"),
-                number(entry.get("damage"), "{:.4g}"),
-                number(entry.get("equivalent_range_kn"), "{:,.1f}"),
-                number(entry.get("damage_per_km"), "{:.4g}"),
-            ]
-            for name, entry in (fatigue.get("series") or {}).items()
-        ]
-        lines += _table(headers, cells) + [""]
-    if len(figures) > 1:
-        lines += ["## Figures", ""]
-        for name, alt in figures[1:]:
-            lines += [f"![{_text(alt)}]({_link(name)})", ""]
-    lines += ["## Inputs: the parameters of the analysis", ""]
-    lines += _table(["parameter", "value"], [[k, _value(v)] for k, v in params.items()]) + [""]
-    return "\n".join(lines)
+        for name, entry in (fatigue.get("series") or {}).items()
+    ]
+    return lines + _table(headers, cells) + [""]
 
 
 #: The 10/10/20 policy's clauses: failure key, what is checked, the limit.

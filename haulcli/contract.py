@@ -283,6 +283,25 @@ def round_number(value: float, name: str) -> float:
     return value if digits is None else float(np.round(value, digits)) + 0.0
 
 
+def rounded(value, name: str = ""):
+    """``value`` with every float in it rounded by the precision rule
+    (:func:`round_number`) for the key it sits under: a mapping's values by their keys
+    (those keyed by position, ``LF`` ..., by the mapping's own name), a list's items by
+    the list's; integers, booleans and text as they are."""
+    if isinstance(value, bool | np.bool_):
+        return value
+    if isinstance(value, float | np.floating):
+        return round_number(float(value), name)
+    if isinstance(value, Mapping):
+        return {
+            k: rounded(v, name if k in POSITIONS or not isinstance(k, str) else k)
+            for k, v in value.items()
+        }
+    if isinstance(value, list | tuple):
+        return [rounded(v, name) for v in value]
+    return value
+
+
 def number_text(value, name: str = "") -> str:
     """One number as every text of haulcli writes it: rounded by the precision rule for
     ``name`` (:func:`csv_digits`), in positional form (``0.0000503``, never ``5.03e-05``;
@@ -1326,18 +1345,20 @@ def summary(
     cycles: CyclesSummary | None = None,
     fatigue: FatigueSummary | None = None,
 ) -> Summary:
-    """The one place a summary is assembled (a failed log has no parameters or positions)."""
+    """The one place a summary is assembled (a failed log has no parameters or positions),
+    its results' numbers rounded by the precision rule (:func:`rounded`; the parameters
+    as given)."""
     out: Summary = {"schema_version": SCHEMA_VERSION, "input": input_info}
-    out["parameters"] = parameters
-    out["quality"] = quality
+    out["parameters"] = parameters  # the inputs as given: what a re-run is checked against
+    out["quality"] = rounded(quality)
     if positions is not None:
-        out["positions"] = positions
+        out["positions"] = rounded(positions)
     if events is not None:
-        out["events"] = {"count": len(events), "worst": worst_events(events)}
+        out["events"] = {"count": len(events), "worst": rounded(worst_events(events))}
     if cycles is not None:
-        out["cycles"] = cycles
+        out["cycles"] = rounded(cycles)
     if fatigue is not None:
-        out["fatigue"] = fatigue
+        out["fatigue"] = rounded(fatigue)
     out["problems"] = problems
     return out
 

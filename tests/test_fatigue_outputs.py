@@ -65,6 +65,11 @@ def _close(a, b, rel=1e-9):
     return a == pytest.approx(b, rel=rel, abs=1e-300)
 
 
+#: A damage or moment of the summary: to 6 significant digits (the precision rule), so
+#: within 5e-6 of it, and a ratio of two such within 1e-5.
+SUMMARY_REL = 1e-5
+
+
 # -- the counting primitive --------------------------------------------------------------
 
 
@@ -138,9 +143,11 @@ def test_the_log_counts_are_the_per_second_series_counted_directly(analyzed, log
         assert _close(whole.loc[name, "equivalent_range_kn"], eq)
         assert _close(whole.loc[name, "largest_range_kn"], cycles.ranges.max())
         block = summary["series"][name]
-        assert block["cycles"] == cycles.total and _close(block["damage"], CURVE.damage(cycles))
-        assert _close(block["equivalent_range_kn"], eq)
-        assert _close(block["moment"], float(np.sum(cycles.counts * cycles.ranges**3)))
+        assert block["cycles"] == cycles.total
+        assert _close(block["damage"], CURVE.damage(cycles), SUMMARY_REL)
+        assert block["equivalent_range_kn"] == pytest.approx(eq, abs=0.005)  # to 0.01 kN
+        moment = float(np.sum(cycles.counts * cycles.ranges**3))
+        assert _close(block["moment"], moment, SUMMARY_REL)
 
 
 def test_each_cycle_and_state_is_its_seconds_counted_on_their_own(analyzed, log):
@@ -230,10 +237,10 @@ def test_the_distance_is_the_speed_integrated_without_the_gaps(analyzed, log):
     cycles = damage[damage["cycle"].notna() & damage["state"].isna() & (damage["series"] == "LF")]
     assert cycles["distance_km"].sum() == pytest.approx(km, abs=5e-5)
     block = summary["fatigue"]["series"]["LR"]
-    assert _close(block["damage_per_km"], block["damage"] / km)
+    assert _close(block["damage_per_km"], block["damage"] / km, SUMMARY_REL)
     tonnes = summary["fatigue"]["tonnes"]
     assert tonnes == pytest.approx(summary["cycles"]["payload"]["mean_t"] * 4, rel=0.3)
-    assert _close(block["damage_per_t"], block["damage"] / tonnes)
+    assert _close(block["damage_per_t"], block["damage"] / tonnes, SUMMARY_REL)
 
 
 # -- independent of the chunks --------------------------------------------------------------
@@ -323,9 +330,11 @@ def test_pressures_scaled_by_k_scale_the_damage_by_k_to_the_m(log, tmp_path):
     for name in fatigue.SERIES:
         x, y = a["series"][name], b["series"][name]
         assert x["seconds"] == y["seconds"] and x["cycles"] == y["cycles"]
-        assert y["damage"] == pytest.approx(k**m * x["damage"], rel=1e-6)
-        assert y["moment"] == pytest.approx(k**m * x["moment"], rel=1e-6)
-        assert y["equivalent_range_kn"] == pytest.approx(k * x["equivalent_range_kn"], rel=1e-6)
+        assert y["damage"] == pytest.approx(k**m * x["damage"], rel=SUMMARY_REL)
+        assert y["moment"] == pytest.approx(k**m * x["moment"], rel=SUMMARY_REL)
+        # each to 0.01 kN in the summary: k times one within k x 0.005 + 0.005
+        eq = k * x["equivalent_range_kn"]
+        assert y["equivalent_range_kn"] == pytest.approx(eq, abs=0.005 * (1 + k))
 
 
 def test_the_built_in_curve_labels_every_damage_a_relative_index(analyzed, log):
@@ -532,7 +541,7 @@ def test_a_log_faster_than_1_hz_is_counted_at_its_own_rate(fast_log, tmp_path):
     for name, values in load_series(forces).items():
         cycles = count_cycles(values)  # the 10 Hz samples, counted directly
         assert summary["series"][name]["cycles"] == cycles.total
-        assert _close(summary["series"][name]["damage"], CURVE.damage(cycles))
+        assert _close(summary["series"][name]["damage"], CURVE.damage(cycles), SUMMARY_REL)
     # The per-second means see almost none of the 2.3 Hz vibration: counted at 1 Hz the
     # damage would be a small part of it.
     seconds = pd.read_parquet(tmp_path / "fast.seconds.parquet")

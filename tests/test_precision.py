@@ -125,6 +125,35 @@ def test_every_csv_holds_each_number_at_its_precision_and_one_boolean_spelling(b
     assert checked > 1000
 
 
+def _numbers(value, name=""):
+    """Every (key, float) of a summary, a position's values under their mapping's key."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            yield from _numbers(v, name if k in contract.POSITIONS else k)
+    elif isinstance(value, list):
+        for v in value:
+            yield from _numbers(v, name)
+    elif isinstance(value, float):
+        yield name, value
+
+
+def test_the_summary_s_results_are_at_their_units_precision(batch):
+    """Seen: the summary JSON held float noise (``"charge_ratio": 0.9919492359327785``).
+    Every result number of a log's and the fleet's summary is at the precision rule's
+    step for its key (the parameters, the inputs as given, aside)."""
+    import json
+
+    checked = 0
+    for path in sorted(batch.rglob("*.summary.json")):
+        summary = json.loads(path.read_text(encoding="utf-8"))
+        summary.pop("parameters", None)
+        summary.pop("options", None)  # the fleet's: the batch's options as given
+        for name, value in _numbers(summary):
+            assert value == contract.round_number(value, name), (path.name, name, value)
+            checked += 1
+    assert checked > 100
+
+
 def test_the_per_second_csv_is_the_parquet_within_half_a_step(batch, tmp_path):
     import pandas as pd
 

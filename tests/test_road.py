@@ -503,3 +503,32 @@ def test_a_rough_stretch_is_one_place_and_the_pothole_beside_it_the_next():
     assert list(places["priority"][first]) == [3.44, 3.07, 1.2, 1.0]
     assert (head[:13][places["priority"][:13] > 3.1] == 0).all()  # the stretch: one place
     assert head[-1] == -1  # no priority, no place
+
+
+def test_road_csv_writes_numbers_by_the_precision_rule(rigid):
+    """Seen: road.csv wrote 6 significant digits (``%.6g``), not the rule every other
+    CSV follows. Each number cell has at most the decimals contract.csv_digits gives
+    its column (coordinates to 0.1 m and 1e-7 degree), and no exponent form."""
+    import csv
+
+    from haulcli.contract import csv_digits
+
+    coordinates = {"x_m": 1, "y_m": 1, "distance_m": 1, "lon": 7, "lat": 7}
+    with open(rigid / "fleet" / "road.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows
+    checked = 0
+    for row in rows:
+        for column, cell in row.items():
+            try:
+                float(cell)
+            except ValueError:
+                continue
+            digits = coordinates.get(column, csv_digits(column))
+            if digits is None:
+                continue
+            assert "e" not in cell.lower(), (column, cell)
+            decimals = len(cell.partition(".")[2])
+            assert decimals <= digits, (column, cell, digits)
+            checked += 1
+    assert checked > len(rows)

@@ -80,7 +80,9 @@ def test_the_worst_cycles_are_the_cycles_file_s(logs):
     assert [w["cycle"] for w in worst["smallest_stroke"]] == [rows[i]["cycle"] for i in order]
     for w in worst["smallest_stroke"]:
         row = next(r for r in rows if r["cycle"] == w["cycle"])
-        assert w["min_stroke_m"] == row[f"min_stroke_m_{w['position']}"]
+        # the summary's to the precision rule's step (1e-5 m), the cycles file's exact
+        exact = row[f"min_stroke_m_{w['position']}"]
+        assert w["min_stroke_m"] == contract.round_number(exact, "min_stroke_m")
         assert w["bottoming_s"] == row[f"bottoming_s_{w['position']}"]
     smallest = min(p["min_stroke_m"] for p in summary["positions"].values())
     assert worst["smallest_stroke"][0]["min_stroke_m"] >= smallest

@@ -394,18 +394,17 @@ _DECIMALS = {"x_m": 1, "y_m": 1, "distance_m": 1, "lon": 7, "lat": 7}
 
 
 def _csv(frame) -> str:
-    """A table as CSV text: coordinates to :data:`_DECIMALS`, other floats to 6
-    significant digits (no float noise), blanks for missing values."""
-    import io
+    """A table as CSV text: coordinates to :data:`_DECIMALS`, other numbers by the
+    precision rule (:func:`haulcli.io.writers.rows_csv`), blanks for missing values."""
+    from haulcli.io.writers import rows_csv
 
     frame = frame.copy()
     for column, digits in _DECIMALS.items():
         if column in frame:
             values = frame[column]
             frame[column] = values.map(lambda v, d=digits: "" if v != v else f"{v:.{d}f}")
-    text = io.StringIO()
-    frame.to_csv(text, index=False, float_format="%.6g", lineterminator="\n")
-    return text.getvalue()
+    rows = frame.astype(object).where(frame.notna(), None).to_dict("records")
+    return rows_csv(rows, list(frame.columns))
 
 
 def road_tables(folder: Path, truck_id_from: str | None = None) -> list[tuple[Path, str]]:

@@ -73,10 +73,8 @@ STYLE: dict[RcKeyType, Any] = {
     "svg.fonttype": "path",
     "pdf.fonttype": 42,
     "path.simplify": True,
-    # glyphs drawn as the font has them, at whole pixels: FreeType's auto-hinter at
-    # eight times the width (matplotlib's default) is a fifth of a figure's drawing time
+    # glyphs drawn as the font has them: no pass of FreeType's auto-hinter over each
     "text.hinting": "no_hinting",
-    "text.hinting_factor": 1,
     "image.interpolation": "nearest",
     "legend.frameon": False,
 }

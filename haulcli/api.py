@@ -1254,16 +1254,19 @@ def draw_log(
     machine: str | None = None,
     plot: bool = False,
     report: bool = False,
+    display_units: str = "kpa",
 ) -> None:
     """The figures (``plot``) and the HTML and Markdown reports with their figures
-    (``report``) of a log :func:`analyze_log` analyzed into ``out`` (with ``seconds``
-    and ``machine`` as it was), beside its outputs, drawn from its envelopes; the files
-    are added to ``run.outputs``. A log the data stopped gets none."""
+    (``report``, their tables' pressures in ``display_units``: kpa, psi or bar) of a log
+    :func:`analyze_log` analyzed into ``out`` (with ``seconds`` and ``machine`` as it
+    was), beside its outputs, drawn from its envelopes; the files are added to
+    ``run.outputs``. A log the data stopped gets none."""
     if run.failed:
         return
     from haulcli.jobs import add_extras
 
-    add_extras(run, LogOutputs.of(run.file, Path(out), seconds, machine), plot, report)
+    paths = LogOutputs.of(run.file, Path(out), seconds, machine)
+    add_extras(run, paths, plot, report, display_units)
 
 
 def check_log(path: str, *, read: ReadOptions, max_gap: float = DEFAULT_MAX_GAP) -> LogRun:

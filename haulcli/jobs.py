@@ -887,12 +887,15 @@ def check_out_folder(out) -> Path:
     return out
 
 
-def add_extras(result: Result, paths: LogOutputs, plot: bool, report: bool) -> None:
+def add_extras(
+    result: Result, paths: LogOutputs, plot: bool, report: bool, units: str = "kpa"
+) -> None:
     """The figures (``--plot``) and the HTML and Markdown reports with their figures
-    (``--report``) of an analyzed log, beside its outputs, drawn from its envelopes."""
+    (``--report``, pressures in ``units``) of an analyzed log, beside its outputs, drawn
+    from its envelopes."""
     if not (plot or report):
         return
     from haulcli.reports.build import write_log_report
 
     # The summary as written, so the report is the one ``haulcli report`` makes later.
-    result.outputs += write_log_report(paths, html=report, markdown=report, png=True)
+    result.outputs += write_log_report(paths, html=report, markdown=report, png=True, units=units)

@@ -680,6 +680,7 @@ DisplayUnits = Annotated[
         "--display-units",
         metavar="<kpa|psi|bar>",
         rich_help_panel=OUTPUTS,
-        help="The pressures' unit in the --xlsx workbooks (named in their headers).",
+        help="The pressures' unit in the --xlsx workbooks, and in the tables and HTML and "
+        "Markdown pages of analyze and report (named in their headers); the files keep kPa.",
     ),
 ]

@@ -16,14 +16,14 @@ if TYPE_CHECKING:
     from haulcli.api import Problems
 
 
-def positions_tables(summary: Mapping[str, Any]) -> list[Table]:
+def positions_tables(summary: Mapping[str, Any], unit: str = "kpa") -> list[Table]:
     """Per-position extremes and bottoming counts of one analyzed log (and the ground's):
     a row per quantity and a column per position, so the table fits an 80-column
     terminal however many quantities it has; with ``--bands`` the ends of a quantity's
-    band are rows of their own under it."""
+    band are rows of their own under it; pressures in ``unit`` (``--display-units``)."""
     positions = summary["positions"]
     tables: list[Table] = []
-    for title, fields in api.summary_fields(summary):
+    for title, fields in api.summary_fields(summary, unit):
         table = Table(title=title)  # the log's name on a line of its own (log_name)
         table.add_column("")
         for position in positions:

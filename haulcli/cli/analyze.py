@@ -261,7 +261,10 @@ def analyze(
     results, unwritten = [], 0
     for path in files:
         current["file"] = path
-        result = _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as_json)
+        result = _analyze_one(
+            path, out, profile, options, read, fmt, (plot, report, display_units.value), quiet,
+            as_json,
+        )  # fmt: skip
         if result is None:
             unwritten += 1
             continue
@@ -296,10 +299,12 @@ def _workbooks(out, results, unit: str, silent: bool) -> None:
         say("wrote {}", ", ".join(str(p) for p in written))
 
 
-def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as_json):
-    """Analyze one log of the command and say what came of it; None where nothing of it
-    was written: an option this log contradicts (a ground mode it needs), or outputs that
-    could not be written (said on stderr; the other logs go on, and the exit is 1)."""
+def _analyze_one(path, out, profile, options, read, fmt, drawn, quiet, as_json):
+    """Analyze one log of the command and say what came of it (``drawn``: --plot,
+    --report and --display-units); None where nothing of it was written: an option this
+    log contradicts (a ground mode it needs), or outputs that could not be written (said
+    on stderr; the other logs go on, and the exit is 1)."""
+    plot, report, unit = drawn
     try:
         with _progress(path, quiet or as_json) as advance:
             result = api.analyze_log(
@@ -319,7 +324,10 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
         return None
     if not result.failed:
         try:
-            api.draw_log(result, out, seconds=fmt, machine=read.machine, plot=plot, report=report)
+            api.draw_log(
+                result, out, seconds=fmt, machine=read.machine, plot=plot, report=report,
+                display_units=unit,
+            )  # fmt: skip
         except OSError as exc:  # a full disk: the outputs stand, the figures cannot
             say(
                 "[bold red]Error:[/] {}: cannot write its figures and reports in {} ({}); "
@@ -343,7 +351,7 @@ def _analyze_one(path, out, profile, options, read, fmt, plot, report, quiet, as
     _report(result, quiet)
     if not quiet and not as_json and not result.failed:
         console.print(log_name(result.summary))
-        for table in positions_tables(result.summary):
+        for table in positions_tables(result.summary, unit):
             console.print(table)
         paths = LogOutputs.of(path, out, fmt, read.machine)
         rows = cycle_rows(result.summary, paths, limit=CYCLES_SHOWN)

@@ -245,11 +245,12 @@ def write_log_report(
     png: bool = True,
     summary: dict | None = None,
     timezone: str | None = None,
+    units: str = "kpa",
 ) -> list[Path]:
     """Figures, HTML and Markdown report of one log from its outputs in ``paths``,
     written into ``out`` (default the outputs' folder), local times in ``timezone``
-    beside UTC (default: the zone the log was read with, :func:`local_zone`); returns
-    the files written."""
+    beside UTC (default: the zone the log was read with, :func:`local_zone`), the
+    tables' pressures in ``units`` (``--display-units``); returns the files written."""
     from haulcli.io.writers import atomic_path, write_text
 
     out = Path(out) if out is not None else paths.folder
@@ -286,14 +287,16 @@ def write_log_report(
         from haulcli.reports.html import render_log
 
         target = LogOutputs(out, paths.stem).html
-        write_text(target, render_log(summary, images, truck, ground, rows, notes, env, zone))
+        write_text(
+            target, render_log(summary, images, truck, ground, rows, notes, env, zone, units)
+        )
         written.append(target)
     if markdown and ok:
         from haulcli.reports.markdown import render
 
         shown = [(i.name, i.alt) for i in images] if png else []
         target = LogOutputs(out, paths.stem).markdown
-        write_text(target, render(summary, figures=shown, zone=zone, rows=rows))
+        write_text(target, render(summary, figures=shown, zone=zone, rows=rows, unit=units))
         written.append(target)
     return written
 
@@ -336,8 +339,9 @@ def report_folder(
     it has ``fleet/``), into ``out`` (default the folder itself, mirrored below it); with
     ``only_stale``, a log whose report is newer than its outputs is left as it is (a
     batch re-run that skipped it); local times in ``timezone`` (default: each log's own
-    ``--timezone``, :func:`local_zone`); with ``xlsx`` each log's workbook and the
-    fleet's too (:mod:`haulcli.reports.workbook`, pressures in ``units``).
+    ``--timezone``, :func:`local_zone`); the tables' pressures in ``units``
+    (``--display-units``); with ``xlsx`` each log's workbook and the fleet's too
+    (:mod:`haulcli.reports.workbook`).
 
     Returns ``{"logs": [(summary path, [files])], "fleet": [files], "skipped": [...],
     "current": [summary paths left as they were]}``.
@@ -369,7 +373,7 @@ def report_folder(
         if only_stale and report_is_current(paths, target):
             current.append(path)
             continue
-        files = write_log_report(paths, target, summary=summary, timezone=timezone)
+        files = write_log_report(paths, target, summary=summary, timezone=timezone, units=units)
         if xlsx and (summary.get("quality") or {}).get("status") == "ok":
             from haulcli.reports.workbook import LOG_WORKBOOK, log_workbook
 

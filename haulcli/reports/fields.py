@@ -6,7 +6,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, NamedTuple
 
-from haulcli.contract import display_value, formatted
+from haulcli.contract import PRESSURE_UNITS, display_value, formatted
+
+#: A pressure as a table shows it in each ``--display-units``: its unit's label and
+#: format (whole psi are 7 kPa, a tenth of a bar 10 kPa: the tables' step in kPa).
+PRESSURE_SHOWN = {"kpa": ("kPa", "{:,.0f}"), "psi": ("psi", "{:,.0f}"), "bar": ("bar", "{:,.1f}")}
 
 
 class Field(NamedTuple):
@@ -16,9 +20,15 @@ class Field(NamedTuple):
     label: str
     detail: str
     fmt: str
+    scale: float = 1.0
+    """What the summary's number is multiplied by to be shown (a pressure in psi or bar)."""
 
     def show(self, value) -> str:
-        return "-" if value is None else number(value, self.fmt)
+        if value is None:
+            return "-"
+        if self.scale != 1.0 and isinstance(value, int | float) and not isinstance(value, bool):
+            value = value * self.scale
+        return number(value, self.fmt)
 
     def cell(self, entry: dict) -> str:
         """The value of this field in a position's summary entry, with its uncertainty
@@ -59,14 +69,34 @@ INTERVAL_POSITION_FIELDS = tuple(
 INTERVAL_OILSAND_FIELDS = tuple(f for f in OILSAND_FIELDS if f.key != "max_ground_strain_total")
 
 
-def field_groups(summary: Mapping[str, Any]) -> list[tuple[str, tuple[Field, ...]]]:
+def field_groups(
+    summary: Mapping[str, Any], unit: str = "kpa"
+) -> list[tuple[str, tuple[Field, ...]]]:
     """(title, fields) groups for a summary: struts and tires, and oil sand if analysed
-    (a trend export's intervals have fields of their own)."""
+    (a trend export's intervals have fields of their own); pressures shown in ``unit``
+    (``--display-units``: kpa, psi or bar)."""
     intervals = "resolution" in summary
     groups = [("struts and tires", INTERVAL_POSITION_FIELDS if intervals else POSITION_FIELDS)]
     if summary["parameters"]["ground"] == "oilsand":
         groups.append(("oil sand", INTERVAL_OILSAND_FIELDS if intervals else OILSAND_FIELDS))
-    return groups
+    if unit == "kpa":
+        return groups
+    return [(title, tuple(in_unit(f, unit) for f in fields)) for title, fields in groups]
+
+
+def in_unit(field: Field, unit: str) -> Field:
+    """``field`` shown in the pressure ``unit`` where it is a pressure (kPa), else as it is."""
+    if field.detail != "kPa":
+        return field
+    label, fmt = PRESSURE_SHOWN[unit]
+    return field._replace(detail=label, fmt=fmt, scale=1.0 / PRESSURE_UNITS[unit])
+
+
+def pressure(value_kpa, unit: str = "kpa") -> str:
+    """A pressure in kPa as a table cell in ``unit`` (:data:`PRESSURE_SHOWN`)."""
+    if isinstance(value_kpa, int | float) and not isinstance(value_kpa, bool):
+        value_kpa = value_kpa / PRESSURE_UNITS[unit]
+    return number(value_kpa, PRESSURE_SHOWN[unit][1])
 
 
 def number(value, fmt: str | None = None) -> str:

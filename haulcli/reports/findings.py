@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
-from haulcli.reports.fields import number
+from haulcli.reports.fields import PRESSURE_SHOWN, number, pressure
 
 #: What a strut's state asks of the maintenance crew.
 STRUT_ACTIONS = {
@@ -36,9 +36,10 @@ class Finding(NamedTuple):
     action: str = ""
 
 
-def findings(summary: dict[str, Any]) -> list[Finding]:
+def findings(summary: dict[str, Any], unit: str = "kpa") -> list[Finding]:
     """What a log's summary says, worst first: the data stopped, bottoming-out, the
-    10/10/20 verdict, the struts, placement and TKPH, the data's warnings."""
+    10/10/20 verdict, the struts, placement and TKPH, the data's warnings; pressures in
+    ``unit`` (``--display-units``)."""
     quality = summary["quality"]
     found: list[Finding] = []
     if quality.get("status") == "failed":
@@ -50,7 +51,7 @@ def findings(summary: dict[str, Any]) -> list[Finding]:
             Finding("bad", f"the data stopped the analysis{why}", "fix the log and run again")
         )
         return found
-    found += _bottoming(summary)
+    found += _bottoming(summary, unit)
     found += _cycles(summary)
     warnings = quality.get("warnings") or 0
     if warnings:
@@ -68,7 +69,7 @@ def findings(summary: dict[str, Any]) -> list[Finding]:
     return found
 
 
-def _bottoming(summary: dict[str, Any]) -> list[Finding]:
+def _bottoming(summary: dict[str, Any], unit: str = "kpa") -> list[Finding]:
     events = summary.get("events") or {}
     count, worst = events.get("count") or 0, events.get("worst") or []
     if not count or not worst:
@@ -84,7 +85,7 @@ def _bottoming(summary: dict[str, Any]) -> list[Finding]:
             f"{number(count)} bottoming-out event{'s' if count != 1 else ''}; the deepest "
             f"{deepest['position']} at {deepest['start']}{where}: "
             f"{number(deepest['min_stroke_m'], '{:.4f}')} m of stroke left at "
-            f"{number(deepest['peak_pressure_kpa'], '{:,.0f}')} kPa",
+            f"{pressure(deepest['peak_pressure_kpa'], unit)} {PRESSURE_SHOWN[unit][0]}",
             f"check the charge of {', '.join(positions)} and the road where it happened",
         )
     ]

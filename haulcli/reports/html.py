@@ -16,7 +16,7 @@ from typing import Any
 from haulcli.contract import local_time
 from haulcli.pipeline.policy import POLICY_KEYS
 from haulcli.profiles import POSITIONS
-from haulcli.reports.fields import field_groups, number
+from haulcli.reports.fields import PRESSURE_SHOWN, field_groups, number, pressure
 from haulcli.reports.findings import findings
 
 #: Cycles listed in a log's report; the cycles file has them all.
@@ -222,11 +222,11 @@ def _quality(summary: dict) -> dict:
     }
 
 
-def _positions(summary: dict) -> list[dict]:
+def _positions(summary: dict, unit: str = "kpa") -> list[dict]:
     if not summary.get("positions"):
         return []
     groups = []
-    for title, fields in field_groups(summary):
+    for title, fields in field_groups(summary, unit):
         groups.append(
             {
                 "title": title,
@@ -305,13 +305,17 @@ def _fatigue(summary: dict) -> dict | None:
 
 
 def render_log(
-    summary, images, truck=None, ground=None, rows=(), notes=(), env=None, zone=None
+    summary, images, truck=None, ground=None, rows=(), notes=(), env=None, zone=None, unit="kpa"
 ) -> str:
     """The HTML report of one log; with ``zone`` (an IANA name) its times also on that
-    zone's clock, beside UTC."""
+    zone's clock, beside UTC; the tables' pressures in ``unit`` (``--display-units``)."""
     params = summary.get("parameters") or {}
     source: dict[str, Any] = {"first": None, "last": None, **summary["input"]}
     events = summary.get("events") or {"count": 0, "worst": []}
+    shown = [
+        e | {"peak_pressure": pressure(e.get("peak_pressure_kpa"), unit)} for e in events["worst"]
+    ]
+    events = events | {"worst": shown}
     local = None
     if zone:
         local = {
@@ -331,12 +335,13 @@ def render_log(
         "truck": _truck(truck),
         "ground": _ground(params, ground),
         "quality": _quality(summary),
-        "positions": _positions(summary),
+        "positions": _positions(summary, unit),
+        "pressure_unit": PRESSURE_SHOWN[unit][0],
         "events": events,
         "threshold": params.get("bottoming_threshold_m"),
         "cycles": _cycles(summary, list(rows), zone),
         "fatigue": _fatigue(summary),
-        "findings": findings(summary),
+        "findings": findings(summary, unit),
         "local": local,
         "images": images,
         "notes": list(notes),

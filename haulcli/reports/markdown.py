@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from haulcli.contract import local_time
-from haulcli.reports.fields import field_groups, number
+from haulcli.reports.fields import PRESSURE_SHOWN, field_groups, number, pressure
 from haulcli.reports.findings import findings
 
 
@@ -63,16 +63,18 @@ def render(
     figures=(),
     zone: str | None = None,
     rows: list[dict] | None = None,
+    unit: str = "kpa",
 ) -> str:
     """The report as Markdown text; ``figures`` are (file name, alternative text) of the
     PNGs beside it to embed (``figure``: one file, shown as stroke and pressure); with
     ``zone`` (an IANA name) the times also on that zone's clock, beside UTC; ``rows``
-    the log's cycle rows (the cycles file's) for the haul-cycle section."""
+    the log's cycle rows (the cycles file's) for the haul-cycle section; the tables'
+    pressures in ``unit`` (``--display-units``: kpa, psi, bar)."""
     figures = list(figures) or ([(figure, "stroke and pressure over time")] if figure else [])
-    lines = _opening(summary, zone)
-    lines += _events(summary, zone)
+    lines = _opening(summary, zone, unit)
+    lines += _events(summary, zone, unit)
     lines += _cycles(summary, list(rows or []), zone)
-    lines += _struts(summary)
+    lines += _struts(summary, unit)
     if figures:
         lines += [f"![{_text(figures[0][1])}]({_link(figures[0][0])})", ""]
     lines += _quality(summary)
@@ -87,7 +89,7 @@ def render(
     return "\n".join(lines)
 
 
-def _opening(summary: dict, zone: str | None) -> list[str]:
+def _opening(summary: dict, zone: str | None, unit: str = "kpa") -> list[str]:
     """The title, the log's span and truck, what intervals can tell (a trend export),
     and what was found."""
     source, params, quality = summary["input"], summary["parameters"], summary["quality"]
@@ -117,12 +119,12 @@ def _opening(summary: dict, zone: str | None) -> list[str]:
     marks = {"bad": "**act**", "warn": "look", "ok": "ok"}
     lines += _table(
         ["", "found", "what to do"],
-        [[marks[f.level], _text(f.what), _text(f.action or "–")] for f in findings(summary)],
+        [[marks[f.level], _text(f.what), _text(f.action or "–")] for f in findings(summary, unit)],
     ) + [""]
     return lines
 
 
-def _events(summary: dict, zone: str | None) -> list[str]:
+def _events(summary: dict, zone: str | None, unit: str = "kpa") -> list[str]:
     """The deepest bottoming-out events."""
     events = summary["events"]["worst"]
     count = summary["events"]["count"]
@@ -137,13 +139,14 @@ def _events(summary: dict, zone: str | None) -> list[str]:
             *([str(local_time(e["start"], zone))] if zone else []),
             f"{e['duration_s']:g}",
             f"{e['min_stroke_m']:.4f}",
-            f"{e['peak_pressure_kpa']:,.0f}",
+            pressure(e["peak_pressure_kpa"], unit),
             "-" if e.get("cycle") is None else str(e["cycle"]),
         ]
         for e in events
     ]
     headers = ["position", "start", *([f"start ({zone})"] if zone else [])]
-    headers += ["duration (s)", "min stroke (m)", "peak pressure (kPa)", "cycle"]
+    headers += ["duration (s)", "min stroke (m)", f"peak pressure ({PRESSURE_SHOWN[unit][0]})"]
+    headers += ["cycle"]
     lines += _table(headers, cells)
     if count > len(events):
         lines += [
@@ -153,10 +156,10 @@ def _events(summary: dict, zone: str | None) -> list[str]:
     return lines + [""]
 
 
-def _struts(summary: dict) -> list[str]:
+def _struts(summary: dict, unit: str = "kpa") -> list[str]:
     """Each position's struts and tires (and ground on oil sand) figures."""
     lines = ["## Struts and tires", ""]
-    for _, fields in field_groups(summary):
+    for _, fields in field_groups(summary, unit):
         headers = ["position"] + [f"{f.label} ({f.detail})" for f in fields]
         cells = [
             [position] + [f.cell(entry) for f in fields]

@@ -53,7 +53,7 @@ def test_the_terminal_table_shows_pressures_in_the_unit(run, tmp_path, unit):
 @pytest.mark.parametrize("unit", ["psi", "bar", "kpa"])
 def test_the_reports_show_pressures_in_the_unit(analyzed, tmp_path, unit):
     out, summary = analyzed
-    api.write_reports(out, tmp_path / unit, display_units=unit)
+    api.report(out, tmp_path / unit, display_units=unit)
     markdown = (tmp_path / unit / "cycle.report.md").read_text(encoding="utf-8")
     html = (tmp_path / unit / "cycle.report.html").read_text(encoding="utf-8")
     label = {"psi": "psi", "bar": "bar", "kpa": "kPa"}[unit]

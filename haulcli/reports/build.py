@@ -12,12 +12,16 @@ import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from haulcli import contract
-from haulcli.contract import FLEET_FOLDER, FleetOutputs, LogOutputs
+from haulcli.contract import FLEET_FOLDER, FleetOutputs, LogOutputs, find_summaries
 from haulcli.errors import HaulError, UsageError
+from haulcli.io.cycle_file import cycle_rows
 from haulcli.profiles import POSITIONS
+
+if TYPE_CHECKING:
+    from haulcli.jobs import Result as LogRun
 
 #: The figures of a log: key (the file is ``<stem>.<key>.png``, the first ``<stem>.png``),
 #: heading, and the Markdown image's alternative text.
@@ -186,7 +190,7 @@ def figures_of(paths: LogOutputs, summary: dict | None = None) -> dict:
         return {}
     truck, _, _ = profiles(summary)
     env = read_envelopes(paths)
-    rows = contract.cycle_rows(summary, paths)
+    rows = cycle_rows(summary, paths)
     return log_figures(summary, env, truck, rows, read_rainflow(paths), paths)
 
 
@@ -272,7 +276,7 @@ def write_log_report(
             "no envelopes file beside the outputs: the figures over time need analyze to be "
             "run again with this haulcli"
         )
-    rows = contract.cycle_rows(summary, paths) if ok else []
+    rows = cycle_rows(summary, paths) if ok else []
     rainflow = read_rainflow(paths) if ok else None
     drawn = ok and (html or png)
     images = log_images(summary, env, truck, rows, paths.stem, rainflow, paths) if drawn else []
@@ -302,17 +306,6 @@ def write_log_report(
 
 
 # -- a folder of outputs ------------------------------------------------------------------
-
-
-def find_summaries(folder: Path) -> list[Path]:
-    """Every ``<stem>.summary.json`` below ``folder`` (not the fleet's), sorted."""
-    folder = Path(folder)
-    found = [
-        p
-        for p in folder.rglob(f"*{LogOutputs.SUMMARY}")
-        if FLEET_FOLDER not in p.relative_to(folder).parts[:-1]
-    ]
-    return sorted(found, key=lambda p: p.relative_to(folder).as_posix())
 
 
 def outputs_of(summary_path: Path) -> LogOutputs:
@@ -440,7 +433,7 @@ def write_reports(
         ``folder`` is not an output folder of analyze or batch.
     """
     from haulcli.io.times import zone
-    from haulcli.jobs import check_out_folder
+    from haulcli.io.writers import check_out_folder
 
     zone(timezone)
     _check_units(units)
@@ -622,3 +615,32 @@ def write_fleet_report(fleet: Path, out: Path, folder: Path, reports: dict | Non
     write_text(target, render_fleet(tables, _fleet_policy(tables), images, links))
     written.append(target)
     return written
+
+
+@dataclass(frozen=True)
+class BatchReports:
+    """The reports a batch draws (``batch --report``; a
+    :class:`haulcli.fleet.worker.Reporter`): each log's by the worker that analyzed it
+    (:func:`write_log_report`), the stale ones' and the fleet's at the end
+    (:func:`report_folder`)."""
+
+    def log(self, outputs: LogOutputs) -> list[Path]:
+        return write_log_report(outputs)
+
+    def is_current(self, outputs: LogOutputs, folder: Path) -> bool:
+        return report_is_current(outputs, folder)
+
+    def folder(self, out: Path, only_stale: bool) -> dict:
+        return report_folder(out, only_stale=only_stale)
+
+
+def add_extras(result: LogRun, plot: bool, report: bool, units: str = "kpa") -> None:
+    """The figures (``--plot``) and the HTML and Markdown reports with their figures
+    (``--report``, their tables' pressures in ``units``) of a log analyzed into a
+    folder, beside its outputs, drawn from its envelopes (a log the data stopped gets
+    none)."""
+    if not (plot or report) or result.failed or result.paths is None:
+        return
+    paths = result.paths
+    # The summary as written, so the report is the one ``haulcli report`` makes later.
+    result.outputs += write_log_report(paths, html=report, markdown=report, png=True, units=units)

@@ -2,13 +2,13 @@
 
 ``haulcli calibrate-payload`` analyzes a truck's logs as ``analyze`` does (the same
 reader, screen and :class:`~haulcli.pipeline.Analysis`, :func:`haulcli.jobs.
-analyze_in_memory`), with the profile's ``payload_calibration`` set to 1, and takes the
+analyze_log` in memory), with the profile's ``payload_calibration`` set to 1, and takes the
 whole cycles whose loading the logs hold (:meth:`~haulcli.pipeline.cycles.table.
 CycleTable.whole_loads`). Each gives a strut payload (and its front and rear parts);
 the reference is the logs' on-board payload channel over the same loaded travel, or
 weighbridge tickets matched to the cycles by time (:func:`read_tickets`,
 :func:`match_tickets`). :func:`~haulcli.pipeline.payload_fit.fit_factor` fits the factor
-robustly, and :func:`calibrate` puts it into a copy of the profile, which
+robustly, and :func:`fit_payload` puts it into a copy of the profile, which
 :func:`~haulcli.profiles.truck.truck_toml` writes for ``--truck FILE``.
 
 A ticket is never guessed onto a cycle: one that falls in no cycle of its truck's logs,
@@ -258,10 +258,13 @@ def log_cycles(
     HaulError
         The data stopped the analysis (the first error named).
     """
-    from haulcli.fleet.worker import log_truck_id
-    from haulcli.jobs import analyze_in_memory
+    from haulcli.io.truck_id import log_truck_id
+    from haulcli.jobs import analyze_log
 
-    result, analysis = analyze_in_memory(path, uncalibrated(truck), options, read, progress)
+    result = analyze_log(
+        path, None, uncalibrated(truck), options, read, "none", progress, intervals=False
+    )
+    analysis = result.analysis
     if analysis is None:
         listed = [p for p in result.problems.listed if p.severity == "error"]
         first = listed[0].message if listed else "see haulcli check"
@@ -556,7 +559,7 @@ class Calibration:
         }
 
 
-def calibrate(
+def fit_payload(
     logs: list[LogCycles],
     base: Truck,
     tickets: list[Ticket] | None = None,

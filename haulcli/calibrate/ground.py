@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from haulcli.contract import parse_time
 from haulcli.errors import HaulError, UsageError
+from haulcli.io.times import parse_time
 from haulcli.pipeline import Analysis, Options
 from haulcli.profiles import POSITIONS, Ground, Truck
 
@@ -236,7 +236,7 @@ def _check_identifiable(measurements: list[Measurement], fit: tuple[str, ...]) -
         )
 
 
-def calibrate(
+def fit_ground(
     measurements: list[Measurement],
     truck: Truck,
     base: Ground,

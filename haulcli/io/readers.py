@@ -156,7 +156,8 @@ class LogReader:
         self._error: HaulError | None = None
         self._ahead = self._peek()
         if self._long is None and _newest_first(self._ahead):
-            self._ahead = self._oldest_first()
+            read = _oldest_first(self._ahead, self._converted, problems, self.columns["time"])
+            self._ahead, self._error = read
         self.rate_hz = _rate_of(self._ahead, self._long is not None)
 
     def _fail(self, error: ReadError) -> NoReturn:
@@ -223,26 +224,6 @@ class LogReader:
         except HaulError as exc:
             self._error = exc  # recorded; raised when chunks() reaches it
         return ahead
-
-    def _oldest_first(self) -> list:
-        """A newest-first export read whole and sorted by time (stably: repeats keep
-        their order), with a warning saying so; its rows keep their lines' numbers."""
-        pieces = [c for c in self._ahead if len(c)]
-        try:
-            pieces += [c for c in self._converted if len(c)]
-        except HaulError as exc:
-            self._error = exc  # recorded; raised when chunks() reaches it
-        whole = pieces[0]
-        for piece in pieces[1:]:
-            whole = rate.concat(whole, piece)
-        order = np.argsort(whole.seconds, kind="stable")
-        self.problems.add(
-            "newest-first",
-            f"the log runs newest first ({len(order)} rows, each before the one above it): "
-            "read sorted by time, oldest first",
-            column=self.columns["time"],
-        )
-        return [_in_order(whole, order)]
 
     def _pieces(self) -> Iterator:
         while self._ahead:
@@ -355,6 +336,29 @@ def _newest_first(pieces: list) -> bool:
     steps = np.diff(seconds[np.isfinite(seconds)])
     steps = steps[steps != 0]
     return steps.size >= 2 and np.count_nonzero(steps < 0) >= NEWEST_FIRST * steps.size
+
+
+def _oldest_first(ahead: list, rest, problems: Problems, column: str):
+    """A newest-first export read whole (the chunks ``ahead``, then the ``rest``) and
+    sorted by time (stably: repeats keep their order), with a warning saying so; its
+    rows keep their lines' numbers. Returns ([the sorted chunk], the error that stopped
+    the reading or None: raised when the chunks reach it)."""
+    pieces, error = [c for c in ahead if len(c)], None
+    try:
+        pieces += [c for c in rest if len(c)]
+    except HaulError as exc:
+        error = exc
+    whole = pieces[0]
+    for piece in pieces[1:]:
+        whole = rate.concat(whole, piece)
+    order = np.argsort(whole.seconds, kind="stable")
+    problems.add(
+        "newest-first",
+        f"the log runs newest first ({len(order)} rows, each before the one above it): "
+        "read sorted by time, oldest first",
+        column=column,
+    )
+    return [_in_order(whole, order)], error
 
 
 def _in_order(chunk: Chunk, order: np.ndarray) -> Chunk:

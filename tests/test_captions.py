@@ -1,0 +1,218 @@
+"""Every figure's words against a case whose answer is known, so that a caption, title or
+legend pointing the wrong way fails: the sample generator's scenarios (``haulcli sample
+--scenario``: haul, overload, off-centre, leak; what each does is in haulcli.synth: an
+overload loads 112-117 % and 121-125 % of the target in cycles 2 and 4 of every 5, an
+off-centre load moves the left or front share by 0.07-0.10 every third cycle, a leak
+takes 7 % of LR's gas a cycle), the per-second table the figure does not read (its
+envelopes and cycle rows are separate outputs), the thesis's tables and the two-mass
+model's own run. The fleet's strut-charge and payload figures are tested in
+test_batch.py."""
+
+from __future__ import annotations
+
+import re
+
+import matplotlib.colors
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from haulcli import api
+from haulcli.contract import LogOutputs
+from haulcli.profiles import POSITIONS
+from haulcli.reports import build
+
+SCENARIOS = ("haul", "overload", "off-centre", "leak")
+
+
+def _text(fig) -> str:
+    return " | ".join(t.get_text() for t in fig.findobj(lambda a: hasattr(a, "get_text")))
+
+
+@pytest.fixture(scope="module")
+def batch(tmp_path_factory):
+    """Four trucks, a scenario each (T1 haul, T2 overload, T3 off-centre, T4 leak), five
+    haul cycles a log, batched with their per-second tables."""
+    logs = tmp_path_factory.mktemp("logs")
+    for n, scenario in enumerate(SCENARIOS, start=1):
+        api.sample(logs / f"T{n}_{scenario}.csv", cycles=5, seed=n, scenario=scenario)
+    out = tmp_path_factory.mktemp("out")
+    api.batch(logs, out=out, truck_id_from=r"^(T\d+)_", jobs=1, seconds="parquet")
+    return out
+
+
+@pytest.fixture(scope="module")
+def drawn(batch):
+    """Each scenario's log figures by key, and its per-second table."""
+    made = {}
+    for n, scenario in enumerate(SCENARIOS, start=1):
+        paths = LogOutputs(batch, f"T{n}_{scenario}")
+        table = pq.read_table(paths.seconds).to_pandas()
+        made[scenario] = (build.figures_of(paths), table)
+    return made
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_the_strut_figure_gives_each_position_s_bottoming_seconds(drawn, scenario):
+    """Each stroke panel says how many seconds its strut spent below the threshold: the
+    per-second table's count of them, on the panel of that position."""
+    figures, table = drawn[scenario]
+    fig = figures["struts"]
+    for k, position in enumerate(POSITIONS):
+        seconds = int(table.loc[table["position"] == position, "bottoming_out"].sum())
+        panel = fig.axes[2 * k + 1]
+        said = panel.get_title(loc="right")
+        assert position in panel.get_ylabel() and "stroke" in panel.get_ylabel()
+        assert said == (f"{seconds} s bottoming" if seconds else "no bottoming"), position
+    total = int(table["bottoming_out"].sum())
+    assert f"bottoming ({total} s)" in _text(fig)
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_the_worst_seconds_figure_names_the_deepest_and_the_highest(drawn, scenario):
+    """The title names the position and time of the smallest stroke and of the highest
+    g-level of the whole per-second table."""
+    figures, table = drawn[scenario]
+    words = _text(figures["worst"])
+    deepest = table.loc[table["stroke_m"].idxmin()]
+    highest = table.loc[table["g_level"].idxmax()]
+    when = deepest["time"].strftime("%Y-%m-%d %H:%M:%S")
+    if table["bottoming_out"].any():
+        said = re.search(r"Deepest bottoming: (\w\w) ([\d.]+) m at ([\d-]+ [\d:]+) UTC", words)
+        assert said is not None, words
+        assert said[1] == deepest["position"] and said[3] == when
+        assert float(said[2]) == pytest.approx(deepest["stroke_m"], abs=5e-5)
+    said = re.search(r"Highest g-level: (\w\w) ([\d.]+) g at ([\d-]+ [\d:]+) UTC", words)
+    assert said is not None, words
+    assert said[1] == highest["position"]
+    assert said[3] == highest["time"].strftime("%Y-%m-%d %H:%M:%S")
+    assert float(said[2]) == pytest.approx(highest["g_level"], abs=0.005)
+
+
+def test_the_cycle_figure_marks_the_overloads_and_no_other_load(drawn):
+    """The overloading truck's loads over 110 % and 120 % are named in the legend and
+    drawn above those lines; the well-loaded truck's figure names none."""
+    overload = _text(drawn["overload"][0]["cycles"])
+    assert "load over 120 %" in overload and "load over 110 %" in overload
+    for scenario in ("haul", "leak"):
+        words = _text(drawn[scenario][0]["cycles"])
+        assert "load over 110 %" not in words and "load over 120 %" not in words
+    fig = drawn["overload"][0]["cycles"]
+    payload = fig.axes[0]
+    target = next(
+        line.get_ydata()[0] for line in payload.get_lines() if line.get_label() == "target 345 t"
+    )
+    over = [
+        np.asarray(line.get_ydata(), float)
+        for line in payload.get_lines()
+        if line.get_label().startswith("load over 120")
+    ]
+    assert over and all((y > 1.2 * target).all() for y in over)
+
+
+def test_the_placement_panel_shows_the_off_centre_loads_off_the_ideal(drawn):
+    """The off-centre truck's left (or front) shares stand 0.07-0.10 off the ideal line
+    drawn beside them every third cycle; the well-placed truck's stay within 0.04."""
+
+    def worst_offset(scenario: str) -> float:
+        panel = drawn[scenario][0]["cycles"].axes[1]
+        lines = {line.get_label(): line for line in panel.get_lines()}
+        offsets = []
+        for share in ("front share", "left share"):
+            ideal = next(v for k, v in lines.items() if k.startswith("ideal") and v.get_color()
+                         == lines[share].get_color()).get_ydata()[0]  # fmt: skip
+            y = np.asarray(lines[share].get_ydata(), float)
+            offsets.append(np.nanmax(np.abs(y - ideal)))
+        return max(offsets)
+
+    assert worst_offset("off-centre") > 0.06
+    assert worst_offset("haul") < 0.04
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_the_rainflow_legend_puts_the_damage_where_the_load_is(drawn, scenario):
+    """The legend's totals are the per-second forces' damage ranking: the rear struts
+    carry two thirds of the load, so each rear strut's total is above each front one's."""
+    words = _text(drawn[scenario][0]["rainflow"])
+    totals = {
+        p: float(m[1])
+        for p in POSITIONS
+        if (m := re.search(rf"{p}: [a-z ]+ \(total ([\d.e+-]+)\)", words))
+    }
+    assert set(totals) == set(POSITIONS), words
+    assert min(totals["LR"], totals["RR"]) > max(totals["LF"], totals["RF"])
+
+
+def test_the_tire_and_stroke_figures_name_the_truck_s_ratings(drawn):
+    """The g-level line is at the profile's rated load, the threshold at its S_min."""
+    from haulcli.profiles import load_truck
+
+    truck = load_truck("cat-797b")
+    figures, _ = drawn["haul"]
+    assert f"rated load (1 g = {truck.tire.rated_load_kn:g} kN a tire)" in _text(figures["tires"])
+    threshold = f"bottoming threshold {truck.bottoming_threshold_m:g} m"
+    assert threshold in _text(figures["stroke-deflection"])
+    assert threshold in _text(figures["struts"])
+
+
+def test_the_fleet_bottoming_and_damage_figures_rank_the_overloading_truck_first(batch):
+    """The overloading truck (T2) bottoms and accumulates damage the most: its bars are
+    the tallest, its damage line ends highest on the rear struts."""
+    tables = build.read_fleet(batch / "fleet")
+    made, _ = build.fleet_figures(tables)
+    bars = made["bottoming"].axes[0]
+    trucks = [t.get_text() for t in bars.get_xticklabels()]
+    heights = np.zeros(len(trucks))
+    for patch in bars.patches:
+        heights[int(round(patch.get_x() + patch.get_width() / 2))] += patch.get_height()
+    logs = {str(r["truck_id"]): r for r in tables["logs"]}
+    expected = [sum(logs[t][f"bottoming_seconds_{p}"] for p in POSITIONS) for t in trucks]
+    assert heights.tolist() == pytest.approx(expected)
+    damage = made["damage"]
+    truck_of = {
+        matplotlib.colors.to_hex(h.get_color()): h.get_label()
+        for h in damage.legends[0].legend_handles
+    }
+    for ax in damage.axes:
+        if not ax.get_title().startswith(("LR", "RR")):
+            continue
+        ends = {
+            truck_of[matplotlib.colors.to_hex(line.get_color())]: line.get_ydata()[-1]
+            for line in ax.get_lines()
+        }
+        assert set(ends) == {"T1", "T2", "T3", "T4"}
+        assert max(ends, key=lambda t: ends[t]) == "T2", ends
+
+
+def test_the_validation_figure_counts_the_checks_within_tolerance():
+    """Its strip's title is the thesis checks' own count."""
+    from haulcli.reports import figures
+    from haulcli.thesis import validation_checks
+
+    checks = validation_checks()
+    fig = figures.model_validation(checks)
+    ok = sum(1 for c in checks if c.ok)
+    assert f"every check: {ok} of {len(checks)} within tolerance" in _text(fig)
+
+
+def test_the_simulation_figure_says_when_the_strut_bottoms_and_when_it_does_not():
+    """A 0.3 m bump under a rear strut carrying its tires' rated load (2 x 1040 kN)
+    bottoms it, the run's own stroke says when; a 1 cm bump does not, and the figure
+    says so."""
+    from haulcli.pipeline import simulation
+    from haulcli.profiles import load_truck
+    from haulcli.reports import figures
+
+    truck = load_truck("cat-797b")
+    for height, bottoms in ((0.3, True), (0.01, False)):
+        setup = simulation.setup(truck, "LR", 2 * truck.tire.rated_load_kn, False)
+        run = simulation.run(setup, api.road_input(bump_m=height))
+        table = run.table
+        fig = figures.two_mass_run(table, setup.threshold, "run", stop_force=run.stop_force)
+        said = fig.axes[1].get_title(loc="right")
+        below = np.flatnonzero(table["stroke_m"].to_numpy(float) < setup.threshold)
+        if bottoms:
+            assert below.size, height
+            assert said.startswith(f"bottoms out at {table['time_s'].iloc[below[0]]:.3f} s")
+        else:
+            assert not below.size and said == "no bottoming"

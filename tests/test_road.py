@@ -545,3 +545,29 @@ def test_road_csv_writes_numbers_by_the_precision_rule(rigid):
             assert decimals <= digits, (column, cell, digits)
             checked += 1
     assert checked > len(rows)
+
+
+def _road_figures(out):
+    from haulcli.reports import build, figures
+
+    road = build.read_fleet(out / "fleet")["road"]
+    meta = {"log": "fleet"}
+    made = figures.road_map(road["places"], road["grid"], meta, roads=road.get("roads"))
+    return road, made, figures.road_trend(road["rows"], road["places"], meta)
+
+
+def test_the_road_map_numbers_the_pothole_first_and_the_trend_shows_the_grading(rigid):
+    """The map's priority panel puts its "1" on the planted pothole (the first place to
+    grade); the day-by-day figure's lines, which its caption says fall where a grader
+    worked, fall on the rough stretch graded from day 1 (to under half)."""
+    road, road_map, trend = _road_figures(rigid)
+    places = road["places"]
+    cx, cy = np.nanmean(places["x_m"].to_numpy(float)), np.nanmean(places["y_m"].to_numpy(float))
+    priority = next(ax for ax in road_map.axes if ax.get_title().startswith("priority"))
+    (first,) = [t for t in priority.texts if t.get_text() == "1"]
+    assert _near({"x_m": first.xy[0] + cx, "y_m": first.xy[1] + cy}, "pothole")
+    assert "a grader's work shows as a fall" in " ".join(t.get_text() for t in trend.texts)
+    lines = [line for line in trend.axes[0].get_lines() if len(line.get_ydata()) == 2]
+    assert lines
+    fell = [float(y[1]) < 0.5 * float(y[0]) for y in (line.get_ydata() for line in lines)]
+    assert sum(fell) >= len(lines) - 1  # the roughest segments: the graded stretch

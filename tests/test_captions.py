@@ -216,3 +216,25 @@ def test_the_simulation_figure_says_when_the_strut_bottoms_and_when_it_does_not(
             assert said.startswith(f"bottoms out at {table['time_s'].iloc[below[0]]:.3f} s")
         else:
             assert not below.size and said == "no bottoming"
+
+
+def test_the_interval_figure_gives_each_position_s_bottoming_intervals(run, tmp_path):
+    """A trend export of an overloading truck: each stroke panel says how many of its
+    intervals reached the threshold (their minimum stroke below it): the rear struts,
+    which carry the overload, do; the front ones do not, and say so."""
+    log = tmp_path / "trend.csv"
+    api.sample(log, cycles=4, seed=1, layout="trend", scenario="overload")
+    assert run("analyze", log, "--out", tmp_path / "out", "-q").exit_code == 0
+    paths = LogOutputs(tmp_path / "out", "trend")
+    fig = build.figures_of(paths)["intervals"]
+    table = pq.read_table(paths.intervals).to_pandas()
+    threshold = 0.025  # the cat-797b profile's S_min
+    assert f"bottoming threshold {threshold:g} m" in _text(fig)
+    counts = {}
+    for k, position in enumerate(POSITIONS):
+        mine = table[table["position"] == position]
+        counts[position] = int((mine["stroke_m_min"] < threshold).sum())
+        said = fig.axes[2 * k + 1].get_title(loc="right")
+        n = counts[position]
+        assert said == (f"{n} interval{'s' if n != 1 else ''} bottoming" if n else "no bottoming")
+    assert counts["LR"] and counts["RR"] and not counts["LF"] and not counts["RF"]

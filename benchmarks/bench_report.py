@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / "bench_output"
 os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 #: The haulcli before the report's figures' text was drawn unhinted. Measured on 2 busy
-#: CPUs (load 10): 2.10 s a log before, 1.98 s after (0.94).
+#: CPUs (load 8-10), 4-cycle logs: 2.06 s a log before, 1.79 s after (0.87).
 BEFORE = "4fcff84682517c43f92e4c530f7f7fb8ba361e39"
 SCENARIOS = ("field", "leak", "overload", "off-centre")
 

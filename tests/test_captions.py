@@ -238,3 +238,32 @@ def test_the_interval_figure_gives_each_position_s_bottoming_intervals(run, tmp_
         n = counts[position]
         assert said == (f"{n} interval{'s' if n != 1 else ''} bottoming" if n else "no bottoming")
     assert counts["LR"] and counts["RR"] and not counts["LF"] and not counts["RF"]
+
+
+def test_the_sweep_figure_names_the_smallest_bump_that_bottoms_the_strut():
+    """A sweep of bump height under a rear strut at its tires' rated load: the figure's
+    words give the smallest height that bottoms it, between the sweep's last run that
+    does not and its first that does; a sweep of small bumps says no run bottoms out."""
+    from haulcli.pipeline import simulation
+    from haulcli.profiles import load_truck
+    from haulcli.reports import figures
+
+    truck = load_truck("cat-797b")
+    force = 2 * truck.tire.rated_load_kn
+    road = api.road_input(bump_m=0.1)
+    for heights, bottoms in (([0.005, 0.01, 0.05, 0.1], True), ([0.002, 0.005], False)):
+        found = simulation.sweep(truck, "LR", "bump", heights, road, force=force)
+        fig = figures.two_mass_sweep(
+            found.rows, found.name, found.unit, truck.bottoming_threshold_m,
+            found.threshold, "sweep",
+        )  # fmt: skip
+        said = fig.axes[0].get_title(loc="right")
+        flags = [r["bottoms_out"] for r in found.rows]
+        if not bottoms:
+            assert not any(flags) and said == "no run bottoms out"
+            continue
+        first = flags.index(True)
+        assert first > 0 and not any(flags[:first])
+        value = re.search(r"smallest bump that bottoms the strut: ([\d.]+) m", said)
+        assert value is not None, said
+        assert heights[first - 1] < float(value[1]) <= heights[first]

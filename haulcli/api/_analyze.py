@@ -176,11 +176,14 @@ class Result:
         self.summary["outputs"] = json.loads(_json(self._run.summary.get("outputs") or {}))
         return written
 
-    def draw(self, *, plot: bool = False, report: bool = False) -> list[Path]:
+    def draw(
+        self, *, plot: bool = False, report: bool = False, display_units: str = "kpa"
+    ) -> list[Path]:
         """The figures (``plot``) and the HTML and Markdown reports with their figures
-        (``report``) of a log written into a folder, beside its outputs, drawn from its
-        envelopes as ``analyze --plot`` and ``--report`` draw them; the files are added
-        to :attr:`files` and returned. A log the data stopped gets none.
+        (``report``, their tables' pressures in ``display_units``: kpa, psi or bar) of a
+        log written into a folder, beside its outputs, drawn from its envelopes as
+        ``analyze --plot`` and ``--report`` draw them; the files are added to
+        :attr:`files` and returned. A log the data stopped gets none.
 
         Raises
         ------
@@ -194,7 +197,7 @@ class Result:
         from haulcli.reports.build import add_extras
 
         before = len(self._run.outputs)
-        add_extras(self._run, plot, report)
+        add_extras(self._run, plot, report, display_units)
         return self._run.outputs[before:]
 
     def plot(self, *which: str) -> dict[str, Any]:

@@ -201,8 +201,9 @@ def analyze(
     for path in files:
         current["file"] = path
         result = _analyze_one(
-            path, out, profile, options, read, seconds.value, plot, report, quiet, as_json
-        )
+            path, out, profile, options, read, seconds.value, (plot, report, display_units.value),
+            quiet, as_json,
+        )  # fmt: skip
         if result is None:
             unwritten += 1
             continue
@@ -226,10 +227,12 @@ def _workbooks(out, results, unit: str, silent: bool) -> None:
         say("wrote {}", ", ".join(str(p) for p in written))
 
 
-def _analyze_one(path, out, profile, options, read, seconds: str, plot, report, quiet, as_json):
-    """Analyze one log of the command and say what came of it; None where nothing of it
-    was written: an option this log contradicts (a ground mode it needs), or outputs that
-    could not be written (said on stderr; the other logs go on, and the exit is 1)."""
+def _analyze_one(path, out, profile, options, read, seconds: str, drawn, quiet, as_json):
+    """Analyze one log of the command and say what came of it (``drawn``: --plot,
+    --report and --display-units); None where nothing of it was written: an option this
+    log contradicts (a ground mode it needs), or outputs that could not be written (said
+    on stderr; the other logs go on, and the exit is 1)."""
+    plot, report, unit = drawn
     try:
         with _progress(path, quiet or as_json) as advance:
             try:
@@ -254,7 +257,7 @@ def _analyze_one(path, out, profile, options, read, seconds: str, plot, report, 
         return None
     if not result.failed:
         try:
-            result.draw(plot=plot, report=report)
+            result.draw(plot=plot, report=report, display_units=unit)
         except OSError as exc:  # a full disk: the outputs stand, the figures cannot
             say(
                 "[bold red]Error:[/] {}: cannot write its figures and reports in {} ({}); "
@@ -269,7 +272,7 @@ def _analyze_one(path, out, profile, options, read, seconds: str, plot, report, 
             _notes(result, path)
     _report(result, quiet)
     if not quiet and not as_json and not result.failed:
-        _print_log(result)
+        _print_log(result, unit)
     return result
 
 
@@ -284,10 +287,11 @@ def _notes(result: Result, path: str) -> None:
             err_console.print(f"[yellow]Warning:[/] {escape(f'{path}: {text}')}", highlight=False)
 
 
-def _print_log(result: Result) -> None:
-    """An analyzed log on the terminal: its positions, its cycles, its quality, its files."""
+def _print_log(result: Result, unit: str = "kpa") -> None:
+    """An analyzed log on the terminal: its positions (pressures in ``unit``), its
+    cycles, its quality, its files."""
     console.print(log_name(result.summary))
-    for table in positions_tables(result.summary):
+    for table in positions_tables(result.summary, unit):
         console.print(table)
     assert result.paths is not None  # analyzed into out
     rows = api.cycle_rows(result.summary, result.paths, limit=CYCLES_SHOWN)

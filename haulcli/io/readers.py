@@ -22,6 +22,7 @@ from collections.abc import Generator, Iterator
 from typing import NoReturn
 
 import numpy as np
+import pyarrow as pa
 
 from haulcli.errors import HaulError, UsageError
 from haulcli.io import plan, rate
@@ -37,6 +38,10 @@ from haulcli.io.trend import TrendExport
 from haulcli.io.validation import Problems, ReadError
 
 __all__ = ["BATCH_ROWS", "CSV_BLOCK_BYTES", "TIME_TYPE", "Chunk", "LogReader", "parse_column_map"]
+
+#: The share of a log's first steps that step back for it to be read as a newest-first
+#: export (sorted, with a warning) rather than a forward log whose clock stepped back.
+NEWEST_FIRST = 0.9
 
 
 def check_resample(method: str | None) -> None:
@@ -150,6 +155,9 @@ class LogReader:
         self._converted = self._convert()
         self._error: HaulError | None = None
         self._ahead = self._peek()
+        if self._long is None and _newest_first(self._ahead):
+            read = _oldest_first(self._ahead, self._converted, problems, self.columns["time"])
+            self._ahead, self._error = read
         self.rate_hz = _rate_of(self._ahead, self._long is not None)
 
     def _fail(self, error: ReadError) -> NoReturn:
@@ -318,6 +326,52 @@ def _report_missing(problems: Problems, missing: list[str]) -> None:
             f"for it with --map {position}=COLUMN)",
             column=position,
         )
+
+
+def _newest_first(pieces: list) -> bool:
+    """Whether a log's first chunks run newest first: at least :data:`NEWEST_FIRST`
+    of the steps between their distinct times step back (a clock correction in a log
+    read forward is a few steps; it stays the screen's ``time-backwards``)."""
+    seconds = np.concatenate([c.seconds for c in pieces]) if pieces else np.empty(0)
+    steps = np.diff(seconds[np.isfinite(seconds)])
+    steps = steps[steps != 0]
+    return steps.size >= 2 and np.count_nonzero(steps < 0) >= NEWEST_FIRST * steps.size
+
+
+def _oldest_first(ahead: list, rest, problems: Problems, column: str):
+    """A newest-first export read whole (the chunks ``ahead``, then the ``rest``) and
+    sorted by time (stably: repeats keep their order), with a warning saying so; its
+    rows keep their lines' numbers. Returns ([the sorted chunk], the error that stopped
+    the reading or None: raised when the chunks reach it)."""
+    pieces, error = [c for c in ahead if len(c)], None
+    try:
+        pieces += [c for c in rest if len(c)]
+    except HaulError as exc:
+        error = exc
+    whole = pieces[0]
+    for piece in pieces[1:]:
+        whole = rate.concat(whole, piece)
+    order = np.argsort(whole.seconds, kind="stable")
+    problems.add(
+        "newest-first",
+        f"the log runs newest first ({len(order)} rows, each before the one above it): "
+        "read sorted by time, oldest first",
+        column=column,
+    )
+    return [_in_order(whole, order)], error
+
+
+def _in_order(chunk: Chunk, order: np.ndarray) -> Chunk:
+    """The rows of ``chunk`` in ``order`` (indices)."""
+    return Chunk(
+        chunk.time.take(pa.array(order)),
+        chunk.seconds[order],
+        chunk.row[order],
+        {p: v[order] for p, v in chunk.pressure.items()},
+        {p: v[order] for p, v in chunk.text.items()},
+        {c: v[order] for c, v in chunk.optional.items()},
+        chunk.absent,
+    )
 
 
 def _rate_of(pieces: list, long: bool) -> float | None:

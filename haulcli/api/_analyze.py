@@ -19,8 +19,8 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     import pyarrow as pa
 
     from haulcli.api._options import LogSource
+    from haulcli.io.options import ReadOptions
     from haulcli.io.validation import Problems
-    from haulcli.jobs import ReadOptions
     from haulcli.jobs import Result as LogRun
     from haulcli.pipeline import Options
     from haulcli.profiles import Ground, Truck
@@ -176,11 +176,14 @@ class Result:
         self.summary["outputs"] = json.loads(_json(self._run.summary.get("outputs") or {}))
         return written
 
-    def draw(self, *, plot: bool = False, report: bool = False) -> list[Path]:
+    def draw(
+        self, *, plot: bool = False, report: bool = False, display_units: str = "kpa"
+    ) -> list[Path]:
         """The figures (``plot``) and the HTML and Markdown reports with their figures
-        (``report``) of a log written into a folder, beside its outputs, drawn from its
-        envelopes as ``analyze --plot`` and ``--report`` draw them; the files are added
-        to :attr:`files` and returned. A log the data stopped gets none.
+        (``report``, their tables' pressures in ``display_units``: kpa, psi or bar) of a
+        log written into a folder, beside its outputs, drawn from its envelopes as
+        ``analyze --plot`` and ``--report`` draw them; the files are added to
+        :attr:`files` and returned. A log the data stopped gets none.
 
         Raises
         ------
@@ -194,7 +197,7 @@ class Result:
         from haulcli.reports.build import add_extras
 
         before = len(self._run.outputs)
-        add_extras(self._run, plot, report)
+        add_extras(self._run, plot, report, display_units)
         return self._run.outputs[before:]
 
     def plot(self, *which: str) -> dict[str, Any]:
@@ -305,7 +308,7 @@ def analyze(
         The analysis options of :class:`haulcli.pipeline.Options` (``ground_mode``,
         ``passes``, ``max_gap``, ``target_payload``, ``balance``, ``bands``,
         ``payload_calibration``, ``cycle_columns``, ``reference``, ``road``,
-        ``segment_m``, ``crs``) and the read options of :class:`haulcli.jobs.ReadOptions`
+        ``segment_m``, ``crs``) and the read options of :class:`haulcli.io.options.ReadOptions`
         (``units``, ``column_map``, ``machine``, ``strict``, ``max_bad_fraction``,
         ``timezone``, ``time_format``, ``dayfirst``, ``resample``, ``delimiter``,
         ``decimal``, ``sheet``, ``skip_rows``, ``positions``, ``positions_tolerance``).
@@ -397,7 +400,7 @@ def _call(
             f"unexpected keyword option {given[0]!r} beside options= and read=: give the "
             "options made (analysis_options, read_options) or as keywords, not both"
         )
-    from haulcli.jobs import ReadOptions
+    from haulcli.io.options import ReadOptions
     from haulcli.pipeline import Options
     from haulcli.profiles import Truck, load_truck
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any, Required, TypedDict
 
 from haulcli.contract.columns import worst_events
+from haulcli.contract.text import rounded
 
 #: Bumped whenever a key of the summary is added, renamed or changes meaning (7: the
 #: cycle rows left the summary for ``<stem>.cycles.parquet`` and ``.csv``; the counts
@@ -183,7 +184,7 @@ class PayloadPolicy(TypedDict, total=False):
     failed: list[str]
 
 
-class StrutHealth(TypedDict):
+class StrutHealthSummary(TypedDict):
     """One strut over the cycles: its state and the evidence (``pipeline.policy``)."""
 
     state: str | None
@@ -295,7 +296,7 @@ class CyclesSummary(TypedDict, total=False):
     payload_calibration: PayloadFactor
     policy: PayloadPolicy
     badly_placed_cycles: int
-    struts: dict[str, StrutHealth]
+    struts: dict[str, StrutHealthSummary]
     tkph: CycleTkph
     log_counter: LogCounter | None
     worst: WorstCycles
@@ -387,17 +388,19 @@ def summary(
     cycles: CyclesSummary | None = None,
     fatigue: FatigueSummary | None = None,
 ) -> Summary:
-    """The one place a summary is assembled (a failed log has no parameters or positions)."""
+    """The one place a summary is assembled (a failed log has no parameters or positions),
+    its results' numbers rounded by the precision rule (:func:`rounded`; the parameters
+    as given)."""
     out: Summary = {"schema_version": SCHEMA_VERSION, "input": input_info}
-    out["parameters"] = parameters
-    out["quality"] = quality
+    out["parameters"] = parameters  # the inputs as given: what a re-run is checked against
+    out["quality"] = rounded(quality)
     if positions is not None:
-        out["positions"] = positions
+        out["positions"] = rounded(positions)
     if events is not None:
-        out["events"] = {"count": len(events), "worst": worst_events(events)}
+        out["events"] = {"count": len(events), "worst": rounded(worst_events(events))}
     if cycles is not None:
-        out["cycles"] = cycles
+        out["cycles"] = rounded(cycles)
     if fatigue is not None:
-        out["fatigue"] = fatigue
+        out["fatigue"] = rounded(fatigue)
     out["problems"] = problems
     return out

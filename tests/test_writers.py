@@ -259,3 +259,43 @@ def test_an_interruption_while_the_thread_writes_leaves_nothing(tmp_path, monkey
             raise KeyboardInterrupt
     assert not writer._thread.is_alive()
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("background", [True, False])
+def test_a_parquet_table_is_hashed_as_it_is_written(tmp_path, monkeypatch, background):
+    """The set's record of a streamed Parquet table (its size and sha256) is made from the
+    bytes as they were written, the file not read again; the digest is the file's."""
+    import hashlib
+
+    schema, pieces = _pieces()
+    with OutputSet() as outputs:
+        tmp = outputs.path(tmp_path / "log.seconds.parquet")
+        with TableWriter(tmp, schema, background=background) as writer:
+            for piece in pieces:
+                writer.write(piece)
+        expected = "sha256:" + hashlib.sha256(tmp.read_bytes()).hexdigest()
+
+        def unread(*args, **kwargs):
+            raise AssertionError("the table was read back to hash it")
+
+        with monkeypatch.context() as patched:
+            patched.setattr(hashlib, "file_digest", unread)
+            records = outputs.records()
+        size = tmp.stat().st_size
+    assert records == {"log.seconds.parquet": {"bytes": size, "sha256": expected}}
+
+
+def test_a_table_changed_after_writing_is_hashed_again(tmp_path):
+    """A file changed since its writer hashed it is read for its record, not trusted."""
+    import hashlib
+
+    schema, pieces = _pieces(2)
+    with OutputSet() as outputs:
+        tmp = outputs.path(tmp_path / "log.seconds.parquet")
+        with TableWriter(tmp, schema, background=False) as writer:
+            writer.write(pieces[0])
+        with open(tmp, "ab") as fh:
+            fh.write(b"x")
+        record = outputs.records()["log.seconds.parquet"]
+        assert record["sha256"] == "sha256:" + hashlib.sha256(tmp.read_bytes()).hexdigest()
+        assert record["bytes"] == tmp.stat().st_size

@@ -37,6 +37,44 @@ PARQUET_OPTIONS = {
 }
 
 
+#: The files a :class:`TableWriter` wrote and hashed as it wrote them, by path: their
+#: size, modification time and sha256, so :meth:`OutputSet.records` need not read a
+#: large table back (taken there, and only while the file is unchanged since).
+_HASHED: dict[str, tuple[int, int, str]] = {}
+
+
+class _HashingFile:
+    """A file opened for writing that keeps the sha256 of the bytes written to it (a
+    Parquet writer's sink: the digest made on the writer's thread, as the bytes go out)."""
+
+    def __init__(self, path):
+        import hashlib
+
+        self._file = open(path, "wb")  # noqa: SIM115 (closed by close)
+        self._hash = hashlib.sha256()
+        self.closed = False
+
+    def write(self, data) -> int:
+        self._hash.update(data)
+        return self._file.write(data)
+
+    def tell(self) -> int:
+        return self._file.tell()
+
+    def flush(self) -> None:
+        self._file.flush()
+
+    def writable(self) -> bool:
+        return True
+
+    def close(self) -> None:
+        self._file.close()
+        self.closed = True
+
+    def hexdigest(self) -> str:
+        return self._hash.hexdigest()
+
+
 def _file_mode() -> int:
     """Permissions a new file gets under the process umask (mkstemp would give 0600)."""
     umask = os.umask(0)
@@ -465,13 +503,20 @@ class TableWriter:
         self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
         self._raised = self._dropping = self._closing = False
+        self._sink: _HashingFile | None = None
 
     def __enter__(self):
         import pyarrow.csv as pacsv
         import pyarrow.parquet as pq
 
         if self.format == "parquet":
-            self._writer = pq.ParquetWriter(self.path, self.schema, **PARQUET_OPTIONS)
+            # Hashed as it is written, so the set's record of it needs no second read.
+            self._sink = _HashingFile(self.path)
+            try:
+                self._writer = pq.ParquetWriter(self._sink, self.schema, **PARQUET_OPTIONS)
+            except BaseException:
+                self._sink.close()
+                raise
         elif self.background:
             self._writer = _ParallelCsv(self.path, self.schema, CSV_THREADS)
         else:
@@ -527,10 +572,23 @@ class TableWriter:
                 table = None  # not held while the next piece is awaited
         finally:
             try:
-                self._writer.close()
+                self._close(complete=self._error is None and not self._dropping)
             except BaseException as exc:
                 if self._error is None:
                     self._error = exc
+
+    def _close(self, complete: bool) -> None:
+        """Close the file; a complete Parquet file's size and digest kept for
+        :meth:`OutputSet.records`."""
+        try:
+            self._writer.close()
+        finally:
+            if self._sink is not None:
+                self._sink.close()
+        if complete and self._sink is not None:
+            status = os.stat(self.path)
+            key = (status.st_size, status.st_mtime_ns, self._sink.hexdigest())
+            _HASHED[os.fspath(self.path)] = key
 
     def _raise_error(self) -> None:
         """Raise the writer thread's error in the caller's thread (once: the thread keeps
@@ -541,7 +599,7 @@ class TableWriter:
 
     def __exit__(self, exc_type, exc, tb):
         if self._thread is None:
-            self._writer.close()
+            self._close(complete=exc_type is None)
             return False
         self._dropping = exc_type is not None
         try:
@@ -601,6 +659,10 @@ class OutputSet:
 
         found = {}
         for tmp, target in self._pending:
+            hashed, status = _HASHED.pop(os.fspath(tmp), None), os.stat(tmp)
+            if hashed is not None and hashed[:2] == (status.st_size, status.st_mtime_ns):
+                found[target.name] = {"bytes": hashed[0], "sha256": "sha256:" + hashed[2]}
+                continue
             with open(tmp, "rb") as fh:
                 digest = hashlib.file_digest(fh, "sha256").hexdigest()
                 size = os.fstat(fh.fileno()).st_size

@@ -395,9 +395,13 @@ class PositionStats:
         if limit is not None:
             topping = suspension.topping_out(values["stroke_m"], limit) & valid
         self.extremes[position].update(values, valid, seconds, bottoming, topping)
+        flags = bottoming[valid]
+        if not flags.any():  # no event in the chunk: only an open one may close
+            self.events.update(position, flags, seconds[valid], None, None, {})
+            return
         self.events.update(
             position,
-            bottoming[valid],
+            flags,
             seconds[valid],
             values["stroke_m"][valid],
             values["pressure_kpa"][valid],

@@ -684,6 +684,7 @@ def batch(
     executor: str = "process",
     scheduler: str | None = None,
     force: bool = False,
+    retry_failed: bool = False,
     truck_id_from: str | None = None,
     seconds: str = "none",
     road: bool = False,
@@ -717,6 +718,9 @@ def batch(
     force : bool
         Analyze every log again, even those up to date (same input bytes, haulcli
         version and options).
+    retry_failed : bool
+        Analyze again the logs the data stopped last time, although their bytes, the
+        haulcli version and the options are as they were (else they are not tried again).
     truck_id_from : str or None
         A pattern whose first group is the truck id in a log's file name.
     seconds : str
@@ -788,9 +792,10 @@ def batch(
         run=None if run is None else lambda work, runner: run(BatchPlan(work, runner)),
         roads=None if roads is None else os.fspath(roads),
         trucks=None if fleet_file is None else str(fleet_file),
+        retry_failed=retry_failed,
     )
     fleet = FleetOutputs(done.work.fleet_folder)
-    files = [fleet.folder / name for name in fleet.TABLES if (fleet.folder / name).is_file()]
+    files = [fleet.folder / name for name in fleet.TABLES if (fleet.folder / name).exists()]
     if done.road is not None:
         files += [Path(p) for p in done.road.get("written", [])]
     if done.reports is not None:

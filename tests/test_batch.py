@@ -21,7 +21,7 @@ from haulcli import fleet, synth
 from haulcli.errors import HaulError
 
 ROOT = Path(__file__).resolve().parents[1]
-FLEET = ("cycles.parquet", "logs.csv", "policy.csv", "struts.csv", "summary.json")
+FLEET = ("logs.csv", "policy.csv", "struts.csv", "summary.json")
 
 try:
     import distributed  # noqa: F401
@@ -58,7 +58,9 @@ def _rows(path: Path) -> list[dict]:
 
 
 def _fleet_bytes(out: Path) -> dict[str, bytes]:
-    return {name: (out / "fleet" / name).read_bytes() for name in FLEET}
+    parts = sorted((out / "fleet" / "cycles.parquet").rglob("*.parquet"))  # the cycles' partitions
+    names = [*FLEET, *(p.relative_to(out / "fleet").as_posix() for p in parts)]
+    return {name: (out / "fleet" / name).read_bytes() for name in names}
 
 
 def _leftovers(out: Path) -> list[str]:
@@ -178,7 +180,7 @@ def test_a_rerun_skips_what_is_up_to_date_and_redoes_a_changed_log(run, logs, tm
     assert changed.exit_code == 0, changed.output
     assert "4 logs: 1 analyzed, 3 up to date" in changed.stdout
     assert summary.stat().st_mtime_ns != stamp
-    cycles = pq.read_table(out / "fleet" / "cycles.parquet").to_pylist()
+    cycles = pq.read_table(out / "fleet" / "cycles.parquet", partitioning=None).to_pylist()
     assert (
         sum(r["log"] == "T02_2024-03-04.parquet" for r in cycles)
         == json.loads(summary.read_text())["cycles"]["count"]
@@ -361,7 +363,7 @@ def test_the_fleet_policy_fails_on_a_set_built_to_fail(run, logs, tmp_path):
     assert struts[("T02", "LR")]["state"] == "ok"
     trend = [float(struts[(t, "LR")]["empty_stroke_trend_m_per_cycle"]) for t in ("T02", "T03")]
     assert abs(trend[1]) > abs(trend[0])  # the leaking strut's empty stroke drifts
-    cycles = pq.read_table(out / "fleet" / "cycles.parquet")
+    cycles = pq.read_table(out / "fleet" / "cycles.parquet", partitioning=None)
     assert cycles.column_names[:4] == ["log", "truck_id", "date", "cycle"]
     assert set(cycles.column("date").to_pylist()) <= {"2024-03-04", "2024-03-05"}
     assert cycles.num_rows == summary["cycles"]
@@ -406,7 +408,10 @@ def test_per_second_tables_on_request_are_part_of_up_to_date(run, tmp_path):
     summary = json.loads(result.stdout)
     assert summary["logs"]["ok"] == 1
     assert (out / "flat.seconds.csv").exists()
-    assert pq.read_table(out / "fleet" / "cycles.parquet").num_rows == summary["cycles"]
+    assert (
+        pq.read_table(out / "fleet" / "cycles.parquet", partitioning=None).num_rows
+        == summary["cycles"]
+    )
     again = run("batch", logs, "--out", out, "--seconds", "csv")
     assert "1 up to date" in again.stdout
     (out / "flat.seconds.csv").unlink()  # a table the options ask for is missing: redone

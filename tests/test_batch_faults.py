@@ -264,14 +264,15 @@ def test_a_command_gives_back_the_signal_handlers_it_found(run, logs, tmp_path):
 
 
 def test_a_rerun_sweeps_what_a_kill_during_the_fleet_commit_left(run, logs, tmp_path):
-    """Killed while the fleet tables were renamed in: ``cycles.parquet`` moved aside and
-    gone, temporaries in fleet/ and fleet/cache/. The re-run puts things right and leaves
+    """Killed while the fleet tables were renamed in: a partition of the cycles moved
+    aside and gone, temporaries in fleet/ and fleet/cache/. The re-run puts things right and leaves
     none of them."""
     out = tmp_path / "out"
     assert run("batch", logs, "--out", out, "--jobs", "1", "-q").exit_code == 0
     fleet = out / "fleet"
-    clean = (fleet / "cycles.parquet").read_bytes()
-    os.replace(fleet / "cycles.parquet", fleet / ".cycles.parquet.old-27256.tmp")
+    part = next((fleet / "cycles.parquet").rglob("part-0.parquet"))
+    clean = part.read_bytes()
+    os.replace(part, part.parent / ".part-0.parquet.old-27256.tmp")
     (fleet / ".logs.csv.1a2b3c4d.tmp").write_text("half\n")
     (fleet / ".summary.json.old-27256.tmp").write_text("old\n")  # its target is there
     (fleet / "cache" / ".fleet.json.5e6f7a8b.tmp").write_text("{")
@@ -279,7 +280,7 @@ def test_a_rerun_sweeps_what_a_kill_during_the_fleet_commit_left(run, logs, tmp_
     (trucks / ".0123456789abcdef.json.9c8d7e6f.tmp").write_text("{")
     again = run("batch", logs, "--out", out, "--jobs", "1", "-q")
     assert again.exit_code == 0, again.output
-    assert (fleet / "cycles.parquet").read_bytes() == clean
+    assert part.read_bytes() == clean
     assert _leftovers(out) == []
 
 

@@ -406,7 +406,7 @@ def test_discovery_never_takes_outputs_of_haulcli_for_logs(run, tmp_path):
     result = _batch(run, logs, old, "-q", "--seconds", "csv", "--report")
     assert result.exit_code == 0, result.output
     written = {p.name for p in old.rglob("*") if p.is_file()}
-    assert {"cycle.seconds.csv", "cycle.envelopes.parquet", "logs.csv", "cycles.parquet"} <= (
+    assert {"cycle.seconds.csv", "cycle.envelopes.parquet", "logs.csv", "part-0.parquet"} <= (
         written
     )
     found, _ = fleet.discover([str(logs)], tmp_path / "new")

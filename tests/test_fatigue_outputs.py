@@ -412,7 +412,7 @@ def test_batch_writes_the_fleets_damage_per_truck_and_series(fleet):
     summary = json.loads((fleet / "fleet" / "summary.json").read_text())
     assert summary["fatigue"]["label"] == LABEL
     assert "damage.parquet" in summary["tables"]
-    cycles = pq.read_table(fleet / "fleet" / "cycles.parquet").to_pandas()
+    cycles = pq.read_table(fleet / "fleet" / "cycles.parquet", partitioning=None).to_pandas()
     assert cycles["damage_LR"].notna().all()
 
 
@@ -436,7 +436,11 @@ def test_the_pool_and_dask_write_the_same_fleet_damage(fleet_logs, fleet, tmp_pa
     result = run("batch", fleet_logs, "--out", out, "--truck-id-from", r"^(T\d+)",
                  "--executor", "dask", "--jobs", "2", "-q")  # fmt: skip
     assert result.exit_code == 0, result.output
-    for name in ("damage.parquet", "cycles.parquet"):
+    parts = [
+        p.relative_to(fleet / "fleet")
+        for p in (fleet / "fleet" / "cycles.parquet").rglob("*.parquet")
+    ]
+    for name in ("damage.parquet", *parts):
         assert (out / "fleet" / name).read_bytes() == (fleet / "fleet" / name).read_bytes()
     ours, theirs = (json.loads((o / "fleet" / "summary.json").read_text()) for o in (fleet, out))
     assert ours["fatigue"] == theirs["fatigue"]

@@ -52,13 +52,21 @@ def _build(logs, out, truck=TRUCK, options=None):
     return plan, plan.write_fleet(plan.run())
 
 
+def _files(out) -> list[str]:
+    """The fleet tables' files: the tables, and each partition of the cycles' dataset."""
+    folder = out / "fleet"
+    parts = sorted(p.relative_to(folder).as_posix() for p in (folder / "cycles.parquet").rglob("*"))
+    tables = [name for name in fleet_tables.FLEET_FILES if name != "cycles.parquet"]
+    return [*tables, *(p for p in parts if (folder / p).is_file())]
+
+
 def _tables(out) -> dict[str, bytes]:
     folder = out / "fleet"
-    return {name: (folder / name).read_bytes() for name in fleet_tables.FLEET_FILES}
+    return {name: (folder / name).read_bytes() for name in _files(out)}
 
 
 def _stamps(out) -> dict:
-    return {name: fleet_tables._stamp(out / "fleet" / name) for name in fleet_tables.FLEET_FILES}
+    return {name: fleet_tables._stamp(out / "fleet" / name) for name in _files(out)}
 
 
 def _change(log, rows=900):
@@ -95,9 +103,9 @@ def test_a_re_run_with_one_log_changed_writes_the_tables_of_a_build_from_scratch
     )
     _, tables = _build(logs, out)
     assert [p.rsplit("/", 1)[-1] for p in files] == ["T02_b.cycles.parquet"]
-    # The log changed, and the one the data stop (tried again every run); the others'
-    # rows and cycles from the cache.
-    assert read == ["T02_b.csv", "T03_a.csv"]
+    # The log changed alone: the one the data stop is remembered (not tried again, its
+    # record unchanged), the others' rows and cycles from the cache.
+    assert read == ["T02_b.csv"]
     monkeypatch.undo()
     incremental = _tables(out)
     assert incremental == _scratch(logs, out, tmp_path)
@@ -156,11 +164,12 @@ def test_a_cache_that_cannot_be_read_is_none(logs, tmp_path):
     _change(logs / "T01_c.csv")
     _build(logs, out)
     assert _tables(out) == _scratch(logs, out, tmp_path)
-    # The cycles file of the last run replaced by another: its rows are not taken.
+    # The partitions of the last run replaced by older ones: their rows are not taken.
     _change(logs / "T02_a.csv")
-    shutil.copy(out / "fleet" / "cycles.parquet", tmp_path / "cycles.parquet")
+    shutil.copytree(out / "fleet" / "cycles.parquet", tmp_path / "cycles.parquet")
     _build(logs, out)
-    shutil.copy(tmp_path / "cycles.parquet", out / "fleet" / "cycles.parquet")
+    shutil.rmtree(out / "fleet" / "cycles.parquet")
+    shutil.copytree(tmp_path / "cycles.parquet", out / "fleet" / "cycles.parquet")
     _change(logs / "T02_b.csv", 800)
     _build(logs, out)
     assert _tables(out) == _scratch(logs, out, tmp_path)

@@ -11,6 +11,7 @@ import pytest
 from helpers import SAMPLES
 
 from haulcli import contract, fleet
+from haulcli.fleet import dataset
 from haulcli.fleet import tables as fleet_tables
 from haulcli.io.writers import table_csv
 from haulcli.jobs import ReadOptions
@@ -48,7 +49,7 @@ def ran(tmp_path):
     )
     results = plan.run()
     plan.write_fleet(results)
-    tables = {n: (plan.fleet_folder / n).read_bytes() for n in TABLES}
+    tables = {n: (plan.fleet_folder / n).read_bytes() for n in TABLES[1:]}
     return plan, results, tables
 
 
@@ -57,7 +58,7 @@ def test_the_dataset_gives_the_tables_the_rows_give(ran):
     digit) the rows come from each log's cycles CSV, one log at a time: the same tables,
     byte for byte, but for empty words, which a CSV cannot tell from blanks."""
     plan, results, tables = ran
-    before = pq.read_table(plan.fleet_folder / "cycles.parquet")
+    before = pq.read_table(plan.fleet_folder / "cycles.parquet", partitioning=None)
     for job in plan.jobs():
         typed = job.outputs.cycles_parquet
         if typed.is_file():  # the CSV as an earlier haulcli wrote it, numbers unrounded
@@ -66,7 +67,7 @@ def test_the_dataset_gives_the_tables_the_rows_give(ran):
     plan.write_fleet(results)
     for name in TABLES[1:]:
         assert (plan.fleet_folder / name).read_bytes() == tables[name], name
-    after = pq.read_table(plan.fleet_folder / "cycles.parquet")
+    after = pq.read_table(plan.fleet_folder / "cycles.parquet", partitioning=None)
     assert after.num_rows == before.num_rows > 0
     for name in before.column_names:
         a, b = before.column(name).to_pylist(), after.column(name).to_pylist()
@@ -75,7 +76,13 @@ def test_the_dataset_gives_the_tables_the_rows_give(ran):
 
 def test_the_fleet_s_cycles_are_the_logs_in_the_fleet_s_order(ran):
     plan, _, _ = ran
-    table = pq.read_table(plan.fleet_folder / "cycles.parquet")
+    parts = dataset.files(plan.fleet_folder / "cycles.parquet")  # truck, then month
+    assert [p.parent.name for p in parts] == [
+        "month=__HIVE_DEFAULT_PARTITION__",  # T01_day3, timed in seconds: no month
+        "month=2024-03",
+        "month=2024-03",
+    ]
+    table = pa.concat_tables(pq.read_table(p) for p in parts)
     assert table.schema == fleet_tables.cycle_schema()
     logs = table.column("log").to_pylist()
     order = list(dict.fromkeys(logs))
@@ -101,7 +108,7 @@ def test_the_logs_table_has_each_log_s_loads(ran):
     plan, _, _ = ran
     rows = {r["log"]: r for r in pd.read_csv(plan.fleet_folder / "logs.csv").to_dict("records")}
     assert rows["T03_day1.csv"]["status"] == "failed" and pd.isna(rows["T03_day1.csv"]["loads"])
-    cycles = pq.read_table(plan.fleet_folder / "cycles.parquet").to_pandas()
+    cycles = pq.read_table(plan.fleet_folder / "cycles.parquet", partitioning=None).to_pandas()
     for log in ("T01_day1.csv", "T02_day1.csv"):
         mine = cycles[(cycles["log"] == log) & (cycles["loading_s"] > 0)]
         loads = mine["payload_t"].dropna()

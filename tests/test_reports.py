@@ -447,7 +447,11 @@ def _fleet(folder: Path) -> Path:
                 }
             )
             rows.append(row)
-    pq.write_table(pa.Table.from_pylist(rows), fleet / "cycles.parquet")
+    for truck in ("t1", "t2"):  # the fleet's cycles: a partition per truck and month
+        part = fleet / "cycles.parquet" / f"truck={truck}" / "month=2024-03"
+        part.mkdir(parents=True)
+        mine = [row for row in rows if row["truck_id"] == truck]
+        pq.write_table(pa.Table.from_pylist(mine), part / "part-0.parquet")
     return folder
 
 

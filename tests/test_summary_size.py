@@ -121,4 +121,4 @@ def test_batch_analyzes_again_a_log_of_an_earlier_schema(run, tmp_path):
     new = json.loads(paths.summary.read_text(encoding="utf-8"))
     assert new["schema_version"] == contract.SCHEMA_VERSION and "rows" not in new["cycles"]
     assert contract.cycle_rows(new, paths) == rows
-    assert pq.read_table(out / "fleet" / "cycles.parquet").num_rows == len(rows)
+    assert pq.read_table(out / "fleet" / "cycles.parquet", partitioning=None).num_rows == len(rows)

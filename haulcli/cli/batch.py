@@ -147,6 +147,14 @@ Force = Annotated[
         help="Analyze every log again, even those up to date.",
     ),
 ]
+RetryFailed = Annotated[
+    bool,
+    typer.Option(
+        "--retry-failed",
+        rich_help_panel=RUNNING,
+        help="Try again the logs the data stopped, though their bytes and haulcli are the same.",
+    ),
+]
 TruckIdFrom = Annotated[
     str | None,
     typer.Option(
@@ -296,6 +304,7 @@ def batch(
     executor: ExecutorKind = Executor.process,
     scheduler: Scheduler = None,
     force: Force = False,
+    retry_failed: RetryFailed = False,
     truck_id_from: TruckIdFrom = None,
     fleet: FleetFile = None,
     seconds: Seconds = TableFormat.none,
@@ -376,6 +385,7 @@ def batch(
             executor=executor.value,
             scheduler=scheduler,
             force=force,
+            retry_failed=retry_failed,
             truck_id_from=truck_id_from,
             fleet_file=fleet,
             seconds=seconds.value,

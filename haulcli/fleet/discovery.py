@@ -43,7 +43,13 @@ def _is_log(path: Path) -> bool:
 
 
 def _is_fleet_table(path: Path) -> bool:
-    """Whether a file is a fleet table of a batch (another run's ``--out`` below a folder)."""
+    """Whether a file is a fleet table of a batch (another run's ``--out`` below a folder),
+    or a partition of its cycles (``fleet/cycles/truck=*/month=*/*.parquet``)."""
+    parts = path.parents
+    if len(parts) > 3 and parts[2].name == FleetOutputs.CYCLES:
+        truck, month, fleet = parts[1].name, parts[0].name, parts[3]
+        if truck.startswith("truck=") and month.startswith("month="):
+            return fleet.name == FLEET_FOLDER and FleetOutputs(fleet).summary.is_file()
     return (
         path.parent.name == FLEET_FOLDER
         and path.name in FleetOutputs.TABLES

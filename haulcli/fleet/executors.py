@@ -211,6 +211,9 @@ def _skipped(job: Job) -> LogResult | Job | str | None:
     why: list[str] = []
     summary = worker.up_to_date(job, why)
     if summary is None:
+        failed = worker.failed_before(job)
+        if failed is not None:  # the data stopped it last time and nothing changed
+            return worker.remembered(job, failed)
         return why[0] if why else None
     if job.report and worker.report_is_stale(job):
         return dataclasses.replace(job, report_only=True)

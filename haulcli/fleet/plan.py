@@ -13,9 +13,10 @@ from typing import TYPE_CHECKING
 
 from haulcli.contract import FleetOutputs
 from haulcli.errors import UsageError
+from haulcli.fleet import failed
 from haulcli.fleet.discovery import Found, discover
 from haulcli.fleet.executors import Runner
-from haulcli.fleet.tables import write_fleet
+from haulcli.fleet.tables import CACHE_FOLDER, write_fleet
 from haulcli.fleet.worker import (
     Job,
     LogResult,
@@ -52,6 +53,9 @@ class Batch:
     truck_id_from: str | None = None
     notes: list[str] = dataclasses.field(default_factory=list)
     redo_reason: str | None = None
+    retry_failed: bool = False
+    """Analyze again the logs the data stopped last time, although nothing changed
+    (``batch --retry-failed``; see :func:`~haulcli.fleet.worker.failed_before`)."""
     report: bool = False
     """Each log's report (figures, HTML, Markdown) drawn by the worker that analyzed it,
     or that found its report older than its outputs (``batch --report``)."""
@@ -151,8 +155,14 @@ class Batch:
                     self.truck_id_from,
                     report=self.report,
                     model=model,
+                    retry_failed=self.retry_failed,
                 )
             )
+        remembered = failed.load(self.fleet_folder / CACHE_FOLDER)
+        if remembered:  # the logs the data stopped last time, by what they were tried with
+            jobs = [
+                dataclasses.replace(job, failed=failed.remembered(job, remembered)) for job in jobs
+            ]
         return jobs
 
     def record(self) -> dict:

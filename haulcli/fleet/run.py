@@ -61,6 +61,7 @@ def run_batch(
     run: Callable[[Batch, Runner], list[LogResult]] | None = None,
     roads: str | None = None,
     trucks: str | None = None,
+    retry_failed: bool = False,
 ) -> BatchRun:
     """Analyze every log of ``inputs`` (folders, glob patterns, files) into ``out``, as
     ``haulcli batch`` does, then write the fleet tables into ``<out>/fleet/`` (with
@@ -99,6 +100,7 @@ def run_batch(
                 inputs, out, truck, options, read, fmt, force, truck_id_from, trucks
             )
             work.report = report  # each log's report drawn by its worker
+            work.retry_failed = retry_failed  # the logs the data stopped: tried again
             check_out_folder(out)  # made only now: no logs found, no folder made
             if not held:
                 locked.enter_context(holding(out))

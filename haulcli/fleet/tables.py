@@ -18,17 +18,17 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from haulcli import __version__, contract
 from haulcli.contract import FleetOutputs
+from haulcli.fleet import dataset, failed
 from haulcli.fleet.worker import Job, LogResult, first_error, name_truck_id, read_summary
 from haulcli.io.writers import OutputSet, dumps_json, rows_csv, sweep
+from haulcli.pipeline import policy as policy_module
 from haulcli.pipeline.policy import POLICY_KEYS, finite_number
 from haulcli.profiles import POSITIONS
 
@@ -46,7 +46,8 @@ FLEET_SCHEMA_VERSION = 6
 #: so that a re-run reads again only the logs whose outputs changed (:class:`_Cache`).
 CACHE_FOLDER = "cache"
 #: Bumped whenever what the cache keeps changes: a cache of another version is not used.
-CACHE_VERSION = 2  # 2: a truck whose every log failed has no policy or strut rows
+CACHE_VERSION = 3  # 2: a truck whose every log failed has no policy or strut rows;
+# 3: the cycles partitioned by truck and month
 
 
 # -- fleet tables --------------------------------------------------------------------------
@@ -160,12 +161,13 @@ def write_fleet(
     a truck counts once.
 
     Incremental: a log whose outputs are those of the last run (the same summary and
-    cycles files, by inode, size and modification time) is not read again, its row and
-    cycles taken from the cache and the last ``cycles.parquet``; a truck none of whose
-    logs changed keeps its rows of every table. The fleet's figures are made again from
-    those pieces, in the same order, so the tables are those a build from scratch writes,
-    byte for byte; when nothing changed at all and the tables are as written, nothing is
-    written.
+    cycles files, by inode, size and modification time) is not read again, its row taken
+    from the cache and its cycles from the last run's partitions of ``cycles.parquet/``
+    (:mod:`haulcli.fleet.dataset`); only the partitions whose logs changed are written;
+    a truck none of whose logs changed keeps its rows of every table. The fleet's figures
+    are made again from those pieces, in the same order, so the tables are those a build
+    from scratch writes, byte for byte; when nothing changed at all and the tables are as
+    written, nothing is written.
 
     Returns
     -------
@@ -173,37 +175,19 @@ def write_fleet(
         ``summary`` (``summary.json``), ``policy`` and ``struts`` (the rows of the
         tables of the same names).
     """
-    import itertools
-
-    import pyarrow.compute as pc
-
     folder = Path(folder)
-    for below in (folder, folder / CACHE_FOLDER, folder / CACHE_FOLDER / "trucks"):
+    root = folder / FleetOutputs.CYCLES
+    if root.is_file() or root.is_symlink():  # an earlier haulcli's single file: the dataset
+        root.unlink()  # of partitions takes its name (its rows are made again below)
+    parts = dataset.folders(root)
+    for below in (folder, folder / CACHE_FOLDER, folder / CACHE_FOLDER / "trucks", *parts):
         sweep(below)  # what a run killed while it wrote them left (the batch's lock is held)
-    entries = [
-        (result.truck_id or name_truck_id(job), _first(result), job.log, result, job)
-        for result, job in zip(results, jobs, strict=True)
-    ]
-    entries.sort(key=lambda e: e[:3])
-    # Each truck's 10/10/20 target and model: its profile's (a fleet file gives trucks
-    # profiles of their own), else the batch's.
-    target_of, model_of, by_model = {}, {}, False
-    for tid, _, _, _, job in entries:
-        if tid not in target_of:
-            own = (job.parameters or {}).get("target_payload_t")
-            target_of[tid] = own if own is not None else target_t
-            model_of[tid] = job.model or job.truck.make_model
-            by_model |= job.model is not None
+    fleet = _Fleet(results, jobs, target_t)
     versions = [CACHE_VERSION, FLEET_SCHEMA_VERSION, contract.SCHEMA_VERSION, __version__]
-    cache = _Cache(folder, [*versions, band, target_t, sorted(target_of.items()), by_model])
-    keyed = [
-        (tid, _log_key(tid, log, result, job), log, result, job)
-        for tid, _, log, result, job in entries
-    ]
-    trucks = []  # (truck id, its key, its logs (tid, log key, log, result, job))
-    for tid, group in itertools.groupby(keyed, key=lambda e: e[0]):
-        logs_of = list(group)
-        trucks.append((tid, cache.truck_key(tid, [e[1] for e in logs_of]), logs_of))
+    cache = _Cache(
+        folder, [*versions, band, target_t, sorted(fleet.target_of.items()), fleet.by_model]
+    )
+    trucks = fleet.trucks(cache)
     fleet_key = _digest([cache.options, record, [(tid, key) for tid, key, _ in trucks]])
     unchanged = cache.unchanged(fleet_key)
     if unchanged is not None:
@@ -214,95 +198,193 @@ def write_fleet(
         if same is not None:
             kept[tid] = same
         old = same or cache.truck(tid)  # its logs' rows still as they were
+        valid = dataset.valid_parts(folder / FleetOutputs.CYCLES, tid, cache.parts(tid))
         truck = [
             cache.entry(old, k, job, same is not None) or _entry(tid, log, result, job)
             for _, k, log, result, job in logs_of
         ]
         for entry, (_, k, *_rest) in zip(truck, logs_of, strict=True):
-            entry["key"], entry["at"] = k, cache.cycles_at(k)
+            entry["key"] = k
+            entry["at"] = dataset.located(cache.parts(tid), valid, k)
         found += truck
-        plan.append((tid, key, truck))
-    logs, policies, struts, loads, cycles, damage = [], [], [], [], 0, []
-    pieces = {}  # truck id: what the cache keeps of it
-    stream = FleetCycles(found, cache.previous())
+        plan.append((tid, key, truck, valid))
     with OutputSet() as outputs:
-        writer = _CycleWriter(outputs.path(folder / FleetOutputs.CYCLES))
-        with writer:
-            for tid, key, truck in plan:
-                table, sizes = stream.truck(truck)
-                analyzed = sum(entry["row"]["status"] == "ok" for entry in truck)
-                if tid in kept:
-                    piece = kept[tid]
-                elif not analyzed:  # a failed log is no truck: listed in logs.csv alone
-                    piece = {"policy": None, "struts": [], "damage": [], "loads": []}
-                else:
-                    seen = _overlaps(truck, table, sizes)
-                    counted = pc.and_(_counted(table), seen)
-                    first = 0
-                    for entry, size in zip(truck, sizes, strict=True):
-                        _add_loads(entry, table.slice(first, size), counted.slice(first, size))
-                        first += size
-                    truck_loads = table.column("payload_t").filter(counted).to_pylist()
-                    piece = {
-                        "policy": _policy_row(
-                            "truck", tid, analyzed, table.num_rows, truck_loads, target_of[tid]
-                        ),
-                        "struts": _strut_rows(tid, table.filter(seen), band),
-                        "damage": _damage_rows("truck", tid, [e["fatigue"] for e in truck]),
-                        "loads": truck_loads,
-                    }
-                logs += [entry["row"] for entry in truck]
-                writer.write(table)
-                if piece["policy"] is not None:
-                    policies.append(piece["policy"])
-                struts += piece["struts"]
-                damage += piece["damage"]
-                loads += piece["loads"]
-                pieces[tid] = (key, truck, sizes, cycles, piece)
-                cycles += table.num_rows
-        loads_of = {tid: piece["loads"] for tid, (*_, piece) in pieces.items() if piece["policy"]}
-        if by_model:  # a fleet file: the policy of each model's trucks too
-            for model in sorted({model_of[t] for t in loads_of}):
-                tids = [t for t in loads_of if model_of[t] == model]
-                row = _mixed_policy_row(
-                    "model",
-                    model,
-                    sum(p["logs"] for p in policies if p["truck_id"] in tids),
-                    sum(p["cycles"] for p in policies if p["truck_id"] in tids),
-                    [(x, target_of[t]) for t in tids for x in loads_of[t]],
-                    {target_of[t] for t in tids},
-                )
-                policies.append(row)
-        analyzed = sum(entry["row"]["status"] == "ok" for entry in found)
-        if len(set(target_of.values())) > 1:
-            fleet_policy = _mixed_policy_row(
-                "fleet",
-                None,
-                analyzed,
-                cycles,
-                [(x, target_of[t]) for t in loads_of for x in loads_of[t]],
-                set(target_of.values()),
-            )
-        else:
-            fleet_policy = _policy_row("fleet", None, analyzed, cycles, loads, target_t)
-        damage += _damage_rows("fleet", None, [e["fatigue"] for e in found])
-        summary = _fleet_summary(logs, cycles, policies, fleet_policy, struts, record)
-        summary = _with_fatigue(summary, found, damage)
-        written = {FleetOutputs.CYCLES: writer.path}  # the temporaries, renamed in together
-        written[FleetOutputs.DAMAGE] = outputs.path(folder / FleetOutputs.DAMAGE)
-        _write_damage(written[FleetOutputs.DAMAGE], damage)
-        for name, text in (
-            (FleetOutputs.LOGS, rows_csv(logs, LOG_COLUMNS)),
-            (FleetOutputs.POLICY, rows_csv([*policies, fleet_policy], POLICY_COLUMNS)),
-            (FleetOutputs.STRUTS, rows_csv(struts, STRUT_COLUMNS)),
-            (FleetOutputs.SUMMARY, dumps_json(summary)),
-        ):
-            written[name] = outputs.path(folder / name)
-            written[name].write_text(text, encoding="utf-8")
-        tables = {"summary": summary, "policy": [*policies, fleet_policy], "struts": struts}
+        pieces = _write_trucks(folder, plan, kept, fleet, band, outputs)
+        tables = _write_tables(folder, found, pieces, fleet, record, target_t, outputs)
+        written = tables.pop("written")
         cache.write(outputs, fleet_key, pieces, kept, written, tables)
+        outputs.text(folder / CACHE_FOLDER / failed.FAILED_FILE, failed.text(results, jobs))
         outputs.commit()
+    dataset.prune(folder / FleetOutputs.CYCLES)
     return tables
+
+
+class _Fleet:
+    """The logs of a run in the fleet's order (truck, first time, log), and each truck's
+    10/10/20 target and model: its profile's (a fleet file gives trucks profiles of their
+    own), else the batch's."""
+
+    def __init__(self, results: list[LogResult], jobs: list[Job], target_t: float | None):
+        entries = [
+            (result.truck_id or name_truck_id(job), _first(result), job.log, result, job)
+            for result, job in zip(results, jobs, strict=True)
+        ]
+        entries.sort(key=lambda e: e[:3])
+        self.entries = entries
+        self.target_of: dict = {}
+        self.model_of: dict = {}
+        self.by_model = False
+        for tid, _, _, _, job in entries:
+            if tid not in self.target_of:
+                own = (job.parameters or {}).get("target_payload_t")
+                self.target_of[tid] = own if own is not None else target_t
+                self.model_of[tid] = job.model or job.truck.make_model
+                self.by_model |= job.model is not None
+
+    def trucks(self, cache: _Cache) -> list:
+        """(truck id, its key, its logs (truck id, log key, log, result, job)) a truck."""
+        import itertools
+
+        keyed = [
+            (tid, _log_key(tid, log, result, job), log, result, job)
+            for tid, _, log, result, job in self.entries
+        ]
+        trucks = []
+        for tid, group in itertools.groupby(keyed, key=lambda e: e[0]):
+            logs_of = list(group)
+            trucks.append((tid, cache.truck_key(tid, [e[1] for e in logs_of]), logs_of))
+        return trucks
+
+
+#: The cycle columns the truck's rows of the tables are made from (overlaps, loads, the
+#: policy and the struts): a truck's other cycles are read back as these alone.
+_TRUCK_COLUMNS = (
+    "log",
+    "truck_id",
+    "date",
+    "start",
+    "cycle",
+    "loading_s",
+    "payload_t",
+    "onboard_payload_t",
+    "load_flags",
+    *policy_module.HEALTH_COLUMNS,
+)
+
+
+def _write_trucks(folder: Path, plan: list, kept: dict, fleet: _Fleet, band: float, outputs):
+    """Each truck's partitions that changed written into ``outputs``, and its piece of
+    the tables (its rows of ``policy.csv``, ``struts.csv`` and ``damage.parquet``, its
+    loads; a kept truck's from the cache), by truck id: (key, entries, sizes, manifest,
+    piece)."""
+    import pyarrow as pa
+
+    root = folder / FleetOutputs.CYCLES
+    stream = FleetCycles([e for _, _, truck, _ in plan for e in truck])
+    pieces = {}
+    for tid, key, truck, valid in plan:
+        fresh = stream.logs(truck)
+        columns = None if tid in kept else list(_TRUCK_COLUMNS)
+        parts, sizes, manifest = dataset.write_truck(
+            root, tid, truck, fresh, valid, outputs, columns
+        )
+        if tid in kept:
+            piece = kept[tid]
+        else:
+            empty = cycle_schema().empty_table().select(list(_TRUCK_COLUMNS))
+            table = pa.concat_tables(parts or [empty])
+            piece = _truck_piece(tid, truck, table, sizes, fleet.target_of[tid], band)
+        pieces[tid] = (key, truck, sizes, manifest, piece)
+    return pieces
+
+
+def _truck_piece(tid: str, truck: list[dict], table, sizes: list[int], target, band) -> dict:
+    """One truck's rows of the tables from its cycles (``table``: the columns of
+    :data:`_TRUCK_COLUMNS`, each entry's ``sizes`` rows in turn); its logs' rows
+    completed with their overlaps and loads."""
+    import pyarrow.compute as pc
+
+    analyzed = sum(entry["row"]["status"] == "ok" for entry in truck)
+    if not analyzed:  # a failed log is no truck: listed in logs.csv alone
+        return {"policy": None, "struts": [], "damage": [], "loads": []}
+    seen = _overlaps(truck, table, sizes)
+    counted = pc.and_(_counted(table), seen)
+    first = 0
+    for entry, size in zip(truck, sizes, strict=True):
+        _add_loads(entry, table.slice(first, size), counted.slice(first, size))
+        first += size
+    loads = table.column("payload_t").filter(counted).to_pylist()
+    return {
+        "policy": _policy_row("truck", tid, analyzed, table.num_rows, loads, target),
+        "struts": _strut_rows(tid, table.filter(seen), band),
+        "damage": _damage_rows("truck", tid, [e["fatigue"] for e in truck]),
+        "loads": loads,
+    }
+
+
+def _fleet_policies(pieces: dict, fleet: _Fleet, analyzed: int, cycles: int, target_t):
+    """The rows of ``policy.csv``: each truck's, each model's (a fleet file), and the
+    fleet's (the last, apart)."""
+    policies = [p["policy"] for *_, p in pieces.values() if p["policy"] is not None]
+    loads_of = {tid: p["loads"] for tid, (*_, p) in pieces.items() if p["policy"]}
+    target_of = fleet.target_of
+    if fleet.by_model:  # a fleet file: the policy of each model's trucks too
+        for model in sorted({fleet.model_of[t] for t in loads_of}):
+            tids = [t for t in loads_of if fleet.model_of[t] == model]
+            row = _mixed_policy_row(
+                "model",
+                model,
+                sum(p["logs"] for p in policies if p["truck_id"] in tids),
+                sum(p["cycles"] for p in policies if p["truck_id"] in tids),
+                [(x, target_of[t]) for t in tids for x in loads_of[t]],
+                {target_of[t] for t in tids},
+            )
+            policies.append(row)
+    if len(set(target_of.values())) > 1:
+        fleet_policy = _mixed_policy_row(
+            "fleet",
+            None,
+            analyzed,
+            cycles,
+            [(x, target_of[t]) for t in loads_of for x in loads_of[t]],
+            set(target_of.values()),
+        )
+    else:
+        every = [x for t in loads_of for x in loads_of[t]]
+        fleet_policy = _policy_row("fleet", None, analyzed, cycles, every, target_t)
+    return policies, fleet_policy
+
+
+def _write_tables(folder, found, pieces, fleet, record, target_t, outputs) -> dict:
+    """``logs.csv``, ``policy.csv``, ``struts.csv``, ``damage.parquet`` and
+    ``summary.json`` into ``outputs`` from the trucks' pieces; what :func:`write_fleet`
+    returns, and ``written`` (the temporaries by table)."""
+    cycles = sum(sum(sizes) for _, _, sizes, _, _ in pieces.values())
+    logs = [entry["row"] for _, truck, *_ in pieces.values() for entry in truck]
+    struts = [row for *_, piece in pieces.values() for row in piece["struts"]]
+    damage = [row for *_, piece in pieces.values() for row in piece["damage"]]
+    analyzed = sum(entry["row"]["status"] == "ok" for entry in found)
+    policies, fleet_policy = _fleet_policies(pieces, fleet, analyzed, cycles, target_t)
+    damage += _damage_rows("fleet", None, [e["fatigue"] for e in found])
+    summary = _fleet_summary(logs, cycles, policies, fleet_policy, struts, record)
+    summary = _with_fatigue(summary, found, damage)
+    written = {FleetOutputs.DAMAGE: outputs.path(folder / FleetOutputs.DAMAGE)}
+    _write_damage(written[FleetOutputs.DAMAGE], damage)
+    for name, text in (
+        (FleetOutputs.LOGS, rows_csv(logs, LOG_COLUMNS)),
+        (FleetOutputs.POLICY, rows_csv([*policies, fleet_policy], POLICY_COLUMNS)),
+        (FleetOutputs.STRUTS, rows_csv(struts, STRUT_COLUMNS)),
+        (FleetOutputs.SUMMARY, dumps_json(summary)),
+    ):
+        written[name] = outputs.path(folder / name)
+        written[name].write_text(text, encoding="utf-8")
+    root = folder / FleetOutputs.CYCLES
+    wanted = {tid: set(manifest["parts"]) for tid, (_, _, _, manifest, _) in pieces.items()}
+    for tid, months in dataset.existing(root).items():  # trucks or months gone, strays
+        for month in months - wanted.get(tid, set()):
+            outputs.remove(dataset.part_path(root, tid, month))
+    tables = {"summary": summary, "policy": [*policies, fleet_policy], "struts": struts}
+    return tables | {"written": written}
 
 
 def _overlaps(truck: list[dict], table, sizes: list[int]):
@@ -546,15 +628,7 @@ _TRUCK_FIELDS = (
 )
 
 
-def _stamp(path: Path) -> list[int] | None:
-    """A file's inode, size and modification time (ns); None where there is none. Every
-    output is written to a temporary and renamed in, so a file written again has a new
-    stamp (and a file renamed keeps its own)."""
-    try:
-        stat = os.stat(path)
-    except OSError:
-        return None
-    return [stat.st_ino, stat.st_size, stat.st_mtime_ns]
+_stamp = dataset.stamp
 
 
 def _plain(value):
@@ -603,8 +677,9 @@ class _Cache:
     """What the last run's fleet tables were made of, kept in ``<fleet>/cache/``:
 
     - ``fleet.json``: the key of the whole fleet, the stamps (:func:`_stamp`) of the
-      tables written with it, each truck's key and each of its logs' key and number of
-      cycles, in the order of ``cycles.parquet``, and the rows :func:`write_fleet`
+      tables written with it, each truck's key, each of its logs' key and where its
+      cycles are in the truck's partitions of ``cycles.parquet/`` (month, first row, rows), each
+      partition's logs (key and rows) and file stamp, and the rows :func:`write_fleet`
       returns;
     - ``trucks/<hash>.json``, one a truck: its key, its logs' entries (:func:`_entry`)
       with their rows as ``logs.csv`` has them, its rows of ``policy.csv``,
@@ -614,9 +689,9 @@ class _Cache:
     truck's, its logs' keys in order and ``options`` (the versions of this cache, of the
     fleet tables, of the logs' outputs and of haulcli, the strut band and the target
     payload); the fleet's, the trucks' and the options the summary records. A piece
-    whose key is not the one wanted now is not used, nor are the last ``cycles.parquet``'s
-    rows unless it is the file written with ``fleet.json``; a cache that cannot be read
-    is none, and the tables are made from the logs' outputs."""
+    whose key is not the one wanted now is not used, nor are a partition's rows unless it
+    is the file written with ``fleet.json``; a cache that cannot be read is none, and the
+    tables are made from the logs' outputs."""
 
     def __init__(self, folder: Path, options: list):
         self.fleet = Path(folder)
@@ -627,33 +702,32 @@ class _Cache:
             manifest = {}
         self.manifest = manifest
         self._trucks: dict[str, dict | None] = {}
-        self._at: dict[str, tuple[int, int]] | None = None
-        self._previous = None
-        cycles = self.fleet / FleetOutputs.CYCLES
-        written = (manifest.get("tables") or {}).get(FleetOutputs.CYCLES)
-        if manifest and written is not None and written == _stamp(cycles):
-            try:
-                self._previous = _Previous(cycles)
-            except Exception:  # unreadable, or not the fleet's cycles: read the logs'
-                self._previous = None
+        self._parts = {t["truck_id"]: t for t in manifest.get("trucks") or []}
 
     def truck_key(self, tid: str, log_keys: list[str]) -> str:
         return _digest([self.options, tid, log_keys])
 
     def unchanged(self, fleet_key: str) -> dict | None:
         """What :func:`write_fleet` returns, when the fleet is the last run's (its key)
-        and every table is as written then; else None."""
+        and every table and partition is as written then; else None."""
         manifest = self.manifest
         if not manifest or manifest.get("fleet") != fleet_key:
             return None
         tables = manifest.get("tables") or {}
         for name in FLEET_FILES:
+            if name == FleetOutputs.CYCLES:
+                continue
             if tables.get(name) is None or tables[name] != _stamp(self.fleet / name):
                 return None
+        root = self.fleet / FleetOutputs.CYCLES
+        on_disk = dataset.existing(root)
+        for tid, truck in self._parts.items():
+            valid = dataset.valid_parts(root, tid, truck)
+            if len(valid) != len(truck.get("parts") or {}) or on_disk.pop(tid, set()) != set(valid):
+                return None
         summary = read_summary(self.fleet / FleetOutputs.SUMMARY)
-        if summary is None:
+        if summary is None or on_disk:  # a partition of a truck gone: written again
             return None
-        self.close()
         return {"summary": summary, "policy": manifest["policy"], "struts": manifest["struts"]}
 
     def truck(self, tid: str, key: str | None = None) -> dict | None:
@@ -672,6 +746,11 @@ class _Cache:
             return None
         return piece
 
+    def parts(self, tid: str) -> dict | None:
+        """The truck's partitions as the last run wrote them: ``logs`` (each log's
+        pieces by key) and ``parts`` (each month's logs and file stamp)."""
+        return self._parts.get(tid)
+
     def entry(self, truck: dict | None, key: str, job: Job, final: bool) -> dict | None:
         """A log's entry (:func:`_entry`) as the last run made it, if its key is ``key``;
         its row as ``logs.csv`` had it if ``final`` (its truck is the same), else
@@ -686,39 +765,21 @@ class _Cache:
         entry["cycles"] = job.outputs if entry.pop("has_cycles") else None
         return entry
 
-    def cycles_at(self, key: str) -> tuple[int, int] | None:
-        """Where the cycles of the log of ``key`` are in the last ``cycles.parquet``
-        (first row, rows), if that file can be read from."""
-        if self._at is None:
-            self._at = {}
-            for truck in (self.manifest.get("trucks") or []) if self._previous else []:
-                at = truck["at"]
-                for log_key, size in truck["logs"]:
-                    self._at[log_key] = (at, size)
-                    at += size
-        return self._at.get(key)
-
-    def previous(self) -> _Previous | None:
-        return self._previous
-
-    def close(self) -> None:
-        if self._previous is not None:
-            self._previous.close()
-            self._previous = None
-
     def write(self, outputs, fleet_key, pieces: dict, kept: dict, written: dict, tables):
         """Add the cache of these tables to ``outputs`` (committed with them): the file
-        of every truck that changed, ``fleet.json`` with the stamps of the tables
-        ``written`` (temporaries: renaming keeps a file's stamp), the files of trucks
-        gone removed."""
-        self.close()
+        of every truck that changed, ``fleet.json`` with the stamps of the tables and
+        partitions ``written`` (temporaries: renaming keeps a file's stamp), the files of
+        trucks gone removed."""
         folder = self.folder / "trucks"
         folder.mkdir(parents=True, exist_ok=True)
         trucks, names = [], set()
-        for tid, (key, truck, sizes, at, piece) in pieces.items():
+        for tid, (key, truck, _sizes, manifest, piece) in pieces.items():
             names.add(_truck_file(tid))
-            logs = [[e["key"], size] for e, size in zip(truck, sizes, strict=True)]
-            trucks.append({"truck_id": tid, "key": key, "at": at, "logs": logs})
+            parts = {}
+            for month, part in manifest["parts"].items():
+                at = part.get("stamp") or _stamp(Path(part["temporary"]))
+                parts[month] = {"logs": part["logs"], "stamp": at}
+            trucks.append({"truck_id": tid, "key": key, "logs": manifest["logs"], "parts": parts})
             if tid in kept:  # its file is the one read
                 continue
             entries = {e["key"]: _kept_entry(e) for e in truck}
@@ -747,61 +808,6 @@ def _kept_entry(entry: dict) -> dict:
     return kept | {"has_cycles": entry["cycles"] is not None}
 
 
-class _Previous:
-    """The last run's ``cycles.parquet``, read a range of rows at a time (:meth:`take`),
-    streamed a batch at a time: ranges asked in ascending order (the fleet's order, that
-    of the file) read it once."""
-
-    def __init__(self, path: Path):
-        import pyarrow.parquet as pq
-
-        self.file = pq.ParquetFile(path)
-        self.schema = cycle_schema()
-        if not self.file.schema_arrow.equals(self.schema):
-            self.file.close()
-            raise ValueError(f"{path}: not the fleet's cycles")
-        self._start()
-
-    def _start(self) -> None:
-        self._batches = self.file.iter_batches(batch_size=1 << 16, use_threads=True)
-        self._batch, self._at = None, 0  # the batch read, and its first row's number
-
-    def spans(self, ranges: list[tuple[int, int]]) -> list:
-        """The rows of each range (first row, rows) as tables of :func:`cycle_schema`,
-        ranges that follow each other in the file taken at once."""
-        merged: list[list[int]] = []
-        for start, size in ranges:
-            if merged and merged[-1][0] + merged[-1][1] == start:
-                merged[-1][1] += size
-            else:
-                merged.append([start, size])
-        return [self.take(start, size) for start, size in merged]
-
-    def take(self, start: int, size: int):
-        """Rows ``start`` to ``start + size`` as a table of :func:`cycle_schema`."""
-        import pyarrow as pa
-
-        if start < self._at:  # before the batch read: from the start again
-            self._start()
-        found: list = []
-        while size > 0:
-            batch = self._batch
-            if batch is not None and start < self._at + batch.num_rows:
-                piece = batch.slice(start - self._at, size)
-                found.append(piece)
-                start, size = start + piece.num_rows, size - piece.num_rows
-                continue
-            if batch is not None:
-                self._at += batch.num_rows
-            self._batch = next(self._batches, None)
-            if self._batch is None:
-                raise ValueError(f"{self.file}: fewer cycles than the cache says")
-        return pa.Table.from_batches(found, self.file.schema_arrow).cast(self.schema)
-
-    def close(self) -> None:
-        self.file.close()
-
-
 # -- a truck's cycles, one Arrow dataset of its logs' cycles files --------------------------
 
 
@@ -809,74 +815,53 @@ class FleetCycles:
     """Every log's ``<stem>.cycles.parquet`` of a fleet, read as one Arrow dataset per
     time kind (:mod:`pyarrow.dataset`: files opened, read and decoded ahead on Arrow's
     threads while the tables are made) and handed out a truck at a time, so the memory
-    needed is one truck's cycles, whatever the fleet.
+    needed is one truck's new cycles, whatever the fleet.
 
     Parameters
     ----------
     entries : list of dict
         Every log of the fleet (:func:`_entry`), in the fleet's order; their cycles are
-        asked for (:meth:`truck`) in that order.
-    previous : _Previous, optional
-        The last run's ``cycles.parquet``: the cycles of an entry with an ``at`` (its
-        first row there and its number of rows, :meth:`_Cache.cycles_at`) are taken
-        from it, already keyed, and its own file is not read.
+        asked for (:meth:`logs`) in that order. An entry with an ``at`` (its cycles'
+        place in the last run's partitions, :func:`haulcli.fleet.dataset.located`) is
+        not read: its cycles are there, keyed already.
     """
 
-    def __init__(self, entries: list[dict], previous: _Previous | None = None):
+    def __init__(self, entries: list[dict]):
         files: dict[str, list[str]] = {}
         for entry in entries:
-            if entry.get("at") is not None and previous is not None:
+            if entry.get("at") is not None:
                 continue
             if entry["cycles"] is not None and entry["cycles"].cycles_parquet.is_file():
                 files.setdefault(entry["kind"], []).append(str(entry["cycles"].cycles_parquet))
         self._streams = {kind: _Stream(paths, kind) for kind, paths in files.items()}
-        self._previous = previous
 
-    def truck(self, entries: list[dict]):
-        """The cycles of one truck's logs (its :func:`_entry`, in the fleet's order).
+    def logs(self, entries: list[dict]) -> dict:
+        """The cycles of one truck's logs (its :func:`_entry`, in the fleet's order) that
+        are not in the last run's partitions, by their ``key``.
 
         A log without a ``<stem>.cycles.parquet`` (an earlier haulcli's outputs) gives its
         rows from its cycles CSV (:func:`contract.cycle_rows`).
 
         Returns
         -------
-        tuple
-            One Arrow table of :func:`cycle_schema`: the logs' rows one log after
-            another, each in the log's order, keyed by log, truck and date (the start's,
-            for timestamped logs), the times as text as ``<stem>.cycles.csv`` writes
-            them; and the number of rows of each entry.
+        dict
+            An Arrow table of :func:`cycle_schema` a log: its rows in the log's order,
+            keyed by log, truck and date (the start's, for timestamped logs), the times
+            as text as ``<stem>.cycles.csv`` writes them.
         """
-        import itertools
-
-        import pyarrow as pa
-
-        # (source, entry, table or None): a run of logs of one source is keyed at once
-        read: list[tuple[str, dict, Any]] = []
+        found = {}
         for entry in entries:
             paths, kind = entry["cycles"], entry["kind"]
-            if paths is None:
+            if paths is None or entry.get("at") is not None:
                 continue
-            if entry.get("at") is not None and self._previous is not None:
-                read.append(("fleet", entry, None))  # taken below, a run at a time
-            elif kind in self._streams and paths.cycles_parquet.is_file():
+            if kind in self._streams and paths.cycles_parquet.is_file():
                 table = self._streams[kind].take(str(paths.cycles_parquet))
-                read.append((kind, entry, table))
             else:
                 rows = contract.cycle_rows({"cycles": {"count": entry["count"]}}, paths)
-                read.append((f"csv-{kind}", entry, _rows_table(rows)))
-        pieces = []
-        for source, group in itertools.groupby(read, key=lambda r: r[0]):
-            run = list(group)
-            if source == "fleet":  # keyed already
-                assert self._previous is not None
-                pieces += self._previous.spans([e["at"] for _, e, _ in run])
-                continue
-            table = pa.concat_tables([t for _, _, t in run])
-            logs = [(e["log"], t.num_rows) for _, e, t in run]
-            pieces.append(_keyed(table, logs, entries[0]["truck_id"], source.endswith("timestamp")))
-        sizes = {id(e): e["at"][1] if t is None else t.num_rows for _, e, t in read}
-        table = pa.concat_tables(pieces) if pieces else cycle_schema().empty_table()
-        return table, [sizes.get(id(e), 0) for e in entries]
+                table = _rows_table(rows)
+            logs = [(entry["log"], table.num_rows)]
+            found[entry["key"]] = _keyed(table, logs, entry["truck_id"], kind == "timestamp")
+        return found
 
 
 class _Stream:
@@ -1154,42 +1139,6 @@ def cycle_schema():
 
     names = dict.fromkeys([*CYCLE_KEYS, *contract.CYCLE_COLUMNS])
     return pa.schema([(name, kind(name)) for name in names])
-
-
-class _CycleWriter:
-    """``fleet/cycles.parquet``, written a truck's cycles (an Arrow table of
-    :func:`cycle_schema`) at a time, in row groups of at least 65,536 cycles."""
-
-    def __init__(self, path: Path):
-        self.path, self.schema = path, cycle_schema()
-        self.pending: list = []
-        self.rows = 0
-
-    def __enter__(self):
-        import pyarrow.parquet as pq
-
-        self.writer = pq.ParquetWriter(self.path, self.schema, compression="snappy")
-        return self
-
-    def write(self, table) -> None:
-        self.pending.append(table)
-        self.rows += table.num_rows
-        if self.rows >= 1 << 16:
-            self._flush()
-
-    def _flush(self) -> None:
-        import pyarrow as pa
-
-        self.writer.write_table(pa.concat_tables(self.pending).combine_chunks())
-        self.pending, self.rows = [], 0
-
-    def __exit__(self, *exc):
-        try:
-            if exc[0] is None and self.rows:
-                self._flush()
-        finally:
-            self.writer.close()
-        return False
 
 
 def log_seconds(results: Iterable[LogResult], statuses=("ok",)) -> int:

@@ -66,6 +66,14 @@ class Job:
     model: str | None = None
     """The truck's model as a fleet file names it (``batch --fleet``), else None: the
     profile's make and model."""
+    retry_failed: bool = False
+    """Analyze a log the data stopped last time although its bytes, this haulcli and the
+    options are as they were then (``batch --retry-failed``); else it is not tried again
+    (:func:`failed_before`)."""
+    failed: dict | None = None
+    """What the last batch into the folder remembers of this log, if the data stopped it
+    (:mod:`haulcli.fleet.failed`: its input's hash, the parameters' and read options'
+    digest, under this haulcli version); None: not remembered."""
 
     @property
     def outputs(self) -> LogOutputs:
@@ -320,6 +328,9 @@ def _analyzed_one(job: Job) -> LogResult:
         previous = up_to_date(job, why)
         if previous is not None:
             return skipped(job, previous)
+        failed = failed_before(job)
+        if failed is not None:
+            return remembered(job, failed)
         result = replace(result, note=why[0] if why else None)
     from haulcli.jobs import analyze_log
 
@@ -540,6 +551,65 @@ def up_to_date(job: Job, why: list[str] | None = None) -> dict | None:
         if contract.file_hash(folder / name) != record.get("sha256"):
             return _stale(why, f"{name} is not the file its summary records (its hash)")
     return summary
+
+
+def failed_before(job: Job) -> dict | None:
+    """The record of the log's last run if the data stopped it and nothing it depends on
+    changed since: the last batch remembers it so (:attr:`Job.failed`, under this
+    haulcli version, with these parameters and read options), its record still says
+    ``failed`` with the input's content hash remembered, and the input still has those
+    bytes; else None.
+
+    The record is ``<stem>.failed.json`` beside a last good set, else the log's summary
+    with ``status`` ``failed``. Such a log is not tried again (the same bytes give the
+    same problems) until one of those changes, or ``--retry-failed`` asks."""
+    if job.retry_failed or job.failed is None:
+        return None
+    if job.failed.get("options") != failed_memo(job)["options"]:
+        return None
+    paths = job.outputs
+    summary = read_summary(paths.failed) if paths.failed.is_file() else None
+    summary = summary or read_summary(paths.summary)
+    if summary is None or summary.get("schema_version") != contract.SCHEMA_VERSION:
+        return None
+    if (summary.get("quality") or {}).get("status") != "failed":
+        return None
+    hashed = (summary.get("input") or {}).get("content_hash")
+    if hashed != job.failed.get("content_hash") or hashed != contract.file_hash(job.path):
+        return None
+    return summary
+
+
+def failed_memo(job: Job) -> dict:
+    """What a failed log is remembered by (:mod:`haulcli.fleet.failed`), but its input's
+    hash: a digest of the job's parameters (the haulcli version among them) and read
+    options (``strict`` but grades: left out)."""
+    import hashlib
+    import json
+
+    read = _graded_alike(job.read.record())
+    text = json.dumps([job.parameters, read], sort_keys=True, default=str)
+    return {"options": hashlib.sha256(text.encode()).hexdigest()[:32]}
+
+
+def remembered(job: Job, summary: Mapping[str, Any]) -> LogResult:
+    """The result of a log the data stopped last time, not tried again
+    (:func:`failed_before`): ``failed``, with the first error as then, saying so."""
+    quality = summary.get("quality") or {}
+    errors = quality.get("errors") or 0
+    return LogResult(
+        job.log,
+        job.path,
+        "failed",
+        f"the data stopped the analysis ({errors} error{'s' * (errors != 1)}) when it was "
+        "last tried, with these bytes and this haulcli version: not tried again "
+        "(--retry-failed tries it)",
+        reason=first_error(summary),
+        seconds=quality.get("seconds", 0),
+        truck_id=truck_id(job, summary),
+        first=(summary.get("input") or {}).get("first"),
+        warnings=quality.get("warnings", 0),
+    )
 
 
 def _stale(why: list[str] | None, reason: str) -> dict | None:

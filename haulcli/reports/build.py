@@ -468,10 +468,10 @@ def read_fleet(fleet: Path) -> dict:
     }
     if files.summary.is_file():
         tables["summary"] = json.loads(files.summary.read_text(encoding="utf-8"))
-    if files.cycles.is_file():
+    if next(files.cycles.glob("*/*/*.parquet"), None) is not None:  # a file a truck and month
         import pyarrow.parquet as pq
 
-        tables["cycles"] = pq.read_table(files.cycles).to_pylist()
+        tables["cycles"] = pq.read_table(files.cycles, partitioning=None).to_pylist()
     tables["damage"] = []
     if files.damage.is_file():
         import pyarrow.parquet as pq

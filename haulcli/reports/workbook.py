@@ -60,8 +60,8 @@ def _parquet_rows(path: Path) -> tuple[list[str], list[dict]]:
     from haulcli.io.writers import text_times
 
     try:
-        table = text_times(pq.read_table(path))
-    except (OSError, pa.ArrowException):
+        table = text_times(pq.read_table(path, partitioning=None))  # a file, or the fleet's
+    except (OSError, pa.ArrowException):  # dataset of partitions
         return [], []
     return table.column_names, table.to_pylist()
 

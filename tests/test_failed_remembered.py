@@ -7,10 +7,11 @@ import shutil
 
 import pytest
 
-from haulcli import fleet, jobs, synth
+from haulcli import fleet, jobs
 from haulcli.jobs import ReadOptions
 from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
+from haulcli.synth import cycles as synth
 
 TRUCK = load_truck("cat-797b")
 NOT_AGAIN = "not tried again (--retry-failed tries it)"

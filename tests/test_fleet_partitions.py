@@ -12,12 +12,13 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 import pytest
 
-from haulcli import fleet, synth
+from haulcli import fleet
 from haulcli.fleet import dataset
 from haulcli.fleet import tables as fleet_tables
 from haulcli.jobs import ReadOptions
 from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
+from haulcli.synth import cycles as synth
 
 TRUCK = load_truck("cat-797b")
 

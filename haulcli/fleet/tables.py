@@ -27,6 +27,7 @@ from haulcli import __version__, contract
 from haulcli.contract import FleetOutputs
 from haulcli.fleet import dataset, failed
 from haulcli.fleet.worker import Job, LogResult, first_error, name_truck_id, read_summary
+from haulcli.io.cycle_file import cycle_rows
 from haulcli.io.writers import OutputSet, dumps_json, rows_csv, sweep
 from haulcli.pipeline import policy as policy_module
 from haulcli.pipeline.policy import POLICY_KEYS, finite_number
@@ -840,7 +841,7 @@ class FleetCycles:
         are not in the last run's partitions, by their ``key``.
 
         A log without a ``<stem>.cycles.parquet`` (an earlier haulcli's outputs) gives its
-        rows from its cycles CSV (:func:`contract.cycle_rows`).
+        rows from its cycles CSV (:func:`haulcli.io.cycle_file.cycle_rows`).
 
         Returns
         -------
@@ -857,7 +858,7 @@ class FleetCycles:
             if kind in self._streams and paths.cycles_parquet.is_file():
                 table = self._streams[kind].take(str(paths.cycles_parquet))
             else:
-                rows = contract.cycle_rows({"cycles": {"count": entry["count"]}}, paths)
+                rows = cycle_rows({"cycles": {"count": entry["count"]}}, paths)
                 table = _rows_table(rows)
             logs = [(entry["log"], table.num_rows)]
             found[entry["key"]] = _keyed(table, logs, entry["truck_id"], kind == "timestamp")

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import uuid
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -277,26 +278,83 @@ def _write_trucks(folder: Path, plan: list, kept: dict, fleet: _Fleet, band: flo
     """Each truck's partitions that changed written into ``outputs``, and its piece of
     the tables (its rows of ``policy.csv``, ``struts.csv`` and ``damage.parquet``, its
     loads; a kept truck's from the cache), by truck id: (key, entries, sizes, manifest,
-    piece)."""
+    piece).
+
+    A truck is one task (:func:`truck_task`): run here one after the other, the logs'
+    cycles files read as one dataset ahead of them; run in a task of a dask cluster
+    (``batch --executor dask``: the fleet tables are made on one of its workers), each
+    truck is a task of its own on the cluster's workers, whose partitions' temporaries
+    are renamed in with the tables here."""
+    tasks = [
+        (folder, tid, truck, valid, tid in kept, fleet.target_of[tid], band)
+        for tid, _, truck, valid in plan
+    ]
+    client = _cluster_client()
+    if client is None:
+        stream = FleetCycles([e for _, _, truck, _ in plan for e in truck])
+        done = [truck_task(*task, stream=stream) for task in tasks]
+    else:
+        with client as on:  # this task's thread leaves the worker's pool meanwhile
+            keys = [f"haulcli-fleet-truck-{uuid.uuid4().hex}" for _ in tasks]
+            futures = [
+                on.submit(truck_task, *task, key=key, pure=False)
+                for task, key in zip(tasks, keys, strict=True)
+            ]
+            done = on.gather(futures)
+    pieces = {}
+    for (tid, key, _, _), (truck, sizes, manifest, piece, pending) in zip(plan, done, strict=True):
+        outputs.adopt(pending)
+        pieces[tid] = (key, truck, sizes, manifest, kept[tid] if piece is None else piece)
+    return pieces
+
+
+def _cluster_client():
+    """A client of the dask cluster this runs on as a task (``worker_client``: the task
+    leaves its worker's thread while its own tasks run), else None (no dask imported: not
+    on a cluster)."""
+    import sys
+
+    if "distributed" not in sys.modules:
+        return None
+    import distributed
+
+    try:
+        distributed.get_worker()
+    except ValueError:  # not in a task
+        return None
+    return distributed.worker_client()
+
+
+def truck_task(folder, tid, truck, valid, kept, target, band, stream=None):
+    """One truck's part of the fleet tables: its partitions that changed written to
+    temporaries (:func:`haulcli.fleet.dataset.write_truck`), its logs' rows completed
+    and its piece made (:func:`_truck_piece`; None where ``kept``: the cache's stands).
+    ``stream`` reads its logs' cycles files (a dataset of the fleet's, read ahead);
+    without one, a dataset of the truck's own.
+
+    Returns
+    -------
+    tuple
+        The truck's entries, each entry's rows, its manifest, its piece, and the
+        temporaries written with their targets (:meth:`OutputSet.detach`), for the set
+        that renames the tables in.
+    """
     import pyarrow as pa
 
-    root = folder / FleetOutputs.CYCLES
-    stream = FleetCycles([e for _, _, truck, _ in plan for e in truck])
-    pieces = {}
-    for tid, key, truck, valid in plan:
+    root = Path(folder) / FleetOutputs.CYCLES
+    stream = stream or FleetCycles(truck)
+    with OutputSet() as outputs:  # left without a commit: a failure removes its files
         fresh = stream.logs(truck)
-        columns = None if tid in kept else list(_TRUCK_COLUMNS)
+        columns = None if kept else list(_TRUCK_COLUMNS)
         parts, sizes, manifest = dataset.write_truck(
             root, tid, truck, fresh, valid, outputs, columns
         )
-        if tid in kept:
-            piece = kept[tid]
-        else:
+        piece = None
+        if not kept:
             empty = cycle_schema().empty_table().select(list(_TRUCK_COLUMNS))
             table = pa.concat_tables(parts or [empty])
-            piece = _truck_piece(tid, truck, table, sizes, fleet.target_of[tid], band)
-        pieces[tid] = (key, truck, sizes, manifest, piece)
-    return pieces
+            piece = _truck_piece(tid, truck, table, sizes, target, band)
+        return truck, sizes, manifest, piece, outputs.detach()
 
 
 def _truck_piece(tid: str, truck: list[dict], table, sizes: list[int], target, band) -> dict:

@@ -588,6 +588,17 @@ class OutputSet:
         commit, so the folder never mixes two runs; a folder by that name is left."""
         self._removed.append(Path(target))
 
+    def detach(self) -> list[tuple[Path, Path]]:
+        """Hand this set's temporaries (and their targets) over to another set
+        (:meth:`adopt`, in another process, say): this one no longer removes them."""
+        pending, self._pending = self._pending, []
+        return pending
+
+    def adopt(self, pending: list[tuple[Path, Path]]) -> None:
+        """Take temporaries another set wrote (:meth:`detach`) into this one: renamed in
+        with its commit, removed if it is left without one."""
+        self._pending += [(Path(tmp), Path(target)) for tmp, target in pending]
+
     @property
     def targets(self) -> list[Path]:
         return [target for _, target in self._pending]

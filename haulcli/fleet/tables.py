@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from haulcli import __version__, contract
+from haulcli import contract
+from haulcli._version import __version__
 from haulcli.contract import FleetOutputs
 from haulcli.fleet import dataset, failed
 from haulcli.fleet.worker import Job, LogResult, first_error, name_truck_id, read_summary

@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from haulcli import __version__
+from haulcli._version import __version__
 from haulcli.fleet.worker import Job, LogResult, read_summary
 from haulcli.fleet.worker import failed_memo as memo
 

@@ -10,9 +10,10 @@ This is where readers, the screen, the pipeline and the writers meet:
 - :mod:`~haulcli.jobs.outputs` a finished analysis's tables and summary;
 - :mod:`~haulcli.jobs.discovery` which files are logs (:func:`find_logs`);
 - :mod:`~haulcli.jobs.checks` what is checked before any work is done;
-- :mod:`~haulcli.jobs.options` how a log is read (:class:`ReadOptions`).
+- :class:`ReadOptions` how a log is read (declared in :mod:`haulcli.io.options`).
 """
 
+from haulcli.io.options import ReadOptions
 from haulcli.jobs.checks import (
     check_out_folder,
     check_out_path,
@@ -26,7 +27,6 @@ from haulcli.jobs.log import (
     check_log,
     log_reference,
 )
-from haulcli.jobs.options import ReadOptions
 
 __all__ = [
     "LOG_KINDS",

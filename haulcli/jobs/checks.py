@@ -7,8 +7,8 @@ import os
 from pathlib import Path
 
 from haulcli.errors import UsageError
+from haulcli.io.options import ReadOptions
 from haulcli.io.writers import check_out_folder as check_out_folder
-from haulcli.jobs.options import ReadOptions
 from haulcli.pipeline import Options
 
 

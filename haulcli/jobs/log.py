@@ -21,6 +21,7 @@ from haulcli.contract import (
     LogOutputs,
 )
 from haulcli.errors import HaulError, UsageError
+from haulcli.io.options import ReadOptions
 from haulcli.io.trend import TrendExport
 from haulcli.io.validation import (
     Problems,
@@ -33,7 +34,6 @@ from haulcli.io.writers import (
     failed_set,
 )
 from haulcli.jobs.checks import check_reference_input
-from haulcli.jobs.options import ReadOptions
 from haulcli.jobs.outputs import analyzed_summary, memory_tables, seconds_metadata, write_tables
 from haulcli.jobs.placing import location_kind, log_positions, positions_problems
 from haulcli.jobs.reading import input_info, open_log, problem_dicts, quality_of

@@ -134,12 +134,9 @@ def batch(
         pool of worker processes; 1: this process) or ``dask`` (``pip install
         'haulcli[dask]'``: a LocalCluster's workers, or with ``scheduler``
         ``tcp://host:8786`` a running cluster's).
-    force : bool
-        Analyze every log again, even those up to date (same input bytes, haulcli
-        version and options).
-    retry_failed : bool
-        Analyze again the logs the data stopped last time, although their bytes, the
-        haulcli version and the options are as they were (else they are not tried again).
+    force, retry_failed : bool
+        Analyze every log again (even those up to date); or only the logs the data
+        stopped last time (else not tried again while their bytes, haulcli and options are).
     truck_id_from : str or None
         A pattern whose first group is the truck id in a log's file name.
     seconds : str

@@ -350,11 +350,8 @@ def batch(
             truck=profile,
             ground=_plain(ground),
             ground_profile=ground_profile or None,
-            jobs=jobs,
-            executor=executor.value,
-            scheduler=scheduler,
-            force=force,
-            retry_failed=retry_failed,
+            jobs=jobs, executor=executor.value, scheduler=scheduler,
+            force=force, retry_failed=retry_failed,
             truck_id_from=truck_id_from,
             fleet_file=fleet,
             seconds=seconds.value,
@@ -374,7 +371,7 @@ def batch(
             segment_m=segment,
             crs=crs,
             **dataclasses.asdict(read),
-        )
+        )  # fmt: skip
     if xlsx:  # every analyzed log's workbook and the fleet's
         _workbooks(out, display_units.value, quiet or as_json)
     _said(done, time.monotonic() - start, executor, scheduler, quiet, as_json)

@@ -46,7 +46,7 @@ def make_year(folder: Path, trucks: int, days: int, seconds: int, first: int = 0
     from haulcli.synth import cycles as synth
 
     logs, start = [], time.perf_counter()
-    templates = folder / "templates"
+    templates = folder.parent / f"{folder.name}_templates"  # not below the logs' folder
     templates.mkdir(parents=True, exist_ok=True)
     for truck in range(1, trucks + 1):
         template = templates / f"T{truck:03}.parquet"

@@ -107,14 +107,20 @@ def test_a_new_day_writes_its_partition_alone(logs, tmp_path, monkeypatch):
     _build(logs, out)
     before = _parts(out)
     _day(logs / "T01_d.csv", 5, 31)  # April: T01's April partition, nothing else
-    read = []
-    stream = fleet_tables._Stream
+    read, lines = [], []
+    stream, rows_csv = fleet_tables._Stream, fleet_tables.rows_csv
     monkeypatch.setattr(
         fleet_tables, "_Stream", lambda paths, kind: read.extend(paths) or stream(paths, kind)
+    )
+    monkeypatch.setattr(
+        fleet_tables, "rows_csv", lambda rows, cols: lines.extend(rows) or rows_csv(rows, cols)
     )
     tables = _build(logs, out)
     monkeypatch.undo()
     assert [p.rsplit("/", 1)[-1] for p in read] == ["T01_d.cycles.parquet"]
+    # logs.csv: the lines of the rows as they were kept, the new log's written.
+    logs_written = [row["log"] for row in lines if "log" in row]
+    assert "T01_d.csv" in logs_written and "T 2_a.csv" not in logs_written
     after = _parts(out)
     april = "truck=T01/month=2024-04/part-0.parquet"
     assert set(after) == set(before)

@@ -415,6 +415,22 @@ def _fleet_policies(pieces: dict, fleet: _Fleet, analyzed: int, cycles: int, tar
     return policies, fleet_policy
 
 
+def _logs_csv(pieces: dict) -> str:
+    """``logs.csv``'s text: each log's line as the last run wrote it where its row is the
+    same (:meth:`_Cache.entry` keeps both), else written now; each entry keeps its line
+    for the cache. Writing a row's numbers is the costly part of a year's 36,500 rows."""
+    header = rows_csv([], LOG_COLUMNS)
+    lines = [header]
+    for _, truck, *_ in pieces.values():
+        for entry in truck:
+            row, line = entry.get("written") or (None, None)
+            if line is None or row != entry["row"]:
+                line = rows_csv([entry["row"]], LOG_COLUMNS)[len(header) :]
+            entry["line"] = line
+            lines.append(line)
+    return "".join(lines)
+
+
 def _write_tables(folder, found, pieces, fleet, record, target_t, outputs) -> dict:
     """``logs.csv``, ``policy.csv``, ``struts.csv``, ``damage.parquet`` and
     ``summary.json`` into ``outputs`` from the trucks' pieces; what :func:`write_fleet`
@@ -431,7 +447,7 @@ def _write_tables(folder, found, pieces, fleet, record, target_t, outputs) -> di
     written = {FleetOutputs.DAMAGE: outputs.path(folder / FleetOutputs.DAMAGE)}
     _write_damage(written[FleetOutputs.DAMAGE], damage)
     for name, text in (
-        (FleetOutputs.LOGS, rows_csv(logs, LOG_COLUMNS)),
+        (FleetOutputs.LOGS, _logs_csv(pieces)),
         (FleetOutputs.POLICY, rows_csv([*policies, fleet_policy], POLICY_COLUMNS)),
         (FleetOutputs.STRUTS, rows_csv(struts, STRUT_COLUMNS)),
         (FleetOutputs.SUMMARY, dumps_json(summary)),
@@ -820,6 +836,7 @@ class _Cache:
             return None
         entry = dict(kept)
         entry["row"] = dict(kept["row"])
+        entry["written"] = (kept["row"], entry.pop("line", None))  # logs.csv's line of it
         if not final:
             entry["row"] |= dict.fromkeys(_TRUCK_FIELDS)
         entry["cycles"] = job.outputs if entry.pop("has_cycles") else None
@@ -864,7 +881,7 @@ class _Cache:
 
 def _kept_entry(entry: dict) -> dict:
     """An entry as the cache keeps it: its outputs' paths are the job's."""
-    kept = {k: v for k, v in entry.items() if k not in ("cycles", "key", "at")}
+    kept = {k: v for k, v in entry.items() if k not in ("cycles", "key", "at", "written")}
     return kept | {"has_cycles": entry["cycles"] is not None}
 
 

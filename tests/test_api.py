@@ -185,7 +185,9 @@ def test_batch_writes_the_fleet_files_batch_writes(run, tmp_path):
     cli, api_fleet = FleetOutputs.below(tmp_path / "cli"), fleet.fleet
     assert api_fleet.folder == tmp_path / "api" / "fleet"
     assert [p.name for p in fleet.files] == list(FleetOutputs.TABLES)
-    for name in FleetOutputs.TABLES:
+    parts = sorted((cli.folder / FleetOutputs.CYCLES).rglob("*.parquet"))  # a dataset
+    names = [n for n in FleetOutputs.TABLES if n != FleetOutputs.CYCLES]
+    for name in [*names, *(p.relative_to(cli.folder) for p in parts)]:
         assert (api_fleet.folder / name).read_bytes() == (cli.folder / name).read_bytes(), name
     assert fleet.summary == json.loads(cli.summary.read_text(encoding="utf-8"))
     outputs = sorted(p.name for p in (tmp_path / "cli").iterdir() if p.is_file())

@@ -56,8 +56,9 @@ def report(
     ``fleet.report.html`` for a batch's fleet, drawn from the summaries, envelopes and
     fleet tables (the model is not run again). With ``xlsx`` also each log's Excel
     workbook (``<stem>.xlsx``: cycles, events, policy, struts, road places, a sheet
-    each, units in the header row) and the fleet's (``fleet.xlsx``), pressures in
-    ``display_units`` (``kpa``, ``psi`` or ``bar``).
+    each, units in the header row) and the fleet's (``fleet.xlsx``); the pressures of
+    the log reports' tables and of the workbooks in ``display_units`` (``kpa``, ``psi``
+    or ``bar``).
 
     Parameters
     ----------

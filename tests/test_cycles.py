@@ -344,3 +344,15 @@ def test_analyze_options_reach_the_cycles(run, tmp_path):
     assert header[-5:].tolist() == list(contract.BALANCE_COLUMNS)
     shown = run("analyze", log, "--out", tmp_path / "shown", "--seconds", "none")
     assert "Haul cycles" in shown.stdout and "10/10/20 over 2 loads" in shown.stdout
+
+
+@pytest.mark.parametrize("seconds", [0, 1, 3, 9])
+@pytest.mark.parametrize("n", [0, 1, 2, 7, 500])
+def test_any_ahead_is_the_window_ahead(seconds, n):
+    """Whether a flag holds at a second or in the ``seconds`` after it: the window of
+    each second, counted one by one, for logs shorter than the window too."""
+    from haulcli.pipeline.cycles.states import _any_ahead
+
+    flag = np.random.default_rng(n * 10 + seconds).random(n) > 0.8
+    expected = [bool(flag[i : i + seconds + 1].any()) for i in range(n)]
+    assert _any_ahead(flag, seconds).tolist() == expected

@@ -250,8 +250,11 @@ def _under(values, threshold) -> np.ndarray:
 
 def _any_ahead(flag: np.ndarray, seconds: int) -> np.ndarray:
     """For each second, whether ``flag`` holds at it or in the ``seconds`` after it."""
-    padded = np.r_[flag, np.zeros(seconds, bool)]
-    return np.asarray(np.lib.stride_tricks.sliding_window_view(padded, seconds + 1).any(axis=1))
+    flag = np.asarray(flag, dtype=bool)
+    out = flag.copy()
+    for k in range(1, seconds + 1):  # a few seconds: each a shifted copy, or-ed in
+        out[: max(len(out) - k, 0)] |= flag[k:]
+    return out
 
 
 def _step(level: np.ndarray) -> np.ndarray:

@@ -231,7 +231,11 @@ class Result:
             self._scratch = tempfile.TemporaryDirectory(prefix="haulcli-")
             weakref.finalize(self, self._scratch.cleanup)
             aside = Run(self._run.file, self._run.problems, self._run.summary)
-            aside.fmt, aside.machine, aside._tables = "none", self._run.machine, self._run._tables
+            aside.seconds_format, aside.machine, aside._tables = (
+                "none",
+                self._run.machine,
+                self._run._tables,
+            )
             aside.write(Path(self._scratch.name))
             paths = aside.paths
         assert paths is not None
@@ -331,7 +335,7 @@ def analyze(
     """
     import haulcli.jobs as jobs
 
-    fmt = _seconds_format(seconds)
+    seconds_format = _seconds_format(seconds)
     profile, options, read = _call(truck, ground, ground_profile, options, read, keywords)
     if isinstance(source, os.PathLike):
         source = os.fspath(source)
@@ -339,7 +343,7 @@ def analyze(
     if out is not None:
         jobs.check_out_folder(out)
     target = Path(out) if streamed and out is not None else None
-    run, label = _run(source, name, target, profile, options, read, fmt, progress)
+    run, label = _run(source, name, target, profile, options, read, seconds_format, progress)
     if out is not None and not streamed:
         Path(out).mkdir(parents=True, exist_ok=True)
         run.write(Path(out))

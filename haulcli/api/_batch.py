@@ -179,7 +179,7 @@ def batch(
         check_positions_input(read)
     made = None if run is None else lambda work, runner: run(BatchPlan(work, runner))
     done = run_batch(
-        _log_paths(logs), Path(out), profile, analysis, read, fmt=seconds, force=force,
+        _log_paths(logs), Path(out), profile, analysis, read, seconds_format=seconds, force=force,
         truck_id_from=truck_id_from, jobs=jobs, executor=executor, scheduler=scheduler,
         road=road, report=BatchReports() if report else None, run=made,
         roads=None if roads is None else os.fspath(roads),

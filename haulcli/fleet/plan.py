@@ -49,7 +49,7 @@ class Batch:
     truck: Truck
     options: Options
     read: ReadOptions
-    fmt: str = "none"
+    seconds_format: str = "none"
     force: bool = False
     truck_id_from: str | None = None
     notes: list[str] = dataclasses.field(default_factory=list)
@@ -73,19 +73,21 @@ class Batch:
         truck: Truck,
         options: Options,
         read: ReadOptions,
-        fmt: str = "none",
+        seconds_format: str = "none",
         force: bool = False,
         truck_id_from: str | None = None,
         fleet: str | None = None,
     ) -> Batch:
         """Find the logs and settle how each is analyzed (nothing is written); with
         ``fleet`` (a fleet file) each truck's logs with its profile."""
-        if fmt not in ("parquet", "csv", "none"):
-            raise UsageError(f"seconds {fmt!r}: expected parquet, csv or none", field="seconds")
+        if seconds_format not in ("parquet", "csv", "none"):
+            raise UsageError(
+                f"seconds {seconds_format!r}: expected parquet, csv or none", field="seconds"
+            )
         pattern = truck_id_pattern(truck_id_from)
         skip = [read.positions] if read.positions is not None else []
         found, notes = discover(inputs, out, read.machine, skip)
-        batch = cls(Path(out), found, truck, options, read, fmt, force, pattern, notes)
+        batch = cls(Path(out), found, truck, options, read, seconds_format, force, pattern, notes)
         if fleet is not None:
             from haulcli.fleet.trucks import read_fleet
 
@@ -150,7 +152,7 @@ class Batch:
                     truck,
                     self.options,
                     dataclasses.replace(self.read, machine=f.machine) if f.machine else self.read,
-                    self.fmt,
+                    self.seconds_format,
                     self.parameters_of(truck),
                     self.force,
                     self.truck_id_from,
@@ -174,7 +176,7 @@ class Batch:
                     "parameters": self.parameters,
                     "payload_calibration": self.options.payload_calibration,
                     "read": self.read.record(),
-                    "seconds": self.fmt,
+                    "seconds": self.seconds_format,
                     "truck_id_from": self.truck_id_from,
                     **(
                         {

@@ -51,7 +51,7 @@ def run_batch(
     options: Options,
     read: ReadOptions,
     *,
-    fmt: str = "none",
+    seconds_format: str = "none",
     force: bool = False,
     truck_id_from: str | None = None,
     jobs: int | None = None,
@@ -99,7 +99,7 @@ def run_batch(
             locked.enter_context(holding(out))
         with fleet.start_executor(executor, workers, scheduler) as runner:
             work = fleet.Batch.plan(
-                inputs, out, truck, options, read, fmt, force, truck_id_from, trucks
+                inputs, out, truck, options, read, seconds_format, force, truck_id_from, trucks
             )
             work.report = report  # each log's report drawn by its worker
             work.retry_failed = retry_failed  # the logs the data stopped: tried again

@@ -64,7 +64,7 @@ class Job:
     truck: Truck
     options: Options
     read: ReadOptions
-    fmt: str = "none"
+    seconds_format: str = "none"
     parameters: dict | None = None
     """The summary's ``parameters`` an up-to-date analysis has (:func:`parameters`)."""
     force: bool = False
@@ -97,7 +97,7 @@ class Job:
 
     @property
     def outputs(self) -> LogOutputs:
-        return LogOutputs.of(self.path, self.folder, self.fmt, self.read.machine)
+        return LogOutputs.of(self.path, self.folder, self.seconds_format, self.read.machine)
 
 
 class _Stopping(BaseException):
@@ -376,7 +376,7 @@ def _analyzed_one(job: Job) -> LogResult:
             job.truck,
             job.options,
             job.read,
-            job.fmt,
+            job.seconds_format,
             _raising(asked),
             truck_id=job.read.machine or name_truck_id(job),
         )
@@ -551,7 +551,7 @@ def up_to_date(job: Job, why: list[str] | None = None) -> dict | None:
     ):
         return None
     needed = [paths.events, paths.damage, paths.rainflow]
-    if job.fmt != "none":
+    if job.seconds_format != "none":
         needed.append(paths.seconds)
     if "resolution" in summary:  # a trend export: its intervals, no seconds or fatigue
         needed = [paths.events, paths.intervals]

@@ -69,7 +69,7 @@ class Result:
     """A run in memory's tables, by the output's suffix (:class:`LogOutputs`):
     ``SECONDS_PARQUET`` (where kept), ``EVENTS``, ``CYCLES_PARQUET``, ``ROAD``,
     ``INTERVALS`` (those the log has)."""
-    fmt: str = "parquet"
+    seconds_format: str = "parquet"
     machine: str | None = None
     _tables: Tables | None = field(default=None, repr=False)
 
@@ -80,7 +80,7 @@ class Result:
     def write(self, out: Path) -> list[Path]:
         """Write a run in memory into ``out`` as the run into a folder writes it (the
         same set of files, the same bytes), all or none; return the files."""
-        paths = LogOutputs.of(self.file, out, self.fmt, self.machine)
+        paths = LogOutputs.of(self.file, out, self.seconds_format, self.machine)
         with OutputSet() as outputs:
             self._into(outputs, paths)
             outputs.commit()
@@ -123,8 +123,8 @@ class _Kept:
 
     def into(self, outputs: OutputSet, paths: LogOutputs) -> None:
         target = outputs.path(paths.seconds)
-        fmt, background = paths.seconds_format, threads() > 1  # as the run streams it
-        with TableWriter(target, self.schema, fmt, self.metadata, background) as writer:
+        seconds_format, background = paths.seconds_format, threads() > 1  # as the run streams it
+        with TableWriter(target, self.schema, seconds_format, self.metadata, background) as writer:
             for piece in self.pieces:
                 writer.write(piece)
 
@@ -162,7 +162,7 @@ def analyze_log(
     truck: Truck,
     options: Options,
     read: ReadOptions,
-    fmt: str = "parquet",
+    seconds_format: str = "parquet",
     progress: Callable[[int], None] | None = None,
     truck_id: str | None = None,
     intervals: bool = True,
@@ -174,7 +174,7 @@ def analyze_log(
     ``truck_id`` is the truck the log is of (a batch's): the one whose fixes it takes
     from a position file of several trucks, where ``read.positions_truck`` names none.
 
-    ``fmt`` is the per-second table's format: ``parquet``, ``csv`` or ``none`` (no
+    ``seconds_format`` is the per-second table's format: ``parquet``, ``csv`` or ``none`` (no
     per-second table; events, cycles and summary as usual). Into a folder the table is
     streamed chunk by chunk (memory flat on any length); in memory it is kept.
     ``progress``, if given, is called with the number of rows of each chunk done. A
@@ -199,8 +199,8 @@ def analyze_log(
     """
     check_reference_input(path, options)
     problems = Problems(path, strict=read.strict)
-    result = Result(path, problems, fmt=fmt, machine=read.machine)
-    paths = None if out is None else LogOutputs.of(path, out, fmt, read.machine)
+    result = Result(path, problems, seconds_format=seconds_format, machine=read.machine)
+    paths = None if out is None else LogOutputs.of(path, out, seconds_format, read.machine)
     trend = None
     try:
         reader = open_log(path, read, problems)
@@ -235,8 +235,8 @@ def _seconds(result, reader, truck, options, read, streamed, progress, truck_id)
         )
         try:
             analysis, kept = _run(
-                path, reader, screen, truck, options, read, info, streamed, result.fmt, progress,
-                truck_id,
+                path, reader, screen, truck, options, read, info, streamed,
+                result.seconds_format, progress, truck_id,
             )  # fmt: skip
         except UsageError:
             raise
@@ -316,7 +316,7 @@ def log_reference(
     return learner.pressures()
 
 
-def _run(path, reader, screen, truck, options, read, info, streamed, fmt, progress,
+def _run(path, reader, screen, truck, options, read, info, streamed, seconds_format, progress,
          truck_id=None):  # fmt: skip
     """The log's chunks read, screened and analyzed: the finished analysis, and the
     per-second pieces kept (in memory; None where streamed into ``streamed``'s set)."""
@@ -324,14 +324,14 @@ def _run(path, reader, screen, truck, options, read, info, streamed, fmt, progre
                                              progress, truck_id)  # fmt: skip
     with contextlib.ExitStack() as stack:
         writer = kept = None
-        if fmt != "none":
-            meta = seconds_metadata(analysis, info) if fmt == "parquet" else None
+        if seconds_format != "none":
+            meta = seconds_metadata(analysis, info) if seconds_format == "parquet" else None
             if streamed is None:
                 writer = kept = _Kept(analysis.schema, meta)
             else:
                 outputs, paths = streamed
                 table = TableWriter(
-                    outputs.path(paths.seconds), analysis.schema, fmt, meta,
+                    outputs.path(paths.seconds), analysis.schema, seconds_format, meta,
                     background=threads() > 1,
                 )  # fmt: skip
                 writer = stack.enter_context(table)

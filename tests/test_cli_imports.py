@@ -59,7 +59,7 @@ from haulcli import api, synth
 from haulcli.cli._common import say
 
 if TYPE_CHECKING:
-    from haulcli.jobs import Result
+    from haulcli.jobs import LogRun
 
 def command():
     import haulcli.fleet.run

@@ -187,7 +187,7 @@ from haulcli import __version__, contract
 from haulcli.io.readers import LogReader
 
 if TYPE_CHECKING:
-    from haulcli.jobs import Result
+    from haulcli.jobs import LogRun
 
 def draw():
     import haulcli.reports.build
@@ -256,14 +256,8 @@ def public_definitions(package: Path = PACKAGE, kinds=(ast.ClassDef,)) -> dict[s
     return found
 
 
-#: Classes two rooms still define under one name, each room's own to rename (issue 33):
-#: the command line's choices beside the API's result, the API's result beside one run's.
-SHARED_CLASS_NAMES = {
-    "Cycles": ("haulcli.models.fatigue", "haulcli.pipeline.cycles.grouped"),
-    "Ground": ("haulcli.cli._options", "haulcli.profiles.ground"),
-    "PayloadCalibration": ("haulcli.api._calibrate", "haulcli.cli._options"),
-    "Result": ("haulcli.api._analyze", "haulcli.jobs.log"),
-}
+#: Classes two rooms define under one name (none: each public class name means one thing).
+SHARED_CLASS_NAMES: dict[str, tuple[str, ...]] = {}
 
 
 def test_a_class_name_means_one_thing():

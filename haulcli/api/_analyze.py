@@ -21,7 +21,7 @@ if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import hau
     from haulcli.api._options import LogSource
     from haulcli.io.options import ReadOptions
     from haulcli.io.validation import Problems
-    from haulcli.jobs import Result as LogRun
+    from haulcli.jobs import LogRun
     from haulcli.pipeline import Options
     from haulcli.profiles import Ground, Truck
 
@@ -226,7 +226,7 @@ class Result:
         if paths is None:  # drawn from outputs: a run in memory written aside for them
             import weakref
 
-            from haulcli.jobs import Result as Run
+            from haulcli.jobs import LogRun as Run
 
             self._scratch = tempfile.TemporaryDirectory(prefix="haulcli-")
             weakref.finalize(self, self._scratch.cleanup)

@@ -115,7 +115,7 @@ class TableFormat(StrEnum):
     none = "none"
 
 
-class Ground(StrEnum):
+class GroundChoice(StrEnum):
     """The ground under the tires."""
 
     rigid = "rigid"
@@ -147,7 +147,7 @@ else:
     ResampleMethod = _choices("ResampleMethod", api.RESAMPLE_METHODS)
 
 
-class PayloadCalibration(StrEnum):
+class PayloadFactorFrom(StrEnum):
     """Where the factor on the strut payload comes from."""
 
     profile = "profile"
@@ -359,7 +359,7 @@ MaxGap = Annotated[
     ),
 ]
 PayloadCalibrationFrom = Annotated[
-    PayloadCalibration,
+    PayloadFactorFrom,
     typer.Option(
         "--payload-calibration",
         rich_help_panel=ANALYSIS,
@@ -509,7 +509,7 @@ Seconds = Annotated[
 #: The older name of ``--seconds`` (hidden; a deprecation note where given).
 OldFormat = Annotated[TableFormat | None, typer.Option("--format", hidden=True)]
 GroundKind = Annotated[
-    Ground,
+    GroundChoice,
     typer.Option("--ground", rich_help_panel=ANALYSIS, help="The ground under the tires."),
 ]
 Mode = Annotated[
@@ -678,11 +678,11 @@ def read_options(**values) -> ReadOptions:
 #: The analysis options analyze and batch share, one group (:func:`analysing`), in the
 #: order ``--help`` lists them.
 ANALYSIS_OPTIONS: tuple[tuple[str, object, object], ...] = (
-    ("ground", GroundKind, Ground.rigid),
+    ("ground", GroundKind, GroundChoice.rigid),
     ("ground_mode", Mode, None),
     ("ground_pass", GroundPass, 1),
     ("target_payload", TargetPayload, None),
-    ("payload_calibration", PayloadCalibrationFrom, PayloadCalibration.profile),
+    ("payload_calibration", PayloadCalibrationFrom, PayloadFactorFrom.profile),
     ("balance", Balance, False),
     ("cycle_columns", CycleColumns, False),
     ("reference", ReferenceFrom, Reference.profile),

@@ -3,7 +3,7 @@
 This is where readers, the screen, the pipeline and the writers meet:
 
 - :mod:`~haulcli.jobs.log` the one run of a log, for a file and for memory
-  (:func:`analyze_log`, :func:`check_log`, :class:`Result`);
+  (:func:`analyze_log`, :func:`check_log`, :class:`LogRun`);
 - :mod:`~haulcli.jobs.trend` a trend export's intervals, checked or analyzed;
 - :mod:`~haulcli.jobs.reading` a log opened, its input and quality described;
 - :mod:`~haulcli.jobs.placing` a log placed on the road (its positions);
@@ -22,7 +22,7 @@ from haulcli.jobs.checks import (
 )
 from haulcli.jobs.discovery import LOG_KINDS, LOG_SUFFIXES, find_logs, is_log_file
 from haulcli.jobs.log import (
-    Result,
+    LogRun,
     analyze_log,
     check_log,
     log_reference,
@@ -32,7 +32,7 @@ __all__ = [
     "LOG_KINDS",
     "LOG_SUFFIXES",
     "ReadOptions",
-    "Result",
+    "LogRun",
     "analyze_log",
     "check_log",
     "check_out_folder",

@@ -1,7 +1,7 @@
 """Whole jobs on one log file: check it, or analyze it into its outputs.
 
 This is where readers, the screen, the pipeline and the writers meet. A job never raises
-for bad data: it returns a :class:`Result` whose problems say what was wrong. The outputs
+for bad data: it returns a :class:`LogRun` whose problems say what was wrong. The outputs
 of a log are one set: they appear together when the analysis finished, and when the data
 stopped it only the summary is written (every earlier output of that log removed), so a
 folder never mixes two runs.
@@ -48,7 +48,7 @@ Tables = Callable[[OutputSet, LogOutputs], None]
 
 
 @dataclass
-class Result:
+class LogRun:
     """What a job found, and wrote or holds: one run of one log, into a folder or in
     memory (:func:`analyze_log`)."""
 
@@ -129,14 +129,14 @@ class _Kept:
                 writer.write(piece)
 
 
-def check_log(path: str, read: ReadOptions, max_gap: float = DEFAULT_MAX_GAP) -> Result:
+def check_log(path: str, read: ReadOptions, max_gap: float = DEFAULT_MAX_GAP) -> LogRun:
     """Validate a log alone: every problem, nothing written."""
     problems = Problems(path, strict=read.strict)
     try:
         reader = open_log(path, read, problems)
     except TrendExport as found:  # intervals, not seconds
         problems, summary = check_trend(path, found.source, read)
-        return Result(path, problems, summary)
+        return LogRun(path, problems, summary)
     screen = None
     if reader is not None:
         screen = Screen(
@@ -153,7 +153,7 @@ def check_log(path: str, read: ReadOptions, max_gap: float = DEFAULT_MAX_GAP) ->
     summary = contract.summary(
         input_info(reader, path), quality_of(problems, screen), problem_dicts(problems)
     )
-    return Result(path, problems, summary)
+    return LogRun(path, problems, summary)
 
 
 def analyze_log(
@@ -166,10 +166,10 @@ def analyze_log(
     progress: Callable[[int], None] | None = None,
     truck_id: str | None = None,
     intervals: bool = True,
-) -> Result:
+) -> LogRun:
     """Analyze one log into the outputs :class:`~haulcli.contract.LogOutputs` names in
     ``out``, or with ``out`` None in memory: the same run, which writes nothing until
-    :meth:`Result.write` (its tables in ``Result.tables``).
+    :meth:`LogRun.write` (its tables in ``LogRun.tables``).
 
     ``truck_id`` is the truck the log is of (a batch's): the one whose fixes it takes
     from a position file of several trucks, where ``read.positions_truck`` names none.
@@ -183,7 +183,7 @@ def analyze_log(
 
     When the data stops the analysis (an error-level problem), the last good run's set
     (a summary with ``status`` ``ok``) stays exactly as it was and this run's summary,
-    every problem in it, is written beside it as ``<stem>.failed.json`` (``Result.kept``
+    every problem in it, is written beside it as ``<stem>.failed.json`` (``LogRun.kept``
     names the good summary); with no good set, only the summary is written and earlier
     outputs of this log are removed.
 
@@ -199,7 +199,7 @@ def analyze_log(
     """
     check_reference_input(path, options)
     problems = Problems(path, strict=read.strict)
-    result = Result(path, problems, seconds_format=seconds_format, machine=read.machine)
+    result = LogRun(path, problems, seconds_format=seconds_format, machine=read.machine)
     paths = None if out is None else LogOutputs.of(path, out, seconds_format, read.machine)
     trend = None
     try:

@@ -21,7 +21,7 @@ from haulcli.io.cycle_file import cycle_rows
 from haulcli.profiles import POSITIONS
 
 if TYPE_CHECKING:
-    from haulcli.jobs import Result as LogRun
+    from haulcli.jobs import LogRun
 
 #: The figures of a log: key (the file is ``<stem>.<key>.png``, the first ``<stem>.png``),
 #: heading, and the Markdown image's alternative text.

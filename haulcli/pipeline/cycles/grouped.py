@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 
-class Cycles:
+class CycleSpans:
     """Seconds grouped by cycle: ``ids`` (ascending) gives each second's cycle, of ``k``;
     ``sizes`` the seconds of each, ``first`` and ``last`` where each begins and ends.
     Per cycle counts, sums, means, extremes and modes of values given second by second
@@ -21,13 +21,13 @@ class Cycles:
         self.last = self.first + self.sizes - 1
 
     @classmethod
-    def spans(cls, lengths: np.ndarray) -> Cycles:
+    def spans(cls, lengths: np.ndarray) -> CycleSpans:
         """Cycles of ``lengths`` seconds each, one after another."""
         return cls(np.repeat(np.arange(len(lengths)), lengths), len(lengths), lengths)
 
-    def subset(self, at: np.ndarray) -> Cycles:
+    def subset(self, at: np.ndarray) -> CycleSpans:
         """The seconds ``at`` (indices, ascending)."""
-        return Cycles(pick(self.ids, at), self.k)
+        return CycleSpans(pick(self.ids, at), self.k)
 
     def none(self, fill=False) -> np.ndarray:
         return np.full(self.k, fill)
@@ -147,7 +147,7 @@ class Cycles:
         order = np.lexsort((values[first], ids[first]))
         values, ids, size = values[first][order], ids[first][order], size[order]
         first = np.flatnonzero(np.r_[True, (ids[1:] != ids[:-1]) | (values[1:] != values[:-1])])
-        merged = Cycles(ids[first], self.k)
+        merged = CycleSpans(ids[first], self.k)
         best = merged.first_largest(np.add.reduceat(size, first))
         some = best >= 0
         out[some] = values[first][best[some]]
@@ -162,7 +162,7 @@ def _middle(ordered: np.ndarray, sizes: np.ndarray) -> np.ndarray:
     return np.where(sizes % 2 == 1, high, (low + high) / 2)
 
 
-def _medians(values: np.ndarray, cycles: Cycles) -> tuple[np.ndarray, np.ndarray]:
+def _medians(values: np.ndarray, cycles: CycleSpans) -> tuple[np.ndarray, np.ndarray]:
     """Per cycle, the median of each row of ``values`` (rows × seconds) over the cycle's
     seconds and the median of the distances from it (cycles × rows each); NaN for a
     cycle without seconds."""
@@ -200,7 +200,7 @@ def _medians(values: np.ndarray, cycles: Cycles) -> tuple[np.ndarray, np.ndarray
     return median, spread
 
 
-def spreads(pressure: np.ndarray, cycles: Cycles, eligible: np.ndarray) -> np.ndarray:
+def spreads(pressure: np.ndarray, cycles: CycleSpans, eligible: np.ndarray) -> np.ndarray:
     """Per cycle that is ``eligible``, the standard deviation of each row of the
     second-to-second changes of ``pressure`` (rows × seconds, grouped as ``cycles``),
     leaving out the changes further than six median deviations from the median
@@ -209,7 +209,7 @@ def spreads(pressure: np.ndarray, cycles: Cycles, eligible: np.ndarray) -> np.nd
     change = np.diff(pressure, axis=1)
     keep = (ids[1:] == ids[:-1]) & eligible[ids[1:]] & all_finite(change)
     keep = np.flatnonzero(keep)
-    change, cycles = pick(change, keep), Cycles(pick(ids[1:], keep), cycles.k)
+    change, cycles = pick(change, keep), CycleSpans(pick(ids[1:], keep), cycles.k)
     median, deviation = _medians(change, cycles)
     kept = np.abs(change - cycles.expand(median)) <= 6 * cycles.expand(deviation)
     count = np.stack([cycles.count(row) for row in kept], axis=1)

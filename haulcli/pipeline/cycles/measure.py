@@ -15,7 +15,7 @@ from haulcli.models import suspension
 from haulcli.models.frame import balance, imbalance
 from haulcli.pipeline import policy
 from haulcli.pipeline.cycles import levels as learned
-from haulcli.pipeline.cycles.grouped import Cycles, all_finite, finite, pick, spreads
+from haulcli.pipeline.cycles.grouped import CycleSpans, all_finite, finite, pick, spreads
 from haulcli.pipeline.cycles.states import (
     STATES,
     STOPPED_EMPTY,
@@ -61,7 +61,7 @@ class CycleMeasure:
 
     # The cycles a scan closes follow one another in the buffer; each quantity is computed
     # for all of them at once, over the seconds from the first one's start to the last
-    # one's end, with per-cycle sums, extremes, medians and counts (:class:`Cycles`).
+    # one's end, with per-cycle sums, extremes, medians and counts (:class:`CycleSpans`).
     # A cycle's sums add its seconds in the order a sum over that cycle alone adds them,
     # so its numbers do not depend on the cycles computed with it, nor on the chunks.
 
@@ -76,7 +76,7 @@ class CycleMeasure:
         starts, ends, partial, loading, number = (np.array(c) for c in zip(*spans, strict=True))
         at, to = int(starts[0]), int(ends[-1])
         part = {k: v[..., at:to] for k, v in buffer.items()}
-        cyc = Cycles.spans(ends - starts)
+        cyc = CycleSpans.spans(ends - starts)
         codes, length = labels(seg, starts, ends, loading)
         counts = cyc.count(codes, len(STATES))
         first = np.searchsorted(seg.passes, starts)

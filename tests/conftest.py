@@ -60,3 +60,55 @@ def run():
         return runner.invoke(app, [str(a) for a in args], input=input, catch_exceptions=False)
 
     return invoke
+
+
+# -- results made once a test run, read (never changed) by the tests that take them --------
+
+
+@pytest.fixture(scope="session")
+def analyzed_sample(tmp_path_factory):
+    """``haulcli analyze sample_logs/cycle.csv`` into a folder of its own, as a user runs
+    it (default options, the table printed): the folder and the command's result. Read
+    it; copy it to change it."""
+    from helpers import SAMPLES
+
+    out = tmp_path_factory.mktemp("analyzed_sample")
+    result = CliRunner().invoke(
+        app, ["analyze", str(SAMPLES / "cycle.csv"), "--out", str(out)], catch_exceptions=False
+    )
+    assert result.exit_code == 0, result.output
+    return out, result
+
+
+@pytest.fixture(scope="session")
+def sample_result():
+    """``haulcli.analyze(sample_logs/cycle.csv)`` in memory, default options (read it:
+    its tables are immutable; write it to a folder of the test's own)."""
+    from helpers import SAMPLES
+
+    import haulcli
+
+    return haulcli.analyze(SAMPLES / "cycle.csv")
+
+
+@pytest.fixture(scope="session")
+def route_logs(tmp_path_factory):
+    """The sample route's logs: two trucks, two days of 1.5 h, 1 Hz GPS in the logs,
+    graded from day 1 (``synth.route.write_route``, seed 3). Read them; copy to change."""
+    from haulcli.synth import route
+
+    folder = tmp_path_factory.mktemp("route") / "logs"
+    route.write_route(folder, trucks=2, days=2, hours=1.5, seed=3)
+    return folder
+
+
+@pytest.fixture(scope="session")
+def dask_scheduler():
+    """The address of a dask LocalCluster (two single-threaded worker processes, as
+    docs/scaling.md starts one) kept for the whole test run, for the tests that run a
+    batch on a cluster given by ``--scheduler``."""
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        yield cluster.scheduler_address

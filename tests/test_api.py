@@ -34,24 +34,23 @@ def test_the_api_page_runs_as_written(monkeypatch):
     assert tried > 20 and failed == 0
 
 
-def test_analyze_gives_the_table_the_command_line_writes(run, tmp_path):
-    result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path, "-q")
-    assert result.exit_code == 0, result.output
-    written = pq.read_table(tmp_path / "cycle.seconds.parquet")
-    assert haulcli.analyze(SAMPLES / "cycle.csv").seconds.equals(written)
+def test_analyze_gives_the_table_the_command_line_writes(analyzed_sample, sample_result):
+    cli, _ = analyzed_sample
+    written = pq.read_table(cli / "cycle.seconds.parquet")
+    assert sample_result.seconds.equals(written)
 
 
-def test_result_write_writes_the_files_analyze_writes(run, tmp_path):
-    run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path / "cli", "-q")
+def test_result_write_writes_the_files_analyze_writes(analyzed_sample, tmp_path):
+    cli, _ = analyzed_sample
     written = haulcli.analyze(SAMPLES / "cycle.csv").write(tmp_path / "api")
-    assert sorted(p.name for p in written) == sorted(p.name for p in (tmp_path / "cli").iterdir())
+    assert sorted(p.name for p in written) == sorted(p.name for p in cli.iterdir())
     for p in written:
         if p.suffix == ".csv":
-            assert p.read_bytes() == (tmp_path / "cli" / p.name).read_bytes()
+            assert p.read_bytes() == (cli / p.name).read_bytes()
 
 
 @pytest.mark.parametrize("kind", ["pandas", "arrow", "polars"])
-def test_a_table_source_is_analyzed_as_its_file(kind):
+def test_a_table_source_is_analyzed_as_its_file(kind, sample_result):
     frame = pd.read_csv(SAMPLES / "cycle.csv")
     if kind == "arrow":
         import pyarrow as pa
@@ -61,15 +60,15 @@ def test_a_table_source_is_analyzed_as_its_file(kind):
         polars = pytest.importorskip("polars")
         frame = polars.from_pandas(frame)
     found = haulcli.analyze(frame, name="cycle")
-    expected = haulcli.analyze(SAMPLES / "cycle.csv")
+    expected = sample_result
     assert found.seconds.equals(expected.seconds)
     assert found.cycles.equals(expected.cycles)
     assert found.summary["cycles"] == expected.summary["cycles"]
 
 
-def test_seconds_false_keeps_no_table_and_the_same_summary():
+def test_seconds_false_keeps_no_table_and_the_same_summary(sample_result):
     light = haulcli.analyze(SAMPLES / "cycle.csv", seconds=False)
-    full = haulcli.analyze(SAMPLES / "cycle.csv")
+    full = sample_result
     assert light.seconds is None
     assert light.summary["cycles"] == full.summary["cycles"]
     assert light.events.equals(full.events)

@@ -347,7 +347,7 @@ def test_tune_fixes_glibc_malloc_once(monkeypatch):
 
 def test_the_fleet_policy_fails_on_a_set_built_to_fail(run, logs, tmp_path):
     out = tmp_path / "out"
-    result = run("batch", logs, "--out", out, "--truck-id-from", r"^(T\d+)_")
+    result = run("batch", logs, "--out", out, "--truck-id-from", r"^(T\d+)_", "--jobs", "1")
     assert result.exit_code == 0, result.output
     assert "fleet 10/10/20 verdict: fail" in result.stdout
     policy = {r["truck_id"] or "fleet": r for r in _rows(out / "fleet" / "policy.csv")}
@@ -384,7 +384,7 @@ def test_failed_logs_are_failures_never_trucks(run, logs, tmp_path):
     (logs / "T08_binary.csv").write_bytes(b"\x00\x01garbage\xff\n")
     (logs / "T09_broken.csv").write_text("ReadTime,LF\n")  # a truck whose only log fails
     out = tmp_path / "out"
-    args = ["batch", logs, "--out", out, "--truck-id-from", r"^(T\d+)_", "--report"]
+    args = ["batch", logs, "--out", out, "--truck-id-from", r"^(T\d+)_", "--report", "-j", "1"]
     result = run(*args)
     assert result.exit_code == 1, result.output
     said = " ".join(result.stdout.split())
@@ -411,16 +411,16 @@ def test_per_second_tables_on_request_are_part_of_up_to_date(run, tmp_path):
     logs.mkdir()
     wide_log(logs / "flat.csv", n=30)
     out = tmp_path / "out"
-    result = run("batch", logs, "--out", out, "--seconds", "csv", "--json")
+    result = run("batch", logs, "--out", out, "--seconds", "csv", "--json", "-j", "1")
     assert result.exit_code == 0, result.output
     summary = json.loads(result.stdout)
     assert summary["logs"]["ok"] == 1
     assert (out / "flat.seconds.csv").exists()
     assert pq.read_table(out / "fleet" / "cycles.parquet").num_rows == summary["cycles"]
-    again = run("batch", logs, "--out", out, "--seconds", "csv")
+    again = run("batch", logs, "--out", out, "--seconds", "csv", "-j", "1")
     assert "1 up to date" in again.stdout
     (out / "flat.seconds.csv").unlink()  # a table the options ask for is missing: redone
-    again = run("batch", logs, "--out", out, "--seconds", "csv")
+    again = run("batch", logs, "--out", out, "--seconds", "csv", "-j", "1")
     assert "1 analyzed, 0 up to date" in again.stdout
 
 
@@ -563,7 +563,7 @@ def fleet_figures(made, tmp_path_factory):
     from haulcli.reports import build
 
     out = tmp_path_factory.mktemp("figured")
-    args = ["batch", str(made), "--out", str(out), "--truck-id-from", r"^(T\d+)_", "-q"]
+    args = ["batch", str(made), "--out", str(out), "--truck-id-from", r"^(T\d+)_", "-q", "-j", "1"]
     assert CliRunner().invoke(app, args).exit_code == 0
     made_figures, _ = build.fleet_figures(build.read_fleet(out / "fleet"))
     return made_figures

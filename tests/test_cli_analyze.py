@@ -24,9 +24,8 @@ FAULTS = [
 ]
 
 
-def test_analyze_sample_writes_its_outputs(run, tmp_path):
-    result = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path)
-    assert result.exit_code == 0, result.output
+def test_analyze_sample_writes_its_outputs(analyzed_sample):
+    tmp_path, result = analyzed_sample
     names = sorted(p.name for p in tmp_path.iterdir())
     # The per-second table, events, haul cycles, fatigue (damage and rainflow), the
     # envelopes figures are drawn from and the summary.

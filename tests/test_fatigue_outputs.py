@@ -433,10 +433,12 @@ def test_the_reports_show_the_rainflow_histogram_and_the_damage_per_truck(fleet)
 
 
 @pytest.mark.skipif(not HAVE_DASK, reason="dask.distributed is not installed")
-def test_the_pool_and_dask_write_the_same_fleet_damage(fleet_logs, fleet, tmp_path, run):
+def test_the_pool_and_dask_write_the_same_fleet_damage(
+    fleet_logs, fleet, tmp_path, run, dask_scheduler
+):
     out = tmp_path / "dask"
     result = run("batch", fleet_logs, "--out", out, "--truck-id-from", r"^(T\d+)",
-                 "--executor", "dask", "--jobs", "2", "-q")  # fmt: skip
+                 "--executor", "dask", "--scheduler", dask_scheduler, "-q")  # fmt: skip
     assert result.exit_code == 0, result.output
     for name in ("damage.parquet", "cycles.parquet"):
         assert (out / "fleet" / name).read_bytes() == (fleet / "fleet" / name).read_bytes()

@@ -724,7 +724,7 @@ def test_the_fleet_report_s_log_table_fits_a_1280_px_page(run, tmp_path):
     logs.mkdir()
     for i in (1, 2):
         synth.write(logs / f"truck-with-a-rather-long-name-{i}.csv", 1, i)
-    result = run("batch", logs, "--out", tmp_path / "out", "--report", "-q")
+    result = run("batch", logs, "--out", tmp_path / "out", "--report", "-q", "-j", "1")
     assert result.exit_code == 0, result.output
     html = (tmp_path / "out" / "fleet.report.html").read_text()
     section = html[html.index('<section id="logs">') : html.index('<section id="struts">')]

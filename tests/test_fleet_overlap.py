@@ -27,7 +27,7 @@ def exports(tmp_path_factory):
 
 
 def _batch(run, folder, out):
-    result = run("batch", folder, "--out", out, "--truck-id-from", r"^(T\d+)_", "-q")
+    result = run("batch", folder, "--out", out, "--truck-id-from", r"^(T\d+)_", "-q", "-j", "1")
     assert result.exit_code == 0, result.output
     rows = list(csv.DictReader(open(out / "fleet" / "logs.csv", encoding="utf-8")))
     summary = json.loads((out / "fleet" / "summary.json").read_text())

@@ -20,7 +20,7 @@ CRS = synth_route.DISPATCH_CRS
 
 
 @pytest.fixture(scope="module")
-def feeds(tmp_path_factory):
+def feeds(tmp_path_factory, route_logs):
     """The same route twice (two trucks, two days of 1.5 h): with 1 Hz GPS in the logs,
     and with the GPS as a dispatch workbook (fixes about every 25 s, a duplicate sheet,
     shuffled rows, cm/s, a clock 3 minutes ahead); each batched with --road."""
@@ -29,9 +29,8 @@ def feeds(tmp_path_factory):
     from haulcli.cli import app
 
     base = tmp_path_factory.mktemp("feeds")
-    one_hz, bare = base / "gps", base / "bare"
+    one_hz, bare = route_logs, base / "bare"
     export = base / "export" / "dispatch.xlsx"
-    synth_route.write_route(one_hz, trucks=2, days=2, hours=1.5, seed=3)
     dispatch = synth_route.Dispatch(export, every_s=25.0, clock_s=180.0)
     synth_route.write_route(bare, trucks=2, days=2, hours=1.5, seed=3, dispatch=dispatch)
     runner = CliRunner()
@@ -41,7 +40,8 @@ def feeds(tmp_path_factory):
         ("dispatch", bare, ["--positions", str(export)]),
     ):
         out = base / f"out_{name}"
-        args = ["batch", str(folder), "--out", str(out), "--road", "--crs", CRS, "-q", *extra]
+        args = ["batch", str(folder), "--out", str(out), "--road", "--crs", CRS, "-q", "-j", "1"]
+        args += extra
         result = runner.invoke(app, args)
         assert result.exit_code == 0, result.output
         outs[name] = out

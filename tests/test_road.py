@@ -22,11 +22,9 @@ SEGMENT = 25.0
 
 
 @pytest.fixture(scope="module")
-def route(tmp_path_factory):
+def route(route_logs):
     """Two trucks, two days of 1.5 h on the route; graded from day 1."""
-    folder = tmp_path_factory.mktemp("route")
-    synth_route.write_route(folder / "logs", trucks=2, days=2, hours=1.5, seed=3)
-    return folder / "logs"
+    return route_logs
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +106,7 @@ def test_grading_shows_as_the_rough_stretch_falling_the_day_after(rigid):
 
 def test_the_soft_patch_tops_the_rut_on_oil_sand(route, run, tmp_path):
     out = tmp_path / "oil"
-    result = run("batch", route, "--out", out, "--road", "--ground", "oilsand", "-q")
+    result = run("batch", route, "--out", out, "--road", "--ground", "oilsand", "-q", "-j", "1")
     assert result.exit_code == 0, result.output
     places = _places(out)
     (top,) = _top(places, "rut_depth_m")
@@ -381,9 +379,10 @@ def test_road_ranks_an_analyze_folder_too(route, run, tmp_path):
 
 
 @pytest.mark.skipif(not HAVE_DASK, reason="dask.distributed is not installed")
-def test_the_pool_and_dask_give_identical_road_tables(route, rigid, run, tmp_path):
+def test_the_pool_and_dask_give_identical_road_tables(route, rigid, run, tmp_path, dask_scheduler):
     out = tmp_path / "dask"
-    result = run("batch", route, "--out", out, "--road", "--executor", "dask", "--jobs", "2", "-q")
+    dask = ("--executor", "dask", "--scheduler", dask_scheduler)
+    result = run("batch", route, "--out", out, "--road", *dask, "-q")
     assert result.exit_code == 0, result.output
     for name in ("road.parquet", "road.csv", "road.geojson"):
         assert (out / "fleet" / name).read_bytes() == (rigid / "fleet" / name).read_bytes(), name

@@ -381,9 +381,9 @@ def test_batch_takes_a_trend_export_beside_1hz_logs_and_skips_it_when_up_to_date
     logs.mkdir()
     _write(logs / "a_trend.csv", _rows())
     runner.invoke(app, ["sample", "--cycles", "1", "--out", str(logs / "b.csv")])
-    first = runner.invoke(app, ["batch", str(logs), "--out", str(tmp_path / "out")])
+    first = runner.invoke(app, ["batch", str(logs), "--out", str(tmp_path / "out"), "-j", "1"])
     assert first.exit_code == 0, first.output
-    again = runner.invoke(app, ["batch", str(logs), "--out", str(tmp_path / "out")])
+    again = runner.invoke(app, ["batch", str(logs), "--out", str(tmp_path / "out"), "-j", "1"])
     assert "0 analyzed, 2 up to date" in again.output
 
 

@@ -7,23 +7,16 @@ import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any
 
 from haulcli.api._options import call_options
 from haulcli.api._road import check_roads
 from haulcli.contract import FleetOutputs
 
 if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
-    import pandas as pd
-    import polars as pl
-    import pyarrow as pa
-
     from haulcli.fleet import Batch, LogResult
     from haulcli.fleet.executors import Runner
     from haulcli.profiles import Ground, Truck
-
-    #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
-    LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
 
 
 @dataclass
@@ -157,12 +150,11 @@ def batch(
         Runs the planned batch in place of the library (as ``haulcli batch`` does, for
         its progress): given the :class:`BatchPlan`, it returns ``plan.run``'s results.
     fleet_file : str, os.PathLike or None
-        A fleet file (CSV: ``truck_id``, ``profile``, optional ``model`` and ``site``):
-        each truck's logs analyzed with its profile (:mod:`haulcli.fleet.trucks`), the
-        fleet's policy also per model; a truck without a row uses ``truck``.
+        A fleet file (CSV: ``truck_id``, ``profile``, optional ``model``, ``site``): each
+        truck's logs analyzed with its profile (:mod:`haulcli.fleet.trucks`), the fleet's
+        policy also per model; a truck without a row uses ``truck``.
     **options
-        The analysis and read options :func:`analyze` takes, but ``positions`` (a
-        fleet's logs each carry their own).
+        The analysis and read options of :func:`analyze`, but ``positions`` (each log's).
 
     Returns a :class:`BatchResult`: each log's result and the fleet's tables; a log that
     cannot be analyzed is among ``failed`` with the reason, the others analyzed all the
@@ -173,29 +165,29 @@ def batch(
     """
     from haulcli.fleet import check_executor
     from haulcli.fleet.run import run_batch
+    from haulcli.jobs import check_positions_input
+    from haulcli.reports.build import BatchReports
 
     check_executor(executor, scheduler)  # first: where the logs go, before how
-    # road: each log's segments tallied (as analyze), and the fleet's ranked from them
     if roads is not None:  # the places named: the fleet's road files are made
         road = True
         check_roads(roads)
-    call = dict(options, road=road)
+    call = dict(options, road=road)  # each log's segments tallied, the fleet's ranked
     profile, analysis, read = call_options(truck, ground, ground_profile, call, batch)
-    if read.positions is not None:
-        from haulcli.jobs import check_positions_input
-
-        check_positions_input(read)  # read once here, and once in each worker process
+    if read.positions is not None:  # read once here, and once in each worker process
+        check_positions_input(read)
     made = None if run is None else lambda work, runner: run(BatchPlan(work, runner))
     done = run_batch(
         _log_paths(logs), Path(out), profile, analysis, read, fmt=seconds, force=force,
         truck_id_from=truck_id_from, jobs=jobs, executor=executor, scheduler=scheduler,
-        road=road, report=report, run=made, roads=None if roads is None else os.fspath(roads),
+        road=road, report=BatchReports() if report else None, run=made,
+        roads=None if roads is None else os.fspath(roads),
         trucks=None if fleet_file is None else str(fleet_file),
     )  # fmt: skip
     return _result(done)
 
 
-def _result(done) -> BatchResult:
+def _result(done: Any) -> BatchResult:
     """What a batch run did, as :class:`BatchResult`: the fleet tables, the road files
     and the reports written, by the workers and after them."""
     fleet = FleetOutputs(done.work.fleet_folder)

@@ -7,22 +7,15 @@ import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any
 
 from haulcli.contract import DEFAULT_MAX_GAP
 from haulcli.errors import HaulError
 
 if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
-    import pandas as pd
-    import polars as pl
-    import pyarrow as pa
-
-    from haulcli.jobs import ReadOptions
+    from haulcli.io.options import ReadOptions
     from haulcli.pipeline import Options
     from haulcli.profiles import Ground, Truck
-
-    #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
-    LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
 
 
 def calibrate_ground(
@@ -74,13 +67,13 @@ def calibrate_ground(
         A log or the measurements cannot be read; ``out`` cannot be written (``field``
         ``out``).
     """
-    from haulcli.calibrate.ground import calibrate, read_measurements
+    from haulcli.calibrate.ground import fit_ground, read_measurements
     from haulcli.errors import os_reason
     from haulcli.io.writers import write_text
     from haulcli.profiles.ground import ground_toml
 
     measurements = read_measurements(measured, list(logs))
-    result = calibrate(measurements, truck, ground, options, tuple(fit), name, read)
+    result = fit_ground(measurements, truck, ground, options, tuple(fit), name, read)
     comment = f"{result.ground.description}; written by haulcli calibrate-ground"
     target = Path(out)
     try:
@@ -174,7 +167,7 @@ def calibrate_payload(
     haulcli.errors.HaulError
         A log or the tickets cannot be read; the profile cannot be written.
     """
-    from haulcli.calibrate.payload import calibrate, log_cycles, read_tickets
+    from haulcli.calibrate.payload import fit_payload, log_cycles, read_tickets
     from haulcli.errors import UsageError, os_reason
     from haulcli.fleet.worker import truck_id_pattern
     from haulcli.io.writers import write_text
@@ -193,7 +186,7 @@ def calibrate_payload(
             on_log(path)
         cycles.append(log_cycles(path, truck, options, read, pattern, progress))
     against = str(weighbridge) if weighbridge else None
-    result = calibrate(cycles, truck, tickets, against, name)
+    result = fit_payload(cycles, truck, tickets, against, name)
     try:
         write_text(target, truck_toml(result.truck, result.comment()))
     except OSError as exc:

@@ -9,22 +9,18 @@ import os
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any
 
 from haulcli.api._analyze import AnalysisError
 from haulcli.api._options import checked_read, read_keywords, refuse_unknown, relabel, source_path
 from haulcli.contract import DEFAULT_MAX_GAP, Summary
 
 if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
-    import pandas as pd
-    import polars as pl
     import pyarrow as pa
 
+    from haulcli.api._options import LogSource
+    from haulcli.io.options import ReadOptions
     from haulcli.io.validation import Problems
-    from haulcli.jobs import ReadOptions
-
-    #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
-    LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
 
 
 @dataclass
@@ -87,7 +83,7 @@ def check(
         The read options made and checked already (:func:`read_options`), in place of
         their keywords.
     **read_options
-        The read options of :class:`haulcli.jobs.ReadOptions`, as :func:`analyze`
+        The read options of :class:`haulcli.io.options.ReadOptions`, as :func:`analyze`
         takes them (``units``, ``column_map``, ``machine``, ``strict``,
         ``max_bad_fraction``, ``timezone``, ``time_format``, ``dayfirst``,
         ``resample``, ``delimiter``, ``decimal``, ``sheet``, ``skip_rows``,
@@ -144,7 +140,7 @@ def read_log(
     max_gap : float
         Gaps longer than this are reported (as ``haulcli check --max-gap``). [s]
     **read_options
-        The read options of :class:`haulcli.jobs.ReadOptions`.
+        The read options of :class:`haulcli.io.options.ReadOptions`.
 
     Raises
     ------

@@ -6,17 +6,10 @@ import os
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, TypeAlias
+from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pyarrow loads when a log is analyzed, not with ``import haulcli``
-    import pandas as pd
-    import polars as pl
-    import pyarrow as pa
-
     from haulcli.reports.comparison import Comparison
-
-    #: What :func:`analyze` and :func:`read_log` read: a log's path, or its table.
-    LogSource: TypeAlias = str | Path | pd.DataFrame | pl.DataFrame | pa.Table
 
 
 @dataclass
@@ -63,8 +56,9 @@ def report(
     ``fleet.report.html`` for a batch's fleet, drawn from the summaries, envelopes and
     fleet tables (the model is not run again). With ``xlsx`` also each log's Excel
     workbook (``<stem>.xlsx``: cycles, events, policy, struts, road places, a sheet
-    each, units in the header row) and the fleet's (``fleet.xlsx``), pressures in
-    ``display_units`` (``kpa``, ``psi`` or ``bar``).
+    each, units in the header row) and the fleet's (``fleet.xlsx``); the pressures of
+    the log reports' tables and of the workbooks in ``display_units`` (``kpa``, ``psi``
+    or ``bar``).
 
     Parameters
     ----------

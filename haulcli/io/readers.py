@@ -8,8 +8,8 @@ Every problem met on the way is added to a :class:`~haulcli.io.validation.Proble
 a bad cell costs only its sample (or, in the time column, its line), and nothing raises
 for bad data except a log that cannot be read at all.
 
-The parts, each with one job: :mod:`~haulcli.io.source` reads the file (and
-:mod:`~haulcli.io.workbook` a workbook), :mod:`~haulcli.io.plan` names each column's
+The parts, each with one job: :mod:`~haulcli.io.source` opens the file in its format
+(:mod:`~haulcli.io.formats`: CSV, Parquet, a workbook), :mod:`~haulcli.io.plan` names each column's
 channel and unit, :mod:`~haulcli.io.convert` turns cells into numbers,
 :mod:`~haulcli.io.times` reads the times, :mod:`~haulcli.io.canonical` converts each
 batch, :mod:`~haulcli.io.pivot` pivots the long layout and :mod:`~haulcli.io.rate`
@@ -22,24 +22,26 @@ from collections.abc import Generator, Iterator
 from typing import NoReturn
 
 import numpy as np
+import pyarrow as pa
 
 from haulcli.errors import HaulError, UsageError
 from haulcli.io import plan, rate
 from haulcli.io.canonical import BatchConverter
 from haulcli.io.chunk import TIME_TYPE, Chunk
 from haulcli.io.columns import OPTIONAL_CHANNELS
+from haulcli.io.formats.base import BATCH_ROWS, CSV_BLOCK_BYTES
 from haulcli.io.pivot import LongFields, complete_seconds, pivot
 from haulcli.io.plan import parse_column_map
 from haulcli.io.source import Source
 from haulcli.io.times import TimeOptions, check_time_format, zone
-from haulcli.io.trend import TrendExport, looks_trend
+from haulcli.io.trend import TrendExport
 from haulcli.io.validation import Problems, ReadError
 
-__all__ = ["TIME_TYPE", "Chunk", "LogReader", "parse_column_map"]
+__all__ = ["BATCH_ROWS", "CSV_BLOCK_BYTES", "TIME_TYPE", "Chunk", "LogReader", "parse_column_map"]
 
-#: Rows per chunk for Parquet; CSV blocks of this many bytes hold about as many rows.
-BATCH_ROWS = 1 << 16
-CSV_BLOCK_BYTES = 1 << 22
+#: The share of a log's first steps that step back for it to be read as a newest-first
+#: export (sorted, with a warning) rather than a forward log whose clock stepped back.
+NEWEST_FIRST = 0.9
 
 
 def check_resample(method: str | None) -> None:
@@ -118,16 +120,10 @@ class LogReader:
         self._source: Source | None = None
         self._finished = False
         try:
-            mapped = tuple((column_map or {}).values())
-            self._source = Source(path, delimiter, decimal, sheet, skip_rows, mapped)
-            if looks_trend(self._source.headers):  # intervals, not seconds: not ours
-                source, self._source = self._source, None
-                raise TrendExport(source)
-            self.plan = _resolve(self._source, column_map, options)
+            self._source, self.plan = _open(
+                path, column_map, options, delimiter, decimal, sheet, skip_rows
+            )
         except ReadError as exc:
-            if self._source is not None:
-                self._source.close()
-            self._source = None
             self._fail(exc)
         self.format = self._source.format
         self.headers = self._source.headers
@@ -159,6 +155,9 @@ class LogReader:
         self._converted = self._convert()
         self._error: HaulError | None = None
         self._ahead = self._peek()
+        if self._long is None and _newest_first(self._ahead):
+            read = _oldest_first(self._ahead, self._converted, problems, self.columns["time"])
+            self._ahead, self._error = read
         self.rate_hz = _rate_of(self._ahead, self._long is not None)
 
     def _fail(self, error: ReadError) -> NoReturn:
@@ -195,7 +194,7 @@ class LogReader:
         """The log as canonical chunks, in file order (the file is read once)."""
         stream = self._pieces()
         if self._long is not None:
-            stream = self._pivoted(stream)
+            stream = _pivoted(self, stream)
         step = None if self.rate_hz is None else 1.0 / self.rate_hz
         if self.resample and step is not None and step < rate.FAST_STEP_S:
             stream = rate.resample(stream, self.resample)
@@ -259,15 +258,6 @@ class LogReader:
         except ReadError as exc:
             self._fail(exc)
 
-    def _pivoted(self, frames) -> Iterator[Chunk]:
-        time_column = self.columns["time"]
-        assert self._long is not None  # only a long log's frames are pivoted
-        for frame in complete_seconds(frames):
-            yield pivot(
-                frame, self.time_kind, self._long.optional, self.problems, time_column,
-                self.missing,
-            )  # fmt: skip
-
     # -- afterwards ------------------------------------------------------------------
 
     def line(self, row: int) -> int:
@@ -280,6 +270,33 @@ class LogReader:
         self._converted.close()
         assert self._source is not None  # open from a successful start on
         self._source.close()
+
+
+def _pivoted(reader: LogReader, frames) -> Iterator[Chunk]:
+    """A long log's sample frames as chunks, second by second."""
+    time_column = reader.columns["time"]
+    assert reader._long is not None  # only a long log's frames are pivoted
+    for frame in complete_seconds(frames):
+        yield pivot(
+            frame, reader.time_kind, reader._long.optional, reader.problems, time_column,
+            reader.missing,
+        )  # fmt: skip
+
+
+def _open(
+    path, column_map, options, delimiter, decimal, sheet, skip_rows
+) -> tuple[Source, plan.ColumnPlan]:
+    """The log's source and its column plan; a trend export handed on, opened
+    (:class:`TrendExport`: intervals, not seconds)."""
+    mapped = tuple((column_map or {}).values())
+    source = Source(path, delimiter, decimal, sheet, skip_rows, mapped)
+    if source.trend:
+        raise TrendExport(source)
+    try:
+        return source, _resolve(source, column_map, options)
+    except ReadError:
+        source.close()
+        raise
 
 
 def _resolve(source: Source, column_map, options) -> plan.ColumnPlan:
@@ -309,6 +326,52 @@ def _report_missing(problems: Problems, missing: list[str]) -> None:
             f"for it with --map {position}=COLUMN)",
             column=position,
         )
+
+
+def _newest_first(pieces: list) -> bool:
+    """Whether a log's first chunks run newest first: at least :data:`NEWEST_FIRST`
+    of the steps between their distinct times step back (a clock correction in a log
+    read forward is a few steps; it stays the screen's ``time-backwards``)."""
+    seconds = np.concatenate([c.seconds for c in pieces]) if pieces else np.empty(0)
+    steps = np.diff(seconds[np.isfinite(seconds)])
+    steps = steps[steps != 0]
+    return steps.size >= 2 and np.count_nonzero(steps < 0) >= NEWEST_FIRST * steps.size
+
+
+def _oldest_first(ahead: list, rest, problems: Problems, column: str):
+    """A newest-first export read whole (the chunks ``ahead``, then the ``rest``) and
+    sorted by time (stably: repeats keep their order), with a warning saying so; its
+    rows keep their lines' numbers. Returns ([the sorted chunk], the error that stopped
+    the reading or None: raised when the chunks reach it)."""
+    pieces, error = [c for c in ahead if len(c)], None
+    try:
+        pieces += [c for c in rest if len(c)]
+    except HaulError as exc:
+        error = exc
+    whole = pieces[0]
+    for piece in pieces[1:]:
+        whole = rate.concat(whole, piece)
+    order = np.argsort(whole.seconds, kind="stable")
+    problems.add(
+        "newest-first",
+        f"the log runs newest first ({len(order)} rows, each before the one above it): "
+        "read sorted by time, oldest first",
+        column=column,
+    )
+    return [_in_order(whole, order)], error
+
+
+def _in_order(chunk: Chunk, order: np.ndarray) -> Chunk:
+    """The rows of ``chunk`` in ``order`` (indices)."""
+    return Chunk(
+        chunk.time.take(pa.array(order)),
+        chunk.seconds[order],
+        chunk.row[order],
+        {p: v[order] for p, v in chunk.pressure.items()},
+        {p: v[order] for p, v in chunk.text.items()},
+        {c: v[order] for c, v in chunk.optional.items()},
+        chunk.absent,
+    )
 
 
 def _rate_of(pieces: list, long: bool) -> float | None:

@@ -7,7 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from haulcli import __version__, contract
+from haulcli import contract
+from haulcli._version import __version__
 from haulcli.contract import LogOutputs
 from haulcli.io.writers import OutputSet, rounded, table_csv, write_cycles
 from haulcli.jobs.reading import problem_dicts

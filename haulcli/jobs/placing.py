@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 
 from haulcli.errors import HaulError, UsageError
+from haulcli.io.options import ReadOptions
 from haulcli.io.readers import LogReader
 from haulcli.io.validation import (
     Problems,
 )
-from haulcli.jobs.options import ReadOptions
 from haulcli.jobs.reading import open_log
 
 

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from haulcli import contract
 from haulcli.errors import HaulError, UsageError
+from haulcli.io.options import ReadOptions
 from haulcli.io.readers import LogReader
 from haulcli.io.trend import TrendExport
 from haulcli.io.validation import (
     Problems,
     Screen,
 )
-from haulcli.jobs.options import ReadOptions
 from haulcli.profiles import POSITIONS
 
 

@@ -624,7 +624,8 @@ def test_a_truck_unlike_the_profile_is_named_by_its_on_board_payload(tmp_path, l
     assert note.startswith("the log's empty truck weighs") or layout == "trend"
     assert "the strut payload reads +" in note
     assert "the truck profile (cat-797b) may not be this truck's" in note
-    assert "Warning: " in result.stderr and "may not be this truck's" in result.stderr
+    said = " ".join(result.stderr.split())  # rich wraps a long path's line
+    assert "Warning: " in said and "may not be this truck's" in said
     fitted = _analyze(heavy, tmp_path / "fit", "--payload-calibration", "onboard", "-q")
     assert fitted.exit_code == 0
     # Fitted to the on-board channel, the payload is no longer in doubt; the empty truck,

@@ -107,6 +107,7 @@ def batch(
     executor: str = "process",
     scheduler: str | None = None,
     force: bool = False,
+    retry_failed: bool = False,
     truck_id_from: str | None = None,
     seconds: str = "none",
     road: bool = False,
@@ -133,9 +134,9 @@ def batch(
         pool of worker processes; 1: this process) or ``dask`` (``pip install
         'haulcli[dask]'``: a LocalCluster's workers, or with ``scheduler``
         ``tcp://host:8786`` a running cluster's).
-    force : bool
-        Analyze every log again, even those up to date (same input bytes, haulcli
-        version and options).
+    force, retry_failed : bool
+        Analyze every log again (even those up to date); or only the logs the data
+        stopped last time (else not tried again while their bytes, haulcli and options are).
     truck_id_from : str or None
         A pattern whose first group is the truck id in a log's file name.
     seconds : str
@@ -182,7 +183,7 @@ def batch(
         truck_id_from=truck_id_from, jobs=jobs, executor=executor, scheduler=scheduler,
         road=road, report=BatchReports() if report else None, run=made,
         roads=None if roads is None else os.fspath(roads),
-        trucks=None if fleet_file is None else str(fleet_file),
+        trucks=None if fleet_file is None else str(fleet_file), retry_failed=retry_failed,
     )  # fmt: skip
     return _result(done)
 
@@ -191,7 +192,7 @@ def _result(done: Any) -> BatchResult:
     """What a batch run did, as :class:`BatchResult`: the fleet tables, the road files
     and the reports written, by the workers and after them."""
     fleet = FleetOutputs(done.work.fleet_folder)
-    files = [fleet.folder / name for name in fleet.TABLES if (fleet.folder / name).is_file()]
+    files = [fleet.folder / name for name in fleet.TABLES if (fleet.folder / name).exists()]
     if done.road is not None:
         files += [Path(p) for p in done.road.get("written", [])]
     if done.reports is not None:

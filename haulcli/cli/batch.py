@@ -300,20 +300,17 @@ def batch(
     old_pass: OldPass = None,
 ) -> None:
     """Analyze every log of folders, patterns and files, in parallel, into --out (mirroring
-    the input folders), then write the fleet tables into --out/fleet/: cycles.parquet,
-    logs.csv, policy.csv, struts.csv and summary.json.
+    the input folders), then write the fleet tables into --out/fleet/: logs.csv,
+    policy.csv, struts.csv, summary.json and the cycles dataset cycles.parquet/.
 
     A re-run skips the logs whose outputs are up to date (same input bytes, haulcli version
-    and options, the read options included, and every output the file its summary records:
-    one changed, truncated or deleted since is made again, with a note); --force redoes
-    them. With --payload-calibration
-    onboard each log's factor is fitted to that log's own cycles (one log at a time: for one
-    factor per truck over many logs, run haulcli calibrate-payload on them and pass the
-    profile it writes with --truck). One batch at a time writes into a folder: a second
-    one into the same --out refuses at once. Exit code 0: every log analyzed; 1: at least
-    one log could not be (the others are), or the fleet tables could not be written (a
-    full disk, a read-only folder); 2: a usage error, or another batch writing into
-    --out; 130/143: interrupted (finished logs are kept and a re-run picks up where it
+    and options, every output as its summary records it) and the logs the data stopped
+    whose bytes are the same (--retry-failed tries them); --force redoes them all. With
+    --payload-calibration onboard each log's factor is fitted to its own cycles (for one
+    factor per truck, run haulcli calibrate-payload and pass its profile with --truck). One
+    batch at a time writes into a folder. Exit code 0: every log analyzed; 1: a log could
+    not be (the others are) or the fleet tables could not be written; 2: a usage error, or
+    another batch writing into --out; 130/143: interrupted (a re-run picks up where it
     stopped).
     """
     start = time.monotonic()

@@ -76,3 +76,21 @@ def test_a_unit_the_reports_do_not_know_is_a_usage_error(analyzed, run, tmp_path
     result = run("report", out, "--out", tmp_path, "--display-units", "mpa")
     assert result.exit_code == 2
     assert "mpa" in result.output
+
+
+def test_a_batch_report_shows_pressures_in_the_unit(run, tmp_path):
+    """``batch --report --display-units psi``: each log's report, drawn by the worker
+    that analyzed it, and the fleet's page give the pressures in psi."""
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    (logs / "cycle.csv").write_bytes((SAMPLES / "cycle.csv").read_bytes())
+    out = tmp_path / "out"
+    result = run(
+        "batch", logs, "--out", out, "--report", "--display-units", "psi", "--jobs", "1", "-q"
+    )
+    assert result.exit_code == 0, result.output
+    summary = json.loads(LogOutputs(out, "cycle").summary.read_text(encoding="utf-8"))
+    markdown = (out / "cycle.report.md").read_text(encoding="utf-8")
+    deepest = summary["events"]["worst"][0]["peak_pressure_kpa"]
+    assert f"{_shown(deepest, 'psi')} psi" in markdown
+    assert not re.search(r"pressure \(kPa\)|press\. \(kPa\)", markdown)

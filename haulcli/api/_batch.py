@@ -112,6 +112,7 @@ def batch(
     seconds: str = "none",
     road: bool = False,
     report: bool = False,
+    display_units: str = "kpa",
     run: Callable[[BatchPlan], list[LogResult]] | None = None,
     roads: str | os.PathLike[str] | None = None,
     fleet_file: str | os.PathLike[str] | None = None,
@@ -144,9 +145,9 @@ def batch(
     road, roads
         Also rank the fleet's road segments (``fleet/road.*``); with ``roads`` (GeoJSON
         or GeoPackage named lines) the places named by road and chainage (:func:`road`).
-    report : bool
-        Also write every log's report and the fleet's (as :func:`report` does); a log
-        skipped as up to date keeps its report where that is newer than its outputs.
+    report, display_units
+        Also write every log's report and the fleet's (as :func:`report` does, its tables'
+        pressures in ``display_units``); a log skipped as up to date keeps its report.
     run : callable or None
         Runs the planned batch in place of the library (as ``haulcli batch`` does, for
         its progress): given the :class:`BatchPlan`, it returns ``plan.run``'s results.
@@ -181,7 +182,7 @@ def batch(
     done = run_batch(
         _log_paths(logs), Path(out), profile, analysis, read, seconds_format=seconds, force=force,
         truck_id_from=truck_id_from, jobs=jobs, executor=executor, scheduler=scheduler,
-        road=road, report=BatchReports() if report else None, run=made,
+        road=road, report=BatchReports(display_units) if report else None, run=made,
         roads=None if roads is None else os.fspath(roads),
         trucks=None if fleet_file is None else str(fleet_file), retry_failed=retry_failed,
     )  # fmt: skip

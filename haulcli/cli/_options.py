@@ -743,8 +743,8 @@ DisplayUnits = Annotated[
         "--display-units",
         metavar="<kpa|psi|bar>",
         rich_help_panel=OUTPUTS,
-        help="The pressures' unit in the --xlsx workbooks, and in the tables and HTML and "
-        "Markdown pages of analyze and report (named in their headers); the files keep kPa.",
+        help="The pressures' unit in the --xlsx workbooks, the terminal's tables and the HTML "
+        "and Markdown reports (named in their headers); the files keep kPa.",
     ),
 ]
 

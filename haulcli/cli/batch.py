@@ -333,6 +333,7 @@ def batch(
             seconds=seconds.value,
             roads=roads,
             report=report,
+            display_units=display_units.value,
             run=lambda plan: _run(plan, quiet or as_json),
             **analysis_keywords(analysis, passes=passes, max_gap=max_gap, crs=crs),
             **dataclasses.asdict(read),

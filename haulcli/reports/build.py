@@ -622,16 +622,21 @@ class BatchReports:
     """The reports a batch draws (``batch --report``; a
     :class:`haulcli.fleet.worker.Reporter`): each log's by the worker that analyzed it
     (:func:`write_log_report`), the stale ones' and the fleet's at the end
-    (:func:`report_folder`)."""
+    (:func:`report_folder`), their tables' pressures in ``units`` (``--display-units``)."""
+
+    units: str = "kpa"
+
+    def __post_init__(self) -> None:
+        _check_units(self.units)
 
     def log(self, outputs: LogOutputs) -> list[Path]:
-        return write_log_report(outputs)
+        return write_log_report(outputs, units=self.units)
 
     def is_current(self, outputs: LogOutputs, folder: Path) -> bool:
         return report_is_current(outputs, folder)
 
     def folder(self, out: Path, only_stale: bool) -> dict:
-        return report_folder(out, only_stale=only_stale)
+        return report_folder(out, only_stale=only_stale, units=self.units)
 
 
 def add_extras(result: LogRun, plot: bool, report: bool, units: str = "kpa") -> None:

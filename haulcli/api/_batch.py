@@ -138,10 +138,9 @@ def batch(
     force, retry_failed : bool
         Analyze every log again (even those up to date); or only the logs the data
         stopped last time (else not tried again while their bytes, haulcli and options are).
-    truck_id_from : str or None
-        A pattern whose first group is the truck id in a log's file name.
-    seconds : str
-        The per-second tables: ``none`` (the default), ``parquet`` or ``csv``.
+    truck_id_from, seconds
+        A pattern whose first group is the truck id in a log's file name; the per-second
+        tables: ``none`` (the default), ``parquet`` or ``csv``.
     road, roads
         Also rank the fleet's road segments (``fleet/road.*``); with ``roads`` (GeoJSON
         or GeoPackage named lines) the places named by road and chainage (:func:`road`).

@@ -8,6 +8,8 @@ import pandas as pd
 import pytest
 from helpers import SAMPLES, wide_log
 
+from haulcli.contract import round_number
+
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "cli.md"
 FAULTS = (
     "'missing-sample', 'non-positive', 'implausible', 'text-in-number', 'duplicate-time', "
@@ -106,7 +108,7 @@ def test_units_are_read_in_either_case(run, tmp_path):
     assert data["input"]["units"] == {"LF": "psi", "RF": "psi", "LR": "psi", "RR": "psi"}
     result = run("analyze", log, "--out", tmp_path / "o", "--units", "psi", "--json")
     lr = json.loads(result.stdout)["positions"]["LR"]
-    assert lr["max_pressure_kpa"] == pytest.approx(2300.0 * 6.894757293168361)
+    assert lr["max_pressure_kpa"] == round_number(2300.0 * 6.894757293168361, "max_pressure_kpa")
 
 
 def test_sample_faults_are_the_chosen_ones(run, tmp_path):

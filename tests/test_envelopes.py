@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from helpers import SAMPLES
 
+from haulcli.contract import round_number
 from haulcli.pipeline import chain, envelope_file, envelopes
 from haulcli.profiles import POSITIONS, load_truck
 
@@ -167,7 +168,8 @@ def test_analyze_writes_envelopes_with_or_without_the_seconds_table(run, tmp_pat
     summary = json.loads((tmp_path / "none" / "cycle.summary.json").read_text())
     for k, p in enumerate(POSITIONS):
         entry = summary["positions"][p]
-        assert np.nanmin(env.stats["stroke_m"]["min"][:, k]) == entry["min_stroke_m"]
+        least = float(np.nanmin(env.stats["stroke_m"]["min"][:, k]))
+        assert round_number(least, "min_stroke_m") == entry["min_stroke_m"]  # as the rule writes it
         assert int(env.bottoming[:, k].sum()) == entry["bottoming_seconds"]
         assert int(env.samples[:, k].sum()) == entry["samples"]
     assert env.windows["min_stroke"].at == 1709532190.0  # 2024-03-04T06:03:10Z

@@ -285,7 +285,7 @@ def test_analyze_with_the_written_profile_scales_the_payload(run, haul, tmp_path
                 assert b[column] == pytest.approx(factor * a[column], rel=1e-9)
     assert after["cycles"]["payload_calibration"] == {
         "requested": "profile",
-        "factor": factor,
+        "factor": contract.round_number(factor, "factor"),  # the summary's numbers by the rule
         "source": "profile",
         "standard_error": None,
         "cycles": None,
@@ -312,8 +312,9 @@ def test_analyze_onboard_fits_the_factor_and_records_it(run, haul, tmp_path):
     assert 0 < calibration["standard_error"] < 0.01 and calibration["note"] is None
     # The same fit as calibrate-payload's over the same cycles.
     _, data = _calibrate(run, log, "--out", tmp_path / "p.toml")
-    assert calibration["factor"] == pytest.approx(data["factor"], rel=1e-12)
-    factor = calibration["factor"]
+    # (the summary written by the precision rule: the fit's factor to 4 decimals)
+    assert calibration["factor"] == contract.round_number(data["factor"], "factor")
+    factor = data["factor"]
     for a, b in zip(_rows(plain, log.stem), _rows(fitted, log.stem), strict=True):
         if a["payload_t"] is None:
             continue
@@ -323,7 +324,9 @@ def test_analyze_onboard_fits_the_factor_and_records_it(run, haul, tmp_path):
         assert b["payload_diff_pct"] == pytest.approx(100 * (b["payload_t"] - onboard) / onboard)
         assert b["policy"] == ("ok" if b["payload_t"] <= 1.1 * 345 else "over_110")
     payload, policy = after["cycles"]["payload"], after["cycles"]["policy"]
-    assert payload["mean_t"] == pytest.approx(factor * before["cycles"]["payload"]["mean_t"])
+    # (each mean written to 0.01 t: the rule's step, once before and once after scaling)
+    expected = factor * before["cycles"]["payload"]["mean_t"]
+    assert payload["mean_t"] == pytest.approx(expected, abs=0.01 * (1 + factor))
     assert policy["mean_t"] == pytest.approx(payload["mean_t"]) and policy["verdict"] == "pass"
     # The CSV carries the same numbers as the Parquet file, to 0.01 t.
     with open(fitted / f"{log.stem}.cycles.csv", newline="") as fh:

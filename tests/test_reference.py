@@ -13,6 +13,7 @@ import pytest
 from helpers import wide_log
 from numpy.testing import assert_allclose
 
+from haulcli.contract import rounded
 from haulcli.errors import UsageError
 from haulcli.io import readers
 from haulcli.jobs import ReadOptions, analyze_log
@@ -89,7 +90,9 @@ def test_the_summary_records_the_reference_and_the_pressures_used(logged, haul, 
     assert parameters["reference"] == "log"
     levels = result.summary["cycles"]["levels"]
     assert levels["source"] == "log"
-    assert parameters["reference_pressure_kpa"] == levels["standing_empty_pressure_kpa"]
+    # the parameters as used (every digit); the cycles' levels by the precision rule
+    used = rounded(parameters["reference_pressure_kpa"], "standing_empty_pressure_kpa")
+    assert used == levels["standing_empty_pressure_kpa"]
     for p in POSITIONS:  # the empty truck of the sample log: about the profile's empty
         assert parameters["reference_pressure_kpa"][p] == pytest.approx(
             TRUCK.strut(p).empty_pressure_kpa, rel=0.03
@@ -132,8 +135,8 @@ def test_the_pre_pass_stops_reading_once_the_levels_are_learned(tmp_path, monkey
     assert LEARN_S <= sum(read) < LEARN_S + 1000  # the first 4 h, not the 8 h
     levels = result.summary["cycles"]["levels"]
     assert levels["seconds"] == LEARN_S
-    used = result.summary["parameters"]["reference_pressure_kpa"]
-    assert used == levels["standing_empty_pressure_kpa"]
+    used = result.summary["parameters"]["reference_pressure_kpa"]  # as used, every digit
+    assert rounded(used, "standing_empty_pressure_kpa") == levels["standing_empty_pressure_kpa"]
 
 
 def test_chunks_give_the_same_reference(haul, tmp_path, monkeypatch):
@@ -220,7 +223,7 @@ def test_batch_records_the_reference_and_redoes_a_log_when_it_changes(run, haul,
     assert "1 analyzed" in result.stdout and "1 not analyzed" in result.stdout
     summary = json.loads((out / "T01.summary.json").read_text())
     assert summary["parameters"]["reference"] == "log"
-    pressures = summary["parameters"]["reference_pressure_kpa"]
+    pressures = rounded(summary["parameters"]["reference_pressure_kpa"], "pressure_kpa")
     assert pressures == summary["cycles"]["levels"]["standing_empty_pressure_kpa"]
     assert "1 up to date" in run(*args, "--reference", "log").stdout
     result = run(*args)  # the profile's P_u: every log again, and T02 can be analyzed

@@ -381,9 +381,9 @@ def test_batch_takes_a_trend_export_beside_1hz_logs_and_skips_it_when_up_to_date
     logs.mkdir()
     _write(logs / "a_trend.csv", _rows())
     runner.invoke(app, ["sample", "--cycles", "1", "--out", str(logs / "b.csv")])
-    first = runner.invoke(app, ["batch", str(logs), "--out", str(tmp_path / "out")])
+    first = runner.invoke(app, ["batch", str(logs), "--out", str(tmp_path / "out"), "-j", "1"])
     assert first.exit_code == 0, first.output
-    again = runner.invoke(app, ["batch", str(logs), "--out", str(tmp_path / "out")])
+    again = runner.invoke(app, ["batch", str(logs), "--out", str(tmp_path / "out"), "-j", "1"])
     assert "0 analyzed, 2 up to date" in again.output
 
 
@@ -624,7 +624,8 @@ def test_a_truck_unlike_the_profile_is_named_by_its_on_board_payload(tmp_path, l
     assert note.startswith("the log's empty truck weighs") or layout == "trend"
     assert "the strut payload reads +" in note
     assert "the truck profile (cat-797b) may not be this truck's" in note
-    assert "Warning: " in result.stderr and "may not be this truck's" in result.stderr
+    said = " ".join(result.stderr.split())  # rich wraps a long path's line
+    assert "Warning: " in said and "may not be this truck's" in said
     fitted = _analyze(heavy, tmp_path / "fit", "--payload-calibration", "onboard", "-q")
     assert fitted.exit_code == 0
     # Fitted to the on-board channel, the payload is no longer in doubt; the empty truck,

@@ -1,7 +1,7 @@
 """Whole jobs on one log file: check it, or analyze it into its outputs.
 
 This is where readers, the screen, the pipeline and the writers meet. A job never raises
-for bad data: it returns a :class:`Result` whose problems say what was wrong. The outputs
+for bad data: it returns a :class:`LogRun` whose problems say what was wrong. The outputs
 of a log are one set: they appear together when the analysis finished, and when the data
 stopped it only the summary is written (every earlier output of that log removed), so a
 folder never mixes two runs.
@@ -48,7 +48,7 @@ Tables = Callable[[OutputSet, LogOutputs], None]
 
 
 @dataclass
-class Result:
+class LogRun:
     """What a job found, and wrote or holds: one run of one log, into a folder or in
     memory (:func:`analyze_log`)."""
 
@@ -69,7 +69,7 @@ class Result:
     """A run in memory's tables, by the output's suffix (:class:`LogOutputs`):
     ``SECONDS_PARQUET`` (where kept), ``EVENTS``, ``CYCLES_PARQUET``, ``ROAD``,
     ``INTERVALS`` (those the log has)."""
-    fmt: str = "parquet"
+    seconds_format: str = "parquet"
     machine: str | None = None
     _tables: Tables | None = field(default=None, repr=False)
 
@@ -80,7 +80,7 @@ class Result:
     def write(self, out: Path) -> list[Path]:
         """Write a run in memory into ``out`` as the run into a folder writes it (the
         same set of files, the same bytes), all or none; return the files."""
-        paths = LogOutputs.of(self.file, out, self.fmt, self.machine)
+        paths = LogOutputs.of(self.file, out, self.seconds_format, self.machine)
         with OutputSet() as outputs:
             self._into(outputs, paths)
             outputs.commit()
@@ -123,20 +123,20 @@ class _Kept:
 
     def into(self, outputs: OutputSet, paths: LogOutputs) -> None:
         target = outputs.path(paths.seconds)
-        fmt, background = paths.seconds_format, threads() > 1  # as the run streams it
-        with TableWriter(target, self.schema, fmt, self.metadata, background) as writer:
+        seconds_format, background = paths.seconds_format, threads() > 1  # as the run streams it
+        with TableWriter(target, self.schema, seconds_format, self.metadata, background) as writer:
             for piece in self.pieces:
                 writer.write(piece)
 
 
-def check_log(path: str, read: ReadOptions, max_gap: float = DEFAULT_MAX_GAP) -> Result:
+def check_log(path: str, read: ReadOptions, max_gap: float = DEFAULT_MAX_GAP) -> LogRun:
     """Validate a log alone: every problem, nothing written."""
     problems = Problems(path, strict=read.strict)
     try:
         reader = open_log(path, read, problems)
     except TrendExport as found:  # intervals, not seconds
         problems, summary = check_trend(path, found.source, read)
-        return Result(path, problems, summary)
+        return LogRun(path, problems, summary)
     screen = None
     if reader is not None:
         screen = Screen(
@@ -153,7 +153,7 @@ def check_log(path: str, read: ReadOptions, max_gap: float = DEFAULT_MAX_GAP) ->
     summary = contract.summary(
         input_info(reader, path), quality_of(problems, screen), problem_dicts(problems)
     )
-    return Result(path, problems, summary)
+    return LogRun(path, problems, summary)
 
 
 def analyze_log(
@@ -162,19 +162,19 @@ def analyze_log(
     truck: Truck,
     options: Options,
     read: ReadOptions,
-    fmt: str = "parquet",
+    seconds_format: str = "parquet",
     progress: Callable[[int], None] | None = None,
     truck_id: str | None = None,
     intervals: bool = True,
-) -> Result:
+) -> LogRun:
     """Analyze one log into the outputs :class:`~haulcli.contract.LogOutputs` names in
     ``out``, or with ``out`` None in memory: the same run, which writes nothing until
-    :meth:`Result.write` (its tables in ``Result.tables``).
+    :meth:`LogRun.write` (its tables in ``LogRun.tables``).
 
     ``truck_id`` is the truck the log is of (a batch's): the one whose fixes it takes
     from a position file of several trucks, where ``read.positions_truck`` names none.
 
-    ``fmt`` is the per-second table's format: ``parquet``, ``csv`` or ``none`` (no
+    ``seconds_format`` is the per-second table's format: ``parquet``, ``csv`` or ``none`` (no
     per-second table; events, cycles and summary as usual). Into a folder the table is
     streamed chunk by chunk (memory flat on any length); in memory it is kept.
     ``progress``, if given, is called with the number of rows of each chunk done. A
@@ -183,7 +183,7 @@ def analyze_log(
 
     When the data stops the analysis (an error-level problem), the last good run's set
     (a summary with ``status`` ``ok``) stays exactly as it was and this run's summary,
-    every problem in it, is written beside it as ``<stem>.failed.json`` (``Result.kept``
+    every problem in it, is written beside it as ``<stem>.failed.json`` (``LogRun.kept``
     names the good summary); with no good set, only the summary is written and earlier
     outputs of this log are removed.
 
@@ -199,8 +199,8 @@ def analyze_log(
     """
     check_reference_input(path, options)
     problems = Problems(path, strict=read.strict)
-    result = Result(path, problems, fmt=fmt, machine=read.machine)
-    paths = None if out is None else LogOutputs.of(path, out, fmt, read.machine)
+    result = LogRun(path, problems, seconds_format=seconds_format, machine=read.machine)
+    paths = None if out is None else LogOutputs.of(path, out, seconds_format, read.machine)
     trend = None
     try:
         reader = open_log(path, read, problems)
@@ -235,8 +235,8 @@ def _seconds(result, reader, truck, options, read, streamed, progress, truck_id)
         )
         try:
             analysis, kept = _run(
-                path, reader, screen, truck, options, read, info, streamed, result.fmt, progress,
-                truck_id,
+                path, reader, screen, truck, options, read, info, streamed,
+                result.seconds_format, progress, truck_id,
             )  # fmt: skip
         except UsageError:
             raise
@@ -316,7 +316,7 @@ def log_reference(
     return learner.pressures()
 
 
-def _run(path, reader, screen, truck, options, read, info, streamed, fmt, progress,
+def _run(path, reader, screen, truck, options, read, info, streamed, seconds_format, progress,
          truck_id=None):  # fmt: skip
     """The log's chunks read, screened and analyzed: the finished analysis, and the
     per-second pieces kept (in memory; None where streamed into ``streamed``'s set)."""
@@ -324,14 +324,14 @@ def _run(path, reader, screen, truck, options, read, info, streamed, fmt, progre
                                              progress, truck_id)  # fmt: skip
     with contextlib.ExitStack() as stack:
         writer = kept = None
-        if fmt != "none":
-            meta = seconds_metadata(analysis, info) if fmt == "parquet" else None
+        if seconds_format != "none":
+            meta = seconds_metadata(analysis, info) if seconds_format == "parquet" else None
             if streamed is None:
                 writer = kept = _Kept(analysis.schema, meta)
             else:
                 outputs, paths = streamed
                 table = TableWriter(
-                    outputs.path(paths.seconds), analysis.schema, fmt, meta,
+                    outputs.path(paths.seconds), analysis.schema, seconds_format, meta,
                     background=threads() > 1,
                 )  # fmt: skip
                 writer = stack.enter_context(table)

@@ -24,7 +24,7 @@ def _grouped(lengths, width=4, nan=0.05, decimals=None):
     if decimals is not None:
         values = values.round(decimals)  # ties, as a logged channel has
     values[RNG.random(values.shape) < nan] = np.nan
-    return values, grouped.Cycles.spans(np.asarray(lengths))
+    return values, grouped.CycleSpans.spans(np.asarray(lengths))
 
 
 def _each(values, cycles):
@@ -76,7 +76,7 @@ def test_medians_and_their_deviations(lengths):
 
 def test_medians_of_cycles_without_seconds_are_blank():
     values = RNG.normal(size=(4, 9))
-    cycles = grouped.Cycles(np.array([1, 1, 1, 3, 3, 3, 3, 3, 3]), 5)
+    cycles = grouped.CycleSpans(np.array([1, 1, 1, 3, 3, 3, 3, 3, 3]), 5)
     median, deviation = grouped._medians(values, cycles)
     assert np.isnan(median[[0, 2, 4]]).all() and np.isnan(deviation[[0, 2, 4]]).all()
     assert_array_equal(median[1], np.median(values[:, :3], axis=1))

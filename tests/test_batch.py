@@ -386,7 +386,7 @@ def test_failed_logs_are_failures_never_trucks(run, logs, tmp_path):
     (logs / "T08_binary.csv").write_bytes(b"\x00\x01garbage\xff\n")
     (logs / "T09_broken.csv").write_text("ReadTime,LF\n")  # a truck whose only log fails
     out = tmp_path / "out"
-    args = ["batch", logs, "--out", out, "--truck-id-from", r"^(T\d+)_", "--report", "-j", "1"]
+    args = ["batch", logs, "--out", out, "--truck-id-from", r"^(T\d+)_", "-j", "1"]
     result = run(*args)
     assert result.exit_code == 1, result.output
     said = " ".join(result.stdout.split())
@@ -404,6 +404,11 @@ def test_failed_logs_are_failures_never_trucks(run, logs, tmp_path):
     assert {r["truck_id"] for r in _rows(out / "fleet" / "struts.csv")} == {"T01", "T02", "T03"}
     summary = json.loads((out / "fleet" / "summary.json").read_text())
     assert summary["trucks"] == 3 and summary["logs"]["failed"] == 3
+    # The fleet's page only (the logs' pages, drawn by batch --report, are not read here:
+    # test_batch_report_writes_the_log_and_fleet_reports).
+    from haulcli.reports.build import write_fleet_report
+
+    write_fleet_report(out / "fleet", out, out)
     page = (out / "fleet.report.html").read_text()
     assert "4 logs of 3 trucks, 3 failed" in " ".join(page.split())
 

@@ -87,7 +87,10 @@ def test_report_prints_bracketed_names_intact(run, logs, tmp_path):
     result = run("report", out)
     assert result.exit_code == 0, result.output
     assert _has(result, f"wrote {out / 'truck[7].report.html'}")
-    (out / "broken[5].summary.json").write_text("{")
-    broken = run("report", out)
+    # A folder with only the unreadable summary: the good log's report is not drawn again.
+    gone = tmp_path / "gone[y]"
+    gone.mkdir()
+    (gone / "broken[5].summary.json").write_text("{")
+    broken = run("report", gone)
     assert broken.exit_code == 1
-    assert _has(broken, f"Skipped: {out / 'broken[5].summary.json'}: not a readable summary")
+    assert _has(broken, f"Skipped: {gone / 'broken[5].summary.json'}: not a readable summary")

@@ -382,8 +382,9 @@ def fleet(fleet_logs, tmp_path_factory):
     from haulcli.cli import app
 
     out = tmp_path_factory.mktemp("fleet-out")
+    # One process: the subject is the fleet's sums, not the pool.
     args = ["batch", str(fleet_logs), "--out", str(out), "--truck-id-from", r"^(T\d+)",
-            "--jobs", "2", "--report", "-q"]  # fmt: skip
+            "--jobs", "1", "--report", "-q"]  # fmt: skip
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 0, result.output
     return out

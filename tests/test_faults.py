@@ -333,7 +333,8 @@ def test_a_log_that_became_bad_keeps_its_last_good_set(tmp_path):
         assert now == good  # not one file of the good set touched
         assert failed["quality"]["status"] == "failed" and failed["problems"]
     log.write_bytes((SAMPLES / "cycle.csv").read_bytes())
-    assert runner.invoke(app, args).exit_code == 0
+    # The record's removal needs a good run, not its figures drawn again.
+    assert runner.invoke(app, [a for a in args if a != "--plot"]).exit_code == 0
     assert "log.failed.json" not in _files(out)
     fresh = tmp_path / "fresh"
     log.write_bytes((SAMPLES / "cycle_faulty.csv").read_bytes())

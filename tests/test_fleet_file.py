@@ -16,6 +16,7 @@ from haulcli.jobs import ReadOptions
 from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
 from haulcli.profiles.truck import truck_toml
+from haulcli.reports.build import write_fleet_report
 
 # Three makes; each truck's day made by the generator with its own empty weight, split,
 # loads and pressure scale.
@@ -67,8 +68,10 @@ def mixed(tmp_path_factory):
         fleet_file=root / "trucks.csv",
         jobs=1,
         run=run,
-        report=True,
     )
+    # Only the fleet's page is read here (batch --report's logs' pages: test_batch.py).
+    out = root / "out"
+    write_fleet_report(out / "fleet", out, out)
     return done, truth, root, notes
 
 

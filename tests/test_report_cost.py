@@ -29,7 +29,8 @@ def test_each_log_s_report_is_drawn_by_its_worker_and_counted(logs, tmp_path):
         assert LogOutputs.of(r.file, tmp_path / "out").html.is_file()
     names = sorted(p.name for p in done.files if p.name.endswith(".report.html"))
     assert names == ["T1.report.html", "T2.report.html", "fleet.report.html"]
-    again = api.batch(logs, out=tmp_path / "out", report=True, jobs=2)
+    # The re-run's subject is the reports found current, not the pool: one process.
+    again = api.batch(logs, out=tmp_path / "out", report=True, jobs=1)
     assert [r.status for r in again.logs] == ["skipped", "skipped"]
     assert all(r.report_s == 0 for r in again.logs)  # current: not drawn again
 

@@ -229,6 +229,24 @@ def uncalibrated(truck: Truck) -> Truck:
     return dataclasses.replace(truck, payload_calibration=1.0)
 
 
+def analyzed_uncalibrated(path: str, truck: Truck, options, read, progress=None):
+    """One log analyzed in memory (nothing written) at calibration 1, as the fits take it
+    (:func:`log_cycles`, :mod:`haulcli.calibrate.truck`): its run (``jobs.LogRun``, with
+    its ``analysis``); :class:`HaulError` naming the first error if the data stopped it."""
+    from haulcli.jobs import analyze_log
+
+    result = analyze_log(
+        path, None, uncalibrated(truck), options, read, "none", progress, intervals=False
+    )
+    if result.analysis is None:
+        listed = [p for p in result.problems.listed if p.severity == "error"]
+        first = listed[0].message if listed else "see haulcli check"
+        raise HaulError(
+            f"{path}: the data stopped the analysis ({first}); haulcli check lists every problem"
+        )
+    return result
+
+
 def log_cycles(
     path: str, truck: Truck, options, read, truck_id_from: str | None = None, progress=None
 ) -> LogCycles:
@@ -259,18 +277,9 @@ def log_cycles(
         The data stopped the analysis (the first error named).
     """
     from haulcli.io.truck_id import log_truck_id
-    from haulcli.jobs import analyze_log
 
-    result = analyze_log(
-        path, None, uncalibrated(truck), options, read, "none", progress, intervals=False
-    )
+    result = analyzed_uncalibrated(path, truck, options, read, progress)
     analysis = result.analysis
-    if analysis is None:
-        listed = [p for p in result.problems.listed if p.severity == "error"]
-        first = listed[0].message if listed else "see haulcli check"
-        raise HaulError(
-            f"{path}: the data stopped the analysis ({first}); haulcli check lists every problem"
-        )
     info = result.summary["input"]
     table = analysis.cycles.table
     col = table.column

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from haulcli.errors import HaulError, UsageError
+from haulcli.errors import UsageError
 from haulcli.profiles import POSITIONS, Truck
 from haulcli.profiles import spec as specs
 
@@ -99,19 +99,10 @@ class TruckFit:
 def _tare(path: str, truck: Truck, options, read, progress) -> tuple[np.ndarray, float] | str:
     """A log's standing-empty pressure per strut and its fluctuation at rest [kPa]; or,
     where it shows none, the reason."""
-    from haulcli.calibrate.payload import uncalibrated
-    from haulcli.jobs import analyze_log
+    from haulcli.calibrate.payload import analyzed_uncalibrated
 
-    result = analyze_log(
-        path, None, uncalibrated(truck), options, read, "none", progress, intervals=False
-    )
+    result = analyzed_uncalibrated(path, truck, options, read, progress)
     analysis = result.analysis
-    if analysis is None:
-        listed = [p for p in result.problems.listed if p.severity == "error"]
-        first = listed[0].message if listed else "see haulcli check"
-        raise HaulError(
-            f"{path}: the data stopped the analysis ({first}); haulcli check lists every problem"
-        )
     levels = analysis.cycles.levels
     if levels is None or levels.source != "log":
         return "it does not show an empty and a loaded truck (one load level only)"

@@ -84,6 +84,9 @@ METADATA = {
     "svg": {"Date": None, "Creator": None},
     "pdf": {"CreationDate": None, "Creator": None, "Producer": None},
 }
+#: zlib's level for a figure's PNG: as small as the default level 6 on these flat-coloured
+#: plots (within a few per cent) at half its encoding time.
+PNG_COMPRESS_LEVEL = 3
 UTC = dt.UTC
 #: matplotlib's date number of the Unix epoch (its date axis counts days from its own).
 _EPOCH_DAYS = float(mdates.date2num(np.datetime64(0, "s")))
@@ -110,8 +113,9 @@ def _styled(function):
 def save(fig: Figure, target=None, fmt: str = "png") -> bytes:
     """The figure's bytes in ``fmt`` (png, svg, pdf), written to ``target`` if given."""
     buffer = io.BytesIO()
+    extra = {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if fmt == "png" else {}
     with style():
-        fig.savefig(buffer, format=fmt, metadata=METADATA.get(fmt))
+        fig.savefig(buffer, format=fmt, metadata=METADATA.get(fmt), **extra)
     data = buffer.getvalue()
     if target is not None:
         from haulcli.io.writers import atomic_path

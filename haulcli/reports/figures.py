@@ -113,7 +113,9 @@ def _styled(function):
 def save(fig: Figure, target=None, fmt: str = "png") -> bytes:
     """The figure's bytes in ``fmt`` (png, svg, pdf), written to ``target`` if given."""
     buffer = io.BytesIO()
-    extra = {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if fmt == "png" else {}
+    extra: dict[str, Any] = (
+        {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if fmt == "png" else {}
+    )
     with style():
         fig.savefig(buffer, format=fmt, metadata=METADATA.get(fmt), **extra)
     data = buffer.getvalue()

@@ -287,3 +287,39 @@ def test_every_worst_second_marker_is_drawn_whole(oilsand_env, env):
                 inside &= box.y0 + radius <= y <= box.y1 - radius
                 assert inside or not line.get_clip_on(), ax.get_title()
                 assert fig.bbox.y0 < y - radius and y + radius < fig.bbox.y1
+
+
+def test_pngs_are_compressed_at_a_fast_zlib_level(env):
+    """zlib's header names its level class (RFC 1950 FLEVEL): 1 for levels 2-5, 2 for
+    the default 6, which encodes these plots about twice as slowly for the same size."""
+    png = figures.save(figures.worst_seconds(env))
+    at = png.index(b"IDAT") + 4
+    assert png[at] == 0x78 and png[at + 1] >> 6 == 1
+
+
+def test_a_logs_figures_are_drawn_with_the_cyclic_collector_held_off(env, monkeypatch):
+    import gc
+
+    from haulcli.reports import build
+
+    seen = []
+    drawn = figures.struts(env)
+    monkeypatch.setattr(build, "log_figures", lambda *a, **k: {"struts": drawn})
+    save = figures.save
+    monkeypatch.setattr(figures, "save", lambda fig: seen.append(gc.isenabled()) or save(fig))
+    assert gc.isenabled()
+    images = build.log_images({}, env, None, [], "truck7")
+    assert [i.key for i in images] == ["struts"] and seen == [False] and gc.isenabled()
+    with pytest.raises(ValueError), figures.collection_paused():  # nested, then raised
+        with figures.collection_paused():
+            pass
+        assert not gc.isenabled()
+        raise ValueError
+    assert gc.isenabled()
+    gc.disable()
+    try:  # a caller's own pause is kept
+        with figures.collection_paused():
+            pass
+        assert not gc.isenabled()
+    finally:
+        gc.enable()

@@ -172,11 +172,13 @@ def log_images(
     export's intervals (:func:`read_intervals`)."""
     from haulcli.reports import figures
 
-    made = log_figures(summary, env, truck, rows, rainflow, paths)
     images = []
-    for key, title, alt in LOG_FIGURES:
-        if key in made:
-            images.append(Image(key, title, alt, figure_name(stem, key), figures.save(made[key])))
+    with figures.collection_paused():
+        made = log_figures(summary, env, truck, rows, rainflow, paths)
+        for key, title, alt in LOG_FIGURES:
+            if key in made:
+                png = figures.save(made[key])
+                images.append(Image(key, title, alt, figure_name(stem, key), png))
     return images
 
 

@@ -17,7 +17,9 @@ from __future__ import annotations
 import contextlib
 import datetime as dt
 import functools
+import gc
 import io
+import threading
 from typing import TYPE_CHECKING, Any
 
 import matplotlib as mpl
@@ -97,6 +99,30 @@ def style():
     """matplotlib's built-in defaults (not the user's matplotlibrc) and :data:`STYLE`."""
     with mpl.style.context("default"), mpl.rc_context(STYLE):
         yield
+
+
+_PAUSE_LOCK = threading.Lock()
+_PAUSES = [0, False]  # callers inside collection_paused(); whether the collector was on
+
+
+@contextlib.contextmanager
+def collection_paused():
+    """Python's cyclic garbage collector held off while a report's figures are drawn and
+    saved: a figure is tens of thousands of linked objects, and the collections their
+    making sets off walk every one of them again and again (a fifth of a log's report).
+    The figures are collected as usual once they are let go."""
+    with _PAUSE_LOCK:
+        if _PAUSES[0] == 0:
+            _PAUSES[1] = gc.isenabled()
+            gc.disable()
+        _PAUSES[0] += 1
+    try:
+        yield
+    finally:
+        with _PAUSE_LOCK:
+            _PAUSES[0] -= 1
+            if _PAUSES[0] == 0 and _PAUSES[1]:
+                gc.enable()
 
 
 def _styled(function):

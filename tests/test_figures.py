@@ -323,3 +323,14 @@ def test_a_logs_figures_are_drawn_with_the_cyclic_collector_held_off(env, monkey
         assert not gc.isenabled()
     finally:
         gc.enable()
+
+
+def test_log_scaled_labels_are_plain_numbers_not_typeset(env):
+    """The density's colour bar reads 1, 10, 100 in plain text (no 10^n run through
+    matplotlib's TeX parser)."""
+    fig = figures.stroke_deflection(env, TRUCK)
+    figures.save(fig)
+    bar = fig.axes[-1]
+    labels = [t.get_text() for t in bar.yaxis.get_ticklabels() if t.get_text()]
+    assert "1" in labels and "10" in labels
+    assert not any("$" in t.get_text() for t in fig.findobj(mpl.text.Text))

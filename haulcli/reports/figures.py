@@ -184,6 +184,13 @@ def _figure(
     return fig, axes
 
 
+def _plain_log(axis) -> None:
+    """A log-scaled axis's tick labels as plain numbers (1, 10, 100) in place of
+    matplotlib's 10^n, which it typesets with its TeX parser (a tenth of a log's report)."""
+    axis.set_major_formatter(matplotlib.ticker.LogFormatter())
+    axis.set_minor_formatter(matplotlib.ticker.LogFormatter(labelOnlyBase=False))
+
+
 # -- time axes -------------------------------------------------------------------------
 
 
@@ -592,6 +599,7 @@ def stroke_deflection(env, truck=None) -> Figure:
         width, height = fig.get_size_inches()
         cax = fig.add_axes([1 - 1.0 / width, 0.2, 0.14 / width, 0.6])
         bar = fig.colorbar(image, cax=cax)
+        _plain_log(bar.ax.yaxis)
         bar.set_label("seconds of the log in the cell")
     note = "the model on rigid ground; shading: how many seconds of the log sit there"
     if truck is None:
@@ -1097,6 +1105,7 @@ def rainflow(matrix, meta: dict, fatigue: dict) -> Figure:
                 text += f" (total {total:.3g})"
             handles.append(Line2D([], [], color=color, lw=1.6, label=text))
         count_ax.set_yscale("log")
+        _plain_log(count_ax.yaxis)
         count_ax.set_ylabel("cycles (a half cycle 0.5)")
         count_ax.set_title(f"{what}: rainflow cycles by range")
         damage_ax.set_ylabel(f"{label} per {width:g} kN bin")

@@ -327,10 +327,13 @@ def test_a_logs_figures_are_drawn_with_the_cyclic_collector_held_off(env, monkey
 
 def test_log_scaled_labels_are_plain_numbers_not_typeset(env):
     """The density's colour bar reads 1, 10, 100 in plain text (no 10^n run through
-    matplotlib's TeX parser)."""
+    matplotlib's TeX parser), its minor ticks at 2 and 5 times each power of ten."""
     fig = figures.stroke_deflection(env, TRUCK)
     figures.save(fig)
     bar = fig.axes[-1]
     labels = [t.get_text() for t in bar.yaxis.get_ticklabels() if t.get_text()]
     assert "1" in labels and "10" in labels
     assert not any("$" in t.get_text() for t in fig.findobj(mpl.text.Text))
+    minor = bar.yaxis.get_minorticklocs()
+    mantissa = np.round(minor / 10.0 ** np.floor(np.log10(minor)), 6)
+    assert len(minor) and set(mantissa) <= {2.0, 5.0}  # minor ticks at 2 and 5 only

@@ -186,8 +186,11 @@ def _figure(
 
 def _plain_log(axis) -> None:
     """A log-scaled axis's tick labels as plain numbers (1, 10, 100) in place of
-    matplotlib's 10^n, which it typesets with its TeX parser (a tenth of a log's report)."""
+    matplotlib's 10^n, which it typesets with its TeX parser (a tenth of a log's report),
+    and its minor ticks at 2 and 5 times each power of ten (not at every 2 to 9: a fifth
+    of all the ticks of a log's figures, each tick costly to make)."""
     axis.set_major_formatter(matplotlib.ticker.LogFormatter())
+    axis.set_minor_locator(matplotlib.ticker.LogLocator(subs=(2.0, 5.0)))
     axis.set_minor_formatter(matplotlib.ticker.LogFormatter(labelOnlyBase=False))
 
 

@@ -11,7 +11,8 @@ machine's load weighs on both alike. One report per process is drawn first and n
 (matplotlib's fonts and caches, as every run of a batch worker pays once).
 
 Prints the CPU seconds a log (best of the repeats, the median over the logs) of each
-tree, and the ratio. Usage:
+tree, and the ratio; then each figure's CPU seconds, drawn and saved as the report draws
+and saves it (best of the repeats, the median over the logs that have the figure). Usage:
 ``python benchmarks/bench_report.py [--logs N] [--cycles N] [--repeat N] [--before REV]``.
 """
 
@@ -37,19 +38,56 @@ BEFORE = "4fcff84682517c43f92e4c530f7f7fb8ba361e39"
 SCENARIOS = ("field", "leak", "overload", "off-centre")
 
 TIMED = r"""
-import json, sys, time
+import contextlib, json, sys, time
 from pathlib import Path
 from haulcli.contract import LogOutputs
+from haulcli.reports import build, figures
 from haulcli.reports.build import write_log_report
+DRAWN = {"struts": "struts", "intervals": "intervals", "tires": "tires", "oilsand": "oilsand",
+         "worst": "worst_seconds", "stroke-deflection": "stroke_deflection", "cycles": "cycles",
+         "rainflow": "rainflow"}
+
+def per_figure(paths):
+    # each figure's CPU seconds, drawn and saved as write_log_report draws and saves it
+    summary = json.loads(paths.summary.read_text(encoding="utf-8"))
+    truck, _, _ = build.profiles(summary)
+    env, rows = build.read_envelopes(paths), build.cycle_rows(summary, paths)
+    rainflow = build.read_rainflow(paths)
+    took = {}
+    def timed(key, draw):
+        def call(*args, **kwargs):
+            start = time.process_time()
+            fig = draw(*args, **kwargs)
+            took[key] = time.process_time() - start
+            return fig
+        return call
+    originals = {key: getattr(figures, name) for key, name in DRAWN.items()}
+    paused = getattr(figures, "collection_paused", contextlib.nullcontext)
+    try:
+        for key, draw in originals.items():
+            setattr(figures, DRAWN[key], timed(key, draw))
+        with paused():
+            made = build.log_figures(summary, env, truck, rows, rainflow, paths)
+            for key, fig in made.items():
+                start = time.process_time()
+                figures.save(fig)
+                took[key] += time.process_time() - start
+    finally:
+        for key, draw in originals.items():
+            setattr(figures, DRAWN[key], draw)
+    return took
+
 stems, out = json.loads(sys.argv[1]), Path(sys.argv[2])
 first = stems[0]
 write_log_report(LogOutputs(Path(first[0]), first[1]), out / "warm")
-took = []
+took, each = [], []
 for folder, stem in stems:
     start = time.process_time()
     write_log_report(LogOutputs(Path(folder), stem), out / stem)
     took.append(time.process_time() - start)
-print(json.dumps(took))
+for folder, stem in stems:
+    each.append(per_figure(LogOutputs(Path(folder), stem)))
+print(json.dumps({"total": took, "figures": each}))
 """
 
 
@@ -92,7 +130,7 @@ def tree_of(rev: str, work: Path) -> Path:
     return target
 
 
-def timed(tree: Path, stems, out: Path) -> list[float]:
+def timed(tree: Path, stems, out: Path) -> dict:
     env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
     shutil.rmtree(out, ignore_errors=True)
     out.mkdir(parents=True)
@@ -119,10 +157,16 @@ def main() -> None:
     stems = make_outputs(work, args.logs, args.cycles)
     trees = {f"before ({args.before[:10]})": tree_of(args.before, work), "after (this tree)": ROOT}
     best: dict[str, list[float]] = {name: [float("inf")] * len(stems) for name in trees}
+    # a figure's best CPU seconds over the repeats, by tree, figure and log
+    figs: dict[str, dict[str, list[float]]] = {name: {} for name in trees}
     for _ in range(args.repeat):
         for name, tree in trees.items():
-            took = timed(tree, stems, work / "reports" / name.split()[0])
-            best[name] = [min(a, b) for a, b in zip(best[name], took, strict=True)]
+            run = timed(tree, stems, work / "reports" / name.split()[0])
+            best[name] = [min(a, b) for a, b in zip(best[name], run["total"], strict=True)]
+            for i, took in enumerate(run["figures"]):
+                for key, seconds in took.items():
+                    row = figs[name].setdefault(key, [float("inf")] * len(stems))
+                    row[i] = min(row[i], seconds)
     print(
         f"{len(stems)} logs of {args.cycles} haul cycles, {os.cpu_count()} CPUs, best of "
         f"{args.repeat}; CPU seconds a log's report (figures, HTML, Markdown):"
@@ -133,6 +177,14 @@ def main() -> None:
         print(f"  {name:<26} {seconds:6.3f} s a log  (logs: {each})")
     before, after = per_log.values()
     print(f"  after / before: {after / before:.2f}")
+    first, second = trees
+    print("CPU seconds a figure, drawn and saved (the median over the logs that have it):")
+    print(f"  {'figure':<18} {'before':>7} {'after':>7}")
+    for key in figs[first]:
+        was = statistics.median(t for t in figs[first][key] if t != float("inf"))
+        now = figs[second].get(key)
+        shown = statistics.median(t for t in now if t != float("inf")) if now else float("nan")
+        print(f"  {key:<18} {was:7.3f} {shown:7.3f}")
 
 
 if __name__ == "__main__":

@@ -32,9 +32,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / "bench_output"
 os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
-#: The haulcli before the report's figures' text was drawn unhinted. Measured on 2 busy
-#: CPUs (load 8-10), 4-cycle logs: 2.06 s a log before, 1.79 s after (0.87).
-BEFORE = "4fcff84682517c43f92e4c530f7f7fb8ba361e39"
+#: The haulcli before its figures were drawn with the cyclic garbage collector held off,
+#: their PNGs compressed at a fast zlib level and their log axes labelled in plain text.
+#: Measured on 2 busy CPUs (load 4-8), 4-cycle logs: 2.18 s a log before, 1.56 s after
+#: (0.72); by figure, drawn and saved, before/after: struts 0.33/0.33, tires 0.57/0.35
+#: (where the before's collections mostly fell), worst 0.14/0.13, stroke-deflection
+#: 0.26/0.25, cycles 0.20/0.20, rainflow 0.37/0.25.
+BEFORE = "609b8decdd606342caea46e22ab458b310e4c8b6"
 SCENARIOS = ("field", "leak", "overload", "off-centre")
 
 TIMED = r"""

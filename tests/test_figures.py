@@ -297,7 +297,7 @@ def test_pngs_are_compressed_at_a_fast_zlib_level(env):
     assert png[at] == 0x78 and png[at + 1] >> 6 == 1
 
 
-def test_a_logs_figures_are_drawn_with_the_cyclic_collector_held_off(env, monkeypatch):
+def test_figures_are_drawn_with_the_cyclic_collector_held_off(env, monkeypatch):
     import gc
 
     from haulcli.reports import build
@@ -310,6 +310,9 @@ def test_a_logs_figures_are_drawn_with_the_cyclic_collector_held_off(env, monkey
     assert gc.isenabled()
     images = build.log_images({}, env, None, [], "truck7")
     assert [i.key for i in images] == ["struts"] and seen == [False] and gc.isenabled()
+    monkeypatch.setattr(build, "fleet_figures", lambda tables: ({"payload": drawn}, {}))
+    images = build.fleet_images({})
+    assert [i.key for i in images] == ["payload"] and seen == [False, False] and gc.isenabled()
     with pytest.raises(ValueError), figures.collection_paused():  # nested, then raised
         with figures.collection_paused():
             pass

@@ -519,6 +519,15 @@ def _strut_band(truck: str | None) -> float | None:
 
 
 def fleet_images(tables: dict) -> list[Image]:
+    """The fleet's figures (those its tables have), rendered once as PNG with the cyclic
+    garbage collector held off (:func:`haulcli.reports.figures.collection_paused`)."""
+    from haulcli.reports import figures
+
+    with figures.collection_paused():
+        return _fleet_images(tables)
+
+
+def _fleet_images(tables: dict) -> list[Image]:
     from haulcli.reports import figures
 
     made, meta = fleet_figures(tables)

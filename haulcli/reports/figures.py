@@ -17,7 +17,9 @@ from __future__ import annotations
 import contextlib
 import datetime as dt
 import functools
+import gc
 import io
+import threading
 from typing import TYPE_CHECKING, Any
 
 import matplotlib as mpl
@@ -84,6 +86,9 @@ METADATA = {
     "svg": {"Date": None, "Creator": None},
     "pdf": {"CreationDate": None, "Creator": None, "Producer": None},
 }
+#: zlib's level for a figure's PNG: as small as the default level 6 on these flat-coloured
+#: plots (within a few per cent) at half its encoding time.
+PNG_COMPRESS_LEVEL = 3
 UTC = dt.UTC
 #: matplotlib's date number of the Unix epoch (its date axis counts days from its own).
 _EPOCH_DAYS = float(mdates.date2num(np.datetime64(0, "s")))
@@ -94,6 +99,30 @@ def style():
     """matplotlib's built-in defaults (not the user's matplotlibrc) and :data:`STYLE`."""
     with mpl.style.context("default"), mpl.rc_context(STYLE):
         yield
+
+
+_PAUSE_LOCK = threading.Lock()
+_PAUSES = [0, False]  # callers inside collection_paused(); whether the collector was on
+
+
+@contextlib.contextmanager
+def collection_paused():
+    """Python's cyclic garbage collector held off while a report's figures are drawn and
+    saved: a figure is tens of thousands of linked objects, and the collections their
+    making sets off walk every one of them again and again (a fifth of a log's report).
+    The figures are collected as usual once they are let go."""
+    with _PAUSE_LOCK:
+        if _PAUSES[0] == 0:
+            _PAUSES[1] = gc.isenabled()
+            gc.disable()
+        _PAUSES[0] += 1
+    try:
+        yield
+    finally:
+        with _PAUSE_LOCK:
+            _PAUSES[0] -= 1
+            if _PAUSES[0] == 0 and _PAUSES[1]:
+                gc.enable()
 
 
 def _styled(function):
@@ -110,8 +139,11 @@ def _styled(function):
 def save(fig: Figure, target=None, fmt: str = "png") -> bytes:
     """The figure's bytes in ``fmt`` (png, svg, pdf), written to ``target`` if given."""
     buffer = io.BytesIO()
+    extra: dict[str, Any] = (
+        {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if fmt == "png" else {}
+    )
     with style():
-        fig.savefig(buffer, format=fmt, metadata=METADATA.get(fmt))
+        fig.savefig(buffer, format=fmt, metadata=METADATA.get(fmt), **extra)
     data = buffer.getvalue()
     if target is not None:
         from haulcli.io.writers import atomic_path
@@ -150,6 +182,16 @@ def _figure(
     )
     axes = grid.subplots(squeeze=False, **share)
     return fig, axes
+
+
+def _plain_log(axis) -> None:
+    """A log-scaled axis's tick labels as plain numbers (1, 10, 100) in place of
+    matplotlib's 10^n, which it typesets with its TeX parser (a tenth of a log's report),
+    and its minor ticks at 2 and 5 times each power of ten (not at every 2 to 9: a fifth
+    of all the ticks of a log's figures, each tick costly to make)."""
+    axis.set_major_formatter(matplotlib.ticker.LogFormatter())
+    axis.set_minor_locator(matplotlib.ticker.LogLocator(subs=(2.0, 5.0)))
+    axis.set_minor_formatter(matplotlib.ticker.LogFormatter(labelOnlyBase=False))
 
 
 # -- time axes -------------------------------------------------------------------------
@@ -560,6 +602,7 @@ def stroke_deflection(env, truck=None) -> Figure:
         width, height = fig.get_size_inches()
         cax = fig.add_axes([1 - 1.0 / width, 0.2, 0.14 / width, 0.6])
         bar = fig.colorbar(image, cax=cax)
+        _plain_log(bar.ax.yaxis)
         bar.set_label("seconds of the log in the cell")
     note = "the model on rigid ground; shading: how many seconds of the log sit there"
     if truck is None:
@@ -1065,6 +1108,7 @@ def rainflow(matrix, meta: dict, fatigue: dict) -> Figure:
                 text += f" (total {total:.3g})"
             handles.append(Line2D([], [], color=color, lw=1.6, label=text))
         count_ax.set_yscale("log")
+        _plain_log(count_ax.yaxis)
         count_ax.set_ylabel("cycles (a half cycle 0.5)")
         count_ax.set_title(f"{what}: rainflow cycles by range")
         damage_ax.set_ylabel(f"{label} per {width:g} kN bin")

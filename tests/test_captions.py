@@ -10,6 +10,7 @@ test_batch.py."""
 
 from __future__ import annotations
 
+import math
 import re
 
 import matplotlib.colors
@@ -141,6 +142,22 @@ def test_the_rainflow_legend_puts_the_damage_where_the_load_is(drawn, scenario):
     }
     assert set(totals) == set(POSITIONS), words
     assert min(totals["LR"], totals["RR"]) > max(totals["LF"], totals["RF"])
+
+
+def test_the_damage_panels_scale_is_in_their_label_not_over_their_title(drawn):
+    """A relative damage index of a few 1e-6 a bin: the ticks read 1, 2, 3 ... and the
+    axis label gives the power of ten, with no offset text drawn over the panel's title."""
+    fig = drawn["haul"][0]["rainflow"]
+    fig.canvas.draw()
+    damage_axes = [ax for ax in fig.axes if "where the damage comes from" in ax.get_title()]
+    assert len(damage_axes) == 2
+    for ax in damage_axes:
+        peak = max(float(np.nanmax(s.get_data().values)) for s in ax.patches)
+        power = math.floor(math.log10(peak))
+        assert power < -2 and ax.get_ylabel().endswith(f"[×1e{power}]")
+        assert ax.yaxis.get_offset_text().get_text() == ""
+        shown = [float(t.get_text()) for t in ax.get_yticklabels() if t.get_text()]
+        assert max(shown) == pytest.approx(ax.get_yticks().max() / 10.0**power)
 
 
 def test_the_tire_and_stroke_figures_name_the_truck_s_ratings(drawn):

@@ -19,6 +19,7 @@ import datetime as dt
 import functools
 import gc
 import io
+import math
 import threading
 from typing import TYPE_CHECKING, Any
 
@@ -1077,6 +1078,19 @@ def _series_color(name: str) -> str:
     return COLORS.get(name) or FRAME_COLORS[name]
 
 
+def _power_of_ten(axis, peak: float) -> str:
+    """Tick labels of ``axis`` over a power of ten where its values (up to ``peak``) are
+    too small or large to read as they are; the factor for the axis label (`` [×1e-6]``),
+    so no offset text sits over the panel's title."""
+    if not peak > 0 or -2 <= math.floor(math.log10(peak)) <= 3:
+        return ""
+    power = math.floor(math.log10(peak))
+    axis.set_major_formatter(
+        matplotlib.ticker.FuncFormatter(lambda value, _: f"{value / 10.0**power:g}")
+    )
+    return f" [×1e{power}]"
+
+
 @_styled
 def rainflow(matrix, meta: dict, fatigue: dict) -> Figure:
     """The log's rainflow cycles by range (a line a load series, counts on a log scale)
@@ -1093,6 +1107,7 @@ def rainflow(matrix, meta: dict, fatigue: dict) -> Figure:
     handles = []
     for row, (what, names) in enumerate(groups):
         count_ax, damage_ax = axes[row]
+        peak = 0.0
         for name in names:
             mine = matrix[matrix["series"] == name]
             at = np.rint(mine["range_lo"].to_numpy(float) / width).astype(int)
@@ -1102,6 +1117,7 @@ def rainflow(matrix, meta: dict, fatigue: dict) -> Figure:
             if counts.any():
                 count_ax.stairs(np.where(counts > 0, counts, np.nan), edges, color=color, lw=1.4)
                 damage_ax.stairs(damage, edges, color=color, lw=1.4)
+                peak = max(peak, float(np.nanmax(damage)))
             total = ((fatigue.get("series") or {}).get(name) or {}).get("damage")
             text = f"{name}: {SERIES_NAMES[name]}"
             if total is not None:
@@ -1111,9 +1127,9 @@ def rainflow(matrix, meta: dict, fatigue: dict) -> Figure:
         _plain_log(count_ax.yaxis)
         count_ax.set_ylabel("cycles (a half cycle 0.5)")
         count_ax.set_title(f"{what}: rainflow cycles by range")
-        damage_ax.set_ylabel(f"{label} per {width:g} kN bin")
+        scale = _power_of_ten(damage_ax.yaxis, peak)  # in the label, not over the title
+        damage_ax.set_ylabel(f"{label} per {width:g} kN bin{scale}")
         damage_ax.set_title(f"{what}: where the damage comes from ({label})")
-        damage_ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3))
         for ax in (count_ax, damage_ax):
             ax.set_xlabel("range [kN]")
             ax.set_xlim(0, top)

@@ -172,11 +172,13 @@ def log_images(
     export's intervals (:func:`read_intervals`)."""
     from haulcli.reports import figures
 
-    made = log_figures(summary, env, truck, rows, rainflow, paths)
     images = []
-    for key, title, alt in LOG_FIGURES:
-        if key in made:
-            images.append(Image(key, title, alt, figure_name(stem, key), figures.save(made[key])))
+    with figures.collection_paused():
+        made = log_figures(summary, env, truck, rows, rainflow, paths)
+        for key, title, alt in LOG_FIGURES:
+            if key in made:
+                png = figures.save(made[key])
+                images.append(Image(key, title, alt, figure_name(stem, key), png))
     return images
 
 
@@ -517,6 +519,15 @@ def _strut_band(truck: str | None) -> float | None:
 
 
 def fleet_images(tables: dict) -> list[Image]:
+    """The fleet's figures (those its tables have), rendered once as PNG with the cyclic
+    garbage collector held off (:func:`haulcli.reports.figures.collection_paused`)."""
+    from haulcli.reports import figures
+
+    with figures.collection_paused():
+        return _fleet_images(tables)
+
+
+def _fleet_images(tables: dict) -> list[Image]:
     from haulcli.reports import figures
 
     made, meta = fleet_figures(tables)

@@ -399,17 +399,23 @@ def test_payload_t_has_one_meaning_in_every_file(run, tmp_path):
     assert "onboard_payload_t" in summary["events"]["worst"][0]
 
 
-def test_a_newest_first_export_is_analyzed_as_the_same_log(run, tmp_path):
-    """The sample log written newest first gives the loads the sample gives, and says
-    it was sorted (one warning, how many rows), exit 0."""
-    lines = (SAMPLES / "cycle.csv").read_text(encoding="utf-8").splitlines()
+@pytest.mark.parametrize(
+    ("sample", "counted"),
+    [("cycle.csv", "the log runs newest first (1000 rows"),
+     ("cycle_long.csv", "the long log runs newest first (7000 samples")],
+)  # fmt: skip
+def test_a_newest_first_export_is_analyzed_as_the_same_log(run, tmp_path, sample, counted):
+    """The sample log (wide, and long: a row a field a second) written newest first
+    gives the loads the sample gives, and says it was sorted (one warning, how many
+    rows), exit 0."""
+    lines = (SAMPLES / sample).read_text(encoding="utf-8").splitlines()
     newest = tmp_path / "newest.csv"
     newest.write_text("\n".join([lines[0], *lines[:0:-1]]) + "\n", encoding="utf-8")
-    forward = run("analyze", SAMPLES / "cycle.csv", "--out", tmp_path / "f", "--json")
+    forward = run("analyze", SAMPLES / sample, "--out", tmp_path / "f", "--json")
     result = run("analyze", newest, "--out", tmp_path / "n", "--json")
     assert result.exit_code == 0, result.output
     got, want = json.loads(result.stdout), json.loads(forward.stdout)
     (said,) = [p for p in got["problems"] if p["kind"] == "newest-first"]
-    assert said["severity"] == "warning" and "(1000 rows" in said["message"]
+    assert said["severity"] == "warning" and counted in said["message"]
     assert got["quality"]["status"] == "ok"
     assert got["cycles"] == want["cycles"] and got["positions"] == want["positions"]

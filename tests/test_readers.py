@@ -459,3 +459,50 @@ def test_a_clock_stepping_back_in_a_forward_log_is_not_sorted(tmp_path):
     assert "newest-first" not in problems.counts
     assert problems.counts["time-backwards"] == 4  # 15..18 behind 19; 19 is a repeat
     assert problems.counts["duplicate-time"] == 1
+
+
+def _long_csv(path, seconds, fields=("LF", "RF", "LR", "RR")):
+    """A long log of 4 pressure fields a second, at ``seconds`` in file order; each
+    pressure tells its own time and position (9000 + 10 t + k kPa)."""
+    names = {"LF": "Left Front", "RF": "Right Front", "LR": "Left Rear", "RR": "Right Rear"}
+    lines = ["Time,Field,Value"]
+    for t in seconds:
+        for k, p in enumerate(fields):
+            lines.append(f"{t:g},{names[p]} Suspension Cylinder Value kPa,{9000 + 10 * t + k:g}")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize(
+    "order",
+    [
+        np.arange(40.0)[::-1],  # newest first throughout: each batch sorted alone
+        np.r_[np.arange(37.0)[::-1], 39.0, 38.0, 37.0],  # a later time at the end: sorted whole
+    ],
+    ids=["batch-by-batch", "whole"],
+)
+def test_a_newest_first_long_log_is_read_as_the_same_log_oldest_first(tmp_path, monkeypatch, order):
+    """Seen: a long export (a row a field a second) written newest first was refused
+    ("100% of the lines have no usable time"). It is read sorted, oldest first, in any
+    number of batches (a second split between two of them too), each sample beside its
+    own time; the seconds and pressures are the oldest-first file's, with one warning
+    naming the order and how many samples."""
+    monkeypatch.setattr(readers, "BATCH_ROWS", 7)  # a second's 4 rows split between batches
+    forward = read(_long_csv(tmp_path / "forward.csv", np.sort(order)))
+    reader, problems, pressure, seconds, chunks = read(_long_csv(tmp_path / "newest.csv", order))
+    assert reader.layout == "long" and len(chunks) > 1
+    assert_allclose(seconds, forward[3])
+    assert_allclose(seconds, np.arange(40.0))
+    for p in POSITIONS:
+        assert_allclose(pressure[p], forward[2][p])
+    assert_allclose(pressure["RR"], 9003.0 + 10 * seconds)
+    assert problems.counts["newest-first"] == 1 and not forward[1].counts
+    assert not problems.counts.get("time-backwards") and not problems.counts.get("mostly-bad")
+    (said,) = [p for p in problems.listed if p.kind == "newest-first"]
+    assert said.severity == "warning"
+    assert said.message == (
+        "the long log runs newest first (160 samples, each before the one above it): read "
+        "sorted by time, oldest first"
+    )
+    first = 4 * int(np.flatnonzero(order == 0.0)[0])  # second 0's first row, as read
+    assert reader.line(int(chunks[0].row[0])) == first + 2  # its line (the header is 1)

@@ -18,10 +18,12 @@ reduces a fast log to 1 Hz. :class:`LogReader` runs them in order.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Generator, Iterator
 from typing import NoReturn
 
 import numpy as np
+import pandas as pd
 import pyarrow as pa
 
 from haulcli.errors import HaulError, UsageError
@@ -155,9 +157,15 @@ class LogReader:
         self._converted = self._convert()
         self._error: HaulError | None = None
         self._ahead = self._peek()
-        if self._long is None and _newest_first(self._ahead):
-            read = _oldest_first(self._ahead, self._converted, problems, self.columns["time"])
-            self._ahead, self._error = read
+        if self._error is None and _newest_first(self._ahead, self._long is not None):
+            if self._long is None:
+                read = _oldest_first(self._ahead, self._converted, problems, self.columns["time"])
+                self._ahead, self._error = read
+            else:
+                frames = _oldest_first_frames(
+                    self._ahead, self._converted, problems, self.columns["time"]
+                )
+                self._ahead, self._converted = list(itertools.islice(frames, 1)), frames
         self.rate_hz = _rate_of(self._ahead, self._long is not None)
 
     def _fail(self, error: ReadError) -> NoReturn:
@@ -328,11 +336,21 @@ def _report_missing(problems: Problems, missing: list[str]) -> None:
         )
 
 
-def _newest_first(pieces: list) -> bool:
-    """Whether a log's first chunks run newest first: at least :data:`NEWEST_FIRST`
-    of the steps between their distinct times step back (a clock correction in a log
-    read forward is a few steps; it stays the screen's ``time-backwards``)."""
-    seconds = np.concatenate([c.seconds for c in pieces]) if pieces else np.empty(0)
+def _seconds_of(pieces: list, long: bool) -> np.ndarray:
+    """The seconds of the first pieces read (chunks, or a long log's sample frames)."""
+    if not pieces:
+        return np.empty(0)
+    if long:
+        return np.concatenate([f["seconds"].to_numpy(dtype=float) for f in pieces])
+    return np.concatenate([c.seconds for c in pieces])
+
+
+def _newest_first(pieces: list, long: bool = False) -> bool:
+    """Whether a log's first chunks (a long log's sample frames) run newest first: at
+    least :data:`NEWEST_FIRST` of the steps between their distinct times step back (a
+    clock correction in a log read forward is a few steps; it stays the screen's
+    ``time-backwards``)."""
+    seconds = _seconds_of(pieces, long)
     steps = np.diff(seconds[np.isfinite(seconds)])
     steps = steps[steps != 0]
     return steps.size >= 2 and np.count_nonzero(steps < 0) >= NEWEST_FIRST * steps.size
@@ -359,6 +377,49 @@ def _oldest_first(ahead: list, rest, problems: Problems, column: str):
         column=column,
     )
     return [_in_order(whole, order)], error
+
+
+def _oldest_first_frames(ahead: list, rest, problems: Problems, column: str) -> Iterator:
+    """A newest-first long export's sample frames (the frames ``ahead``, then the
+    ``rest``), oldest first: sorted by time, and at one time in their lines' order (as a
+    stable sort of the whole file would give), with a warning saying so; then the error
+    that stopped the reading, if any.
+
+    A long log is held whole as it is read (every field must be known before its first
+    second is pivoted), so its frames are all converted first. Where the export is
+    newest first batch after batch (no batch reaches a time later than the one before
+    it: each export's own order), each batch is sorted alone and the batches are handed
+    on last first, so no second copy of the whole log is made; otherwise they are joined
+    and sorted at once."""
+    frames, error = [f for f in ahead if len(f)], None
+    try:
+        frames += [f for f in rest if len(f)]
+    except HaulError as exc:
+        error = exc
+    rows = sum(len(f) for f in frames)
+    if frames:
+        problems.add(
+            "newest-first",
+            f"the long log runs newest first ({rows} samples, each before the one above "
+            "it): read sorted by time, oldest first",
+            column=column,
+        )
+    lows = [float(f["seconds"].min()) for f in frames]
+    highs = [float(f["seconds"].max()) for f in frames]
+    if any(highs[k + 1] > lows[k] for k in range(len(frames) - 1)):
+        frames = [pd.concat(frames, ignore_index=True)] if frames else []
+    carry = None
+    while frames:
+        frame = frames.pop()
+        if carry is not None:  # the second a batch boundary split: its earlier lines first
+            frame = pd.concat([frame, carry], ignore_index=True)
+        frame = frame.sort_values(["seconds", "row"], kind="stable", ignore_index=True)
+        last = (frame["seconds"] == frame["seconds"].iloc[-1]).to_numpy()
+        carry, frame = (frame[last], frame[~last]) if frames else (None, frame)
+        if len(frame):
+            yield frame
+    if error is not None:
+        raise error
 
 
 def _in_order(chunk: Chunk, order: np.ndarray) -> Chunk:

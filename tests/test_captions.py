@@ -166,10 +166,98 @@ def test_the_tire_and_stroke_figures_name_the_truck_s_ratings(drawn):
 
     truck = load_truck("cat-797b")
     figures, _ = drawn["haul"]
-    assert f"rated load (1 g = {truck.tire.rated_load_kn:g} kN a tire)" in _text(figures["tires"])
+    per_g = truck.tire.rated_load_kn / truck.tire.radial_stiffness
+    rated = f"rated load (1 g = {truck.tire.rated_load_kn:g} kN a tire, {per_g:.3f} m deflection)"
+    assert rated in _text(figures["tires"])
     threshold = f"bottoming threshold {truck.bottoming_threshold_m:g} m"
     assert threshold in _text(figures["stroke-deflection"])
     assert threshold in _text(figures["struts"])
+
+
+def _line(ax, label: str):
+    (line,) = [line for line in ax.get_lines() if line.get_label() == label]
+    return np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_the_tire_figure_s_band_reaches_each_tire_s_highest_load_read_as_a_deflection(
+    drawn, scenario
+):
+    """Each position's panel (all on one g-level scale) reaches that position's highest
+    g-level of the per-second table and marks it there; the right axis reads that
+    height as the table's deflection at that second (the two are one line)."""
+    figures, table = drawn[scenario]
+    fig = figures["tires"]
+    for k, position in enumerate(POSITIONS):
+        ax = fig.axes[k]
+        assert ax.get_title().startswith(position)
+        mine = table[table["position"] == position]
+        _, high = _line(ax, "_max")
+        assert np.nanmax(high) == pytest.approx(mine["g_level"].max(), abs=1e-9)
+        _, worst = _line(ax, "_worst")
+        assert worst[0] == np.nanmax(high) and worst[0] <= ax.get_ylim()[1]
+        (right,) = fig.axes[k - k % 2 + 1].child_axes  # the deflection axis of its row
+        assert right.get_ylabel() == "tire deflection, rigid ground [m]"
+        deflection = right._functions[0](np.array([worst[0]]))[0]
+        assert deflection == pytest.approx(mine["tire_deflection_m"].max(), rel=1e-6)
+    assert len({ax.get_ylim() for ax in fig.axes}) == 1  # one scale: the panels compare
+
+
+def test_the_tire_figure_shows_the_overloading_truck_s_tires_over_their_rating(drawn):
+    """The overloading truck's tires spend many times the well-loaded truck's time over
+    the rated-load line (the means of its loaded hauls stand above it); what is drawn
+    over the line is what the per-second table has over 1 g."""
+    over = {}
+    for scenario in ("haul", "overload"):
+        figures, table = drawn[scenario]
+        fig = figures["tires"]
+        for k, position in enumerate(POSITIONS):
+            _, mean = _line(fig.axes[k], "_mean")
+            over[scenario, position] = np.count_nonzero(mean > 1.0)
+            _, high = _line(fig.axes[k], "_max")
+            seconds = int((table.loc[table["position"] == position, "g_level"] > 1.0).sum())
+            assert (np.count_nonzero(high > 1.0) > 0) == (seconds > 0)
+            assert np.count_nonzero(high > 1.0) <= seconds  # a bin over it holds one at least
+    for position in POSITIONS:
+        assert over["overload", position] > 4 * over["haul", position] + 10, over
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_the_stroke_deflection_shading_sits_on_the_model_curve(drawn, scenario):
+    """On rigid ground each second is a point of the model curve: the shaded cells of
+    each panel hold every usable second of the position, each on the black curve; the
+    cells under the threshold line hold the table's bottoming seconds (those across it
+    bound them)."""
+    figures, table = drawn[scenario]
+    fig = figures["stroke-deflection"]
+    threshold = 0.025  # the cat-797b profile's S_min
+    for k, position in enumerate(POSITIONS):
+        ax = fig.axes[k]
+        mine = table[table["position"] == position]
+        (image,) = ax.images
+        counts = np.nan_to_num(np.asarray(image.get_array(), float))
+        usable = mine[["stroke_m", "tire_deflection_m"]].notna().all(axis=1)
+        assert counts.sum() == usable.sum()
+        left, right, bottom, top = image.get_extent()
+        rows, cols = counts.shape
+        dy, dx = (top - bottom) / rows, (right - left) / cols
+        x, y = _line(ax, "_model")
+        row, col = np.nonzero(counts)
+        assert row.size
+        # the curve, densely, in cell units: each shaded cell has it within a cell
+        at = np.linspace(0, len(x) - 1, 20 * len(x))
+        cx = (np.interp(at, np.arange(len(x)), x) - left) / dx
+        cy = (np.interp(at, np.arange(len(y)), y) - bottom) / dy
+        apart = np.maximum(
+            np.abs(cx[None, :] - (col[:, None] + 0.5)), np.abs(cy[None, :] - (row[:, None] + 0.5))
+        ).min(axis=1)
+        assert apart.max() <= 1.0, (position, apart.max())
+        under = counts[(bottom + (np.arange(rows) + 1) * dy) <= threshold].sum()
+        across = counts[(bottom + np.arange(rows) * dy) < threshold].sum()
+        seconds = int(mine["bottoming_out"].sum())
+        assert under <= seconds <= across, (position, under, seconds, across)
+        if position in ("LF", "RF"):
+            assert across == 0  # the front struts never come near the threshold
 
 
 def test_the_fleet_bottoming_and_damage_figures_rank_the_overloading_truck_first(batch):
@@ -284,3 +372,74 @@ def test_the_sweep_figure_names_the_smallest_bump_that_bottoms_the_strut():
         value = re.search(r"smallest bump that bottoms the strut: ([\d.]+) m", said)
         assert value is not None, said
         assert heights[first - 1] < float(value[1]) <= heights[first]
+
+
+@pytest.fixture(scope="module")
+def oilsand(tmp_path_factory):
+    """A truck on oil sand with known stops: constant strut pressures (a loaded truck
+    standing still, then driving, then standing again), 200 s each, every second; its
+    oil-sand figure and per-second table."""
+    from helpers import wide_log
+
+    folder = tmp_path_factory.mktemp("oilsand")
+    n = 600
+    moving = (np.arange(n) >= 200) & (np.arange(n) < 400)
+    log = wide_log(
+        folder / "stops.csv",
+        [9000.0, 9100.0, 15000.0, 14800.0],
+        n=n,
+        extra={"Ground Speed (km/h)": np.where(moving, 12.0, 0.0)},
+    )
+    api.analyze(log, out=folder, ground="oilsand", seconds="parquet")
+    paths = LogOutputs(folder, "stops")
+    table = pq.read_table(paths.seconds).to_pandas()
+    return build.figures_of(paths)["oilsand"], table, moving
+
+
+def test_the_oil_sand_figure_s_rut_and_permanent_strain_grow_standing_and_fall_back_moving(
+    oilsand,
+):
+    """What the caption says to look for, on a load held constant: standing, each
+    position's rut depth and permanent strain grow second after second; the first second
+    the truck moves they fall back to one fresh second's own, and stay there while it
+    drives; the next stop starts again from that. The lines are the per-second table's."""
+    fig, table, moving = oilsand
+    words = _text(fig)
+    assert "moving, each second loads fresh ground" in words and "standing, they grow" in words
+    panels = np.array(fig.axes).reshape(3, 4)
+    for k, position in enumerate(POSITIONS):
+        mine = table[table["position"] == position]
+        _, rut = _line(panels[2, k], "_mean")
+        (permanent,) = [
+            np.asarray(line.get_ydata(), float)
+            for line in panels[1, k].get_lines()
+            if matplotlib.colors.to_hex(line.get_color()) == "#8c564b"
+        ]
+        # the envelopes keep a rut to the nanometre, a strain to 1e-12
+        for plotted, column, kept in (
+            (rut, "rut_depth_m", 1e-9),
+            (permanent, "ground_strain_permanent", 1e-12),
+        ):
+            assert plotted == pytest.approx(mine[column].to_numpy(), rel=0, abs=kept)
+            first, drive, second = plotted[:200], plotted[200:400], plotted[400:]
+            assert np.all(np.diff(first) > 0) and np.all(np.diff(second) > 0), column
+            assert drive == pytest.approx(np.full(200, drive[0]))  # fresh ground, each second
+            assert drive[0] < first[-1] / 20  # fallen back
+            assert second[0] == pytest.approx(first[0])  # a new stop: fresh ground again
+        assert not moving[:200].any() and moving[200:400].all()
+
+
+def test_the_oil_sand_figure_marks_each_highest_second_inside_its_panel(oilsand):
+    """Each sinkage and rut panel marks its highest second (named in the legend) at the
+    table's largest value, with the whole marker inside the panel (it was clipped at the
+    top edge)."""
+    fig, table, _ = oilsand
+    assert "highest second" in _text(fig)
+    panels = np.array(fig.axes).reshape(3, 4)
+    for k, position in enumerate(POSITIONS):
+        mine = table[table["position"] == position]
+        for ax, column in ((panels[0, k], "sinkage_m"), (panels[2, k], "rut_depth_m")):
+            _, worst = _line(ax, "_worst")
+            assert worst[0] == pytest.approx(mine[column].max(), rel=1e-6)
+            bottom, top = ax.get_ylim()
+            assert worst[0] + 0.02 * (top - bottom) < top, (position, column)

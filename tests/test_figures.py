@@ -85,13 +85,26 @@ def test_a_log_without_bottoming_says_so(calm):
 
 
 def test_tires_rated_load_and_units(env):
-    fig = figures.tires(env, 1040.0)
-    axes = np.array(fig.axes).reshape(4, 2)
-    for k, p in enumerate(POSITIONS):
-        assert axes[k, 0].get_ylabel() == f"{p} deflection [m]"
-        assert axes[k, 1].get_ylabel() == f"{p} g-level [-]"
-        assert len(_hlines(axes[k, 1], 1.0)) == 1
-    assert "rated load (1 g = 1040 kN a tire)" in _texts(fig)
+    """One panel a position, all on one g-level scale, with the rated load at 1 g; the
+    right axis reads the same line as the tire deflection on rigid ground (the tire
+    force over the radial stiffness: the deflection at 1 g is the rated load over it)."""
+    per_g = TRUCK.tire.rated_load_kn / TRUCK.tire.radial_stiffness
+    for given in (per_g, None):  # the profile's, or (no profile) the envelopes' own ratio
+        fig = figures.tires(env, 1040.0, given)
+        axes = np.array(fig.axes).reshape(2, 2)
+        for k, p in enumerate(POSITIONS):
+            ax = axes.flat[k]
+            assert ax.get_title().startswith(p)
+            assert len(_hlines(ax, 1.0)) == 1
+            assert len([line for line in ax.get_lines() if line.get_label() == "_mean"]) == 1
+        assert axes[0, 0].get_ylabel() == "g-level: tire force / rated load [-]"
+        for ax in axes[:, 1]:
+            (right,) = ax.child_axes
+            assert right.get_ylabel() == "tire deflection, rigid ground [m]"
+            forward = right._functions[0]
+            assert forward(np.array([1.0]))[0] == pytest.approx(per_g, rel=1e-9)
+        text = _texts(fig)
+        assert f"rated load (1 g = 1040 kN a tire, {per_g:.3f} m deflection)" in text
 
 
 @pytest.fixture(scope="module")
@@ -128,8 +141,10 @@ def test_stroke_against_deflection_has_the_model_curve_and_the_density(env):
     fig = figures.stroke_deflection(env, TRUCK)
     panels = [ax for ax in fig.axes if ax.get_xlabel() == "tire deflection [m]"]
     assert len(panels) == 4
-    for ax in panels:
-        assert ax.get_ylabel() == "available stroke [m]"
+    for k, ax in enumerate(panels):
+        # an axle's right strut on its left strut's scale (the same cells): labelled once
+        assert ax.get_ylabel() == ("" if k % 2 else "available stroke [m]")
+        assert ax.get_ylim() == panels[k - k % 2].get_ylim()
         assert len([i for i in ax.get_children() if isinstance(i, AxesImage)]) == 1
         curve = [line for line in ax.get_lines() if len(line.get_xdata()) > 2]
         assert len(curve) == 1
@@ -289,12 +304,25 @@ def test_every_worst_second_marker_is_drawn_whole(oilsand_env, env):
                 assert fig.bbox.y0 < y - radius and y + radius < fig.bbox.y1
 
 
-def test_pngs_are_compressed_at_a_fast_zlib_level(env):
-    """zlib's header names its level class (RFC 1950 FLEVEL): 1 for levels 2-5, 2 for
-    the default 6, which encodes these plots about twice as slowly for the same size."""
-    png = figures.save(figures.worst_seconds(env))
+def test_pngs_are_compressed_at_a_fast_zlib_level_without_an_alpha_channel(env):
+    """zlib's header names its level class (RFC 1950 FLEVEL): 0 for the fastest levels
+    (0-1), 2 for the default 6, which encodes these plots about twice as slowly for a
+    few per cent less; the figures are opaque, so the PNG is RGB (IHDR colour type 2),
+    not RGBA (6), with the pixels matplotlib drew."""
+    import io
+
+    from PIL import Image
+
+    fig = figures.worst_seconds(env)
+    png = figures.save(fig)
     at = png.index(b"IDAT") + 4
-    assert png[at] == 0x78 and png[at + 1] >> 6 == 1
+    assert png[at] == 0x78 and png[at + 1] >> 6 == 0
+    header = png.index(b"IHDR") + 4
+    assert png[header + 9] == 2  # colour type: RGB
+    drawn = np.asarray(Image.open(io.BytesIO(png)))
+    width, height = fig.get_size_inches() * fig.dpi
+    assert drawn.shape == (round(height), round(width), 3)
+    assert (drawn[0, 0] == 255).all()  # the white face
 
 
 def test_figures_are_drawn_with_the_cyclic_collector_held_off(env, monkeypatch):

@@ -210,7 +210,8 @@ def log_figures(
     if env is not None and not env.empty:
         env = env.with_meta(**meta)
         made["struts"] = figures.struts(env)
-        made["tires"] = figures.tires(env, rated)
+        per_g = rated / truck.tire.radial_stiffness if rated else None
+        made["tires"] = figures.tires(env, rated, per_g)
         if env.oilsand:
             made["oilsand"] = figures.oilsand(env)
         made["worst"] = figures.worst_seconds(env, rated)

@@ -33,7 +33,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from haulcli.pipeline.envelopes import WINDOW_HALF_S, model_curve
+from haulcli.pipeline import chain
+from haulcli.pipeline.envelopes import CURVE_MAX_KPA, WINDOW_HALF_S, model_curve
 from haulcli.pipeline.policy import COLLAPSED_RATIO, PARTNER
 from haulcli.profiles import POSITIONS
 
@@ -87,10 +88,12 @@ METADATA = {
     "svg": {"Date": None, "Creator": None},
     "pdf": {"CreationDate": None, "Creator": None, "Producer": None},
 }
-#: zlib's level for a figure's PNG: as small as the default level 6 on these flat-coloured
-#: plots (within a few per cent) at half its encoding time.
-PNG_COMPRESS_LEVEL = 3
+#: zlib's level for a figure's PNG: on these flat-coloured plots within a few per cent of
+#: the default level 6's size (3 %), at half its encoding time.
+PNG_COMPRESS_LEVEL = 1
 UTC = dt.UTC
+#: The steps of a value axis's ticks (matplotlib's own).
+Y_STEPS = (1.0, 2.0, 2.5, 5.0, 10.0)
 #: matplotlib's date number of the Unix epoch (its date axis counts days from its own).
 _EPOCH_DAYS = float(mdates.date2num(np.datetime64(0, "s")))
 
@@ -127,24 +130,79 @@ def collection_paused():
 
 
 def _styled(function):
-    """Draw the figure inside :func:`style`, whatever the caller's rcParams."""
+    """Draw the figure inside :func:`style`, whatever the caller's rcParams, its ticks
+    made only where they show (:class:`_InView`)."""
 
     @functools.wraps(function)
     def draw(*args, **kwargs):
         with style():
-            return function(*args, **kwargs)
+            fig = function(*args, **kwargs)
+        _ticks_in_view(fig)
+        return fig
 
     return draw
+
+
+class _InView(matplotlib.ticker.Locator):
+    """A locator's ticks inside the axis's view only. Matplotlib's locators give a tick
+    or two beyond each end of the view, and the axis makes a tick (its lines, its two
+    labels, copied one property at a time) for each one before it leaves them undrawn:
+    a quarter of all the ticks of a log's figures. The ticks drawn are the same."""
+
+    def __init__(self, base: matplotlib.ticker.Locator):
+        self.base = base
+
+    def set_axis(self, axis) -> None:
+        super().set_axis(axis)
+        self.base.set_axis(axis)
+
+    def __call__(self):
+        return self._within(np.asarray(self.base(), dtype=float))
+
+    def tick_values(self, vmin, vmax):
+        return self.base.tick_values(vmin, vmax)
+
+    def nonsingular(self, v0, v1):
+        return self.base.nonsingular(v0, v1)
+
+    def view_limits(self, vmin, vmax):
+        return self.base.view_limits(vmin, vmax)
+
+    def _within(self, locs: np.ndarray) -> np.ndarray:
+        axis = self.axis
+        if axis is None or not locs.size:
+            return locs
+        low, high = sorted(axis.get_view_interval())
+        transform = axis.get_transform()
+        ends = transform.transform(np.array([low, high], dtype=float))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            at = transform.transform(locs)
+        slack = 1e-10 * max(abs(ends[1] - ends[0]), 1e-300)
+        keep = (at >= ends[0] - slack) & (at <= ends[1] + slack)
+        return locs[keep]
+
+
+def _ticks_in_view(fig: Figure) -> None:
+    """Every axis of ``fig`` (major and minor ticks) located by :class:`_InView`."""
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for ticker in (axis.major, axis.minor):
+                locator = ticker.locator
+                if isinstance(locator, _InView | matplotlib.ticker.NullLocator):
+                    continue
+                wrapped = _InView(locator)
+                wrapped.set_axis(axis)
+                ticker.locator = wrapped
 
 
 def save(fig: Figure, target=None, fmt: str = "png") -> bytes:
     """The figure's bytes in ``fmt`` (png, svg, pdf), written to ``target`` if given."""
     buffer = io.BytesIO()
-    extra: dict[str, Any] = (
-        {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if fmt == "png" else {}
-    )
-    with style():
-        fig.savefig(buffer, format=fmt, metadata=METADATA.get(fmt), **extra)
+    if fmt == "png":
+        _png(fig, buffer)
+    else:
+        with style():
+            fig.savefig(buffer, format=fmt, metadata=METADATA.get(fmt))
     data = buffer.getvalue()
     if target is not None:
         from haulcli.io.writers import atomic_path
@@ -152,6 +210,28 @@ def save(fig: Figure, target=None, fmt: str = "png") -> bytes:
         with atomic_path(target) as tmp:
             tmp.write_bytes(data)
     return data
+
+
+def _png(fig: Figure, buffer) -> None:
+    """The figure drawn by Agg and written as an RGB PNG: the figures are opaque (a
+    white face), so the alpha channel matplotlib writes is 255 everywhere; without it
+    the file is a tenth smaller and encodes faster. No text chunks (no software, no
+    time), so two runs write the same bytes."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    before = fig.canvas
+    try:
+        with style():
+            canvas = FigureCanvasAgg(fig)
+            canvas.draw()
+            rgb = np.asarray(canvas.buffer_rgba())[..., :3]
+        dpi = fig.dpi
+        Image.fromarray(rgb).save(
+            buffer, format="png", compress_level=PNG_COMPRESS_LEVEL, dpi=(dpi, dpi)
+        )
+    finally:
+        fig.set_canvas(before)
 
 
 def _figure(
@@ -182,15 +262,20 @@ def _figure(
         wspace=wspace,
     )
     axes = grid.subplots(squeeze=False, **share)
+    for ax in axes.flat:  # at most six values up a panel: each tick costs its drawing
+        ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(nbins=5, steps=Y_STEPS))
     return fig, axes
 
 
-def _plain_log(axis) -> None:
+def _plain_log(axis, minor: bool = True) -> None:
     """A log-scaled axis's tick labels as plain numbers (1, 10, 100) in place of
     matplotlib's 10^n, which it typesets with its TeX parser (a tenth of a log's report),
     and its minor ticks at 2 and 5 times each power of ten (not at every 2 to 9: a fifth
-    of all the ticks of a log's figures, each tick costly to make)."""
+    of all the ticks of a log's figures, each tick costly to make), or none."""
     axis.set_major_formatter(matplotlib.ticker.LogFormatter())
+    if not minor:
+        axis.set_minor_locator(matplotlib.ticker.NullLocator())
+        return
     axis.set_minor_locator(matplotlib.ticker.LogLocator(subs=(2.0, 5.0)))
     axis.set_minor_formatter(matplotlib.ticker.LogFormatter(labelOnlyBase=False))
 
@@ -307,6 +392,10 @@ _WORST_HANDLE = Line2D(
     [], [], ls="none", marker="o", mfc="none", mec=ALARM, mew=1.4,
     label="worst second (highest; lowest stroke)",
 )  # fmt: skip
+#: The same mark where every band's worst second is its highest.
+_HIGHEST_HANDLE = Line2D(
+    [], [], ls="none", marker="o", mfc="none", mec=ALARM, mew=1.4, label="highest second",
+)  # fmt: skip
 #: Channels whose worst second is their smallest (the rest: their largest).
 _WORST_LOW = ("stroke_m",)
 
@@ -336,6 +425,24 @@ def _band(ax, clock, env, channel, k, scale=1.0, color=None):
         ax.plot([x[at]], [edge[at]], ls="none", marker="o", ms=6, mfc="none", mec=ALARM,
                 mew=1.4, label="_worst", zorder=5, clip_on=False)  # fmt: skip
         ax.margins(y=0.08)  # room above (or below) the extreme for its whole marker
+
+
+def _room_for_marks(ax, share: float = 0.06) -> None:
+    """The panel's top raised, where needed, so that each worst-second mark (its whole
+    circle) sits inside it, ``share`` of the panel's height below the top: a margin
+    asked for before the bottom was pinned at 0 is a share of the data's span, not of
+    the panel's."""
+    marks = [
+        float(np.max(line.get_ydata()))
+        for line in ax.get_lines()
+        if line.get_label() == "_worst" and len(line.get_ydata())
+    ]
+    if not marks:
+        return
+    bottom, top = ax.get_ylim()
+    highest = max(marks)
+    if highest > top - share * (top - bottom):
+        ax.set_ylim(top=bottom + (highest - bottom) / (1 - share))
 
 
 def _no_data(ax, text: str) -> None:
@@ -477,35 +584,70 @@ def intervals(table, meta: dict, threshold_m: float, interval_s: float) -> Figur
 
 
 @_styled
-def tires(env, rated_load_kn: float | None = None) -> Figure:
-    """Tire deflection and g-level of each position over the log, with the rated load."""
-    fig, axes = _figure(10.5, 9.5, 4, 2, top=0.95, bottom=1.05, hspace=0.45, sharex=True)
+def tires(
+    env, rated_load_kn: float | None = None, deflection_per_g_m: float | None = None
+) -> Figure:
+    """The g-level (tire force over the rated load) of each position over the log, a
+    panel a position on one scale, with the tire deflection on rigid ground on the right
+    axis: both are the tire force over a constant (the rated load; the radial stiffness),
+    so one line reads as either. ``deflection_per_g_m`` is the deflection at 1 g (the
+    rated load over the radial stiffness); without it, the envelopes' own ratio."""
+    fig, axes = _figure(
+        10.5, 7.4, 2, 2, top=0.95, bottom=1.05, right=0.9, hspace=0.3, wspace=0.12,
+        sharex=True, sharey=True,
+    )  # fmt: skip
     clock = _Clock(env.time_kind, env.first, env.last)
+    per_g = deflection_per_g_m or _deflection_per_g(env)
     for k, p in enumerate(POSITIONS):
-        ax_d, ax_g = axes[k]
+        ax = axes.flat[k]
+        ax.set_title(f"{p} {NAMES[p]}")
         if env.empty or not env.samples[:, k].any():
-            _no_data(ax_d, f"{p}: no usable seconds")
-            _no_data(ax_g, f"{p}: no usable seconds")
+            _no_data(ax, f"{p}: no usable seconds")
             continue
-        _band(ax_d, clock, env, "tire_deflection_m", k)
-        _band(ax_g, clock, env, "g_level", k)
-        ax_g.axhline(1.0, color=ALARM, ls="--", lw=1.0)
-        ax_d.set_ylabel(f"{p} deflection [m]")
-        ax_g.set_ylabel(f"{p} g-level [-]")
-        ax_d.set_ylim(bottom=0)
-        ax_g.set_ylim(bottom=0)
-    axes[0, 0].set_title("tire deflection (rigid ground)")
-    axes[0, 1].set_title("g-level: tire force / rated load")
+        _band(ax, clock, env, "g_level", k)
+        ax.axhline(1.0, color=ALARM, ls="--", lw=1.0)
+    axes[0, 0].set_ylim(bottom=0)
+    for ax in axes.flat:
+        _room_for_marks(ax)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("g-level: tire force / rated load [-]")
+    if per_g:
+        for ax in axes[:, 1]:
+            right = ax.secondary_yaxis("right", functions=(_Scale(per_g), _Scale(1 / per_g)))
+            right.set_ylabel("tire deflection, rigid ground [m]")
     for ax in axes[-1]:
         clock.axis(ax)
-    _title(fig, "Tire deflection and g-level", env)
+    _title(fig, "Tire g-level and deflection", env)
     rated = f" = {rated_load_kn:g} kN a tire" if rated_load_kn else ""
+    at_1g = f", {per_g:.3f} m deflection" if per_g else ""
     handles = _position_handles() + [
-        Line2D([], [], color=ALARM, ls="--", label=f"rated load (1 g{rated})"),
-        _WORST_HANDLE,
+        Line2D([], [], color=ALARM, ls="--", label=f"rated load (1 g{rated}{at_1g})"),
+        _HIGHEST_HANDLE,
     ]
-    _legend(fig, handles, ncols=5)
+    _legend(fig, handles, ncols=3)
     return fig
+
+
+class _Scale:
+    """``x * factor``: a secondary axis's conversion (a class, so a figure pickles)."""
+
+    def __init__(self, factor: float):
+        self.factor = factor
+
+    def __call__(self, x):
+        return np.asarray(x, dtype=float) * self.factor
+
+
+def _deflection_per_g(env) -> float | None:
+    """The tire deflection at 1 g from the envelopes: deflection over g-level, one
+    constant for every second (both are the tire force over a constant). [m]"""
+    if env.empty:
+        return None
+    deflection = env.stats["tire_deflection_m"]["max"]
+    g = env.stats["g_level"]["max"]
+    ratio = deflection[g > 0] / g[g > 0]
+    ratio = ratio[np.isfinite(ratio)]
+    return float(np.median(ratio)) if ratio.size else None
 
 
 #: The parts of the ground strain, as drawn.
@@ -540,6 +682,8 @@ def oilsand(env) -> Figure:
         _band(ax_r, clock, env, "rut_depth_m", k, color="#8c564b")
         for ax in (ax_s, ax_e, ax_r):
             ax.set_ylim(bottom=0)
+    for ax in axes.flat:  # a row shares its scale: the highest mark of the row decides
+        _room_for_marks(ax)
     axes[0, 0].set_ylabel("sinkage [m]")
     axes[1, 0].set_ylabel("ground strain [-]")
     axes[2, 0].set_ylabel("rut depth [m]")
@@ -560,6 +704,7 @@ def oilsand(env) -> Figure:
     ]
     if binned:
         handles.append(Patch(color="0.3", alpha=0.3, label="min–max band"))
+    handles.append(_HIGHEST_HANDLE)
     _legend(fig, handles)
     return fig
 
@@ -590,13 +735,17 @@ def stroke_deflection(env, truck=None) -> Figure:
         else:
             _no_data(ax, "no usable seconds")
         if truck is not None:
-            curve = model_curve(truck, p)
-            ax.plot(curve["tire_deflection_m"], curve["stroke_m"], color="black", lw=1.0)
+            curve = _model_curve(truck, p, grid.deflection_max_m)
+            ax.plot(curve["tire_deflection_m"], curve["stroke_m"], color="black", lw=1.0,
+                    label="_model")  # fmt: skip
         ax.axhline(env.threshold_m, color=ALARM, ls="--", lw=1.0)
         ax.set_xlim(0, grid.deflection_max_m)
         ax.set_ylim(0, grid.stroke_max_m)
         ax.set_xlabel("tire deflection [m]")
-        ax.set_ylabel("available stroke [m]")
+        if k % 2 == 0 or env.grids[POSITIONS[k - 1]] != grid:
+            ax.set_ylabel("available stroke [m]")
+        else:  # the scale of its left neighbour (the axle's other strut): read there
+            ax.tick_params(labelleft=False)
         ax.grid(alpha=0.25)
     if image is not None:
         # In the right margin, clear of the right panels' tick labels.
@@ -615,6 +764,23 @@ def stroke_deflection(env, truck=None) -> Figure:
     ]
     _legend(fig, handles)
     return fig
+
+
+def _model_curve(truck, position: str, deflection_max_m: float) -> dict:
+    """The model curve of a position (:func:`~haulcli.pipeline.envelopes.model_curve`)
+    on to the right edge of its histogram, so that the seconds of the histogram's margin
+    (pressures above the sweep's top) sit on a drawn curve too: the tire deflection is
+    the strut pressure over a constant, so the pressure at the edge is the sweep's top
+    scaled by the deflections' ratio."""
+    curve = model_curve(truck, position)
+    last = float(curve["tire_deflection_m"][-1])
+    if not last > 0 or deflection_max_m <= last:
+        return curve
+    top = CURVE_MAX_KPA * deflection_max_m / last
+    more = chain.rigid_ground(
+        np.geomspace(CURVE_MAX_KPA, top, 12)[1:], truck.strut(position), truck
+    )
+    return {k: np.r_[curve[k], more[k]] for k in ("tire_deflection_m", "stroke_m")}
 
 
 #: The worst-second windows, as titled.
@@ -1097,7 +1263,9 @@ def rainflow(matrix, meta: dict, fatigue: dict) -> Figure:
     and the damage each range bin does, struts above, the frame below; from
     ``<stem>.rainflow.parquet`` (``matrix``: its rows, a pandas DataFrame) and the
     summary's ``fatigue`` block (the curve's label, the totals)."""
-    fig, axes = _figure(10.5, 9.0, 2, 2, top=1.4, bottom=1.45, hspace=0.45, wspace=0.28)
+    fig, axes = _figure(
+        10.5, 9.0, 2, 2, top=1.4, bottom=1.45, hspace=0.45, wspace=0.28, sharex=True
+    )  # one range axis: read under the frame's panels
     label = fatigue.get("label") or "damage"
     curve = fatigue.get("curve") or {}
     groups = (("struts", POSITIONS), ("frame", ("rack", "pitch")))
@@ -1124,14 +1292,15 @@ def rainflow(matrix, meta: dict, fatigue: dict) -> Figure:
                 text += f" (total {total:.3g})"
             handles.append(Line2D([], [], color=color, lw=1.6, label=text))
         count_ax.set_yscale("log")
-        _plain_log(count_ax.yaxis)
+        _plain_log(count_ax.yaxis, minor=False)  # counts: the decades are what is read
         count_ax.set_ylabel("cycles (a half cycle 0.5)")
         count_ax.set_title(f"{what}: rainflow cycles by range")
         scale = _power_of_ten(damage_ax.yaxis, peak)  # in the label, not over the title
         damage_ax.set_ylabel(f"{label} per {width:g} kN bin{scale}")
         damage_ax.set_title(f"{what}: where the damage comes from ({label})")
         for ax in (count_ax, damage_ax):
-            ax.set_xlabel("range [kN]")
+            if row:
+                ax.set_xlabel("range [kN]")
             ax.set_xlim(0, top)
         if not len(matrix):
             _no_data(count_ax, "no cycle counted")

@@ -92,18 +92,21 @@ def numbers(
     return values, text
 
 
+#: The messages of the text cells of a numeric column, in the order they are reported
+#: (:func:`report_text`): Excel errors, numbers with a unit, other text.
+TEXT_MESSAGES = (
+    "an Excel error in a numeric cell (dropped)",
+    "a number with a unit in a numeric cell (dropped): give the unit in the header or with --units",
+    "text in a numeric cell (dropped)",
+)
+
+
 def report_text(trimmed: pa.Array, text: np.ndarray, rows, column, problems: Problems) -> None:
     """Report the text cells of a numeric column, each with its value, by what it is."""
     excel = np.asarray(pc.fill_null(pc.match_substring_regex(trimmed, EXCEL_ERROR), False))
     unit = np.asarray(pc.fill_null(pc.match_substring_regex(trimmed, NUMBER_WITH_UNIT), False))
-    groups = (
-        (text & excel, "an Excel error in a numeric cell (dropped)"),
-        (
-            text & unit & ~excel,
-            "a number with a unit in a numeric cell (dropped): give the unit in the header "
-            "or with --units",
-        ),
-        (text & ~unit & ~excel, "text in a numeric cell (dropped)"),
+    groups = zip(
+        (text & excel, text & unit & ~excel, text & ~unit & ~excel), TEXT_MESSAGES, strict=True
     )
     for mask, message in groups:
         where = np.flatnonzero(mask)

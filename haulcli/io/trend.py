@@ -33,7 +33,7 @@ from haulcli.io.columns import CHANNEL_KIND, UNITS, fold
 from haulcli.io.formats.base import BATCH_ROWS, CSV_BLOCK_BYTES
 from haulcli.io.formats.trend import STATS, trend_columns
 from haulcli.io.unit_check import PLAUSIBLE_KPA
-from haulcli.io.validation import PLAUSIBLE_CHANNELS, Problems, ReadError
+from haulcli.io.validation import LISTED_PER_KIND, PLAUSIBLE_CHANNELS, Problems, ReadError
 from haulcli.profiles import POSITIONS
 
 #: Channels a trend export is read for: the pressures, ground speed and payload.
@@ -116,46 +116,47 @@ def read_trend(
     units=None,
     machine: str | None = None,
     time_options=None,
+    batch_rows: int = BATCH_ROWS,
+    block_bytes: int = CSV_BLOCK_BYTES,
 ) -> TrendLog:
-    """Read the trend export ``source`` (an opened :class:`~haulcli.io.source.Source`)
-    whole; every problem into ``problems``, rows numbered as the file's lines.
+    """Read the trend export ``source`` (an opened :class:`~haulcli.io.source.Source`);
+    every problem into ``problems``, rows numbered as the file's lines.
 
     ``units`` is the ``--units`` option (a pressure unit for parameters whose name states
     none, or ``speed=mph`` and the like); ``time_options`` how times are read
     (:class:`~haulcli.io.time_forms.TimeOptions`).
+
+    The export is read a batch at a time (``batch_rows`` rows of Parquet, ``block_bytes``
+    of CSV, :meth:`~haulcli.io.source.Source.batches`), each batch's rows made numbers
+    and its text let go (:class:`_Rows`), so the memory needed is the rows' numbers of
+    the strut, speed and payload parameters (about 60 bytes a row) and each distinct
+    time once, not the file's text; what is judged over the whole export (the machines,
+    the time form, the intervals) is judged once every batch is in, and the problems are
+    those, in the order, a read of the file whole reports.
 
     Raises
     ------
     ReadError
         A file with no usable interval, or without any strut pressure parameter.
     """
-    from haulcli.io.convert import numbers
     from haulcli.io.time_forms import TimeOptions
 
     columns = trend_columns(source.headers)
     if columns is None:
         raise ReadError("missing-column", "not a trend export")
-    table, rows = _table(source, columns, machine)
-    parameters, met_units, channel_of = _parameters(table, columns, units)
-    times, assumed = _times(
-        table[columns["time"]].combine_chunks(), rows, columns["time"], problems,
-        time_options or TimeOptions(),
-    )  # fmt: skip
-    decimal = getattr(source, "decimal", ".")
-    scale = np.ones(table.num_rows)
-    for channel, unit in met_units.items():
-        if unit is not None:
-            scale[channel_of == CHANNELS.index(channel)] = UNITS[CHANNEL_KIND[channel]][unit]
-    stats = {}
-    for stat in STATS:
-        if stat in columns:
-            values, _ = numbers(
-                table[columns[stat]].combine_chunks(), rows, columns[stat], problems, decimal
-            )
-            stats[stat] = values if stat == "samples" else values * scale
-        else:
-            stats[stat] = np.full(table.num_rows, np.nan)
-    keep = times.good & (channel_of >= 0)
+    names = [c for c in source.headers if c in columns.values()]
+    machine_column = next((h for h in source.headers if fold(h)[0] == "name"), None)
+    if machine_column:
+        names.append(machine_column)
+    read = _Rows(columns, machine_column, machine, units, getattr(source, "decimal", "."))
+    for batch in source.batches(names, batch_rows, block_bytes):
+        read.add(batch)
+    read.check()
+    parameters, met_units = read.parameters, read.met_units
+    times, assumed = read.times(problems, time_options or TimeOptions())
+    read.recorded.replay(problems)
+    stats, channel_of, rows = read.stats, read.channel_of, read.rows
+    keep = times.good.copy()
     keep &= _check_rows(stats, channel_of, rows, problems, columns, keep)
     if not keep.any():
         raise ReadError("empty", "no trend row with a usable time and a strut pressure")
@@ -177,80 +178,253 @@ def read_trend(
         channels,
         columns,
         parameters,
-        int(table.num_rows),
+        read.rows_read,
         source.format,
         assumed,
     )
 
 
-def _table(source, columns: dict[str, str], machine: str | None) -> tuple[pa.Table, np.ndarray]:
-    """The export's rows (of ``machine``'s, where it names machines) and their 0-based
-    rows; refused where it holds none, or several machines and no ``--machine``."""
-    names = [c for c in source.headers if c in columns.values()]
-    machine_column = next((h for h in source.headers if fold(h)[0] == "name"), None)
-    if machine_column:
-        names.append(machine_column)
-    batches = list(source.batches(names, BATCH_ROWS, CSV_BLOCK_BYTES))
-    table = pa.Table.from_batches(batches) if batches else None
-    if table is None or table.num_rows == 0:
-        raise ReadError("empty", "the trend export holds no rows")
-    rows = np.arange(table.num_rows)
-    if machine_column and machine is None:
-        machines = [
-            m
-            for m in pc.unique(
-                pc.utf8_trim_whitespace(
-                    pc.cast(table[machine_column].combine_chunks(), pa.string())
+class _Recorded:
+    """Problems met batch by batch, held until every batch is in and then added in the
+    order a read of the whole export adds them (:meth:`replay`): by where they are met
+    (a site: the blank times, then each statistic's text cells), then by message (in
+    ``ranks``' order), then by row. Only the first :data:`LISTED_PER_KIND` rows of each
+    are kept, with the count of all, so what is held is bounded whatever the export."""
+
+    def __init__(self, sites: list[str], ranks: dict[str, int]):
+        self._sites: dict[str, dict] = {site: {} for site in sites}
+        self._ranks = ranks
+        self.site = sites[0]
+
+    def room(self, kind: str) -> int:
+        return LISTED_PER_KIND
+
+    def add_rows(self, kind: str, message: str, rows, column=None, values=None) -> None:
+        rows = np.asarray(rows)
+        if not rows.size:
+            return
+        held = self._sites[self.site].setdefault(
+            (kind, message, column), {"rows": [], "values": [], "count": 0, "have": 0}
+        )
+        take = max(LISTED_PER_KIND - held["have"], 0)
+        if take:
+            held["rows"].extend(rows[:take].tolist())
+            if values is not None:
+                held["values"].extend(list(values)[:take])
+            held["have"] = len(held["rows"])
+        held["count"] += len(rows)
+
+    def replay(self, problems: Problems) -> None:
+        for groups in self._sites.values():
+            order = sorted(groups, key=lambda key: self._ranks.get(key[1], len(self._ranks)))
+            for kind, message, column in order:
+                held = groups[(kind, message, column)]
+                values = held["values"] or None
+                problems.add_rows(kind, message, held["rows"], column, values)
+                problems.counts[kind] += held["count"] - held["have"]
+
+
+#: The key of a NaN time cell among the distinct cells (NaN is not equal to itself).
+_NAN = object()
+
+
+class _Rows:
+    """A trend export's rows, batch by batch (:meth:`add`), as what the reader needs of
+    them: each parameter met and its channel, each time cell as an index into the
+    distinct times (in the order they are first met, with their first rows), and, of the
+    rows of a channel (:data:`CHANNELS`), their rows, channels and statistics as numbers.
+    What a batch holds that is wanted of no other (its text) is let go with it."""
+
+    def __init__(self, columns, machine_column, machine, units, decimal):
+        from haulcli.io.convert import TEXT_MESSAGES
+        from haulcli.io.plan import unit_options
+
+        self.columns, self.machine_column, self.machine = columns, machine_column, machine
+        self.options = unit_options(units)
+        self.decimal = decimal
+        self.parameters: dict[str, str | None] = {}
+        self.met_units: dict[str, str | None] = {}
+        self._code: dict[str, int] = {}  # a parameter's name to its channel's index, or -1
+        self._machines: set[str] = set()
+        self.total = 0  # rows read, of every machine
+        self.rows_read = 0  # rows of the machine read
+        self._distinct: dict = {}  # a distinct time cell to its index
+        self._distinct_pieces: list = []  # the distinct time cells, in the order met
+        self._first: list[np.ndarray] = []  # each distinct time cell's first row
+        self._stamped: list | None = None  # timestamp cells (Parquet): every row's kept
+        self._all_rows: list[np.ndarray] = []
+        self._time_type = None
+        self._held: dict[str, list[np.ndarray]] = {
+            k: [] for k in ("rows", "time", "channel", *STATS)
+        }
+        sites = ["blank", *(f"numbers:{stat}" for stat in STATS)]
+        self.recorded = _Recorded(sites, {m: i for i, m in enumerate(TEXT_MESSAGES)})
+
+    def add(self, batch) -> None:
+        """One batch's rows (of the machine's, where the export names machines)."""
+        from haulcli.io.convert import numbers
+
+        n = batch.num_rows
+        rows = np.arange(self.total, self.total + n)
+        self.total += n
+        if self.machine_column:
+            column = batch.column(self.machine_column)
+            if self.machine is None:
+                text = pc.utf8_trim_whitespace(pc.cast(column, pa.string()))
+                self._machines.update(m for m in pc.unique(text).to_pylist() if m)
+            else:
+                keep = pc.fill_null(pc.equal(pc.utf8_trim_whitespace(column), self.machine), False)
+                batch, rows = batch.filter(keep), rows[np.asarray(keep, bool)]
+        self.rows_read += batch.num_rows
+        if not batch.num_rows:
+            return
+        columns = self.columns
+        channel_of = self._channel_of(batch.column(columns["field"]))
+        mine = np.flatnonzero(channel_of >= 0)
+        time = self._time_indices(batch.column(columns["time"]), rows)
+        scale = np.ones(batch.num_rows)
+        for channel, unit in self.met_units.items():
+            if unit is not None:
+                scale[channel_of == CHANNELS.index(channel)] = UNITS[CHANNEL_KIND[channel]][unit]
+        held = self._held
+        for stat in STATS:
+            if stat in columns:
+                self.recorded.site = f"numbers:{stat}"
+                values, _ = numbers(
+                    batch.column(columns[stat]), rows, columns[stat], self.recorded, self.decimal
                 )
-            ).to_pylist()
-            if m
-        ]
-        if len(machines) > 1:  # never one truck's intervals mixed with another's
-            raise ReadError(
+                values = values if stat == "samples" else values * scale
+                held[stat].append(values[mine])
+            else:
+                held[stat].append(np.full(mine.size, np.nan))
+        held["rows"].append(rows[mine])
+        held["time"].append(time[mine])
+        held["channel"].append(channel_of[mine])
+
+    def _channel_of(self, column) -> np.ndarray:
+        """Each row's channel (an index of :data:`CHANNELS`, -1 for none); each parameter
+        met for the first time named and its unit taken."""
+        from haulcli.io.plan import field_channel
+
+        encoded = pc.dictionary_encode(pc.utf8_trim_whitespace(pc.cast(column, pa.string())))
+        names = encoded.dictionary.to_pylist()
+        code_of_name = np.full(len(names) + 1, -1, dtype=np.int8)  # the last: a blank name
+        for i, name in enumerate(names):
+            if name is None:
+                continue
+            if name not in self._code:
+                channel, unit = field_channel(name, self.options if self.options else None)
+                if channel not in CHANNELS:
+                    channel = None
+                self.parameters[name] = channel
+                self._code[name] = -1
+                if channel is not None:
+                    self.met_units.setdefault(channel, unit)
+                    self._code[name] = CHANNELS.index(channel)
+            code_of_name[i] = self._code[name]
+        indices = encoded.indices.fill_null(len(names)).to_numpy(zero_copy_only=False)
+        return code_of_name[indices]
+
+    def _time_indices(self, column, rows: np.ndarray) -> np.ndarray:
+        """Each row's time cell as an index into the distinct cells (-1: blank, reported
+        as such); timestamps (Parquet) as the row's place among the rows read."""
+        if pa.types.is_timestamp(column.type):
+            if self._stamped is None:
+                self._stamped = []
+            at = self.rows_read - len(rows)
+            self._stamped.append(column)
+            self._all_rows.append(rows)
+            return np.arange(at, at + len(rows))
+        encoded = pc.dictionary_encode(column)
+        indices = encoded.indices.fill_null(-1).to_numpy(zero_copy_only=False).astype(np.int64)
+        valid = indices >= 0
+        if (~valid).any():  # blank (null) time cells
+            self.recorded.site = "blank"
+            self.recorded.add_rows(
+                "unreadable-time", "a blank time (the row dropped)", rows[~valid],
+                self.columns["time"],
+            )  # fmt: skip
+        cells = encoded.dictionary
+        known = self._distinct
+        index = np.empty(len(cells), np.int64)
+        new = np.zeros(len(cells), bool)
+        if self._time_type is None:
+            self._time_type = cells.type
+        for i, cell in enumerate(cells.to_pylist()):
+            cell = _NAN if cell != cell else cell  # one key for NaN, as the encoding has
+            at = known.get(cell)
+            if at is None:
+                at = known[cell] = len(known)
+                new[i] = True
+            index[i] = at
+        if new.any():
+            first = np.full(len(cells), -1, dtype=np.int64)
+            order = np.flatnonzero(valid)[::-1]
+            first[indices[order]] = order  # the last write wins: each cell's first row
+            self._distinct_pieces.append(cells.filter(pa.array(new)))
+            self._first.append(rows[first[new]])
+        return np.where(valid, index[np.maximum(indices, 0)], -1)
+
+    def check(self) -> None:
+        """What the export as a whole must be: rows, of one machine (or ``--machine``),
+        with a strut pressure parameter; the rows' numbers joined."""
+        if self.total == 0:
+            raise ReadError("empty", "the trend export holds no rows")
+        if self.machine_column and self.machine is None and len(self._machines) > 1:
+            raise ReadError(  # never one truck's intervals mixed with another's
                 "unreadable",
-                f"the trend export holds several machines ({', '.join(sorted(machines))}); "
+                f"the trend export holds several machines ({', '.join(sorted(self._machines))}); "
                 "pick one with --machine",
             )
-    if machine_column and machine is not None:
-        keep = pc.fill_null(
-            pc.equal(pc.utf8_trim_whitespace(table[machine_column]), machine), False
-        )
-        table, rows = table.filter(keep), rows[np.asarray(keep, bool)]
-    return table, rows
+        if not set(POSITIONS) & set(self.met_units):
+            found = ", ".join(sorted(n for n in self.parameters)) or "none"
+            raise ReadError(
+                "missing-column",
+                f"no LF, RF, LR, RR parameter in the trend export (parameters: {found})",
+            )
+        held = self._held
+        joined = {}
+        for key in list(held):
+            pieces = held.pop(key)
+            kind = np.int8 if key == "channel" else (np.int64 if key in ("rows", "time") else float)
+            joined[key] = np.concatenate(pieces) if pieces else np.zeros(0, kind)
+        self.rows, self._time, self.channel_of = joined["rows"], joined["time"], joined["channel"]
+        self.stats = {stat: joined[stat] for stat in STATS}
 
+    def times(self, problems: Problems, options):
+        """The channel rows' times, each distinct cell read once (a trend export repeats
+        its time on every parameter's row); a cell that cannot be read is reported at its
+        first row. Returns (:class:`~haulcli.io.times.Times` of the channel rows, whether
+        the dates were read day first unbidden)."""
+        from dataclasses import replace
 
-def _parameters(table: pa.Table, columns: dict[str, str], units):
-    """Every parameter met, to the channel it is read as (None: not read); each channel's
-    unit, as its parameter's name gives it; each row's channel (an index of
-    :data:`CHANNELS`, -1 for none). Refused without a strut pressure parameter."""
-    from haulcli.io.plan import field_channel, unit_options
+        from haulcli.io.time_forms import TimeForm
+        from haulcli.io.times import TimeReader, Times
 
-    options = unit_options(units)
-    parameters: dict[str, str | None] = {}
-    met_units: dict[str, str | None] = {}
-    text = pc.utf8_trim_whitespace(pc.cast(table[columns["field"]].combine_chunks(), pa.string()))
-    encoded = pc.dictionary_encode(text)  # each parameter's name folded once, not per row
-    names = encoded.dictionary.to_pylist()
-    code_of_name = np.full(len(names) + 1, -1, dtype=np.int8)  # the last: a blank name
-    for i, name in enumerate(names):
-        if name is None:
-            continue
-        channel, unit = field_channel(name, options if options else None)
-        if channel not in CHANNELS:
-            channel = None
-        parameters[name] = channel
-        if channel is not None:
-            met_units.setdefault(channel, unit)
-            code_of_name[i] = CHANNELS.index(channel)
-    if not set(POSITIONS) & set(met_units):
-        found = ", ".join(sorted(n for n in parameters)) or "none"
-        raise ReadError(
-            "missing-column",
-            f"no LF, RF, LR, RR parameter in the trend export (parameters: {found})",
-        )
-    indices = encoded.indices.fill_null(len(names)).to_numpy(zero_copy_only=False)
-    channel_of = code_of_name[indices]
-    return parameters, met_units, channel_of
+        name = self.columns["time"]
+        if self._stamped is not None:
+            column = pa.chunked_array(self._stamped).combine_chunks()
+            rows = np.concatenate(self._all_rows)
+            read = TimeReader(name, options, problems)(column, rows)
+            at = self._time
+            return Times(None, read.seconds[at], read.good[at], read.kind), False
+        pieces = self._distinct_pieces
+        distinct = pa.concat_arrays(pieces) if pieces else pa.array([], self._time_type or pa.string())
+        first = np.concatenate(self._first) if self._first else np.zeros(0, np.int64)
+        form = TimeForm(name, options)
+        try:
+            form.learn(distinct)
+        except ReadError:
+            pass  # the reader below meets it again and reports it
+        assumed = options.dayfirst is None and form.order_untold
+        if assumed:  # no day above 12 tells: a VIMS trend export writes its dates day first
+            options = replace(options, dayfirst=True)
+        read = TimeReader(name, options, problems)(distinct, first)
+        at = self._time
+        valid = at >= 0
+        seconds = np.where(valid, read.seconds[np.maximum(at, 0)], np.nan)
+        good = valid & read.good[np.maximum(at, 0)]
+        return Times(None, seconds, good, read.kind), assumed
 
 
 def _channels(starts, where, keep, channel_of, stats, rows, problems: Problems, columns, named):
@@ -290,39 +464,6 @@ def _channels(starts, where, keep, channel_of, stats, rows, problems: Problems, 
             met_units.get(channel),
         )
     return channels
-
-
-def _times(column, rows, name: str, problems: Problems, options):
-    """The rows' times, each distinct cell read once (a trend export repeats its time on
-    every parameter's row); a cell that cannot be read is reported at its first row."""
-    from dataclasses import replace
-
-    from haulcli.io.time_forms import TimeForm
-    from haulcli.io.times import TimeReader, Times
-
-    encoded = pc.dictionary_encode(column) if not pa.types.is_timestamp(column.type) else None
-    if encoded is None:
-        return TimeReader(name, options, problems)(column, rows), False
-    form = TimeForm(name, options)
-    try:
-        form.learn(encoded.dictionary)
-    except ReadError:
-        pass  # the reader below meets it again and reports it
-    assumed = options.dayfirst is None and form.order_untold
-    if assumed:  # no day above 12 tells: a VIMS trend export writes its dates day first
-        options = replace(options, dayfirst=True)
-    indices = encoded.indices.fill_null(-1).to_numpy(zero_copy_only=False)
-    distinct = encoded.dictionary
-    first = np.full(len(distinct), -1, dtype=np.int64)
-    valid = indices >= 0
-    order = np.flatnonzero(valid)[::-1]
-    first[indices[order]] = order  # the last write wins: each cell's first row
-    read = TimeReader(name, options, problems)(distinct, rows[np.maximum(first, 0)])
-    seconds = np.where(valid, read.seconds[np.maximum(indices, 0)], np.nan)
-    good = valid & read.good[np.maximum(indices, 0)]
-    if (~valid).any():  # blank (null) time cells
-        problems.add_rows("unreadable-time", "a blank time (the row dropped)", rows[~valid], name)
-    return Times(None, seconds, good, read.kind), assumed
 
 
 def _interval(starts: np.ndarray) -> float:

@@ -6,8 +6,8 @@ summarised as a trend export (:func:`haulcli.synth.cycles.to_trend`), repeated d
 day with its times moved, plus two parameters haulcli does not read (``Engine Load`` and
 ``Actual Gear``), as a VIMS export has them: 8 rows a minute, 4.2 million rows and about
 190 MB of CSV for a year, kept in ``bench_output/trend_year_<D>d.csv``. Then ``haulcli
-analyze --seconds none`` of it, in a process of its own, timed, with its peak resident
-memory (``ru_maxrss`` of the child).
+check`` of it (the export read, and screened) and ``haulcli analyze --seconds none``,
+each in a process of its own, timed, with its peak resident memory (``ru_maxrss``).
 
 The reader takes the export a block of the file at a time (its text let go once each
 block's rows are numbers), so what it holds is the rows' numbers, not their text:
@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import resource
 import subprocess
 import sys
 import time
@@ -31,7 +30,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / "bench_output"
-ANALYZE = "import sys; from haulcli.cli import app; app(sys.argv[1:], prog_name='haulcli')"
+COMMAND = "import sys; from haulcli.cli import app; app(sys.argv[1:], prog_name='haulcli')"
 
 
 def make_year(path: Path, days: int, interval: int) -> Path:
@@ -68,15 +67,18 @@ def make_year(path: Path, days: int, interval: int) -> Path:
     return path
 
 
-def run(export: Path, out: Path) -> tuple[float, float]:
-    """``haulcli analyze`` of the export in a process of its own: (seconds, peak MB)."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+def run(*args: str) -> tuple[float, float]:
+    """``haulcli ARGS`` in a process of its own: (seconds, its peak resident MB)."""
     start = time.perf_counter()
-    command = [sys.executable, "-c", ANALYZE, "analyze", str(export), "--out", str(out)]
-    subprocess.run([*command, "--seconds", "none"], check=True, capture_output=True)
-    took = time.perf_counter() - start
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return took, max(peak, before) / 1024
+    proc = subprocess.Popen(
+        [sys.executable, "-c", COMMAND, *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    _, status, usage = os.wait4(proc.pid, 0)
+    if os.waitstatus_to_exitcode(status) not in (0, 1):
+        sys.exit(f"haulcli {' '.join(args)} failed")
+    return time.perf_counter() - start, usage.ru_maxrss / 1024
 
 
 def main() -> None:
@@ -87,9 +89,16 @@ def main() -> None:
     WORK.mkdir(exist_ok=True)
     export = make_year(WORK / f"trend_year_{args.days}d.csv", args.days, args.interval)
     size = os.path.getsize(export) / 1e6
-    took, peak = run(export, WORK / f"trend_year_{args.days}d_out")
+    out = WORK / f"trend_year_{args.days}d_out"
     print(f"trend export: {args.days} days of {args.interval} s intervals, {size:,.0f} MB")
-    print(f"haulcli analyze --seconds none: {took:.1f} s, peak resident memory {peak:,.0f} MB")
+    print(f"{'':44}{'wall s':>8}{'peak MB':>9}")
+    for what, command in (
+        ("haulcli check (the export read)", ["check", str(export)]),
+        ("haulcli analyze --seconds none", ["analyze", str(export), "--out", str(out),
+                                            "--seconds", "none", "-q"]),
+    ):  # fmt: skip
+        took, peak = run(*command)
+        print(f"{what:44}{took:>8.1f}{peak:>9,.0f}")
     print(f"load: {os.getloadavg()[0]:.2f}")
 
 

@@ -650,3 +650,48 @@ def test_a_trend_export_of_several_machines_needs_machine(tmp_path):
     )
     one = _analyze(log, tmp_path / "out", "--machine", "797B-02", "-q")
     assert one.exit_code == 0, one.output
+
+
+def test_an_export_read_in_batches_of_a_few_rows_gives_the_same_files(tmp_path, monkeypatch):
+    """A trend export is read a batch at a time (a year's in bounded memory), what one
+    batch leaves carried to the next: batches of a few rows, so that their borders fall
+    inside a cycle, at a gap, at a clock step back and between an interval's rows, give
+    the files of one batch byte for byte, problems and all (CSV and Parquet)."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    from haulcli.io import trend
+
+    rows = _loaded_rows(minutes=40, load_at=(5, 6, 7, 8, 9, 10, 11, 12, 25, 26, 27, 28, 29))
+    rows = [r for r in rows if not r.startswith("22/03/23 06:18")]  # a gap
+    rows = [r.replace("22/03/23 06:33", "22/03/23 06:31") for r in rows]  # a clock step
+    rows[7] = rows[7].replace(",60,", ",six,")  # text in a number
+    rows[41] = "," + rows[41].split(",", 1)[1]  # a blank time
+    rows.insert(60, rows[59])  # a repeated row
+    rows[90:90] = [f"22/03/23 06:{m:02d},Engine Load,60,1,2,1.5,1.5" for m in (17, 18)]
+    log = _write(tmp_path / "trend.csv", rows)
+    table = pacsv.read_csv(log, convert_options=pacsv.ConvertOptions(strings_can_be_null=True))
+    pq.write_table(table.cast(pa.schema([(n, pa.string()) for n in table.column_names])),
+                   tmp_path / "trend.parquet")  # fmt: skip
+    outputs = {}
+    for block, batch in ((None, None), (160, 3)):
+        if block is not None:
+            monkeypatch.setattr(trend, "CSV_BLOCK_BYTES", block)
+            monkeypatch.setattr(trend, "BATCH_ROWS", batch)
+        for name in ("trend.csv", "trend.parquet"):
+            out = tmp_path / f"out_{block}_{name}"
+            result = _analyze(tmp_path / name, out)
+            assert result.exit_code == 0, result.output
+            outputs[(block, name)] = {p.name: p.read_bytes() for p in sorted(out.iterdir())}
+    assert len(log.read_bytes()) // 160 > 25  # borders in every stretch of the export
+    for name in ("trend.csv", "trend.parquet"):
+        one, many = outputs[(None, name)], outputs[(160, name)]
+        assert sorted(one) == sorted(many)
+        for file in one:
+            assert one[file] == many[file], file
+        summary = json.loads(one["trend.summary.json"])
+        counts = summary["quality"]["problems"]
+        # 06:18 dropped, 06:33 stepped back onto 06:31 (its rows repeats of 06:31's)
+        assert counts["gap"] == 2 and counts["duplicate-time"] >= 5
+        assert counts["text-in-number"] == 1 and counts["unreadable-time"] == 1
+        assert summary["cycles"]["count"] == 2

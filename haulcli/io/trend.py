@@ -116,8 +116,8 @@ def read_trend(
     units=None,
     machine: str | None = None,
     time_options=None,
-    batch_rows: int = BATCH_ROWS,
-    block_bytes: int = CSV_BLOCK_BYTES,
+    batch_rows: int | None = None,
+    block_bytes: int | None = None,
 ) -> TrendLog:
     """Read the trend export ``source`` (an opened :class:`~haulcli.io.source.Source`);
     every problem into ``problems``, rows numbered as the file's lines.
@@ -126,8 +126,9 @@ def read_trend(
     none, or ``speed=mph`` and the like); ``time_options`` how times are read
     (:class:`~haulcli.io.time_forms.TimeOptions`).
 
-    The export is read a batch at a time (``batch_rows`` rows of Parquet, ``block_bytes``
-    of CSV, :meth:`~haulcli.io.source.Source.batches`), each batch's rows made numbers
+    The export is read a batch at a time (``batch_rows`` rows of Parquet or a workbook,
+    ``block_bytes`` of CSV, :meth:`~haulcli.io.source.Source.batches`; by default
+    :data:`BATCH_ROWS` and :data:`CSV_BLOCK_BYTES`), each batch's rows made numbers
     and its text let go (:class:`_Rows`), so the memory needed is the rows' numbers of
     the strut, speed and payload parameters (about 60 bytes a row) and each distinct
     time once, not the file's text; what is judged over the whole export (the machines,
@@ -149,7 +150,8 @@ def read_trend(
     if machine_column:
         names.append(machine_column)
     read = _Rows(columns, machine_column, machine, units, getattr(source, "decimal", "."))
-    for batch in source.batches(names, batch_rows, block_bytes):
+    batches = source.batches(names, batch_rows or BATCH_ROWS, block_bytes or CSV_BLOCK_BYTES)
+    for batch in batches:
         read.add(batch)
     read.check()
     parameters, met_units = read.parameters, read.met_units
@@ -170,18 +172,38 @@ def read_trend(
     _report_gaps(starts, interval, problems, columns, assumed)
     _report_missing(channels, problems, columns)
     source.finish(problems)
+    rows_read, kind = read.rows_read, times.kind or "seconds"
+    del read, stats, channel_of, rows, keep, seconds, where, times
+    _give_back()
     return TrendLog(
         starts,
         length,
         interval,
-        times.kind or "seconds",
+        kind,
         channels,
         columns,
         parameters,
-        read.rows_read,
+        rows_read,
         source.format,
         assumed,
     )
+
+
+def _give_back() -> None:
+    """What the batches were read in, given back to the system: Arrow's pool keeps what
+    it freed for its next allocations, and glibc's heap the room of the many arrays of a
+    batch's size (``malloc_trim``), which would stay in the process's memory otherwise
+    (some 250 MB after a year's export)."""
+    import sys
+
+    pa.default_memory_pool().release_unused()
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            ctypes.CDLL(None).malloc_trim(0)
+        except (OSError, AttributeError):  # not glibc
+            pass
 
 
 class _Recorded:
@@ -224,8 +246,27 @@ class _Recorded:
                 problems.counts[kind] += held["count"] - held["have"]
 
 
-#: The key of a NaN time cell among the distinct cells (NaN is not equal to itself).
-_NAN = object()
+class _Growing:
+    """A numpy array appended to batch by batch, its room grown by half when full: one block
+    of memory, given back whole when it grows, where a list of a batch's pieces joined
+    at the end would need twice the room and leave the heap in pieces."""
+
+    def __init__(self, dtype):
+        self._data = np.empty(1 << 12, dtype)
+        self._size = 0
+
+    def append(self, values: np.ndarray) -> None:
+        end = self._size + len(values)
+        if end > len(self._data):
+            grown = np.empty(max(end, len(self._data) * 3 // 2), self._data.dtype)
+            grown[: self._size] = self._data[: self._size]
+            self._data = grown
+        self._data[self._size : end] = values
+        self._size = end
+
+    @property
+    def values(self) -> np.ndarray:
+        return self._data[: self._size]
 
 
 class _Rows:
@@ -248,14 +289,14 @@ class _Rows:
         self._machines: set[str] = set()
         self.total = 0  # rows read, of every machine
         self.rows_read = 0  # rows of the machine read
-        self._distinct: dict = {}  # a distinct time cell to its index
-        self._distinct_pieces: list = []  # the distinct time cells, in the order met
-        self._first: list[np.ndarray] = []  # each distinct time cell's first row
+        self._cells = 0  # the batches' distinct time cells so far
+        self._distinct_pieces: list = []  # each batch's distinct time cells, in order met
+        self._first: list[np.ndarray] = []  # each one's first row
         self._stamped: list | None = None  # timestamp cells (Parquet): every row's kept
         self._all_rows: list[np.ndarray] = []
-        self._time_type = None
-        self._held: dict[str, list[np.ndarray]] = {
-            k: [] for k in ("rows", "time", "channel", *STATS)
+        kinds = {"rows": np.int64, "time": np.int64, "channel": np.int8}
+        self._held = {
+            k: _Growing(kinds.get(k, np.float64)) for k in ("rows", "time", "channel", *STATS)
         }
         sites = ["blank", *(f"numbers:{stat}" for stat in STATS)]
         self.recorded = _Recorded(sites, {m: i for i, m in enumerate(TEXT_MESSAGES)})
@@ -345,25 +386,14 @@ class _Rows:
                 self.columns["time"],
             )  # fmt: skip
         cells = encoded.dictionary
-        known = self._distinct
-        index = np.empty(len(cells), np.int64)
-        new = np.zeros(len(cells), bool)
-        if self._time_type is None:
-            self._time_type = cells.type
-        for i, cell in enumerate(cells.to_pylist()):
-            cell = _NAN if cell != cell else cell  # one key for NaN, as the encoding has
-            at = known.get(cell)
-            if at is None:
-                at = known[cell] = len(known)
-                new[i] = True
-            index[i] = at
-        if new.any():
-            first = np.full(len(cells), -1, dtype=np.int64)
-            order = np.flatnonzero(valid)[::-1]
-            first[indices[order]] = order  # the last write wins: each cell's first row
-            self._distinct_pieces.append(cells.filter(pa.array(new)))
-            self._first.append(rows[first[new]])
-        return np.where(valid, index[np.maximum(indices, 0)], -1)
+        first = np.zeros(len(cells), dtype=np.int64)
+        order = np.flatnonzero(valid)[::-1]
+        first[indices[order]] = order  # the last write wins: each cell's first row
+        at = self._cells
+        self._cells += len(cells)
+        self._distinct_pieces.append(cells)
+        self._first.append(rows[first])
+        return np.where(valid, indices + at, -1)
 
     def check(self) -> None:
         """What the export as a whole must be: rows, of one machine (or ``--machine``),
@@ -382,14 +412,29 @@ class _Rows:
                 "missing-column",
                 f"no LF, RF, LR, RR parameter in the trend export (parameters: {found})",
             )
-        held = self._held
-        joined = {}
-        for key in list(held):
-            pieces = held.pop(key)
-            kind = np.int8 if key == "channel" else (np.int64 if key in ("rows", "time") else float)
-            joined[key] = np.concatenate(pieces) if pieces else np.zeros(0, kind)
+        joined = {key: held.values for key, held in self._held.items()}
         self.rows, self._time, self.channel_of = joined["rows"], joined["time"], joined["channel"]
         self.stats = {stat: joined[stat] for stat in STATS}
+
+    def _merged(self):
+        """The distinct time cells of the whole export (in the order first met) and each
+        channel row's index into them: the batches' own distinct cells (a cell met in
+        two batches, at their border, is in both) encoded once more, each cell's first
+        row the earliest of its batches'."""
+        pieces, first = self._distinct_pieces, self._first
+        self._distinct_pieces, self._first = [], []
+        if not pieces:
+            self._first_rows = np.zeros(0, np.int64)
+            return pa.array([], pa.string()), self._time
+        encoded = pc.dictionary_encode(pa.chunked_array(pieces).combine_chunks())
+        of = encoded.indices.to_numpy(zero_copy_only=False).astype(np.int64)
+        rows = np.concatenate(first)
+        earliest = np.zeros(len(encoded.dictionary), np.int64)
+        order = np.arange(len(of))[::-1]
+        earliest[of[order]] = rows[order]  # the last write wins: the first batch's
+        self._first_rows = earliest
+        time = self._time
+        return encoded.dictionary, np.where(time >= 0, of[np.maximum(time, 0)], -1)
 
     def times(self, problems: Problems, options):
         """The channel rows' times, each distinct cell read once (a trend export repeats
@@ -408,9 +453,7 @@ class _Rows:
             read = TimeReader(name, options, problems)(column, rows)
             at = self._time
             return Times(None, read.seconds[at], read.good[at], read.kind), False
-        pieces = self._distinct_pieces
-        distinct = pa.concat_arrays(pieces) if pieces else pa.array([], self._time_type or pa.string())
-        first = np.concatenate(self._first) if self._first else np.zeros(0, np.int64)
+        distinct, at = self._merged()
         form = TimeForm(name, options)
         try:
             form.learn(distinct)
@@ -419,8 +462,7 @@ class _Rows:
         assumed = options.dayfirst is None and form.order_untold
         if assumed:  # no day above 12 tells: a VIMS trend export writes its dates day first
             options = replace(options, dayfirst=True)
-        read = TimeReader(name, options, problems)(distinct, first)
-        at = self._time
+        read = TimeReader(name, options, problems)(distinct, self._first_rows)
         valid = at >= 0
         seconds = np.where(valid, read.seconds[np.maximum(at, 0)], np.nan)
         good = valid & read.good[np.maximum(at, 0)]

@@ -266,10 +266,10 @@ def analyze(log, truck: Truck, options, reference: dict | None = None) -> Interv
         if oil_sand:
             values["standing"] = np.where(np.isnan(values["pressure_kpa_mean"]), np.nan, standing)
         per[p] = values
-    table = _table(log, per, oil_sand)
     events = _events(log, per)
     positions = {p: _position_summary(log, per.get(p), oil_sand) for p in POSITIONS}
     cycles, note, levels = _cycles(log, per, truck, options)
+    table = _table(log, per, oil_sand)  # the last: it takes the values out of per
     return IntervalResult(
         table,
         events,
@@ -284,7 +284,9 @@ def analyze(log, truck: Truck, options, reference: dict | None = None) -> Interv
 
 def _table(log, per: dict, oil_sand: bool):
     """The interval table: one row per interval and position with a pressure, ordered by
-    time then LF, RF, LR, RR."""
+    time then LF, RF, LR, RR. Each quantity's values are taken out of ``per`` as its
+    column is made, so the table and the values it is made of are not held at once (a
+    year of one-minute intervals: 2 million rows)."""
     import pyarrow as pa
 
     names = columns(oil_sand)
@@ -307,7 +309,7 @@ def _table(log, per: dict, oil_sand: bool):
         elif name == "position":
             array = pa.array(np.tile(np.array(positions, dtype=object), n)[keep], pa.string())
         else:
-            stacked = np.column_stack([np.asarray(per[p][name], float) for p in positions])
+            stacked = np.column_stack([np.asarray(per[p].pop(name), float) for p in positions])
             values = stacked.reshape(-1)[keep]
             blank = np.isnan(values)
             kind = schema.field(name).type

@@ -1,5 +1,6 @@
 """The command line starts fast: heavy libraries load only in the code that needs them."""
 
+import os
 import subprocess
 import sys
 
@@ -39,3 +40,31 @@ def test_analyze_loads_neither_scipys_parts_nor_matplotlib(tmp_path):
         " '--seconds', 'none'], standalone_mode=False)"
     )
     assert not {*SCIPY_PARTS, "matplotlib"} & set(_loaded(code))
+
+
+#: What ``--version`` and ``--help`` are not to load at all: the array and table
+#: libraries (the command line's choices and defaults are plain data).
+ARRAYS = ("numpy", "pandas", "pyarrow")
+
+
+@pytest.mark.parametrize(
+    "args", [["--version"], ["--help"], ["analyze", "--help"], ["sample", "--help"]]
+)
+def test_version_and_help_load_neither_numpy_nor_pandas(args):
+    # As the console script starts (haulcli/__main__.py), every module it imports listed
+    # by the interpreter itself (-X importtime writes one line a module to stderr).
+    done = subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", "haulcli", *args],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "COLUMNS": "100"},
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "haulcli" in done.stdout
+    imported = {
+        line.rpartition("|")[2].strip().split(".")[0]
+        for line in done.stderr.splitlines()
+        if line.startswith("import time:")
+    }
+    assert "typer" in imported and "haulcli" in imported  # the listing is the run's
+    assert not imported & set(ARRAYS)

@@ -39,39 +39,38 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from haulcli.api._analyze import AnalysisError, Result, analyze, logs_to_analyze
-from haulcli.api._batch import BatchPlan, BatchResult, batch, check_executor
-from haulcli.api._calibrate import (
-    GroundCalibration,
-    PayloadCalibration,
-    TruckFitted,
-    calibrate_ground,
-    calibrate_payload,
-    fit_truck,
-)
-from haulcli.api._check import CheckResult, check, read_log
-from haulcli.api._model import ModelValidation, export_profile, validate_model
-from haulcli.api._options import (
-    analysis_options,
-    check_out,
-    find_logs,
-    parse_unit,
-    read_options,
-    to_json,
-)
-from haulcli.api._report import Reports, compare, report, write_workbooks
-from haulcli.api._road import road, road_summary
-from haulcli.api._sample import RouteSample, sample, sample_format, sample_route
-from haulcli.api._simulate import (
-    Simulation,
-    SweepResult,
-    load_from_log,
-    road_input,
-    simulate,
-    sweep,
-)
-
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # what __getattr__ gives, as a type checker is to see it
+    from haulcli.api._analyze import AnalysisError, Result, analyze, logs_to_analyze
+    from haulcli.api._batch import BatchPlan, BatchResult, batch, check_executor
+    from haulcli.api._calibrate import (
+        GroundCalibration,
+        PayloadCalibration,
+        TruckFitted,
+        calibrate_ground,
+        calibrate_payload,
+        fit_truck,
+    )
+    from haulcli.api._check import CheckResult, check, read_log
+    from haulcli.api._model import ModelValidation, export_profile, validate_model
+    from haulcli.api._options import (
+        analysis_options,
+        check_out,
+        find_logs,
+        parse_unit,
+        read_options,
+        to_json,
+    )
+    from haulcli.api._report import Reports, compare, report, write_workbooks
+    from haulcli.api._road import road, road_summary
+    from haulcli.api._sample import RouteSample, sample, sample_format, sample_route
+    from haulcli.api._simulate import (
+        Simulation,
+        SweepResult,
+        load_from_log,
+        road_input,
+        simulate,
+        sweep,
+    )
     from haulcli.fleet import LogResult
     from haulcli.io.columns import PRESSURE_UNITS, RESAMPLE_METHODS
     from haulcli.io.cycle_file import cycle_rows
@@ -80,7 +79,7 @@ if TYPE_CHECKING:
     from haulcli.pipeline import Options
     from haulcli.pipeline.simulation import SWEEPS, Road
     from haulcli.reports.fields import field_groups as summary_fields
-    from haulcli.synth.cycles import FAULTS, SCENARIOS
+    from haulcli.synth.scenarios import FAULTS, SCENARIOS
 
 __all__ = [
     "FAULTS",
@@ -139,6 +138,54 @@ __all__ = [
     "write_workbooks",
 ]
 
+#: The library's calls and their results, each from the module of its task, loaded on
+#: first use (so ``import haulcli.api``, and the command line's ``--help``, load no
+#: pipeline, numpy or pandas).
+_CALLS = {
+    "AnalysisError": "haulcli.api._analyze",
+    "Result": "haulcli.api._analyze",
+    "analyze": "haulcli.api._analyze",
+    "logs_to_analyze": "haulcli.api._analyze",
+    "BatchPlan": "haulcli.api._batch",
+    "BatchResult": "haulcli.api._batch",
+    "batch": "haulcli.api._batch",
+    "check_executor": "haulcli.api._batch",
+    "GroundCalibration": "haulcli.api._calibrate",
+    "PayloadCalibration": "haulcli.api._calibrate",
+    "TruckFitted": "haulcli.api._calibrate",
+    "calibrate_ground": "haulcli.api._calibrate",
+    "calibrate_payload": "haulcli.api._calibrate",
+    "fit_truck": "haulcli.api._calibrate",
+    "CheckResult": "haulcli.api._check",
+    "check": "haulcli.api._check",
+    "read_log": "haulcli.api._check",
+    "ModelValidation": "haulcli.api._model",
+    "export_profile": "haulcli.api._model",
+    "validate_model": "haulcli.api._model",
+    "analysis_options": "haulcli.api._options",
+    "check_out": "haulcli.api._options",
+    "find_logs": "haulcli.api._options",
+    "parse_unit": "haulcli.api._options",
+    "read_options": "haulcli.api._options",
+    "to_json": "haulcli.api._options",
+    "Reports": "haulcli.api._report",
+    "compare": "haulcli.api._report",
+    "report": "haulcli.api._report",
+    "write_workbooks": "haulcli.api._report",
+    "road": "haulcli.api._road",
+    "road_summary": "haulcli.api._road",
+    "RouteSample": "haulcli.api._sample",
+    "sample": "haulcli.api._sample",
+    "sample_format": "haulcli.api._sample",
+    "sample_route": "haulcli.api._sample",
+    "Simulation": "haulcli.api._simulate",
+    "SweepResult": "haulcli.api._simulate",
+    "load_from_log": "haulcli.api._simulate",
+    "road_input": "haulcli.api._simulate",
+    "simulate": "haulcli.api._simulate",
+    "sweep": "haulcli.api._simulate",
+}
+
 #: Names this module gives from the rooms that hold them, loaded on first use (so
 #: ``import haulcli.api`` stays light): the option types, and the values options take.
 _LAZY = {
@@ -148,8 +195,8 @@ _LAZY = {
     "LogResult": ("haulcli.fleet", "LogResult"),
     "PRESSURE_UNITS": ("haulcli.io.columns", "PRESSURE_UNITS"),
     "RESAMPLE_METHODS": ("haulcli.io.columns", "RESAMPLE_METHODS"),
-    "FAULTS": ("haulcli.synth.cycles", "FAULTS"),
-    "SCENARIOS": ("haulcli.synth.cycles", "SCENARIOS"),
+    "FAULTS": ("haulcli.synth.scenarios", "FAULTS"),
+    "SCENARIOS": ("haulcli.synth.scenarios", "SCENARIOS"),
     "SWEEPS": ("haulcli.pipeline.simulation", "SWEEPS"),
     "Road": ("haulcli.pipeline.simulation", "Road"),
     "summary_fields": ("haulcli.reports.fields", "field_groups"),
@@ -178,9 +225,14 @@ def __getattr__(name: str) -> Any:
     - ``cycle_rows(summary, outputs, limit)``: an analyzed log's cycle rows as dicts,
       read back from its cycles file.
     """
-    if name in _LAZY:
-        import importlib
+    import importlib
 
+    if name in _CALLS:
+        value = getattr(importlib.import_module(_CALLS[name]), name)
+    elif name in _LAZY:
         module, attribute = _LAZY[name]
-        return getattr(importlib.import_module(module), attribute)
-    raise AttributeError(f"module 'haulcli.api' has no attribute {name!r}")
+        value = getattr(importlib.import_module(module), attribute)
+    else:
+        raise AttributeError(f"module 'haulcli.api' has no attribute {name!r}")
+    globals()[name] = value  # found here from now on, without this call
+    return value

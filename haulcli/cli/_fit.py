@@ -9,7 +9,6 @@ from typing import TYPE_CHECKING, Any
 from haulcli import api
 from haulcli.cli._common import graded_errors, print_json, user_errors
 from haulcli.cli._guard import current, on_chunk, on_log
-from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:
     from haulcli.api import ReadOptions
@@ -20,6 +19,8 @@ def fitted(fit: Callable[..., Any], logs: list[str], out, truck: str, read: Read
     the logs with the truck profile ``truck``: a wrong profile or log, exit 2; a wrong
     option or too little to fit, 2; a log or the tickets unreadable, the profile not
     written, 1. What ``fit`` returns."""
+    from haulcli.profiles import load_truck  # here: --help loads no numpy
+
     with user_errors(code=2):
         base = load_truck(truck)
         files = api.find_logs(logs, machine=read.machine)

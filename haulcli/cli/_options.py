@@ -22,7 +22,7 @@ from haulcli import api
 from haulcli.cli._common import user_errors
 from haulcli.contract import DEFAULT_MAX_GAP as DEFAULT_MAX_GAP  # the commands' default
 from haulcli.contract import DEFAULT_POSITIONS_MAX_GAP as DEFAULT_POSITIONS_MAX_GAP
-from haulcli.profiles import POSITIONS
+from haulcli.contract import POSITIONS
 
 if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
     from haulcli.api import ReadOptions

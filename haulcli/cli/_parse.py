@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import math
 import re
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from haulcli import api
 from haulcli.errors import UsageError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 _FORCE_UNITS = {"n": 1e-3, "kn": 1.0, "mn": 1e3, "": 1.0}
 
@@ -42,4 +44,6 @@ def parse_sweep(text: str) -> tuple[str, np.ndarray]:
     if not (step > 0 and stop >= start):
         raise UsageError(f"--sweep {text!r}: STEP must be > 0 and STOP >= START")
     count = int(math.floor((stop - start) / step + 1e-9)) + 1
+    import numpy as np  # here: the command line's --help loads no numpy
+
     return match.group(1), np.round(start + step * np.arange(count), 12)

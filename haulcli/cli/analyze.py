@@ -61,7 +61,6 @@ from haulcli.cli._report import (
 )
 from haulcli.contract import POSITIONS, LogOutputs
 from haulcli.errors import UsageError, os_reason
-from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:  # the pipeline loads when a command runs, not for --help
     from haulcli.api import ReadOptions, Result
@@ -156,6 +155,8 @@ def analyze(
     """
     seconds = renamed(seconds, table_format, "--seconds", "--format", TableFormat.parquet)
     passes = renamed(analysis["ground_pass"], old_pass, "--ground-pass", "--pass", 1)
+    from haulcli.profiles import load_truck  # here: --help loads no numpy
+
     with user_errors(code=2):
         profile = load_truck(truck)
         keywords = analysis_keywords(analysis, passes=passes, max_gap=max_gap, crs=crs)

@@ -59,7 +59,6 @@ from haulcli.cli._options import (
     renamed,
 )
 from haulcli.contract import FleetOutputs
-from haulcli.profiles import load_truck
 
 if TYPE_CHECKING:
     from haulcli.api import BatchPlan, BatchResult, LogResult, ReadOptions
@@ -316,6 +315,8 @@ def batch(
     start = time.monotonic()
     passes = renamed(analysis["ground_pass"], old_pass, "--ground-pass", "--pass", 1)
     # A wrong option, no logs, no cluster: 2 (the workers start as the logs are found).
+    from haulcli.profiles import load_truck  # here: --help loads no numpy
+
     with user_errors(code=2):
         api.check_executor(executor.value, scheduler)  # first: where the logs go
         profile = load_truck(truck)

@@ -34,7 +34,6 @@ from haulcli.cli._options import (
     reading,
     renamed,
 )
-from haulcli.profiles import load_ground, load_truck
 
 if TYPE_CHECKING:
     from haulcli.api import ReadOptions
@@ -131,6 +130,8 @@ def calibrate_ground(
     parameters = tuple(p.value for p in fit) if fit else ("maxwell_viscosity",)
     base = renamed(ground_profile, base, "--ground-profile", "--from", DEFAULT_GROUND)
     passes = renamed(ground_pass, old_pass, "--ground-pass", "--pass", 1)
+    from haulcli.profiles import load_ground, load_truck  # here: --help loads no numpy
+
     with user_errors(code=2):
         profile = load_truck(truck)
         ground = load_ground(base)

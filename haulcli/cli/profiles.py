@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Column, Table
@@ -14,17 +14,9 @@ from haulcli import api
 from haulcli.cli._common import console, escape, graded_errors, say, user_errors
 from haulcli.cli._options import Command, Group
 from haulcli.errors import UsageError
-from haulcli.profiles import (
-    Ground,
-    Tire,
-    available_grounds,
-    available_tires,
-    available_trucks,
-    load_ground,
-    load_tire,
-    load_truck,
-)
-from haulcli.profiles.ground import RANGED
+
+if TYPE_CHECKING:
+    from haulcli.profiles import Ground, Tire
 
 app = typer.Typer(
     help="List truck, tire and ground profiles, or show or export one.",
@@ -62,6 +54,15 @@ def _unit(field: str) -> str:
 @app.callback()
 def list_profiles(ctx: typer.Context) -> None:
     """List the truck, tire and ground profiles shipped with haulcli."""
+    from haulcli.profiles import (  # here: --help loads no numpy
+        available_grounds,
+        available_tires,
+        available_trucks,
+        load_ground,
+        load_tire,
+        load_truck,
+    )
+
     if ctx.invoked_subcommand is not None:
         return
     trucks = Table(
@@ -122,6 +123,8 @@ def _ground_table(ground: Ground) -> Table:
         "range",
         title=escape(f"ground {ground.name}: {ground.description}"),
     )
+    from haulcli.profiles.ground import RANGED
+
     ranges = {
         f"{p}_{u}": (getattr(ground, f"{p}_low_{u}"), getattr(ground, f"{p}_high_{u}"))
         for p, u in RANGED
@@ -167,6 +170,15 @@ def show(name: ProfileName) -> None:
     Exit code 0; 1 for a profile file that is not valid; 2 for a name that is neither a
     profile nor a file.
     """
+    from haulcli.profiles import (  # here: --help loads no numpy
+        available_grounds,
+        available_tires,
+        available_trucks,
+        load_ground,
+        load_tire,
+        load_truck,
+    )
+
     known = [*available_trucks(), *available_tires(), *available_grounds()]
     if name not in known and not Path(name).is_file():
         with user_errors(code=2):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import contextlib
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
@@ -22,7 +22,9 @@ from haulcli.cli._options import (
 )
 from haulcli.cli._parse import parse_force, parse_load, parse_sweep
 from haulcli.errors import HaulError, UsageError
-from haulcli.profiles import Truck, load_truck
+
+if TYPE_CHECKING:
+    from haulcli.profiles import Truck
 
 #: Panels of simulate's help beside Analysis and Outputs: the strut's load, and the road.
 LOAD, ROAD = "Load", "Road"
@@ -228,6 +230,8 @@ def simulate(
     """
     strut = position.value
     force = renamed(strut_force, force, "--strut-force", "--force")
+    from haulcli.profiles import load_truck  # here: --help loads no numpy
+
     with user_errors(code=2):
         profile = load_truck(truck)
         if out is not None:  # before any work, as every command checks its --out

@@ -11,6 +11,8 @@ shape and its schema version (:mod:`.summary_types`). The figures' names are the
 it raises), so every layer may import it; its names are imported from here.
 """
 
+from typing import TYPE_CHECKING, Any
+
 from haulcli.contract.columns import (
     BALANCE_COLUMNS,
     BAND_COLUMNS,
@@ -58,65 +60,127 @@ from haulcli.contract.files import (
     log_stem,
     values_hash,
 )
-from haulcli.contract.summary_types import (
-    SCHEMA_VERSION,
-    CycleLevels,
-    CyclePayload,
-    CyclesSummary,
-    CycleTkph,
-    EventsSummary,
-    FatigueCurve,
-    FatigueSeries,
-    FatigueSummary,
-    HeavyLoad,
-    InputInfo,
-    LogCounter,
-    OutputRecord,
-    Parameters,
-    PayloadFactor,
-    PayloadPolicy,
-    PositionSummary,
-    Quality,
-    SmallStroke,
-    StrutHealthSummary,
-    Summary,
-    WorstCycles,
-    summary,
-)
-from haulcli.contract.text import (
-    CSV_DAMAGE_SIGNIFICANT,
-    CSV_DIGITS,
-    CSV_DIGITS_DIMENSIONLESS,
-    DAMAGE_SIGNIFICANT,
-    DIMENSIONLESS_DECIMALS,
-    FALSE_TEXT,
-    FORMULA_START,
-    PLAIN_NUMBER,
-    PRESSURE_UNITS,
-    TRUE_TEXT,
-    UNIT_DECIMALS,
-    UNIT_LABELS,
-    UNROUNDED,
-    csv_cell,
-    csv_digits,
-    csv_significant,
-    display_pressure,
-    display_value,
-    formatted,
-    number_text,
-    round_number,
-    rounded,
-    spreadsheet_text,
-    spreadsheet_value,
-    unit_of,
-)
+
+if TYPE_CHECKING:  # what __getattr__ gives, as a type checker is to see it
+    from haulcli.contract.summary_types import (
+        SCHEMA_VERSION,
+        CycleLevels,
+        CyclePayload,
+        CyclesSummary,
+        CycleTkph,
+        EventsSummary,
+        FatigueCurve,
+        FatigueSeries,
+        FatigueSummary,
+        HeavyLoad,
+        InputInfo,
+        LogCounter,
+        OutputRecord,
+        Parameters,
+        PayloadFactor,
+        PayloadPolicy,
+        PositionSummary,
+        Quality,
+        SmallStroke,
+        StrutHealthSummary,
+        Summary,
+        WorstCycles,
+        summary,
+    )
+    from haulcli.contract.text import (
+        CSV_DAMAGE_SIGNIFICANT,
+        CSV_DIGITS,
+        CSV_DIGITS_DIMENSIONLESS,
+        DAMAGE_SIGNIFICANT,
+        DIMENSIONLESS_DECIMALS,
+        FALSE_TEXT,
+        FORMULA_START,
+        PLAIN_NUMBER,
+        PRESSURE_UNITS,
+        TRUE_TEXT,
+        UNIT_DECIMALS,
+        UNIT_LABELS,
+        UNROUNDED,
+        csv_cell,
+        csv_digits,
+        csv_significant,
+        display_pressure,
+        display_value,
+        formatted,
+        number_text,
+        round_number,
+        rounded,
+        spreadsheet_text,
+        spreadsheet_value,
+        unit_of,
+    )
+
+#: The names of the modules that load numpy (the text rules, the summary types), each
+#: imported on first use: the columns and file names load none, so the command line's
+#: ``--help`` reads its defaults and positions from here without numpy.
+_WHERE = {
+    "SCHEMA_VERSION": "summary_types",
+    "CycleLevels": "summary_types",
+    "CyclePayload": "summary_types",
+    "CyclesSummary": "summary_types",
+    "CycleTkph": "summary_types",
+    "EventsSummary": "summary_types",
+    "FatigueCurve": "summary_types",
+    "FatigueSeries": "summary_types",
+    "FatigueSummary": "summary_types",
+    "HeavyLoad": "summary_types",
+    "InputInfo": "summary_types",
+    "LogCounter": "summary_types",
+    "OutputRecord": "summary_types",
+    "Parameters": "summary_types",
+    "PayloadFactor": "summary_types",
+    "PayloadPolicy": "summary_types",
+    "PositionSummary": "summary_types",
+    "Quality": "summary_types",
+    "SmallStroke": "summary_types",
+    "StrutHealthSummary": "summary_types",
+    "Summary": "summary_types",
+    "WorstCycles": "summary_types",
+    "summary": "summary_types",
+    "CSV_DAMAGE_SIGNIFICANT": "text",
+    "CSV_DIGITS": "text",
+    "CSV_DIGITS_DIMENSIONLESS": "text",
+    "DAMAGE_SIGNIFICANT": "text",
+    "DIMENSIONLESS_DECIMALS": "text",
+    "FALSE_TEXT": "text",
+    "FORMULA_START": "text",
+    "PLAIN_NUMBER": "text",
+    "PRESSURE_UNITS": "text",
+    "TRUE_TEXT": "text",
+    "UNIT_DECIMALS": "text",
+    "UNIT_LABELS": "text",
+    "UNROUNDED": "text",
+    "csv_cell": "text",
+    "csv_digits": "text",
+    "csv_significant": "text",
+    "display_pressure": "text",
+    "display_value": "text",
+    "formatted": "text",
+    "number_text": "text",
+    "round_number": "text",
+    "rounded": "text",
+    "spreadsheet_text": "text",
+    "spreadsheet_value": "text",
+    "unit_of": "text",
+}
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     # TIME_TYPE is built on first use, so importing the contract does not load pyarrow.
     if name == "TIME_TYPE":
         return time_type()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
+    globals()[name] = value  # found here from now on, without this call
+    return value
 
 
 __all__ = [

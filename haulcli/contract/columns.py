@@ -8,8 +8,6 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 #: The strut positions, in the order of every per-position output: left front, right
 #: front, left rear, right rear.
 POSITIONS = ("LF", "RF", "LR", "RR")
@@ -265,6 +263,7 @@ def format_times(times, time_kind: str):
     a numpy array; or a ``timestamp[ms]`` Arrow array) as a pyarrow array, null for NaN:
     ISO 8601 text as :func:`format_time` writes it, or for logs timed in seconds
     (``time_kind`` ``seconds``) the float seconds as read."""
+    import numpy as np  # here, so the column names load without numpy (the CLI's --help)
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -292,6 +291,8 @@ def format_time(seconds: float, time_kind: str):
     if seconds != seconds:
         return None
     if time_kind == "timestamp":
+        import numpy as np
+
         text = np.datetime64(int(round(seconds * 1000)), "ms").astype(str)[:23]
         return text.rstrip("0").rstrip(".") + "Z"
     return float(seconds)

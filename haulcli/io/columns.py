@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import re
 
-from haulcli.profiles import POSITIONS
+from haulcli.contract import POSITIONS
 
 #: Channels a log may have besides time and the four strut pressures (``POSITIONS``).
 OPTIONAL_CHANNELS = ("speed", "payload", "cycle", "lat", "lon", "x", "y")

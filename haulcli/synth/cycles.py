@@ -34,6 +34,9 @@ from haulcli.contract import POSITIONS
 from haulcli.io.writers import atomic_path
 from haulcli.models import suspension
 from haulcli.profiles import load_truck
+from haulcli.synth.scenarios import FAULTS as FAULTS
+from haulcli.synth.scenarios import SCENARIOS as SCENARIOS
+from haulcli.synth.scenarios import Scenario as Scenario
 
 if TYPE_CHECKING:  # pandas and pyarrow load when a log is written, not with the CLI
     import pandas as pd
@@ -46,17 +49,6 @@ VIMS_HEADERS = {
     "LR": "Left Rear Suspension Cylinder",
     "RR": "Right Rear Suspension Cylinder",
 }
-#: Faults ``haulcli sample --fault`` can inject, each a kind ``haulcli check`` finds.
-FAULTS = (
-    "missing-sample",
-    "non-positive",
-    "implausible",
-    "text-in-number",
-    "duplicate-time",
-    "time-backwards",
-    "gap",
-    "truncated-line",
-)
 
 # The empty truck's strut pressures against the profile's, LF, RF, LR, RR: a little
 # heavier on the left (the fuel tank's side).
@@ -99,44 +91,6 @@ def _travel(rng, n, top_speed):
 # -- payload-true scenarios -------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class Scenario:
-    """What the payload-true cycles of a sample log hold.
-
-    Attributes
-    ----------
-    name : str
-        The scenario's name, as ``haulcli sample --scenario`` takes it.
-    off_centre : bool
-        Every third load off centre to one side, every third after it to the front or rear.
-    overload : bool
-        Every fifth load at 112–117 % of the nominal payload, and every fifth at 121–125 %.
-    leak : str or None
-        A strut (LF, RF, LR, RR) that loses 7 % of its gas charge each cycle (to 35 %).
-    lean_left : float
-        Every load's left share above the ideal. [-]
-    empty_factor : float
-        The empty truck's strut forces against the profile's (another body, a liner,
-        carry-back: a truck heavier or lighter empty). [-]
-    """
-
-    name: str
-    off_centre: bool = False
-    overload: bool = False
-    leak: str | None = None
-    lean_left: float = 0.0
-    empty_factor: float = 1.0
-
-
-#: The scenarios ``haulcli sample --scenario`` knows; ``field`` is the thesis-field truck.
-SCENARIOS = {
-    "field": Scenario("field", lean_left=0.02),
-    "haul": Scenario("haul"),
-    "off-centre": Scenario("off-centre", off_centre=True),
-    "overload": Scenario("overload", overload=True),
-    "leak": Scenario("leak", leak="LR"),
-    "mixed": Scenario("mixed", off_centre=True, overload=True, leak="LR"),
-}
 #: Columns of the truth file, one row per loading.
 TRUTH_COLUMNS = (
     "cycle",

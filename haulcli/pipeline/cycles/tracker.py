@@ -126,10 +126,13 @@ class _Learner:
         self.levels = levels
 
 
-def next_start(seg: Segments, a: int, reliable: int, leading: bool) -> int | None:
+def next_start(
+    seg: Segments, a: int, reliable: int, leading: bool, flags: Flags | None = None
+) -> int | None:
     """The next loading start after buffer second ``a`` of ``seg`` (its seconds
     before ``reliable`` certain; ``leading``: ``a`` begins the log's first, partial
-    cycle); None while it is not certain.
+    cycle); None while it is not certain. ``flags``: where ``seg`` is loaded and empty
+    (:class:`Flags`), made once for every start looked for in it.
 
     After the truck was last emptied, the next load is where the level next reaches
     loaded; its loading starts at the first pass from the emptying up to there, or,
@@ -145,16 +148,27 @@ def next_start(seg: Segments, a: int, reliable: int, leading: bool) -> int | Non
         if k == len(seg.dump_ends):
             return None
         emptied = int(seg.dump_ends[k])
-    loaded = np.flatnonzero(seg.loaded[emptied:reliable])
-    if not len(loaded):
+    flags = Flags(seg) if flags is None else flags
+    i = int(np.searchsorted(flags.loaded, emptied, side="left"))
+    if i == len(flags.loaded) or flags.loaded[i] >= reliable:
         return None
-    full = emptied + int(loaded[0])
-    empty = np.flatnonzero(seg.empty[emptied:full])
-    left = emptied + (int(empty[-1]) + 1 if len(empty) else 0)
+    full = int(flags.loaded[i])
+    k = int(np.searchsorted(flags.empty, full, side="left")) - 1  # the last empty before
+    left = int(flags.empty[k]) + 1 if k >= 0 and flags.empty[k] >= emptied else emptied
     j = int(np.searchsorted(seg.passes, emptied, side="left"))
     if j < len(seg.passes) and seg.passes[j] <= left + STEP_LAG:
         return int(seg.passes[j])
     return left
+
+
+class Flags:
+    """Where a segmentation (:class:`~haulcli.pipeline.cycles.states.Segments`) is loaded
+    and where it is empty, as sorted buffer indices: each start :func:`next_start` looks
+    for is then a search, not a scan of the rest of the buffer."""
+
+    def __init__(self, seg: Segments):
+        self.loaded = np.flatnonzero(seg.loaded)
+        self.empty = np.flatnonzero(seg.empty)
 
 
 class ChunkBuffer:
@@ -396,8 +410,9 @@ class CycleTracker:
         reliable = n if final else n - MARGIN
         a = self._anchor - self._offset
         spans = []  # (start, end, partial, loading, number) of each cycle now certain
+        flags = Flags(seg)
         while True:
-            b, cut = next_start(seg, a, reliable, self._leading), False
+            b, cut = next_start(seg, a, reliable, self._leading, flags), False
             if b is None:
                 if reliable - a <= MAX_CYCLE_S:
                     break

@@ -44,5 +44,14 @@ def test_a_rerun_that_only_draws_reports_says_so(run, logs, tmp_path):
     line = next(x for x in result.stdout.splitlines() if x.startswith("2 logs:"))
     assert "0 analyzed, 2 up to date" in line
     assert re.search(r"2 reports drawn \(\d+\.\d s of the workers' time, \d+\.\d\d s a log\)", line)
+    assert re.search(r"; the fleet report drawn \(\d+\.\d s\)$", line), line
     for seed in (1, 2):
         assert (out / f"T{seed}.report.html").is_file()
+    # Seen: a re-run whose logs' reports were current said nothing of the fleet report
+    # it drew again (a second of a small fleet's, more of a large one's), nor of them.
+    result = run("batch", logs, "--out", out, "--jobs", "1", "--report")
+    line = " ".join(result.stdout.split())  # the closing line, folded at 80 columns
+    said = re.search(r"2 logs: 0 analyzed, 2 up to date, 0 not analyzed; 0 log-seconds in "
+                     r"\d+\.\d s; 2 reports up to date; the fleet report drawn \((\d+\.\d) s\)",
+                     line)  # fmt: skip
+    assert said is not None, result.stdout

@@ -654,3 +654,21 @@ def test_number_cells():
     assert html.number(0.12345, "{:.3f}") == "0.123" and html.number(True) == "yes"
     assert html.number(2_000_000) == html.number(2e6) == "2,000,000"  # never 2e+06
     assert html.number(2012920.4) == "2,012,920" and html.number(123.456789) == "123.457"
+
+
+def test_a_mean_just_over_the_target_never_reads_as_the_target():
+    """Seen: a truck whose loads averaged 345.1 t of a 345 t target showed "mean %
+    100.0" beside the verdict "fail" (the mean must be at most 100 %). A percentage
+    judged against 100 shows the decimals that tell it from 100, wherever it is shown."""
+    from haulcli.contract.text import percent_against
+    from haulcli.reports import figures
+
+    assert percent_against(100.03) == "100.03"
+    assert percent_against(99.96) == "99.96"
+    assert percent_against(100.0004) == "100.0004"
+    assert percent_against(100.000001) == "100.0+" and percent_against(99.9999999) == "100.0-"
+    assert percent_against(100.0) == "100.0" and percent_against(96.24) == "96.2"
+    assert percent_against(None) == "-" and percent_against(1234.56) == "1,234.6"
+    policy = {"loads": 2, "mean_percent": 100.03, "over_110_share": 0.0, "over_120": 0,
+              "verdict": "fail"}  # fmt: skip
+    assert "FAIL: mean 100.03 % of target (≤ 100 %)" in figures._verdict_text(policy)

@@ -56,6 +56,13 @@ class BatchResult:
     road: dict[str, Any] | None = None
     workers: int = 1
     """The logs analyzed at once (worker processes, or a cluster's workers)."""
+    report_s: float = 0.0
+    """With ``report=True``: the CPU seconds of the reports drawn after the workers (the
+    fleet's, and a log's found older than its outputs)."""
+    reports_after: int = 0
+    """The logs' reports drawn after the workers (their reports older than their outputs)."""
+    reports_kept: int = 0
+    """The logs' reports left as they were: up to date, drawn by no one this run."""
 
     @property
     def seconds(self) -> int:
@@ -195,13 +202,23 @@ def _result(done: Any) -> BatchResult:
     files = [fleet.folder / name for name in fleet.TABLES if (fleet.folder / name).exists()]
     if done.road is not None:
         files += [Path(p) for p in done.road.get("written", [])]
+    counted: dict[str, Any] = {}
     if done.reports is not None:
         drawn = {r.log for r in done.results if r.report_s > 0}  # by the workers
+        current = {Path(p).resolve() for p in done.reports["current"]}
+        kept = 0
         for job in done.work.jobs():
             if job.log in drawn:
                 files += [p for p in (job.outputs.html, job.outputs.markdown) if p.is_file()]
+            elif job.outputs.summary.resolve() in current:
+                kept += 1
         files += [f for _, written in done.reports["logs"] for f in written]
         files += list(done.reports["fleet"])
+        counted = {
+            "report_s": float(done.reports.get("seconds", 0.0)),
+            "reports_after": len(done.reports["logs"]),
+            "reports_kept": kept,
+        }
     tables = done.tables
     return BatchResult(
         done.results,
@@ -212,6 +229,7 @@ def _result(done: Any) -> BatchResult:
         files,
         done.road,
         done.workers,
+        **counted,
     )
 
 

@@ -59,6 +59,7 @@ from haulcli.cli._options import (
     renamed,
 )
 from haulcli.contract import FleetOutputs
+from haulcli.contract.text import percent_against
 
 if TYPE_CHECKING:
     from haulcli.api import BatchPlan, BatchResult, LogResult, ReadOptions
@@ -252,7 +253,7 @@ def _policy_table(rows: list[dict]) -> Table:
             str(row["logs"]),
             str(row["loads"]),
             _number(row["mean_t"]),
-            _number(row["mean_percent"]),
+            percent_against(row["mean_percent"]),
             _number(None if row["over_110_share"] is None else 100 * row["over_110_share"]),
             str(row["over_120"]),
             row["verdict"] or "-",
@@ -439,6 +440,13 @@ def _print_run(done: BatchResult, wall: float, executor: Executor, scheduler) ->
             f"; {plural(len(drawn), 'report')} drawn ({spent:.1f} s of the workers' time, "
             f"{spent / len(drawn):.2f} s a log)"
         )
+    if done.reports_kept:  # a re-run's reports found up to date
+        reports += f"; {plural(done.reports_kept, 'report')} up to date"
+    if done.report_s > 0:  # after the workers: the fleet's, and any log's found stale
+        after = "the fleet report" + (
+            f" and {plural(done.reports_after, 'log report')}" if done.reports_after else ""
+        )
+        reports += f"; {after} drawn ({done.report_s:.1f} s)"
     console.print(
         f"{plural(len(results), 'log')}: {counts['ok']} analyzed, {counts['skipped']} up to date, "
         f"{bad} not analyzed; {analyzed:,} log-seconds in {wall:.1f} s{rate}{reports}",

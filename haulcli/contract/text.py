@@ -213,6 +213,21 @@ def formatted(value, fmt: str) -> str:
     return text
 
 
+def percent_against(value, limit: float = 100.0, digits: int = 1) -> str:
+    """A percentage shown beside the limit it is judged by (10/10/20: a mean load at
+    most 100 % of the target) at ``digits`` decimals, more where those would read as the
+    limit itself for a value on either side of it: 100.03 % is ``100.03``, not the
+    ``100.0`` a pass reads as; ``-`` for none."""
+    if value is None:
+        return "-"
+    value = float(value)
+    for shown in range(digits, digits + 4):
+        text = f"{value:,.{shown}f}"
+        if value == limit or float(text.replace(",", "")) != limit:
+            return text
+    return f"{limit:,.{digits}f}{'+' if value > limit else '-'}"
+
+
 def display_value(value, name: str = "") -> str:
     """A value as a person reads it on a screen or in a report: a number as
     :func:`number_text` rounds it for ``name``, with thousands separators

@@ -379,7 +379,7 @@ def _oldest_first(ahead: list, rest, problems: Problems, column: str):
     return [_in_order(whole, order)], error
 
 
-def _oldest_first_frames(ahead: list, rest, problems: Problems, column: str) -> Iterator:
+def _oldest_first_frames(ahead: list, rest, problems: Problems, column: str) -> Generator:
     """A newest-first long export's sample frames (the frames ``ahead``, then the
     ``rest``), oldest first: sorted by time, and at one time in their lines' order (as a
     stable sort of the whole file would give), with a warning saying so; then the error

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import json
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -340,8 +341,9 @@ def report_folder(
     (:mod:`haulcli.reports.workbook`).
 
     Returns ``{"logs": [(summary path, [files])], "fleet": [files], "skipped": [...],
-    "current": [summary paths left as they were]}``.
+    "current": [summary paths left as they were], "seconds": the CPU seconds it took}``.
     """
+    started = time.process_time()
     folder = Path(folder)
     out = Path(out) if out is not None else folder
     if not folder.is_dir():
@@ -382,7 +384,13 @@ def report_folder(
             from haulcli.reports.workbook import FLEET_WORKBOOK, fleet_workbook
 
             fleet_files.append(fleet_workbook(folder, out / FLEET_WORKBOOK, units))
-    return {"logs": done, "fleet": fleet_files, "skipped": skipped, "current": current}
+    return {
+        "logs": done,
+        "fleet": fleet_files,
+        "skipped": skipped,
+        "current": current,
+        "seconds": time.process_time() - started,
+    }
 
 
 def write_workbooks(folder, units: str = "kpa", logs=None) -> list[Path]:

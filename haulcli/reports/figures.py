@@ -33,6 +33,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from haulcli.contract.text import percent_against
 from haulcli.pipeline import chain
 from haulcli.pipeline.envelopes import CURVE_MAX_KPA, WINDOW_HALF_S, model_curve
 from haulcli.pipeline.policy import COLLAPSED_RATIO, PARTNER
@@ -173,7 +174,10 @@ class _InView(matplotlib.ticker.Locator):
         if axis is None or not locs.size:
             return locs
         low, high = sorted(axis.get_view_interval())
-        transform = axis.get_transform()
+        transform = getattr(axis, "get_transform", None)
+        if transform is None:  # a locator asked outside an axis: all of them
+            return locs
+        transform = transform()
         ends = transform.transform(np.array([low, high], dtype=float))
         with np.errstate(invalid="ignore", divide="ignore"):
             at = transform.transform(locs)
@@ -188,7 +192,7 @@ def _ticks_in_view(fig: Figure) -> None:
         for axis in (ax.xaxis, ax.yaxis):
             for ticker in (axis.major, axis.minor):
                 locator = ticker.locator
-                if isinstance(locator, _InView | matplotlib.ticker.NullLocator):
+                if locator is None or isinstance(locator, _InView | matplotlib.ticker.NullLocator):
                     continue
                 wrapped = _InView(locator)
                 wrapped.set_axis(axis)
@@ -1018,7 +1022,10 @@ def _verdict_text(policy: dict) -> str:
     if not policy.get("loads"):
         return "no loads: no verdict"
     checks = [
-        (policy["mean_percent"] <= 100, f"mean {policy['mean_percent']:.1f} % of target (≤ 100 %)"),
+        (
+            policy["mean_percent"] <= 100,
+            f"mean {percent_against(policy['mean_percent'])} % of target (≤ 100 %)",
+        ),
         (
             policy["over_110_share"] <= 0.10,
             f"{100 * policy['over_110_share']:.1f} % of loads over 110 % (≤ 10 %)",

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
+from haulcli.contract.text import percent_against
 from haulcli.reports.fields import PRESSURE_SHOWN, number, pressure
 
 #: What a strut's state asks of the maintenance crew.
@@ -100,7 +101,7 @@ def _cycles(summary: dict[str, Any]) -> list[Finding]:
         text = (
             f"10/10/20 payload policy: {verdict} over {number(policy.get('loads'))} loads "
             f"(mean {number(policy.get('mean_t'), '{:,.1f}')} t, "
-            f"{number(policy.get('mean_percent'), '{:,.1f}')} % of the target)"
+            f"{percent_against(policy.get('mean_percent'))} % of the target)"
         )
         actions = "; ".join(CLAUSE_ACTIONS.get(c, c) for c in policy.get("failed") or [])
         found.append(Finding("bad" if verdict == "fail" else "ok", text, actions))

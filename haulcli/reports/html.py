@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from haulcli.contract import local_time
+from haulcli.contract.text import percent_against
 from haulcli.pipeline.policy import POLICY_KEYS
 from haulcli.profiles import POSITIONS
 from haulcli.reports.fields import PRESSURE_SHOWN, field_groups, number, pressure
@@ -120,6 +121,7 @@ def environment():
         keep_trailing_newline=True,
     )
     env.filters["num"] = number
+    env.filters["percent"] = percent_against
     env.filters["clauses"] = clauses
     env.filters["data_uri"] = data_uri
     return env

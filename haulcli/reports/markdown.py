@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from haulcli.contract import local_time
+from haulcli.contract.text import percent_against
 from haulcli.reports.fields import PRESSURE_SHOWN, field_groups, number, pressure
 from haulcli.reports.findings import findings
 
@@ -254,7 +255,7 @@ def _cycles(summary: dict, rows: list[dict], zone: str | None) -> list[str]:
         ]
         values = {
             "mean_over_target": f"{number(policy.get('mean_t'), '{:,.1f}')} t "
-            f"({number(policy.get('mean_percent'), '{:,.1f}')} %)",
+            f"({percent_against(policy.get('mean_percent'))} %)",
             "over_110_above_10_percent": f"{policy.get('over_110')} "
             f"({number(100 * (policy.get('over_110_share') or 0), '{:,.1f}')} %)",
             "load_over_120": str(policy.get("over_120")),

@@ -59,3 +59,37 @@ def test_nan_columns_are_compared_as_numbers_within_tolerance(tmp_path):
     b.write_text("time,damping_ratio\n0,0.6\n1,nan\n2,\n", encoding="utf-8")
     [difference] = compare(a, b, rtol=1e-9).differences
     assert difference.what == "column damping_ratio" and "1 of 3 rows differ" in difference.detail
+
+
+def test_at_80_columns_each_key_path_is_whole_and_each_file_named_once(tmp_path, run, monkeypatch):
+    """Seen at 80 columns: every row repeated the file's name, folded mid-name
+    (``cycle_faulty.summary.js``/``on``), and the key paths were folded where they
+    differ (``…empty_pressure_kpa.L``/``F``); a time in a table read
+    ``2024-03-04 06:13:16+00:00`` where the files write ``…Z``. Each file's name now
+    heads its rows once, a key path is never broken, times are written as the files."""
+    from rich.console import Console
+
+    from haulcli.cli import compare as command
+
+    monkeypatch.setattr(command, "console", Console(width=80))
+    keys = {f"empty_pressure_kpa_{p}": 5000.0 for p in ("LF", "LR", "RF", "RR")}
+    a, b = tmp_path / "a.summary.json", tmp_path / "b.summary.json"
+    a.write_text(json.dumps({"cycles": {"levels": keys}}))
+    b.write_text(json.dumps({"cycles": {"levels": {k: v + 1 for k, v in keys.items()}}}))
+    times = pd.to_datetime(["2024-03-04T06:13:15Z", "2024-03-04T06:13:16Z"])
+    for name, last in (("a", 1.0), ("b", 2.0)):
+        pd.DataFrame({"time": times, "stroke_m": [0.1, last]}).to_parquet(
+            tmp_path / f"{name}.seconds.parquet"
+        )
+    for left, right, file in ((a, b, "b.summary.json"), (tmp_path / "a.seconds.parquet",
+                              tmp_path / "b.seconds.parquet", "b.seconds.parquet")):  # fmt: skip
+        result = run("compare", left, right)
+        assert result.exit_code == 1, result.output
+        lines = result.stdout.splitlines()
+        assert max(map(len, lines)) <= 80
+        assert sum(file in line for line in lines) == 1, result.stdout
+        if file.endswith("json"):
+            for key in keys:
+                assert f"cycles.levels.{key} " in result.stdout, key
+        else:
+            assert "(time=2024-03-04T06:13:16Z)" in " ".join(result.stdout.split())

@@ -40,14 +40,21 @@ def compare(expected: Expected, actual: Actual, rtol: Rtol = 1e-9, atol: Atol = 
             f"same: {plural(len(result.compared), 'file')} within rtol {rtol:g}, atol {atol:g}"
         )
         return
+    # No file column repeating one name on every row: each file's name heads its rows,
+    # so its key paths and values get the width at 80 columns.
     table = Table(
-        Column("file", overflow="fold"),
-        Column("what", overflow="fold"),
-        Column("difference", overflow="fold"),
+        Column("what", no_wrap=True, overflow="fold"),  # a key path whole: never cut
+        Column("difference", overflow="fold", min_width=24),
         title="Differences",
     )
+    shown = None
     for d in result.differences:
-        table.add_row(escape(d.file), escape(d.what), escape(d.detail))
+        if d.file != shown:
+            if shown is not None:
+                table.add_section()
+            table.add_row(f"[bold]{escape(d.file)}[/]", "")
+            shown = d.file
+        table.add_row(f"  {escape(d.what)}", escape(d.detail))
     console.print(table)
     differences = plural(len(result.differences), "difference")
     console.print(f"{differences} in {plural(len(result.compared), 'file')} compared")

@@ -12,6 +12,7 @@ differences are named by their key path, a row of a table inside it by its colum
 
 from __future__ import annotations
 
+import datetime as dt
 import json
 import math
 from dataclasses import dataclass, field
@@ -137,7 +138,7 @@ def _compare_column(a: pd.Series, b: pd.Series, rtol: float, atol: float):
 
 def _where(frame: pd.DataFrame, row: int) -> str:
     keys = [c for c in ("section", "time", "position", "start") if c in frame.columns]
-    label = ", ".join(f"{k}={frame[k].iloc[row]}" for k in keys)
+    label = ", ".join(f"{k}={_instant(frame[k].iloc[row])}" for k in keys)
     return f"row {row + 1}" + (f" ({label})" if label else "")
 
 
@@ -261,7 +262,15 @@ def _cell(value):
     missing one as None, text as text."""
     if isinstance(value, bool | np.bool_):
         return bool(value)
-    return None if pd.isna(value) else str(value)
+    return None if pd.isna(value) else str(_instant(value))
+
+
+def _instant(value):
+    """A time as the files write it (``2024-03-04T06:13:16Z``, not pandas's
+    ``2024-03-04 06:13:16+00:00``); any other value as it is."""
+    if isinstance(value, dt.datetime) and not pd.isna(value):
+        return value.isoformat().replace("+00:00", "Z")
+    return value
 
 
 def _shown(value) -> str:

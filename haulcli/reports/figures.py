@@ -152,13 +152,26 @@ class _InView(matplotlib.ticker.Locator):
 
     def __init__(self, base: matplotlib.ticker.Locator):
         self.base = base
+        self._last: tuple = (None, None)  # (the view and the panel's size, the ticks)
 
     def set_axis(self, axis) -> None:
         super().set_axis(axis)
         self.base.set_axis(axis)
 
     def __call__(self):
-        return self._within(np.asarray(self.base(), dtype=float))
+        # The same ticks for the same view of a panel of the same size: asked again for
+        # each panel sharing the axis, and thrice a panel as it is drawn.
+        axis = self.axis
+        key = None
+        if axis is not None and getattr(axis, "axes", None) is not None:
+            box = axis.axes.bbox
+            key = (*axis.get_view_interval(), box.width, box.height)
+            if key == self._last[0]:
+                return self._last[1].copy()
+        locs = self._within(np.asarray(self.base(), dtype=float))
+        if key is not None:
+            self._last = (key, locs.copy())
+        return locs
 
     def tick_values(self, vmin, vmax):
         return self.base.tick_values(vmin, vmax)

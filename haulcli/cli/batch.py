@@ -58,8 +58,7 @@ from haulcli.cli._options import (
     reading,
     renamed,
 )
-from haulcli.contract import FleetOutputs
-from haulcli.contract.text import percent_against
+from haulcli.contract import FleetOutputs, percent_against
 
 if TYPE_CHECKING:
     from haulcli.api import BatchPlan, BatchResult, LogResult, ReadOptions

@@ -368,3 +368,27 @@ def test_log_scaled_labels_are_plain_numbers_not_typeset(env):
     minor = bar.yaxis.get_minorticklocs()
     mantissa = np.round(minor / 10.0 ** np.floor(np.log10(minor)), 6)
     assert len(minor) and set(mantissa) <= {2.0, 5.0}  # minor ticks at 2 and 5 only
+
+
+def test_a_figure_from_the_kept_empty_layout_is_the_one_a_new_figure_makes(env, monkeypatch):
+    """Each layout's empty figure is made (and drawn, its ticks set up) once a process
+    and copied from then on: the figures drawn on the copy are the same bytes as on a
+    figure made anew, panel by panel, for the figures that share an axis too."""
+    import inspect
+
+    sig = inspect.signature(figures._figure)
+
+    def fresh(*args, **kwargs):
+        bound = sig.bind(*args, **kwargs)
+        bound.apply_defaults()
+        values = dict(bound.arguments)
+        share = values.pop("share")
+        return figures._blank_figure(*values.values(), **share)
+
+    kept = [figures.save(draw(env)) for draw in (figures.struts, figures.tires)]
+    kept.append(figures.save(figures.stroke_deflection(env, TRUCK)))
+    assert figures._BLANKS  # the layouts kept
+    monkeypatch.setattr(figures, "_figure", fresh)
+    anew = [figures.save(draw(env)) for draw in (figures.struts, figures.tires)]
+    anew.append(figures.save(figures.stroke_deflection(env, TRUCK)))
+    assert kept == anew

@@ -20,6 +20,7 @@ import functools
 import gc
 import io
 import math
+import pickle
 import threading
 from typing import TYPE_CHECKING, Any
 
@@ -28,6 +29,7 @@ import matplotlib.dates as mdates
 import matplotlib.style
 import matplotlib.ticker
 import numpy as np
+from matplotlib.backend_bases import FigureCanvasBase
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -266,7 +268,27 @@ def _figure(
 ):
     """A figure of ``rows`` × ``cols`` panels with fixed margins in inches (room for the
     title above and the legend below): a fixed layout, fast to draw and the same at any
-    data."""
+    data. Made once a process a layout, empty, and copied from then on (a copy of an
+    empty figure is made in a sixth of the time its panels take to set up)."""
+    key = (width, height, rows, cols, top, bottom, left, right, hspace, wspace,
+           tuple(sorted(share.items())))  # fmt: skip
+    blank = _BLANKS.get(key)
+    if blank is None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        empty, _ = _blank_figure(*key[:10], **share)
+        FigureCanvasAgg(empty).draw()  # its panels' ticks made once, kept in the copy
+        empty.set_canvas(FigureCanvasBase(empty))
+        blank = _BLANKS[key] = pickle.dumps(empty, protocol=pickle.HIGHEST_PROTOCOL)
+    fig = pickle.loads(blank)
+    return fig, np.array(fig.axes, dtype=object).reshape(rows, cols)
+
+
+#: Each layout's empty figure, pickled (:func:`_figure`).
+_BLANKS: dict[tuple, bytes] = {}
+
+
+def _blank_figure(width, height, rows, cols, top, bottom, left, right, hspace, wspace, **share):
     fig = Figure(figsize=(width, height))
     grid = fig.add_gridspec(
         rows,

@@ -4,6 +4,7 @@ columns' names, and the cells a spreadsheet can open safely (and their reading b
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Mapping
 
@@ -74,6 +75,7 @@ def _base_name(name: str) -> str:
     return name
 
 
+@functools.lru_cache(maxsize=4096)  # a column's name: asked for every value of a log's rows
 def csv_significant(name: str) -> int | None:
     """The significant digits the float column ``name`` is written to
     (:data:`DAMAGE_SIGNIFICANT` for a damage or a moment), None where :func:`csv_digits`
@@ -83,6 +85,7 @@ def csv_significant(name: str) -> int | None:
     return DAMAGE_SIGNIFICANT if damage else None
 
 
+@functools.lru_cache(maxsize=4096)
 def csv_digits(name: str) -> int | None:
     """The decimals the precision rule (:data:`UNIT_DECIMALS`) gives the number named
     ``name`` (None for :data:`UNROUNDED` names, times and counts written as read, and

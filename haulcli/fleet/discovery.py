@@ -84,10 +84,16 @@ def _glob_root(pattern: str) -> Path:
 
 
 def discover(
-    inputs: Iterable[str], out, machine: str | None = None, skip: Iterable[str] = ()
+    inputs: Iterable[str],
+    out,
+    machine: str | None = None,
+    skip: Iterable[str] = (),
+    one_machine=None,
 ) -> tuple[list[Found], list[str]]:
     """The logs of folders (recursively), glob patterns and files, in argument order,
     but the files ``skip`` names (a ``--positions`` export beside the logs).
+    ``one_machine(path)``, where given, tells a file known to hold one machine's log
+    (unchanged since the last batch found it so), not opened to list its machines.
 
     A folder gives the CSV, Parquet and Excel (``.xlsx``) files below it, as
     :func:`haulcli.jobs.find_logs` takes them from a folder (never haulcli's own outputs
@@ -143,7 +149,8 @@ def discover(
             seen.add(key)
             below = PurePosixPath(file.relative_to(root).as_posix())
             folder = out.joinpath(*below.parent.parts)
-            machines = machines_of(file) if machine is None else []
+            known = machine is not None or (one_machine is not None and one_machine(file))
+            machines = [] if known else machines_of(file)
             if len(machines) > 1:  # one log per machine
                 found += [Found(str(file), f"{below}#{m}", str(folder), m) for m in machines]
             else:

@@ -180,13 +180,19 @@ def checked(jobs: list[Job], done: Callable[[int, LogResult], None]) -> list[tup
     found on threads of this process (hashing a file leaves the interpreter lock to the
     others); ``done(index, result)`` is called with the result of each log up to date,
     as :func:`~haulcli.fleet.worker.run_one` gives it. A ``force`` job is not checked."""
+    from haulcli.fleet import verified
+
     asked = [i for i, job in enumerate(jobs) if not (job.force or job.checked)]
     found: dict[int, LogResult | Job | str | None] = {}
+    for i in asked:  # up to date by the stamps of its files: no summary read, no hash
+        if jobs[i].verified is not None and (known := verified.result(jobs[i])) is not None:
+            found[i] = known
+    asked = [i for i in asked if i not in found]
     if asked:
         count = min(max(CHECK_THREADS, cpu_count()), len(asked))
         threads = ThreadPoolExecutor(count, "haulcli-check")
         try:
-            found = dict(zip(asked, threads.map(lambda i: _skipped(jobs[i]), asked), strict=True))
+            found |= dict(zip(asked, threads.map(lambda i: _skipped(jobs[i]), asked), strict=True))
         finally:
             threads.shutdown(wait=False, cancel_futures=True)
     todo: list[tuple[int, Job]] = []

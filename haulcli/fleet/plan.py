@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from haulcli.contract import FleetOutputs
 from haulcli.errors import UsageError
-from haulcli.fleet import failed
+from haulcli.fleet import failed, verified
 from haulcli.fleet.discovery import Found, discover
 from haulcli.fleet.executors import Runner
 from haulcli.fleet.tables import CACHE_FOLDER, write_fleet
@@ -61,6 +61,9 @@ class Batch:
     """Each log's report (figures, HTML, Markdown) drawn by the worker that analyzed it,
     or that found its report older than its outputs (``batch --report``)."""
     """Why every log is analyzed again although ``force`` was not given, if it is."""
+    verified: dict | None = None
+    """The logs the last batch into ``out`` found up to date or analyzed, with their
+    files' stamps (:mod:`haulcli.fleet.verified`; None: not read yet)."""
     fleet: dict | None = None
     """A fleet file's trucks by truck id (:func:`~haulcli.fleet.trucks.read_fleet`):
     each log of one of them is analyzed with its profile, the others with ``truck``."""
@@ -86,8 +89,11 @@ class Batch:
             )
         pattern = truck_id_pattern(truck_id_from)
         skip = [read.positions] if read.positions is not None else []
-        found, notes = discover(inputs, out, read.machine, skip)
+        cache = FleetOutputs.below(Path(out)).folder / CACHE_FOLDER
+        known = {} if force else verified.load(cache)  # the logs up to date last time
+        found, notes = discover(inputs, out, read.machine, skip, verified.one_machine(known))
         batch = cls(Path(out), found, truck, options, read, seconds_format, force, pattern, notes)
+        batch.verified = known
         if fleet is not None:
             from haulcli.fleet.trucks import read_fleet
 
@@ -166,6 +172,17 @@ class Batch:
             jobs = [
                 dataclasses.replace(job, failed=failed.remembered(job, remembered)) for job in jobs
             ]
+        if not self.force:  # the logs up to date last time, by the stamps of their files
+            known = self.verified
+            if known is None:
+                known = self.verified = verified.load(self.fleet_folder / CACHE_FOLDER)
+            if known:
+                digest = verified.Options()
+                jobs = [
+                    job if (entry := verified.remembered(job, known, digest)) is None
+                    else dataclasses.replace(job, verified=entry)
+                    for job in jobs
+                ]  # fmt: skip
         return jobs
 
     def record(self) -> dict:

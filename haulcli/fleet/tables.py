@@ -27,7 +27,7 @@ import numpy as np
 from haulcli import contract
 from haulcli._version import __version__
 from haulcli.contract import FleetOutputs
-from haulcli.fleet import dataset, failed
+from haulcli.fleet import dataset, failed, verified
 from haulcli.fleet.worker import Job, LogResult, first_error, name_truck_id, read_summary
 from haulcli.io.cycle_file import cycle_rows
 from haulcli.io.writers import OutputSet, dumps_json, rows_csv, sweep
@@ -141,6 +141,14 @@ _TEXT_CYCLE_COLUMNS = {
 }
 
 
+def read_text(path: Path) -> str | None:
+    """A file's text, None where it cannot be read."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeError):
+        return None
+
+
 def _total(values) -> float | None:
     values = [v for v in values if finite_number(v)]
     return float(sum(values)) if values else None
@@ -193,7 +201,12 @@ def write_fleet(
     trucks = fleet.trucks(cache)
     fleet_key = _digest([cache.options, record, [(tid, key) for tid, key, _ in trucks]])
     unchanged = cache.unchanged(fleet_key)
+    known = verified.text(results, jobs)
     if unchanged is not None:
+        if read_text(folder / CACHE_FOLDER / verified.VERIFIED_FILE) != known:
+            with OutputSet() as outputs:
+                outputs.text(folder / CACHE_FOLDER / verified.VERIFIED_FILE, known)
+                outputs.commit()
         return unchanged
     found, kept, plan = [], {}, []
     for tid, key, logs_of in trucks:
@@ -217,6 +230,7 @@ def write_fleet(
         written = tables.pop("written")
         cache.write(outputs, fleet_key, pieces, kept, written, tables)
         outputs.text(folder / CACHE_FOLDER / failed.FAILED_FILE, failed.text(results, jobs))
+        outputs.text(folder / CACHE_FOLDER / verified.VERIFIED_FILE, known)
         outputs.commit()
     dataset.prune(folder / FleetOutputs.CYCLES)
     return tables

@@ -94,6 +94,10 @@ class Job:
     """What the last batch into the folder remembers of this log, if the data stopped it
     (:mod:`haulcli.fleet.failed`: its input's hash, the parameters' and read options'
     digest, under this haulcli version); None: not remembered."""
+    verified: dict | None = None
+    """What the last batch into the folder remembers of this log, if it was up to date
+    or analyzed then: the stamps of its input and outputs (:mod:`haulcli.fleet.
+    verified`); a log whose files all have them still is up to date without a hash."""
 
     @property
     def outputs(self) -> LogOutputs:

@@ -54,7 +54,7 @@ def _unit(field: str) -> str:
 @app.callback()
 def list_profiles(ctx: typer.Context) -> None:
     """List the truck, tire and ground profiles shipped with haulcli."""
-    from haulcli.profiles import (  # here: --help loads no numpy
+    from haulcli.profiles import (  # not for --help
         available_grounds,
         available_tires,
         available_trucks,
@@ -163,21 +163,9 @@ def _tire_rows(table: Table, tire: Tire, prefix: str = "") -> None:
 _TRUCK_ROWS_ELSEWHERE = ("name", "description", "tire", "struts", "fatigue", "spec", "source")
 
 
-@app.command("show", cls=Command)
-def show(name: ProfileName) -> None:
-    """Print every parameter of a truck, tire or ground profile with its unit.
-
-    Exit code 0; 1 for a profile file that is not valid; 2 for a name that is neither a
-    profile nor a file.
-    """
-    from haulcli.profiles import (  # here: --help loads no numpy
-        available_grounds,
-        available_tires,
-        available_trucks,
-        load_ground,
-        load_tire,
-        load_truck,
-    )
+def _refuse_unknown(name: str) -> None:
+    """Exit 2 for a name that is neither a profile nor a file, naming those there are."""
+    from haulcli.profiles import available_grounds, available_tires, available_trucks
 
     known = [*available_trucks(), *available_tires(), *available_grounds()]
     if name not in known and not Path(name).is_file():
@@ -187,6 +175,24 @@ def show(name: ProfileName) -> None:
                 f"tires: {', '.join(available_tires())}; grounds: "
                 f"{', '.join(available_grounds())}"
             )
+
+
+@app.command("show", cls=Command)
+def show(name: ProfileName) -> None:
+    """Print every parameter of a truck, tire or ground profile with its unit.
+
+    Exit code 0; 1 for a profile file that is not valid; 2 for a name that is neither a
+    profile nor a file.
+    """
+    from haulcli.profiles import (
+        available_grounds,
+        available_tires,
+        load_ground,
+        load_tire,
+        load_truck,
+    )
+
+    _refuse_unknown(name)
     with user_errors():
         if name in available_grounds() or _is_ground_file(name):
             ground = load_ground(name)

@@ -383,9 +383,13 @@ def _truck_piece(tid: str, truck: list[dict], table, sizes: list[int], target, b
         return {"policy": None, "struts": [], "damage": [], "loads": []}
     seen = _overlaps(truck, table, sizes)
     counted = pc.and_(_counted(table), seen)
+    payload = _floats(table.column("payload_t"))
+    onboard = _floats(table.column("onboard_payload_t"))
+    flags = np.asarray(counted.to_numpy(zero_copy_only=False), bool)
     first = 0
     for entry, size in zip(truck, sizes, strict=True):
-        _add_loads(entry, table.slice(first, size), counted.slice(first, size))
+        at = slice(first, first + size)
+        _add_loads(entry, payload[at][flags[at]], onboard[at][flags[at]])
         first += size
     loads = table.column("payload_t").filter(counted).to_pylist()
     return {
@@ -547,14 +551,16 @@ def _entry(tid: str, log: str, result: LogResult, job: Job) -> dict:
     }
 
 
-def _add_loads(entry: dict, table, counted) -> None:
-    """Complete a log's row of ``logs.csv`` with its loads: of its ``table`` of cycles
-    (its slice of :meth:`FleetCycles.truck`'s), those ``counted`` (a flag a cycle)."""
-    import pyarrow.compute as pc
+def _floats(column) -> np.ndarray:
+    """A float column as numpy (null as NaN)."""
+    return np.asarray(column.to_numpy(), float)
 
-    loads = table.column("payload_t").filter(counted).to_pylist()  # finite, by counted
-    onboard = table.column("onboard_payload_t").filter(counted)
-    onboard = onboard.filter(pc.is_finite(onboard).fill_null(False)).to_pylist()
+
+def _add_loads(entry: dict, payload: np.ndarray, onboard: np.ndarray) -> None:
+    """Complete a log's row of ``logs.csv`` with its loads: the strut and on-board
+    payloads of its cycles counted (:func:`_counted` and first seen, in order)."""
+    loads = payload.tolist()  # finite, by counted
+    onboard = onboard[np.isfinite(onboard)].tolist()
     entry["row"] |= {
         "loads": len(loads) if entry["section"] else None,
         "total_payload_t": float(sum(loads)) if loads else None,  # summed in order, as _total

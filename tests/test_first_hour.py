@@ -724,8 +724,13 @@ def test_the_fleet_report_s_log_table_fits_a_1280_px_page(run, tmp_path):
     logs.mkdir()
     for i in (1, 2):
         synth.write(logs / f"truck-with-a-rather-long-name-{i}.csv", 1, i)
-    result = run("batch", logs, "--out", tmp_path / "out", "--report", "-q", "-j", "1")
+    result = run("batch", logs, "--out", tmp_path / "out", "-q", "-j", "1")
     assert result.exit_code == 0, result.output
+    # The fleet's page only (the logs' pages, drawn by batch --report, are not read here:
+    # test_batch.py::test_batch_report_writes_the_log_and_fleet_reports).
+    from haulcli.reports.build import write_fleet_report
+
+    write_fleet_report(tmp_path / "out" / "fleet", tmp_path / "out", tmp_path / "out")
     html = (tmp_path / "out" / "fleet.report.html").read_text()
     section = html[html.index('<section id="logs">') : html.index('<section id="struts">')]
     header = section[section.index("<tr>") : section.index("</tr>")]

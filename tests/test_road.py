@@ -390,18 +390,23 @@ def test_the_pool_and_dask_give_identical_road_tables(route, rigid, run, tmp_pat
 
 @pytest.fixture(scope="module")
 def rigid_report(rigid, tmp_path_factory):
-    """The reports of the rigid batch, drawn once with ``-q``: the result and the
-    warnings raised while drawing them (read by the tests below, never changed)."""
+    """The fleet's report of the rigid batch, drawn once with ``report -q``: the result
+    and the warnings raised while drawing it (read by the tests below, never changed).
+    The report is of a copy of the batch's ``fleet/`` alone: the road's page and figures
+    are the subject, not the logs' reports (drawn and tested in test_reports.py)."""
+    import shutil
     import warnings
 
     from typer.testing import CliRunner
 
     from haulcli.cli import app
 
+    batch = tmp_path_factory.mktemp("rigid_fleet")
+    shutil.copytree(rigid / "fleet", batch / "fleet")
     out = tmp_path_factory.mktemp("rigid_report")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        result = CliRunner().invoke(app, ["report", str(rigid), "--out", str(out), "-q"])
+        result = CliRunner().invoke(app, ["report", str(batch), "--out", str(out), "-q"])
     return out, result, caught
 
 

@@ -426,17 +426,8 @@ class ClosedCycles:
         n = len(SERIES)
         runs_n = len(self._run_group)
         values = np.stack(list(load_series(forces).values()))  # (series, samples)
-        finite = np.isfinite(values)
-        # N_eq: the seconds with a valid sample of the series (whatever the rate).
-        valid = np.zeros((n, len(local)), bool)
-        which_series, which_sample = np.nonzero(finite)
-        valid[which_series, own[which_sample]] = True
-        samples = np.stack([np.bincount(second_groups[v], minlength=k) for v in valid]).reshape(
-            n, count, _STATES
-        )
-        # Each series' runs, then their state groups and cycles, as segments of one.
-        y = values[finite]
-        segment = (which_series * runs_n + run[which_sample]).astype(np.int64)
+        samples, y, segment = _counted(values, own, second_groups, run, runs_n, k)
+        samples = samples.reshape(n, count, _STATES)
         self._pairs, pair_seg, residue, residue_seg = segment_cycles(y, segment)
         self._pair_j, self._pair_run = np.divmod(pair_seg, runs_n)
         residue_j, residue_run = np.divmod(residue_seg, runs_n)
@@ -502,6 +493,31 @@ class ClosedCycles:
             np.r_[self._run_row[self._pair_run], c_cycle][by_series],
             np.r_[self._own.power, self._joins.power][by_series],
         )
+
+
+def _counted(values, own, groups, run, runs, k: int, every: bool | None = None):
+    """What :class:`ClosedCycles` counts of its series ``values`` (series × samples;
+    ``own`` each sample's second, ``groups`` each second's cycle and state of ``k``,
+    ``run`` each sample's run of ``runs``): per series the seconds of each group with a
+    valid sample (``N_eq``, whatever the rate), and the finite samples, one series after
+    another, with their segments (``series · runs + run``). ``every``: whether every
+    sample is finite (None: looked at; False: counted as where one is not)."""
+    n = len(values)
+    finite = np.isfinite(values)
+    if every is None:
+        every = bool(finite.all())
+    if every:  # the usual case: the same seconds of every series counted
+        each = np.zeros(len(groups), bool)
+        each[own] = True
+        one = np.bincount(groups if each.all() else groups[each], minlength=k)
+        segment = np.arange(n, dtype=np.int64)[:, None] * runs + run[None, :]
+        return np.broadcast_to(one, (n, k)), values.reshape(-1), segment.reshape(-1)
+    valid = np.zeros((n, len(groups)), bool)
+    which_series, which_sample = np.nonzero(finite)
+    valid[which_series, own[which_sample]] = True
+    samples = np.stack([np.bincount(groups[v], minlength=k) for v in valid])
+    segment = (which_series * runs + run[which_sample]).astype(np.int64)
+    return samples, values[finite], segment
 
 
 class LogCount:

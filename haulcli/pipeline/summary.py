@@ -73,13 +73,23 @@ class Extremes:
             self.topping_seconds += int(topping.sum())
 
     def _extreme(self, name: str, values: np.ndarray, seconds: np.ndarray, largest: bool):
+        if not len(values):
+            return
+        old = self.values.get(name)
+        # Every sample finite (the extreme is): the extreme is looked for only where it
+        # beats the one kept; argmax (argmin) takes its first sample.
+        top = values.max() if largest else values.min()
+        if np.isfinite(top):
+            if old is None or (top > old if largest else top < old):
+                i = int(np.argmax(values) if largest else np.argmin(values))
+                self.values[name], self.at[name] = float(values[i]), float(seconds[i])
+            return
         # The first finite sample of the largest (smallest) value: the others stand in as
         # -inf (+inf), which no finite value is, and argmax (argmin) takes the first.
         filled = np.where(np.isfinite(values), values, -np.inf if largest else np.inf)
         i = int(np.argmax(filled) if largest else np.argmin(filled))
         if not np.isfinite(filled[i]):  # no finite sample
             return
-        old = self.values.get(name)
         if old is None or (values[i] > old if largest else values[i] < old):
             self.values[name], self.at[name] = float(values[i]), float(seconds[i])
 

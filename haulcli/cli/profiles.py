@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Column, Table
@@ -14,17 +14,9 @@ from haulcli import api
 from haulcli.cli._common import console, escape, graded_errors, say, user_errors
 from haulcli.cli._options import Command, Group
 from haulcli.errors import UsageError
-from haulcli.profiles import (
-    Ground,
-    Tire,
-    available_grounds,
-    available_tires,
-    available_trucks,
-    load_ground,
-    load_tire,
-    load_truck,
-)
-from haulcli.profiles.ground import RANGED
+
+if TYPE_CHECKING:
+    from haulcli.profiles import Ground, Tire
 
 app = typer.Typer(
     help="List truck, tire and ground profiles, or show or export one.",
@@ -62,6 +54,15 @@ def _unit(field: str) -> str:
 @app.callback()
 def list_profiles(ctx: typer.Context) -> None:
     """List the truck, tire and ground profiles shipped with haulcli."""
+    from haulcli.profiles import (  # not for --help
+        available_grounds,
+        available_tires,
+        available_trucks,
+        load_ground,
+        load_tire,
+        load_truck,
+    )
+
     if ctx.invoked_subcommand is not None:
         return
     trucks = Table(
@@ -122,6 +123,8 @@ def _ground_table(ground: Ground) -> Table:
         "range",
         title=escape(f"ground {ground.name}: {ground.description}"),
     )
+    from haulcli.profiles.ground import RANGED
+
     ranges = {
         f"{p}_{u}": (getattr(ground, f"{p}_low_{u}"), getattr(ground, f"{p}_high_{u}"))
         for p, u in RANGED
@@ -160,13 +163,10 @@ def _tire_rows(table: Table, tire: Tire, prefix: str = "") -> None:
 _TRUCK_ROWS_ELSEWHERE = ("name", "description", "tire", "struts", "fatigue", "spec", "source")
 
 
-@app.command("show", cls=Command)
-def show(name: ProfileName) -> None:
-    """Print every parameter of a truck, tire or ground profile with its unit.
+def _refuse_unknown(name: str) -> None:
+    """Exit 2 for a name that is neither a profile nor a file, naming those there are."""
+    from haulcli.profiles import available_grounds, available_tires, available_trucks
 
-    Exit code 0; 1 for a profile file that is not valid; 2 for a name that is neither a
-    profile nor a file.
-    """
     known = [*available_trucks(), *available_tires(), *available_grounds()]
     if name not in known and not Path(name).is_file():
         with user_errors(code=2):
@@ -175,6 +175,24 @@ def show(name: ProfileName) -> None:
                 f"tires: {', '.join(available_tires())}; grounds: "
                 f"{', '.join(available_grounds())}"
             )
+
+
+@app.command("show", cls=Command)
+def show(name: ProfileName) -> None:
+    """Print every parameter of a truck, tire or ground profile with its unit.
+
+    Exit code 0; 1 for a profile file that is not valid; 2 for a name that is neither a
+    profile nor a file.
+    """
+    from haulcli.profiles import (
+        available_grounds,
+        available_tires,
+        load_ground,
+        load_tire,
+        load_truck,
+    )
+
+    _refuse_unknown(name)
     with user_errors():
         if name in available_grounds() or _is_ground_file(name):
             ground = load_ground(name)

@@ -27,7 +27,7 @@ import numpy as np
 from haulcli import contract
 from haulcli._version import __version__
 from haulcli.contract import FleetOutputs
-from haulcli.fleet import dataset, failed
+from haulcli.fleet import dataset, failed, verified
 from haulcli.fleet.worker import Job, LogResult, first_error, name_truck_id, read_summary
 from haulcli.io.cycle_file import cycle_rows
 from haulcli.io.writers import OutputSet, dumps_json, rows_csv, sweep
@@ -141,6 +141,14 @@ _TEXT_CYCLE_COLUMNS = {
 }
 
 
+def read_text(path: Path) -> str | None:
+    """A file's text, None where it cannot be read."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeError):
+        return None
+
+
 def _total(values) -> float | None:
     values = [v for v in values if finite_number(v)]
     return float(sum(values)) if values else None
@@ -193,7 +201,12 @@ def write_fleet(
     trucks = fleet.trucks(cache)
     fleet_key = _digest([cache.options, record, [(tid, key) for tid, key, _ in trucks]])
     unchanged = cache.unchanged(fleet_key)
+    known = verified.text(results, jobs)
     if unchanged is not None:
+        if read_text(folder / CACHE_FOLDER / verified.VERIFIED_FILE) != known:
+            with OutputSet() as outputs:
+                outputs.text(folder / CACHE_FOLDER / verified.VERIFIED_FILE, known)
+                outputs.commit()
         return unchanged
     found, kept, plan = [], {}, []
     for tid, key, logs_of in trucks:
@@ -217,6 +230,7 @@ def write_fleet(
         written = tables.pop("written")
         cache.write(outputs, fleet_key, pieces, kept, written, tables)
         outputs.text(folder / CACHE_FOLDER / failed.FAILED_FILE, failed.text(results, jobs))
+        outputs.text(folder / CACHE_FOLDER / verified.VERIFIED_FILE, known)
         outputs.commit()
     dataset.prune(folder / FleetOutputs.CYCLES)
     return tables
@@ -369,9 +383,13 @@ def _truck_piece(tid: str, truck: list[dict], table, sizes: list[int], target, b
         return {"policy": None, "struts": [], "damage": [], "loads": []}
     seen = _overlaps(truck, table, sizes)
     counted = pc.and_(_counted(table), seen)
+    payload = _floats(table.column("payload_t"))
+    onboard = _floats(table.column("onboard_payload_t"))
+    flags = np.asarray(counted.to_numpy(zero_copy_only=False), bool)
     first = 0
     for entry, size in zip(truck, sizes, strict=True):
-        _add_loads(entry, table.slice(first, size), counted.slice(first, size))
+        at = slice(first, first + size)
+        _add_loads(entry, payload[at][flags[at]], onboard[at][flags[at]])
         first += size
     loads = table.column("payload_t").filter(counted).to_pylist()
     return {
@@ -533,14 +551,16 @@ def _entry(tid: str, log: str, result: LogResult, job: Job) -> dict:
     }
 
 
-def _add_loads(entry: dict, table, counted) -> None:
-    """Complete a log's row of ``logs.csv`` with its loads: of its ``table`` of cycles
-    (its slice of :meth:`FleetCycles.truck`'s), those ``counted`` (a flag a cycle)."""
-    import pyarrow.compute as pc
+def _floats(column) -> np.ndarray:
+    """A float column as numpy (null as NaN)."""
+    return np.asarray(column.to_numpy(), float)
 
-    loads = table.column("payload_t").filter(counted).to_pylist()  # finite, by counted
-    onboard = table.column("onboard_payload_t").filter(counted)
-    onboard = onboard.filter(pc.is_finite(onboard).fill_null(False)).to_pylist()
+
+def _add_loads(entry: dict, payload: np.ndarray, onboard: np.ndarray) -> None:
+    """Complete a log's row of ``logs.csv`` with its loads: the strut and on-board
+    payloads of its cycles counted (:func:`_counted` and first seen, in order)."""
+    loads = payload.tolist()  # finite, by counted
+    onboard = onboard[np.isfinite(onboard)].tolist()
     entry["row"] |= {
         "loads": len(loads) if entry["section"] else None,
         "total_payload_t": float(sum(loads)) if loads else None,  # summed in order, as _total

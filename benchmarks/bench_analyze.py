@@ -213,7 +213,10 @@ def main() -> None:
             f"in {time.perf_counter() - start:.1f} s"
         )
     n = args.seconds
-    print(f"input: {n:,} seconds (x4 positions = {4 * n:,} per-second rows)\n")
+    print(
+        f"input: {n:,} seconds (x4 positions = {4 * n:,} per-second rows); "
+        f"load average {os.getloadavg()[0]:.1f}\n"
+    )
     out = work / f"out-{os.getpid()}"  # its own: two runs at once do not clash
     shutil.rmtree(out, ignore_errors=True)
     out.mkdir()
@@ -307,6 +310,10 @@ def main() -> None:
             f"summary ({ground}): {size / 1e3:.0f} KB for {n:,} s, {small / 1e3:.0f} KB for "
             f"{n // 10:,} s (x{size / small:.2f}; aim: under 200 KB for any length)"
         )
+    print(
+        f"\nload average after the runs: {os.getloadavg()[0]:.1f} (2 cores: above 2, the "
+        "times stretch, and the ratios measured side by side are the figures to read)"
+    )
     version, typer_import = startup(max(args.repeat, 3))
     print(
         f"\nhaulcli --version {version:.2f} s; python -c 'import typer' {typer_import:.2f} s "

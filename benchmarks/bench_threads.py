@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import filecmp
+import json
 import os
 import resource
 import shutil
@@ -28,18 +29,32 @@ ROOT = Path(__file__).resolve().parents[1]
 os.environ.pop("PYTHONDONTWRITEBYTECODE", None)  # timed with the bytecode caches
 
 ANALYZE = r"""
-import os, sys
+import json, os, sys, threading, time
 if os.environ.get("HAULCLI_THREADS") == "1":
     import pyarrow as pa
     pa.set_cpu_count(1)
     pa.set_io_thread_count(1)
+# The CPU time of each Python thread, by the part of the work it does (its name without
+# the file it writes), printed at the end.
+spent = {}
+run = threading.Thread.run
+def timed(self):
+    try:
+        run(self)
+    finally:
+        name = self.name.split("-.")[0]
+        spent[name] = spent.get(name, 0.0) + time.thread_time()
+threading.Thread.run = timed
 from haulcli.cli import app
 app(sys.argv[1:], standalone_mode=False)
+spent["main"] = time.thread_time()
+print(json.dumps(spent))
 """
 
 
-def run(log: Path, out: Path, threads: int, extra: list[str]) -> tuple[float, float]:
-    """Wall and CPU time (user + system) of one analysis with ``threads`` threads."""
+def run(log: Path, out: Path, threads: int, extra: list[str]) -> tuple[float, float, dict]:
+    """Wall and CPU time (user + system) of one analysis with ``threads`` threads, and the
+    CPU time of each of its Python threads (the rest is Arrow's own threads')."""
     env = {**os.environ, "HAULCLI_THREADS": str(threads)}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
@@ -50,7 +65,8 @@ def run(log: Path, out: Path, threads: int, extra: list[str]) -> tuple[float, fl
         sys.exit(f"failed:\n{done.stdout}\n{done.stderr}")
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
-    return wall, cpu
+    threads_cpu = json.loads(done.stdout.strip().splitlines()[-1])
+    return wall, cpu, threads_cpu
 
 
 def same_files(a: Path, b: Path) -> tuple[bool, list[str]]:
@@ -82,19 +98,32 @@ def main() -> None:
     if args.none:
         kinds["--seconds none"] = ["--seconds", "none"]
     for kind, extra in kinds.items():
-        best = {1: (float("inf"), float("inf")), 2: (float("inf"), float("inf"))}
+        inf = float("inf")
+        best: dict[int, tuple[float, float, dict]] = {1: (inf, inf, {}), 2: (inf, inf, {})}
         outs = {t: args.work / f"threads-{os.getpid()}-{t}" for t in best}
         for _ in range(args.repeat):
             for threads, out in outs.items():
                 shutil.rmtree(out, ignore_errors=True)
-                wall, cpu = run(log, out, threads, extra)
-                best[threads] = (min(best[threads][0], wall), min(best[threads][1], cpu))
+                made = run(log, out, threads, extra)
+                wall, cpu = min(best[threads][0], made[0]), min(best[threads][1], made[1])
+                best[threads] = (wall, cpu, made[2] if made[0] <= wall else best[threads][2])
         same, names = same_files(outs[1], outs[2])
-        (w1, c1), (w2, c2) = best[1], best[2]
+        (w1, c1, _), (w2, c2, parts) = best[1], best[2]
         print(f"{kind}: best of {args.repeat}")
         print(f"  1 thread : {w1:7.1f} s wall {c1:7.1f} s CPU")
         print(f"  2 threads: {w2:7.1f} s wall {c2:7.1f} s CPU")
         print(f"  speed-up {w1 / w2:.2f}x (aim: 1.6x); {len(names)} files, same bytes: {same}")
+        # Where the 2-thread run's CPU went: on a machine whose two cores are free, it
+        # takes at least its busiest thread's time and half its CPU time (the speed-up a
+        # loaded machine cannot show).
+        arrow = max(c2 - sum(parts.values()), 0.0)
+        shares = ", ".join(f"{name} {t:.1f} s" for name, t in sorted(parts.items()))
+        print(f"  2 threads' CPU by thread: {shares}, Arrow's own threads {arrow:.1f} s")
+        floor = max(max(parts.values(), default=0.0), c2 / 2)
+        print(
+            f"  on two free cores at least {floor:.1f} s (busiest thread, or half the CPU): "
+            f"a speed-up of at most {c1 / floor:.2f}x over the 1-thread run's CPU"
+        )
         for out in outs.values():
             shutil.rmtree(out, ignore_errors=True)
     peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024

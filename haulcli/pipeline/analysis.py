@@ -257,7 +257,8 @@ class Analysis:
         for position in POSITIONS:
             valid = screened.valid[position]
             pressure = np.where(valid, chunk.pressure[position], np.nan)
-            values = chain.rigid_ground(pressure, self.truck.strut(position), self.truck)
+            strut = self.truck.strut(position)
+            values = chain.rigid_ground(pressure, strut, self.truck, table=table)
             if stops is not None:
                 force = values["tire_force_kn"]
                 values.update(self.ground.values(position, force, valid, seconds, stops))

@@ -11,18 +11,20 @@ from __future__ import annotations
 
 import numpy as np
 
+from haulcli.contract import RIGID_COLUMNS
 from haulcli.models import oilsand, suspension, tire
 from haulcli.profiles import Ground, Strut, Truck
 
 
-def rigid_ground(pressure, strut: Strut, truck: Truck) -> dict:
+def rigid_ground(pressure, strut: Strut, truck: Truck, table: bool = True) -> dict:
     """Every rigid-ground quantity of one position for an array of pressures [kPa].
 
     Thesis [3.1]–[3.10] (tire), [5.9]–[5.24] (strut); see :mod:`haulcli.models`.
     Keys are the per-second contract's rigid-ground column names. A truck whose struts
     hold a compressible fluid rather than nitrogen over oil (``truck.gas_law`` false) has
     no stroke from the gas law: its stroke and what follows from it (travel, strain,
-    stiffness, damping) are NaN and it never bottoms out.
+    stiffness, damping) are NaN and it never bottoms out. ``table=False``: without the
+    quantities only the per-second table shows (travel, footprint, stiffness, damping).
     """
     t = truck.tire
     force = suspension.strut_force(pressure, strut.cylinder_area_m2)
@@ -36,30 +38,36 @@ def rigid_ground(pressure, strut: Strut, truck: Truck) -> dict:
         )
     else:
         stroke = np.full(np.shape(pressure), np.nan) if np.ndim(pressure) else np.nan
+    tire_force = tire.tire_force(force, strut.tires)
+    deflection = tire.deflection(tire_force, t.radial_stiffness)
+    values = {
+        "pressure_kpa": pressure,
+        "strut_force_kn": force,
+        "stroke_m": stroke,
+        "suspension_strain": suspension.suspension_strain(stroke, strut.reference_stroke_m),
+        "bottoming_out": suspension.bottoming_out(stroke, truck.bottoming_threshold_m),
+        "tire_force_kn": tire_force,
+        "g_level": tire.g_level(tire_force, t.rated_load_kn),
+        "tire_deflection_m": deflection,
+        "tire_strain": tire.tire_strain(deflection, t.diameter_m),
+    }
+    if not table:
+        return values
     travel = suspension.strut_travel(stroke, strut.reference_stroke_m)
     stiffness = suspension.secant_stiffness(force, travel)
     mass = suspension.sprung_mass(force)
     ratio = suspension.damping_ratio(
         suspension.natural_frequency(stiffness, mass), truck.damping_frequency_hz
     )
-    tire_force = tire.tire_force(force, strut.tires)
-    deflection = tire.deflection(tire_force, t.radial_stiffness)
-    return {
-        "pressure_kpa": pressure,
-        "strut_force_kn": force,
-        "stroke_m": stroke,
-        "strut_travel_m": travel,
-        "suspension_strain": suspension.suspension_strain(stroke, strut.reference_stroke_m),
-        "bottoming_out": suspension.bottoming_out(stroke, truck.bottoming_threshold_m),
-        "tire_force_kn": tire_force,
-        "g_level": tire.g_level(tire_force, t.rated_load_kn),
-        "tire_deflection_m": deflection,
-        "footprint_m2": tire.footprint_area(deflection, t.diameter_m),
-        "tire_strain": tire.tire_strain(deflection, t.diameter_m),
-        "spring_stiffness_kn_per_m": stiffness,
-        "damping_ratio": ratio,
-        "damping_kn_s_per_m": suspension.damping_coefficient(ratio, mass, stiffness),
-    }
+    values.update(
+        strut_travel_m=travel,
+        footprint_m2=tire.footprint_area(deflection, t.diameter_m),
+        spring_stiffness_kn_per_m=stiffness,
+        damping_ratio=ratio,
+        damping_kn_s_per_m=suspension.damping_coefficient(ratio, mass, stiffness),
+    )
+    # In the per-second contract's order.
+    return {name: values[name] for name in RIGID_COLUMNS}
 
 
 def oilsand_ground(tire_force, cycle, truck: Truck, ground: Ground) -> dict:

@@ -100,14 +100,24 @@ def main() -> None:
     parser.add_argument("--days", type=int, default=365, help="days in the year")
     parser.add_argument("--seconds", type=int, default=1800, help="seconds per day log")
     parser.add_argument("--jobs", type=int, default=None, help="--jobs of every run")
+    parser.add_argument(
+        "--again",
+        action="store_true",
+        help="keep the last run's outputs: the first batch brings them up to date (the "
+        "new day's logs and outputs of an earlier run taken away), then the re-run",
+    )
     args = parser.parse_args()
     name = f"fleet_year_{args.trucks}x{args.days}x{args.seconds}s"
     folder, out = WORK / name, WORK / f"{name}_out"
     new_day = args.days  # one more day, a log per truck
     for truck in range(1, args.trucks + 1):  # an earlier run's new day taken away
-        (folder / f"T{truck:03}" / f"T{truck:03}_d{new_day:03}.parquet").unlink(missing_ok=True)
+        log = f"T{truck:03}/T{truck:03}_d{new_day:03}"
+        (folder / f"{log}.parquet").unlink(missing_ok=True)
+        for made in out.glob(f"{log}.*"):
+            made.unlink()
     logs = make_year(folder, args.trucks, args.days, args.seconds)
-    shutil.rmtree(out, ignore_errors=True)
+    if not args.again:
+        shutil.rmtree(out, ignore_errors=True)
     common = ["--truck-id-from", r"^(T\d+)_", "--quiet"]
     if args.jobs:
         common += ["--jobs", str(args.jobs)]
@@ -115,7 +125,8 @@ def main() -> None:
     first = run([str(folder), "--out", str(out), *common])
     fleet = out / "fleet"
     parts = sorted((fleet / "cycles.parquet").rglob("part-0.parquet"))
-    print(f"first batch: {first[0]:.1f} s, peak {first[1]:.0f} MB, {len(parts)} partitions")
+    what = "the year brought up to date" if args.again else "first batch"
+    print(f"{what}: {first[0]:.1f} s, peak {first[1]:.0f} MB, {len(parts)} partitions")
     new = make_year(folder, args.trucks, new_day + 1, args.seconds, first=new_day)
     alone = WORK / f"{name}_new_alone"
     shutil.rmtree(alone, ignore_errors=True)

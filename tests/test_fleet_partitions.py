@@ -107,8 +107,13 @@ def test_a_new_day_writes_its_partition_alone(logs, tmp_path, monkeypatch):
     _build(logs, out)
     before = _parts(out)
     _day(logs / "T01_d.csv", 5, 31)  # April: T01's April partition, nothing else
-    read, lines = [], []
-    stream, rows_csv = fleet_tables._Stream, fleet_tables.rows_csv
+    read, lines, months = [], [], []
+    stream, rows_csv, old_rows = fleet_tables._Stream, fleet_tables.rows_csv, dataset._Old.rows
+    monkeypatch.setattr(
+        dataset._Old,
+        "rows",
+        lambda self, month, *a, **k: months.append(month) or old_rows(self, month, *a, **k),
+    )
     monkeypatch.setattr(
         fleet_tables, "_Stream", lambda paths, kind: read.extend(paths) or stream(paths, kind)
     )
@@ -118,6 +123,9 @@ def test_a_new_day_writes_its_partition_alone(logs, tmp_path, monkeypatch):
     tables = _build(logs, out)
     monkeypatch.undo()
     assert [p.rsplit("/", 1)[-1] for p in read] == ["T01_d.cycles.parquet"]
+    # Of T01's partitions only April's, written again, is read: its other logs' cycles
+    # for its rows of the tables come from its health file, not from March's partition.
+    assert set(months) == {"2024-04"}
     # logs.csv: the lines of the rows as they were kept, the new log's written.
     logs_written = [row["log"] for row in lines if "log" in row]
     assert "T01_d.csv" in logs_written and "T 2_a.csv" not in logs_written

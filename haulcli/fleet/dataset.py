@@ -146,7 +146,14 @@ def located(old: dict | None, valid: dict, key: str) -> list | None:
 
 
 def write_truck(
-    root: Path, tid: str, entries: list[dict], fresh: dict, valid: dict, outputs, columns
+    root: Path,
+    tid: str,
+    entries: list[dict],
+    fresh: dict,
+    valid: dict,
+    outputs,
+    columns,
+    health: dict | None = None,
 ):
     """Write one truck's partitions that changed into ``outputs`` (an ``OutputSet``).
 
@@ -157,7 +164,10 @@ def write_truck(
     (only ``columns`` of them, or None when ``columns`` is None: nothing needs them), the
     number of rows of each entry, and the truck's manifest: ``logs`` (each log's pieces,
     :func:`located`), ``parts`` (each month's logs and the temporary written, or the
-    stamp kept) and ``written`` (the months written)."""
+    stamp kept) and ``written`` (the months written). ``health``, the truck's health file
+    of the last run (its ``path`` and its logs' ``[key, rows]`` in order), gives the
+    ``columns`` of the logs it holds (located, of the same rows), read once, where the
+    partitions would be read each."""
     import pyarrow as pa
     import pyarrow.compute as pc
     import pyarrow.parquet as pq
@@ -206,7 +216,12 @@ def write_truck(
     if columns is None:
         return None, _sizes(entries, pieces), manifest
     tables = []
+    held = _Health(health, columns)
     for entry in entries:
+        rows = sum(size or 0 for _, table, _, size in pieces[entry["key"]] if table is None)
+        if entry.get("at") is not None and (kept := held.rows(entry["key"], rows)) is not None:
+            tables.append(kept)
+            continue
         for month, table, offset, size in pieces[entry["key"]]:
             if table is not None:
                 tables.append(table.select(columns))
@@ -216,6 +231,36 @@ def write_truck(
             else:
                 tables.append(old.rows(month, offset, size, columns))
     return tables, _sizes(entries, pieces), manifest
+
+
+class _Health:
+    """A truck's health file of the last run (:func:`write_truck`): each log's rows by
+    its key, the file read at the first asked for."""
+
+    def __init__(self, health: dict | None, columns):
+        self._path = (health or {}).get("path")
+        self._columns = columns
+        self._at: dict[str, tuple[int, int]] = {}
+        at = 0
+        for key, rows in (health or {}).get("logs") or []:
+            self._at[key] = (at, rows)
+            at += rows
+        self._table = None
+
+    def rows(self, key: str, rows: int):
+        """The log's ``rows`` rows, if the file holds as many of it; else None."""
+        import pyarrow.parquet as pq
+
+        if self._path is None or self._columns is None or self._at.get(key, (0, -1))[1] != rows:
+            return None
+        if self._table is None:
+            try:
+                self._table = pq.read_table(self._path, columns=self._columns)
+            except (OSError, ValueError):  # gone or damaged: the partitions are read
+                self._path = None
+                return None
+        at, _ = self._at[key]
+        return self._table.slice(at, rows)
 
 
 def _sizes(entries: list[dict], pieces: dict) -> list[int]:

@@ -621,8 +621,17 @@ def sweep(jobs: Iterable[Job]) -> int:
     """Remove temporaries of these logs' outputs a killed worker may have left (an old
     file it had moved aside goes back where its target is missing); return how many
     were removed or put back (:func:`haulcli.io.writers.sweep`)."""
-    wanted: dict[Path, set[str]] = {}
+    by_folder: dict[str, list[Job]] = {}
     for job in jobs:
-        names = {p.name for p in job.outputs.data_files()}
-        wanted.setdefault(Path(job.folder), set()).update(names)
-    return sum(sweep_folder(folder, names) for folder, names in wanted.items())
+        by_folder.setdefault(job.folder, []).append(job)
+    removed = 0
+    for folder, held in by_folder.items():
+        try:
+            entries = os.listdir(folder)
+        except OSError:
+            continue
+        if not any(e.startswith(".") and e.endswith(".tmp") for e in entries):
+            continue  # nothing left behind: the logs' names not worked out
+        names = {p.name for job in held for p in job.outputs.data_files()}
+        removed += sweep_folder(Path(folder), names)
+    return removed

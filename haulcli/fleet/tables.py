@@ -49,8 +49,13 @@ FLEET_SCHEMA_VERSION = 6
 #: so that a re-run reads again only the logs whose outputs changed (:class:`_Cache`).
 CACHE_FOLDER = "cache"
 #: Bumped whenever what the cache keeps changes: a cache of another version is not used.
-CACHE_VERSION = 3  # 2: a truck whose every log failed has no policy or strut rows;
-# 3: the cycles partitioned by truck and month
+CACHE_VERSION = 4  # 2: a truck whose every log failed has no policy or strut rows;
+# 3: the cycles partitioned by truck and month; 4: each truck's health columns in a file
+#: The folder below the cache that keeps each truck's cycles as the columns its rows of
+#: the tables are made from (:data:`_TRUCK_COLUMNS`), in the fleet's order, a Parquet
+#: file a truck: a truck with a new log reads its other logs' cycles from that one file,
+#: not from each of its months' partitions.
+HEALTH_FOLDER = "health"
 
 
 # -- fleet tables --------------------------------------------------------------------------
@@ -191,7 +196,14 @@ def write_fleet(
     if root.is_file() or root.is_symlink():  # an earlier haulcli's single file: the dataset
         root.unlink()  # of partitions takes its name (its rows are made again below)
     parts = dataset.folders(root)
-    for below in (folder, folder / CACHE_FOLDER, folder / CACHE_FOLDER / "trucks", *parts):
+    cache_folder = folder / CACHE_FOLDER
+    for below in (
+        folder,
+        cache_folder,
+        cache_folder / "trucks",
+        cache_folder / HEALTH_FOLDER,
+        *parts,
+    ):
         sweep(below)  # what a run killed while it wrote them left (the batch's lock is held)
     fleet = _Fleet(results, jobs, target_t)
     versions = [CACHE_VERSION, FLEET_SCHEMA_VERSION, contract.SCHEMA_VERSION, __version__]
@@ -223,7 +235,7 @@ def write_fleet(
             entry["key"] = k
             entry["at"] = dataset.located(cache.parts(tid), valid, k)
         found += truck
-        plan.append((tid, key, truck, valid))
+        plan.append((tid, key, truck, valid, cache.health(tid)))
     with OutputSet() as outputs:
         pieces = _write_trucks(folder, plan, kept, fleet, band, outputs)
         tables = _write_tables(folder, found, pieces, fleet, record, target_t, outputs)
@@ -301,12 +313,12 @@ def _write_trucks(folder: Path, plan: list, kept: dict, fleet: _Fleet, band: flo
     truck is a task of its own on the cluster's workers, whose partitions' temporaries
     are renamed in with the tables here."""
     tasks = [
-        (folder, tid, truck, valid, tid in kept, fleet.target_of[tid], band)
-        for tid, _, truck, valid in plan
+        (folder, tid, truck, valid, tid in kept, fleet.target_of[tid], band, health)
+        for tid, _, truck, valid, health in plan
     ]
     client = _cluster_client()
     if client is None:
-        stream = FleetCycles([e for _, _, truck, _ in plan for e in truck])
+        stream = FleetCycles([e for _, _, truck, *_ in plan for e in truck])
         done = [truck_task(*task, stream=stream) for task in tasks]
     else:
         with client as on:  # this task's thread leaves the worker's pool meanwhile
@@ -317,7 +329,7 @@ def _write_trucks(folder: Path, plan: list, kept: dict, fleet: _Fleet, band: flo
             ]
             done = on.gather(futures)
     pieces = {}
-    for (tid, key, _, _), (truck, sizes, manifest, piece, pending) in zip(plan, done, strict=True):
+    for (tid, key, *_), (truck, sizes, manifest, piece, pending) in zip(plan, done, strict=True):
         outputs.adopt(pending)
         pieces[tid] = (key, truck, sizes, manifest, kept[tid] if piece is None else piece)
     return pieces
@@ -340,12 +352,14 @@ def _cluster_client():
     return distributed.worker_client()
 
 
-def truck_task(folder, tid, truck, valid, kept, target, band, stream=None):
+def truck_task(folder, tid, truck, valid, kept, target, band, health=None, stream=None):
     """One truck's part of the fleet tables: its partitions that changed written to
     temporaries (:func:`haulcli.fleet.dataset.write_truck`), its logs' rows completed
     and its piece made (:func:`_truck_piece`; None where ``kept``: the cache's stands).
     ``stream`` reads its logs' cycles files (a dataset of the fleet's, read ahead);
-    without one, a dataset of the truck's own.
+    without one, a dataset of the truck's own. ``health`` is the truck's health file of
+    the last run (:meth:`_Cache.health`): its logs' cycles as the piece needs them, read
+    from it rather than from the partitions; written again with the new ones.
 
     Returns
     -------
@@ -355,6 +369,7 @@ def truck_task(folder, tid, truck, valid, kept, target, band, stream=None):
         that renames the tables in.
     """
     import pyarrow as pa
+    import pyarrow.parquet as pq
 
     root = Path(folder) / FleetOutputs.CYCLES
     stream = stream or FleetCycles(truck)
@@ -362,13 +377,21 @@ def truck_task(folder, tid, truck, valid, kept, target, band, stream=None):
         fresh = stream.logs(truck)
         columns = None if kept else list(_TRUCK_COLUMNS)
         parts, sizes, manifest = dataset.write_truck(
-            root, tid, truck, fresh, valid, outputs, columns
+            root, tid, truck, fresh, valid, outputs, columns, health
         )
         piece = None
-        if not kept:
+        if kept:
+            manifest["health"] = health and {"logs": health["logs"], "stamp": health["stamp"]}
+        else:
             empty = cycle_schema().empty_table().select(list(_TRUCK_COLUMNS))
-            table = pa.concat_tables(parts or [empty])
+            table = pa.concat_tables(parts or [empty]).combine_chunks()
             piece = _truck_piece(tid, truck, table, sizes, target, band)
+            path = Path(folder) / CACHE_FOLDER / HEALTH_FOLDER / _health_file(tid)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = outputs.path(path)
+            pq.write_table(table, tmp, compression="snappy")
+            logs = [[e["key"], n] for e, n in zip(truck, sizes, strict=True)]
+            manifest["health"] = {"logs": logs, "temporary": str(tmp)}
         return truck, sizes, manifest, piece, outputs.detach()
 
 
@@ -769,6 +792,10 @@ def _truck_file(tid: str) -> str:
     return hashlib.sha256(tid.encode()).hexdigest()[:16] + ".json"
 
 
+def _health_file(tid: str) -> str:
+    return hashlib.sha256(tid.encode()).hexdigest()[:16] + ".parquet"
+
+
 class _Cache:
     """What the last run's fleet tables were made of, kept in ``<fleet>/cache/``:
 
@@ -842,6 +869,17 @@ class _Cache:
             return None
         return piece
 
+    def health(self, tid: str) -> dict | None:
+        """The truck's health file as the last run wrote it (its path, its logs' keys
+        and rows in order, its stamp), if it is still that file; else None."""
+        health = (self._parts.get(tid) or {}).get("health")
+        if not isinstance(health, dict):
+            return None
+        path = self.folder / HEALTH_FOLDER / _health_file(tid)
+        if health.get("stamp") is None or health["stamp"] != _stamp(path):
+            return None
+        return {"path": str(path), "logs": health["logs"], "stamp": health["stamp"]}
+
     def parts(self, tid: str) -> dict | None:
         """The truck's partitions as the last run wrote them: ``logs`` (each log's
         pieces by key) and ``parts`` (each month's logs and file stamp)."""
@@ -876,7 +914,13 @@ class _Cache:
             for month, part in manifest["parts"].items():
                 at = part.get("stamp") or _stamp(Path(part["temporary"]))
                 parts[month] = {"logs": part["logs"], "stamp": at}
-            trucks.append({"truck_id": tid, "key": key, "logs": manifest["logs"], "parts": parts})
+            health = manifest.get("health")
+            if health is not None and "temporary" in health:
+                health = {"logs": health["logs"], "stamp": _stamp(Path(health["temporary"]))}
+            trucks.append(
+                {"truck_id": tid, "key": key, "logs": manifest["logs"], "parts": parts}
+                | {"health": health}
+            )
             if tid in kept:  # its file is the one read
                 continue
             entries = {e["key"]: _kept_entry(e) for e in truck}
@@ -886,6 +930,10 @@ class _Cache:
             path.write_text(_dumps(data | piece), encoding="utf-8")
         for old in folder.glob("*.json"):
             if old.name not in names:
+                outputs.remove(old)
+        health = {_health_file(tid) for tid in pieces}
+        for old in (self.folder / HEALTH_FOLDER).glob("*.parquet"):  # trucks gone
+            if old.name not in health:
                 outputs.remove(old)
         manifest = {
             "version": CACHE_VERSION,

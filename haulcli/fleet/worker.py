@@ -7,6 +7,7 @@ machine, its name or its stem."""
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import re
@@ -99,8 +100,10 @@ class Job:
     or analyzed then: the stamps of its input and outputs (:mod:`haulcli.fleet.
     verified`); a log whose files all have them still is up to date without a hash."""
 
-    @property
+    @functools.cached_property
     def outputs(self) -> LogOutputs:
+        """The log's output paths (made once a job: a year's re-run asks for them of
+        every log several times)."""
         return LogOutputs.of(self.path, self.folder, self.seconds_format, self.read.machine)
 
 

@@ -29,6 +29,7 @@ from __future__ import annotations
 import contextlib
 import os
 from pathlib import Path
+from typing import Any
 from urllib.parse import quote, unquote
 
 #: The file of each partition.
@@ -245,7 +246,7 @@ class _Health:
         for key, rows in (health or {}).get("logs") or []:
             self._at[key] = (at, rows)
             at += rows
-        self._table = None
+        self._table: Any = None
 
     def rows(self, key: str, rows: int):
         """The log's ``rows`` rows, if the file holds as many of it; else None."""

@@ -206,7 +206,7 @@ def _give_back() -> None:
             pass
 
 
-class _Recorded:
+class _Recorded(Problems):
     """Problems met batch by batch, held until every batch is in and then added in the
     order a read of the whole export adds them (:meth:`replay`): by where they are met
     (a site: the blank times, then each statistic's text cells), then by message (in
@@ -214,6 +214,7 @@ class _Recorded:
     are kept, with the count of all, so what is held is bounded whatever the export."""
 
     def __init__(self, sites: list[str], ranks: dict[str, int]):
+        super().__init__("")
         self._sites: dict[str, dict] = {site: {} for site in sites}
         self._ranks = ranks
         self.site = sites[0]

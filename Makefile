@@ -19,9 +19,12 @@ demo: $(STAMP)
 	@echo "Outputs are in $(DEMO_OUT)/ (oil-sand run in $(DEMO_OUT)/oilsand/)"
 
 # The whole suite on two worker processes (pytest-xdist; a module's tests on one worker,
-# so its module fixtures are made once), then the ten slowest tests.
+# so its module fixtures are made once), then the ten slowest tests. Compiled bytecode is
+# written and used again even where the environment says not to (PYTHONDONTWRITEBYTECODE):
+# else every worker rewrites and compiles every test module, and every haulcli process a
+# test starts compiles haulcli, on every run.
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=10
+	env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=10
 
 # The fuzz tests and the haul-cycle properties with many more cases than make test runs
 # (random ones, not the suite's fixed 20 a property); HAULCLI_FUZZ_EXAMPLES scales them

@@ -273,7 +273,9 @@ def test_fleet_tables_are_the_same_for_any_number_of_jobs(run, logs, tmp_path):
 )
 def test_fleet_tables_are_the_same_on_a_dask_local_cluster(run, logs, tmp_path):
     pool, cluster = tmp_path / "pool", tmp_path / "dask"
-    assert run("batch", logs, "--out", pool, "--jobs", "2", "-q").exit_code == 0
+    # In this process: the tables are the same for any number of jobs (tested above); the
+    # cluster is the subject here, not the pool.
+    assert run("batch", logs, "--out", pool, "--jobs", "1", "-q").exit_code == 0
     result = run("batch", logs, "--out", cluster, "--executor", "dask", "--jobs", "2")
     assert result.exit_code == 0, result.output
     assert "2 dask workers" in result.stdout
@@ -302,7 +304,8 @@ def test_a_running_cluster_is_tuned_for_the_logs(run, logs, tmp_path):
     import distributed
 
     pool = tmp_path / "pool"
-    assert run("batch", logs, "--out", pool, "--jobs", "2", "-q").exit_code == 0
+    # In this process: the cluster is the subject, not the pool.
+    assert run("batch", logs, "--out", pool, "--jobs", "1", "-q").exit_code == 0
     with (
         distributed.LocalCluster(
             n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None

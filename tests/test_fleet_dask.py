@@ -4,6 +4,7 @@ byte, from scratch and on a re-run with a new day."""
 
 from __future__ import annotations
 
+import importlib.util
 import shutil
 
 import pandas as pd
@@ -15,7 +16,10 @@ from haulcli.pipeline import Options
 from haulcli.profiles import load_truck
 from haulcli.synth import cycles as synth
 
-distributed = pytest.importorskip("distributed")
+# dask.distributed is imported by the test that uses it, not when the suite is collected.
+pytestmark = pytest.mark.skipif(
+    importlib.util.find_spec("distributed") is None, reason="dask.distributed is not installed"
+)
 
 TRUCK = load_truck("cat-797b")
 
@@ -45,12 +49,16 @@ def _batch(logs, out, runner=None):
 
 
 @pytest.fixture(scope="module")
-def cluster():
-    with fleet.start_executor("dask", 2) as runner:  # a LocalCluster of two processes
+def cluster(dask_scheduler):
+    # The test run's LocalCluster of two single-threaded processes (conftest.py), one
+    # started for the run rather than one more for this module.
+    with fleet.start_executor("dask", 2, scheduler=dask_scheduler) as runner:
         yield runner
 
 
 def test_each_truck_is_a_task_and_the_tables_are_the_local_ones(cluster, tmp_path):
+    import distributed
+
     logs = tmp_path / "logs"
     logs.mkdir()
     for name, seed, day in (("T01_a", 1, 0), ("T01_b", 2, 31), ("T02_a", 3, 0), ("T03_a", 4, 1)):

@@ -20,6 +20,7 @@ import functools
 import gc
 import io
 import math
+import pickle
 import threading
 from typing import TYPE_CHECKING, Any
 
@@ -28,11 +29,13 @@ import matplotlib.dates as mdates
 import matplotlib.style
 import matplotlib.ticker
 import numpy as np
+from matplotlib.backend_bases import FigureCanvasBase
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from haulcli.contract.text import percent_against
 from haulcli.pipeline import chain
 from haulcli.pipeline.envelopes import CURVE_MAX_KPA, WINDOW_HALF_S, model_curve
 from haulcli.pipeline.policy import COLLAPSED_RATIO, PARTNER
@@ -151,13 +154,26 @@ class _InView(matplotlib.ticker.Locator):
 
     def __init__(self, base: matplotlib.ticker.Locator):
         self.base = base
+        self._last: tuple = (None, None)  # (the view and the panel's size, the ticks)
 
     def set_axis(self, axis) -> None:
         super().set_axis(axis)
         self.base.set_axis(axis)
 
     def __call__(self):
-        return self._within(np.asarray(self.base(), dtype=float))
+        # The same ticks for the same view of a panel of the same size: asked again for
+        # each panel sharing the axis, and thrice a panel as it is drawn.
+        axis = self.axis
+        key = None
+        if axis is not None and getattr(axis, "axes", None) is not None:
+            box = axis.axes.bbox
+            key = (*axis.get_view_interval(), box.width, box.height)
+            if key == self._last[0]:
+                return self._last[1].copy()
+        locs = self._within(np.asarray(self.base(), dtype=float))
+        if key is not None:
+            self._last = (key, locs.copy())
+        return locs
 
     def tick_values(self, vmin, vmax):
         return self.base.tick_values(vmin, vmax)
@@ -173,7 +189,10 @@ class _InView(matplotlib.ticker.Locator):
         if axis is None or not locs.size:
             return locs
         low, high = sorted(axis.get_view_interval())
-        transform = axis.get_transform()
+        transform = getattr(axis, "get_transform", None)
+        if transform is None:  # a locator asked outside an axis: all of them
+            return locs
+        transform = transform()
         ends = transform.transform(np.array([low, high], dtype=float))
         with np.errstate(invalid="ignore", divide="ignore"):
             at = transform.transform(locs)
@@ -188,7 +207,7 @@ def _ticks_in_view(fig: Figure) -> None:
         for axis in (ax.xaxis, ax.yaxis):
             for ticker in (axis.major, axis.minor):
                 locator = ticker.locator
-                if isinstance(locator, _InView | matplotlib.ticker.NullLocator):
+                if locator is None or isinstance(locator, _InView | matplotlib.ticker.NullLocator):
                     continue
                 wrapped = _InView(locator)
                 wrapped.set_axis(axis)
@@ -249,7 +268,27 @@ def _figure(
 ):
     """A figure of ``rows`` × ``cols`` panels with fixed margins in inches (room for the
     title above and the legend below): a fixed layout, fast to draw and the same at any
-    data."""
+    data. Made once a process a layout, empty, and copied from then on (a copy of an
+    empty figure is made in a sixth of the time its panels take to set up)."""
+    key = (width, height, rows, cols, top, bottom, left, right, hspace, wspace,
+           tuple(sorted(share.items())))  # fmt: skip
+    blank = _BLANKS.get(key)
+    if blank is None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        empty, _ = _blank_figure(*key[:10], **share)
+        FigureCanvasAgg(empty).draw()  # its panels' ticks made once, kept in the copy
+        empty.set_canvas(FigureCanvasBase(empty))
+        blank = _BLANKS[key] = pickle.dumps(empty, protocol=pickle.HIGHEST_PROTOCOL)
+    fig = pickle.loads(blank)
+    return fig, np.array(fig.axes, dtype=object).reshape(rows, cols)
+
+
+#: Each layout's empty figure, pickled (:func:`_figure`).
+_BLANKS: dict[tuple, bytes] = {}
+
+
+def _blank_figure(width, height, rows, cols, top, bottom, left, right, hspace, wspace, **share):
     fig = Figure(figsize=(width, height))
     grid = fig.add_gridspec(
         rows,
@@ -1018,7 +1057,10 @@ def _verdict_text(policy: dict) -> str:
     if not policy.get("loads"):
         return "no loads: no verdict"
     checks = [
-        (policy["mean_percent"] <= 100, f"mean {policy['mean_percent']:.1f} % of target (≤ 100 %)"),
+        (
+            policy["mean_percent"] <= 100,
+            f"mean {percent_against(policy['mean_percent'])} % of target (≤ 100 %)",
+        ),
         (
             policy["over_110_share"] <= 0.10,
             f"{100 * policy['over_110_share']:.1f} % of loads over 110 % (≤ 10 %)",

@@ -32,13 +32,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / "bench_output"
 os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
-#: The haulcli before its figures were drawn with the cyclic garbage collector held off,
-#: their PNGs compressed at a fast zlib level and their log axes labelled in plain text.
-#: Measured on 2 busy CPUs (load 4-8), 4-cycle logs: 2.18 s a log before, 1.56 s after
-#: (0.72); by figure, drawn and saved, before/after: struts 0.33/0.33, tires 0.57/0.35
-#: (where the before's collections mostly fell), worst 0.14/0.13, stroke-deflection
-#: 0.26/0.25, cycles 0.20/0.20, rainflow 0.37/0.25.
-BEFORE = "609b8decdd606342caea46e22ab458b310e4c8b6"
+#: The haulcli before its figures were drawn with fewer panels and ticks (the tire
+#: figure's two columns, one line scaled, made one; ticks only where they show, at most six
+#: up a panel, an axis's ticks computed once for the panels sharing it), from each layout's
+#: empty figure made once a process and copied, and written as RGB PNGs at zlib level 1.
+#: Measured on 2 busy CPUs (load 4-9), 4-cycle logs, best of 4: 1.45 s a log before,
+#: 0.97 s after (0.67); by figure, drawn and saved, before/after: struts 0.33/0.24, tires
+#: 0.30/0.18, worst 0.11/0.09, stroke-deflection 0.21/0.15, cycles 0.17/0.13, rainflow
+#: 0.22/0.16. (The round before: 2.18 s a log to 1.56 s, from 609b8dec: the collector held
+#: off while drawing, PNG level 3, plain log labels, fewer minor ticks.)
+BEFORE = "b0a0555ae65e394179cc81c172d31e4a64c9306f"
 SCENARIOS = ("field", "leak", "overload", "off-centre")
 
 TIMED = r"""

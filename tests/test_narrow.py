@@ -82,7 +82,7 @@ def test_compare_shows_each_differing_key_whole(narrow, tmp_path):
     result = narrow("compare", a, b)
     assert result.exit_code == 1, result.output
     _lines_fit(result.stdout)
-    what = _column(result.stdout, 1)
+    what = _column(result.stdout, 0)  # the file's name heads its rows: no file column
     for key in keys:
         assert f"positions.RR.{key}" in what
     assert what.count("positions.RR.") == 3

@@ -164,9 +164,10 @@ class _InView(matplotlib.ticker.Locator):
         # The same ticks for the same view of a panel of the same size: asked again for
         # each panel sharing the axis, and thrice a panel as it is drawn.
         axis = self.axis
+        owner = getattr(axis, "axes", None)
         key = None
-        if axis is not None and getattr(axis, "axes", None) is not None:
-            box = axis.axes.bbox
+        if axis is not None and owner is not None:
+            box = owner.bbox
             key = (*axis.get_view_interval(), box.width, box.height)
             if key == self._last[0]:
                 return self._last[1].copy()

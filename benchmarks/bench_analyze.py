@@ -102,10 +102,16 @@ for batch in pq.ParquetFile(source).iter_batches(batch_size=1 << 16):
         bottom[p] += int((stroke < 0.025).sum())
 """
 
+# The console script's own entry (haulcli.__main__), as a user's ``haulcli`` runs it.
 ANALYZE = r"""
 import sys
-from haulcli.cli import app
-app(sys.argv[1:], standalone_mode=False)
+from haulcli.__main__ import main
+sys.argv[0] = "haulcli"
+try:
+    main()
+except SystemExit as done:
+    if done.code:
+        raise
 """
 
 # The same, printing the CPU time the fatigue tally took on its thread (the compiled
@@ -125,8 +131,13 @@ def timed(function):
 tally = fatigue.FatigueTally
 tally.add, tally.take = timed(tally.add), timed(tally.take)
 tally.prepare = staticmethod(timed(tally.prepare))
-from haulcli.cli import app
-app(sys.argv[1:], standalone_mode=False)
+from haulcli.__main__ import main
+sys.argv[0] = "haulcli"
+try:
+    main()
+except SystemExit as done:
+    if done.code:
+        raise
 print(json.dumps({"fatigue_cpu_s": spent[0], "cpu_s": time.process_time()}))
 """
 

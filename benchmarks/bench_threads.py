@@ -45,8 +45,13 @@ def timed(self):
         name = self.name.split("-.")[0]
         spent[name] = spent.get(name, 0.0) + time.thread_time()
 threading.Thread.run = timed
-from haulcli.cli import app
-app(sys.argv[1:], standalone_mode=False)
+from haulcli.__main__ import main
+sys.argv[0] = "haulcli"
+try:
+    main()
+except SystemExit as done:
+    if done.code:
+        raise
 spent["main"] = time.thread_time()
 print(json.dumps(spent))
 """

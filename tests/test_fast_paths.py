@@ -124,3 +124,24 @@ def test_every_series_finite_counts_as_the_general_path(seed, seconds, rate):
     for a, b in zip(fast, general, strict=True):
         assert a.shape == b.shape and a.dtype == b.dtype
         assert np.array_equal(a, b)
+
+
+def test_a_finished_command_leaves_its_objects_to_the_process_exit():
+    """Once the command has finished, the collector does not go over the loaded modules'
+    objects once more as the process ends (they are frozen); a thread other than the
+    main one changes nothing."""
+    import gc
+    import threading
+
+    from haulcli.cli import _guard
+
+    assert gc.get_freeze_count() == 0
+    worker = threading.Thread(target=_guard.finished, args=(0,))
+    worker.start()
+    worker.join()
+    assert gc.get_freeze_count() == 0
+    try:
+        _guard.finished(0)
+        assert gc.get_freeze_count() > 0
+    finally:
+        gc.unfreeze()

@@ -15,6 +15,7 @@ command's own exit code (:func:`finished`): its outputs are whole and its line s
 from __future__ import annotations
 
 import functools
+import gc
 import inspect
 import os
 import signal
@@ -195,6 +196,9 @@ def finished(code: int) -> None:
     and print its traceback."""
     if threading.current_thread() is not threading.main_thread():
         return
+    # What is left is freed with the process: the collector's last full pass over every
+    # object the loaded modules hold (a few tenths of a second at exit) is skipped.
+    gc.freeze()
 
     def quietly(_signum, _frame):
         for stream in (sys.stdout, sys.stderr):

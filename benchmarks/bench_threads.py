@@ -8,7 +8,10 @@ and runs ``haulcli analyze LOG --out DIR --quiet`` (with the per-second Parquet 
 set_cpu_count(1)``, ``set_io_thread_count(1)``), so it is one core's time. Prints each
 one's wall and CPU time, the speed-up (aim: 2 threads at least 1.6x faster than one),
 whether every output file of the two is the same, byte for byte, and the largest peak
-resident memory of the runs. Usage:
+resident memory of the runs. On a machine whose cores are busy with other work a
+speed-up cannot show, so the 2-thread run's CPU time is also given by thread (the main
+one, the tallies', the writer's; the rest is Arrow's own threads'), with the least time
+two free cores could take for it: its busiest thread's, or half its CPU time. Usage:
 ``python benchmarks/bench_threads.py [--seconds N] [--repeat N] [--work DIR] [--none]``.
 """
 

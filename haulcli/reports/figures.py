@@ -20,6 +20,7 @@ import functools
 import gc
 import io
 import math
+import pickle
 import threading
 from typing import TYPE_CHECKING, Any
 
@@ -28,6 +29,7 @@ import matplotlib.dates as mdates
 import matplotlib.style
 import matplotlib.ticker
 import numpy as np
+from matplotlib.backend_bases import FigureCanvasBase
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -152,13 +154,26 @@ class _InView(matplotlib.ticker.Locator):
 
     def __init__(self, base: matplotlib.ticker.Locator):
         self.base = base
+        self._last: tuple = (None, None)  # (the view and the panel's size, the ticks)
 
     def set_axis(self, axis) -> None:
         super().set_axis(axis)
         self.base.set_axis(axis)
 
     def __call__(self):
-        return self._within(np.asarray(self.base(), dtype=float))
+        # The same ticks for the same view of a panel of the same size: asked again for
+        # each panel sharing the axis, and thrice a panel as it is drawn.
+        axis = self.axis
+        key = None
+        if axis is not None and getattr(axis, "axes", None) is not None:
+            box = axis.axes.bbox
+            key = (*axis.get_view_interval(), box.width, box.height)
+            if key == self._last[0]:
+                return self._last[1].copy()
+        locs = self._within(np.asarray(self.base(), dtype=float))
+        if key is not None:
+            self._last = (key, locs.copy())
+        return locs
 
     def tick_values(self, vmin, vmax):
         return self.base.tick_values(vmin, vmax)
@@ -253,7 +268,27 @@ def _figure(
 ):
     """A figure of ``rows`` × ``cols`` panels with fixed margins in inches (room for the
     title above and the legend below): a fixed layout, fast to draw and the same at any
-    data."""
+    data. Made once a process a layout, empty, and copied from then on (a copy of an
+    empty figure is made in a sixth of the time its panels take to set up)."""
+    key = (width, height, rows, cols, top, bottom, left, right, hspace, wspace,
+           tuple(sorted(share.items())))  # fmt: skip
+    blank = _BLANKS.get(key)
+    if blank is None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        empty, _ = _blank_figure(*key[:10], **share)
+        FigureCanvasAgg(empty).draw()  # its panels' ticks made once, kept in the copy
+        empty.set_canvas(FigureCanvasBase(empty))
+        blank = _BLANKS[key] = pickle.dumps(empty, protocol=pickle.HIGHEST_PROTOCOL)
+    fig = pickle.loads(blank)
+    return fig, np.array(fig.axes, dtype=object).reshape(rows, cols)
+
+
+#: Each layout's empty figure, pickled (:func:`_figure`).
+_BLANKS: dict[tuple, bytes] = {}
+
+
+def _blank_figure(width, height, rows, cols, top, bottom, left, right, hspace, wspace, **share):
     fig = Figure(figsize=(width, height))
     grid = fig.add_gridspec(
         rows,

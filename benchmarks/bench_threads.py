@@ -8,7 +8,10 @@ and runs ``haulcli analyze LOG --out DIR --quiet`` (with the per-second Parquet 
 set_cpu_count(1)``, ``set_io_thread_count(1)``), so it is one core's time. Prints each
 one's wall and CPU time, the speed-up (aim: 2 threads at least 1.6x faster than one),
 whether every output file of the two is the same, byte for byte, and the largest peak
-resident memory of the runs. Usage:
+resident memory of the runs. On a machine whose cores are busy with other work a
+speed-up cannot show, so the 2-thread run's CPU time is also given by thread (the main
+one, the tallies', the writer's; the rest is Arrow's own threads'), with the least time
+two free cores could take for it: its busiest thread's, or half its CPU time. Usage:
 ``python benchmarks/bench_threads.py [--seconds N] [--repeat N] [--work DIR] [--none]``.
 """
 
@@ -45,8 +48,13 @@ def timed(self):
         name = self.name.split("-.")[0]
         spent[name] = spent.get(name, 0.0) + time.thread_time()
 threading.Thread.run = timed
-from haulcli.cli import app
-app(sys.argv[1:], standalone_mode=False)
+from haulcli.__main__ import main
+sys.argv[0] = "haulcli"
+try:
+    main()
+except SystemExit as done:
+    if done.code:
+        raise
 spent["main"] = time.thread_time()
 print(json.dumps(spent))
 """

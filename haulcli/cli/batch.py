@@ -58,7 +58,7 @@ from haulcli.cli._options import (
     reading,
     renamed,
 )
-from haulcli.contract import FleetOutputs, percent_against
+from haulcli.contract import FleetOutputs
 
 if TYPE_CHECKING:
     from haulcli.api import BatchPlan, BatchResult, LogResult, ReadOptions
@@ -241,6 +241,8 @@ def _policy_table(rows: list[dict]) -> Table:
         "verdict",
         title="10/10/20 payload policy",
     )
+    from haulcli.contract import percent_against  # the text rules load numpy: not for --help
+
     shown = rows if len(rows) <= TRUCKS_SHOWN + 1 else [*rows[:TRUCKS_SHOWN], rows[-1]]
     if len(shown) < len(rows):
         table.caption = (

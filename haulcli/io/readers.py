@@ -158,14 +158,7 @@ class LogReader:
         self._error: HaulError | None = None
         self._ahead = self._peek()
         if self._error is None and _newest_first(self._ahead, self._long is not None):
-            if self._long is None:
-                read = _oldest_first(self._ahead, self._converted, problems, self.columns["time"])
-                self._ahead, self._error = read
-            else:
-                frames = _oldest_first_frames(
-                    self._ahead, self._converted, problems, self.columns["time"]
-                )
-                self._ahead, self._converted = list(itertools.islice(frames, 1)), frames
+            _read_oldest_first(self)
         self.rate_hz = _rate_of(self._ahead, self._long is not None)
 
     def _fail(self, error: ReadError) -> NoReturn:
@@ -278,6 +271,19 @@ class LogReader:
         self._converted.close()
         assert self._source is not None  # open from a successful start on
         self._source.close()
+
+
+def _read_oldest_first(reader: LogReader) -> None:
+    """A log written newest first, its batches put oldest first (one warning)."""
+    time_column = reader.columns["time"]
+    if reader._long is None:
+        read = _oldest_first(reader._ahead, reader._converted, reader.problems, time_column)
+        reader._ahead, reader._error = read
+    else:
+        frames = _oldest_first_frames(
+            reader._ahead, reader._converted, reader.problems, time_column
+        )
+        reader._ahead, reader._converted = list(itertools.islice(frames, 1)), frames
 
 
 def _pivoted(reader: LogReader, frames) -> Iterator[Chunk]:

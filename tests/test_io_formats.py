@@ -152,3 +152,25 @@ def test_no_circle_among_the_modules_of_io():
 
     circled = sorted(m for m in modules if reaches(m, m))
     assert circled == [], circled
+
+
+def test_a_long_parquet_log_is_read_without_holding_the_row_groups_read(tmp_path):
+    """The Parquet reader holds a batch or two, not every row group read so far (a
+    pre-buffering reader keeps each until it is closed: memory growing with the log)."""
+    import numpy as np
+
+    rng = np.random.default_rng(7)
+    n, group = 200_000, 10_000  # 20 row groups, about 8 MB of doubles
+    columns = {name: rng.uniform(4000.0, 9000.0, n) for name in ("LF", "RF", "LR", "RR")}
+    stamps = pa.array(np.arange(n) * 1_000_000, pa.timestamp("us", tz="UTC"))
+    path = tmp_path / "long.parquet"
+    pq.write_table(pa.table({"time": stamps, **columns}), path, row_group_size=group)
+    log = ParquetFile(path)
+    start = pa.total_allocated_bytes()
+    held = 0
+    for batch in log.batches(["time", *columns], batch_rows=group):
+        held = max(held, pa.total_allocated_bytes() - start)
+        del batch
+    log.close()
+    whole = path.stat().st_size
+    assert held < whole / 4, f"{held} bytes held reading a {whole}-byte file"

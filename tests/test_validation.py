@@ -263,3 +263,18 @@ def test_a_newest_first_log_is_said_to_run_backwards():
     (stop,) = [p for p in problems.listed if p.kind == "mostly-bad"]
     assert "the log runs backwards, newest first, 99 of 100 lines" in stop.message
     assert "sort it by time" in stop.message
+
+
+def test_the_unit_checks_sample_holds_its_own_rows_not_the_chunks():
+    """The bounded sample of pressures the unit checks keep is its rows alone, not a view
+    holding each sampled chunk's whole array (memory a few chunks' worth larger)."""
+    from haulcli.io.unit_check import UNIT_SAMPLE_ROWS, PressureTally
+
+    tally = PressureTally()
+    n = 4 * UNIT_SAMPLE_ROWS
+    values = np.linspace(3000.0, 9000.0, n)
+    every = np.ones(n, bool)
+    tally.add("LF", values, every, every)
+    (sample,) = tally.positive_values["LF"]
+    assert len(sample) == UNIT_SAMPLE_ROWS
+    assert sample.base is None or sample.base.nbytes <= sample.nbytes

@@ -103,7 +103,8 @@ class PressureTally:
         positive = keep & (values > 0)
         self.below_floor[position] += int((values[positive] < UNIT_FLOOR_KPA).sum())
         if len(self.positive_values[position]) < UNIT_SAMPLE_CHUNKS:
-            self.positive_values[position].append(values[positive][:UNIT_SAMPLE_ROWS])
+            # A copy: a view would hold the chunk's whole array.
+            self.positive_values[position].append(values[positive][:UNIT_SAMPLE_ROWS].copy())
         self.samples[position] += int(positive.sum())
         self.dropped[position] += int(keep.sum() - valid.sum())
 

@@ -52,7 +52,9 @@ class ParquetFile:
     def __init__(self, path: Path):
         self.header_units: dict[str, str] = {}
         try:
-            self._file = pq.ParquetFile(path)
+            # Not pre-buffered: a pre-buffering reader keeps every row group it has read
+            # until it is closed, so its memory would grow with the log's length.
+            self._file = pq.ParquetFile(path, pre_buffer=False)
         except (pa.ArrowException, OSError, UnicodeError) as exc:  # a name's bytes cut
             raise ReadError(
                 "unreadable", f"not a readable Parquet file: {_parquet_why(exc)}"

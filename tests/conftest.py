@@ -108,7 +108,20 @@ def dask_scheduler():
     docs/scaling.md starts one) kept for the whole test run, for the tests that run a
     batch on a cluster given by ``--scheduler``."""
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-    ) as cluster:
+    import dask
+
+    # It waits most of the run between the tests that use it: its processes look up from
+    # waiting every second, not 50 times a second (the event loop's tick, the workers'
+    # memory monitor), and sample no profile (about 0.1 CPU second a second idle, 0.03
+    # so: dask's defaults are what test_batch.py's own cluster of docs/scaling.md has).
+    quiet = {
+        "distributed.admin.tick.interval": "1s",
+        "distributed.worker.memory.monitor-interval": "1s",
+        "distributed.worker.profile.enabled": False,
+    }
+    with dask.config.set(quiet):  # read as it starts (the other tests' clusters: defaults)
+        cluster = distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+    with cluster:
         yield cluster.scheduler_address

@@ -17,7 +17,13 @@ year already there costs the re-run: the up-to-date check of every log and the f
 tables made incrementally), the fleet files the re-run wrote (partitions of
 ``fleet/cycles.parquet/`` among them, against those there are), and the peak resident
 memory of each run's largest process. Usage: ``python benchmarks/bench_fleet_year.py
-[--trucks T] [--days D] [--seconds S] [--jobs J]``.
+[--trucks T] [--days D] [--seconds S] [--jobs J] [--again]``.
+
+Measured (2-CPU machine, shared, load 6-14): ``--trucks 100 --days 60 --seconds 300
+--jobs 2``, 6,000 logs: first batch 1,051 s, peak 1,620 MB (the fleet tables from
+scratch); then with ``--again`` the re-run with one more day (100 new logs) 16.9 s, peak
+325 MB, against 11.6 s for the 100 new logs alone: the new logs + 5.3 s, 100 of 300
+partitions written (docs/scaling.md, "Measured: a fleet-year that grows by a day").
 """
 
 from __future__ import annotations
@@ -150,8 +156,11 @@ def main() -> None:
         f"({rerun[0] / cost[0]:.2f}x their cost alone)"
     )
     trucks = [p for p in wrote if p.parent.name == "trucks"]  # the cache's file a truck
-    others = {p.name for p in wrote} - {"part-0.parquet"} - {p.name for p in trucks}
-    rest = ", ".join(sorted(others)) + f" and {len(trucks)} trucks' cache files"
+    health = [p for p in wrote if p.parent.name == "health"]  # its strut-health columns
+    others = {p.name for p in wrote} - {"part-0.parquet"} - {p.name for p in trucks + health}
+    rest = ", ".join(sorted(others)) + (
+        f" and {len(trucks)} trucks' cache files and {len(health)} health files"
+    )
     print(
         f"fleet files written by the re-run: {len(wrote)} (partitions: {len(wrote_parts)} "
         f"of {len(parts_now)}; the rest: {rest})"

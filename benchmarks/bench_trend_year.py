@@ -5,7 +5,7 @@ of 1 Hz seconds (:mod:`haulcli.synth.cycles`, haul cycles, payload and ground sp
 summarised as a trend export (:func:`haulcli.synth.cycles.to_trend`), repeated day after
 day with its times moved, plus two parameters haulcli does not read (``Engine Load`` and
 ``Actual Gear``), as a VIMS export has them: 8 rows a minute, 4.2 million rows and about
-190 MB of CSV for a year, kept in ``bench_output/trend_year_<D>d.csv``. Then ``haulcli
+300 MB of CSV for a year, kept in ``bench_output/trend_year_<D>d.csv``. Then ``haulcli
 check`` of it (the export read, and screened) and ``haulcli analyze --seconds none``,
 each in a process of its own, timed, with its peak resident memory (``ru_maxrss``).
 
@@ -15,8 +15,11 @@ before, the whole file's text was held as Arrow strings (about 1.7 GB for a year
 
 Usage: ``python benchmarks/bench_trend_year.py [--days D] [--interval S]``.
 
-Measured (2-CPU machine, shared, load ~2.5; 365 days, 60 s; the export 525,600
-intervals, 4,204,800 rows, 193 MB): see the table at the end of docs/scaling.md.
+Measured (2-CPU machine, shared, load 5-14; 365 days of 60 s intervals: 525,600
+intervals, 4,204,800 rows, 297 MB of CSV): ``haulcli check`` peaked at 695 MB (1,285 MB
+before), ``haulcli analyze --seconds none`` at 1,370 MB (1,886-1,916 MB before; the
+interval pipeline holds a year's quantities whole). The outputs are the whole-file
+read's, byte for byte. See docs/scaling.md, "A year's trend export in bounded memory".
 """
 
 from __future__ import annotations

@@ -193,4 +193,5 @@ def text(results: list[LogResult], jobs: list[Job]) -> str:
         "schema_version": contract.SCHEMA_VERSION,
         "logs": dict(sorted(entries(results, jobs).items())),
     }
+    _FOUND.clear()  # the batch is written: what its checks found is of no later one
     return json.dumps(data, separators=(",", ":")) + "\n"

@@ -6,8 +6,7 @@ whether a log was analyzed now or skipped as up to date.
 
 Each log's summary (a few kilobytes, whatever its length) gives its row of ``logs.csv``;
 its cycles are read, a truck's logs at a time, from their ``<stem>.cycles.parquet`` files
-as one Arrow dataset (:mod:`pyarrow.dataset`: the files read and decoded on Arrow's
-threads), and every table is made from those Arrow columns.
+(a file at a time, :class:`_Stream`), and every table is made from those Arrow columns.
 
 On a re-run only the logs whose outputs changed are read: ``<out>/fleet/cache/`` keeps
 each truck's and each log's piece of the tables (:class:`_Cache`), the last
@@ -953,13 +952,12 @@ def _kept_entry(entry: dict) -> dict:
     return kept | {"has_cycles": entry["cycles"] is not None}
 
 
-# -- a truck's cycles, one Arrow dataset of its logs' cycles files --------------------------
+# -- a truck's cycles, read from its logs' cycles files -------------------------------------
 
 
 class FleetCycles:
-    """Every log's ``<stem>.cycles.parquet`` of a fleet, read as one Arrow dataset per
-    time kind (:mod:`pyarrow.dataset`: files opened, read and decoded ahead on Arrow's
-    threads while the tables are made) and handed out a truck at a time, so the memory
+    """Every log's ``<stem>.cycles.parquet`` of a fleet, read a file at a time in its time
+    kind's schema (:class:`_Stream`) and handed out a truck at a time, so the memory
     needed is one truck's new cycles, whatever the fleet.
 
     Parameters
@@ -1010,36 +1008,23 @@ class FleetCycles:
 
 
 class _Stream:
-    """The batches of a dataset of cycles files of one time kind, in the files' order,
-    taken a file at a time (:meth:`take`)."""
+    """The cycles files of one time kind, each read whole when it is taken (:meth:`take`),
+    in its kind's schema. Not one Arrow dataset of them all, scanned ahead: a dataset's
+    scan keeps some 0.2 MB a small file that it never gives back, even once the dataset is
+    gone (measured: 215 MB after 1,000 day logs' cycles files; 1.3 GB for a fleet of
+    6,000 logs), where reading each file alone takes as long and keeps nothing."""
 
     def __init__(self, files: list[str], kind: str):
-        import pyarrow.dataset as ds
-
-        dataset = ds.dataset(files, schema=contract.cycles_schema(kind), format="parquet")
-        self.schema = dataset.schema
-        self._order = {path: i for i, path in enumerate(dataset.files)}
-        self._batches = dataset.scanner(use_threads=True).scan_batches()
-        self._ahead = None  # a batch read ahead, of the next file
+        self.schema = contract.cycles_schema(kind)
+        self._files = set(files)
 
     def take(self, path: str):
-        """The cycles of the file at ``path`` (the next in the dataset's order) as a
-        table; the files before it not taken are passed over."""
-        import pyarrow as pa
+        """The cycles of the file at ``path`` (one of the files) as a table."""
+        import pyarrow.parquet as pq
 
-        found, wanted = [], self._order[path]
-        while True:
-            if self._ahead is None:
-                self._ahead = next(self._batches, None)
-                if self._ahead is None:
-                    break
-            at = self._order[self._ahead.fragment.path]
-            if at > wanted:  # the next file's: this one is done
-                break
-            if at == wanted:
-                found.append(self._ahead.record_batch)
-            self._ahead = None  # taken, or of a file before it not asked for
-        return pa.Table.from_batches(found, self.schema)
+        if path not in self._files:
+            raise KeyError(path)
+        return pq.read_table(path, schema=self.schema)
 
 
 def _keyed(table, logs: list[tuple[str, int]], tid: str, timed: bool):

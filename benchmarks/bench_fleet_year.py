@@ -23,8 +23,9 @@ Measured (2-CPU machine, shared, load 6-14): ``--trucks 100 --days 60 --seconds 
 --jobs 2``, 6,000 logs: first batch 1,051 s, peak 1,620 MB (the fleet tables from
 scratch, which read the cycles files as one Arrow dataset; read a file at a time since,
 282 MB measured alone); then with ``--again`` the re-run with one more day (100 new
-logs) 16.9 s, peak 325 MB, against 11.6 s for the 100 new logs alone: the new logs +
-5.3 s, 100 of 300 partitions written (docs/scaling.md, "Measured: a fleet-year that
+logs) 16.9 s and 19.1 s (two runs), peak 325 and 291 MB, against 11.6 s and 14.7 s
+for the 100 new logs alone: the new logs + 5.3 s and + 4.4 s, 100 of 300 partitions
+written (docs/scaling.md, "Measured: a fleet-year that
 grows by a day").
 """
 

@@ -13,6 +13,7 @@ another. ``batch --retry-failed`` tries every such log again."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -45,6 +46,14 @@ def remembered(job: Job, logs: dict[str, dict]) -> dict | None:
     if not isinstance(found, dict) or found.get("options") != memo(job)["options"]:
         return None
     return {"options": found["options"], "content_hash": found.get("content_hash")}
+
+
+def marked(jobs: list[Job], logs: dict[str, dict]) -> list[Job]:
+    """``jobs``, each whose log the data stopped last time given that failure
+    (:attr:`Job.failed`)."""
+    if not logs:
+        return jobs
+    return [dataclasses.replace(job, failed=remembered(job, logs)) for job in jobs]
 
 
 def entries(results: list[LogResult], jobs: list[Job]) -> dict[str, dict]:

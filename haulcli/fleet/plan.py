@@ -167,22 +167,12 @@ class Batch:
                     retry_failed=self.retry_failed,
                 )
             )
-        remembered = failed.load(self.fleet_folder / CACHE_FOLDER)
-        if remembered:  # the logs the data stopped last time, by what they were tried with
-            jobs = [
-                dataclasses.replace(job, failed=failed.remembered(job, remembered)) for job in jobs
-            ]
+        # the logs the data stopped last time, by what they were tried with
+        jobs = failed.marked(jobs, failed.load(self.fleet_folder / CACHE_FOLDER))
         if not self.force:  # the logs up to date last time, by the stamps of their files
-            known = self.verified
-            if known is None:
-                known = self.verified = verified.load(self.fleet_folder / CACHE_FOLDER)
-            if known:
-                digest = verified.Options()
-                jobs = [
-                    job if (entry := verified.remembered(job, known, digest)) is None
-                    else dataclasses.replace(job, verified=entry)
-                    for job in jobs
-                ]  # fmt: skip
+            if self.verified is None:
+                self.verified = verified.load(self.fleet_folder / CACHE_FOLDER)
+            jobs = verified.marked(jobs, self.verified)
         return jobs
 
     def record(self) -> dict:

@@ -18,6 +18,7 @@ checked in full. The whole file is under the haulcli version that wrote it."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -48,7 +49,7 @@ def load(cache: Path) -> dict[str, dict]:
     return logs if isinstance(logs, dict) else {}
 
 
-class Options:
+class OptionsDigest:
     """The digest of the options a job's outputs depend on, made once for the jobs that
     share them (a batch's jobs share their parameters, read and analysis options)."""
 
@@ -81,7 +82,7 @@ class Options:
         return self._made[key][0]
 
 
-def remembered(job: Job, logs: dict[str, dict], options: Options) -> dict | None:
+def remembered(job: Job, logs: dict[str, dict], options: OptionsDigest) -> dict | None:
     """The entry of ``job``'s log (as :attr:`Job.verified` holds it), if the last batch
     remembers it under these options."""
     found = logs.get(job.log)
@@ -90,6 +91,19 @@ def remembered(job: Job, logs: dict[str, dict], options: Options) -> dict | None
     if found.get("input") != job.path or found.get("folder") != job.folder:
         return None
     return found
+
+
+def marked(jobs: list[Job], logs: dict[str, dict]) -> list[Job]:
+    """``jobs``, each whose log the last batch remembers up to date given its entry
+    (:attr:`Job.verified`)."""
+    if not logs:
+        return jobs
+    digest = OptionsDigest()
+    return [
+        job if (entry := remembered(job, logs, digest)) is None
+        else dataclasses.replace(job, verified=entry)
+        for job in jobs
+    ]  # fmt: skip
 
 
 def one_machine(logs: dict[str, dict]):
@@ -151,7 +165,7 @@ def entries(results: list[LogResult], jobs: list[Job]) -> dict[str, dict]:
     of its input, summary and the outputs its summary records. A log found up to date
     by its stamps keeps its entry; the others' summaries are read for their outputs."""
     logs = {}
-    options = Options()
+    options = OptionsDigest()
     for result, job in zip(results, jobs, strict=True):
         if result.status not in ("ok", "skipped"):
             continue

@@ -194,6 +194,8 @@ class FleetOutputs:
     ROAD_GEOJSON = "road.geojson"
     ROAD_CSV = "road.csv"
     ROADS_GEOJSON = "roads.geojson"
+    #: The folder of what the fleet tables keep between runs (never a log).
+    CACHE = "cache"
     #: The fleet tables, in the order they are listed.
     TABLES = (CYCLES, LOGS, POLICY, STRUTS, DAMAGE, SUMMARY)
     #: The road files.

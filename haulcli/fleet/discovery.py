@@ -44,8 +44,13 @@ def _is_log(path: Path) -> bool:
 
 def _is_fleet_table(path: Path) -> bool:
     """Whether a file is a fleet table of a batch (another run's ``--out`` below a folder),
-    or a partition of its cycles (``fleet/cycles/truck=*/month=*/*.parquet``)."""
+    a partition of its cycles (``fleet/cycles/truck=*/month=*/*.parquet``) or a file of
+    its cache (``fleet/cache/...``)."""
     parts = path.parents
+    for cache, fleet in zip(parts, parts[1:], strict=False):
+        if cache.name == FleetOutputs.CACHE and fleet.name == FLEET_FOLDER:
+            if FleetOutputs(fleet).summary.is_file():
+                return True
     if len(parts) > 3 and parts[2].name == FleetOutputs.CYCLES:
         truck, month, fleet = parts[1].name, parts[0].name, parts[3]
         if truck.startswith("truck=") and month.startswith("month="):

@@ -46,7 +46,7 @@ FLEET_SCHEMA_VERSION = 6
 #: The folder below the fleet folder that keeps the pieces of the fleet tables between
 #: runs (each truck's rows, each log's row and where its cycles are in ``cycles.parquet``),
 #: so that a re-run reads again only the logs whose outputs changed (:class:`_Cache`).
-CACHE_FOLDER = "cache"
+CACHE_FOLDER = FleetOutputs.CACHE
 #: Bumped whenever what the cache keeps changes: a cache of another version is not used.
 CACHE_VERSION = 4  # 2: a truck whose every log failed has no policy or strut rows;
 # 3: the cycles partitioned by truck and month; 4: each truck's health columns in a file

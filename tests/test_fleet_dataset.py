@@ -118,7 +118,7 @@ def test_the_logs_table_has_each_log_s_loads(ran):
         assert rows[log]["total_payload_t"] == pytest.approx(loads.sum(), rel=0, abs=0.005)
 
 
-def test_a_stream_passes_over_a_file_not_asked_for(tmp_path):
+def test_the_cycles_files_are_each_read_whole_when_taken_in_any_order(tmp_path):
     files = []
     for k in range(3):
         path = tmp_path / f"{k}.cycles.parquet"
@@ -130,6 +130,9 @@ def test_a_stream_passes_over_a_file_not_asked_for(tmp_path):
         pq.write_table(pa.Table.from_arrays(arrays, schema=table.schema), path)
         files.append(str(path))
     stream = fleet_tables._Stream(files, "seconds")
-    assert stream.take(files[1]).column("cycle").to_pylist() == [1, 1]  # the first passed over
     assert stream.take(files[2]).column("cycle").to_pylist() == [2, 2]
-    assert stream.take(files[2]).num_rows == 0  # nothing more
+    assert stream.take(files[1]).column("cycle").to_pylist() == [1, 1]  # back: read alone
+    assert stream.take(files[2]).column("cycle").to_pylist() == [2, 2]  # again: the same
+    assert stream.take(files[0]).schema == contract.cycles_schema("seconds")  # its kind's
+    with pytest.raises(KeyError):
+        stream.take(str(tmp_path / "other.cycles.parquet"))  # only the files it was given

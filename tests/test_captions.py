@@ -56,14 +56,17 @@ def drawn(batch):
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_the_strut_figure_gives_each_position_s_bottoming_seconds(drawn, scenario):
     """Each stroke panel says how many seconds its strut spent below the threshold: the
-    per-second table's count of them, on the panel of that position."""
+    per-second table's count of them, on the panel of that position (one panel a
+    position, its stroke on the right axis: the stroke is the gas law of the pressure)."""
     figures, table = drawn[scenario]
     fig = figures["struts"]
+    assert len(fig.axes) == len(POSITIONS)
     for k, position in enumerate(POSITIONS):
         seconds = int(table.loc[table["position"] == position, "bottoming_out"].sum())
-        panel = fig.axes[2 * k + 1]
+        panel = fig.axes[k]
         said = panel.get_title(loc="right")
-        assert position in panel.get_ylabel() and "stroke" in panel.get_ylabel()
+        (stroke,) = panel.child_axes  # the right axis: the stroke at the pressure
+        assert position in stroke.get_ylabel() and "stroke" in stroke.get_ylabel()
         assert said == (f"{seconds} s bottoming" if seconds else "no bottoming"), position
     total = int(table["bottoming_out"].sum())
     assert f"bottoming ({total} s)" in _text(fig)

@@ -210,7 +210,7 @@ def log_figures(
     made = {}
     if env is not None and not env.empty:
         env = env.with_meta(**meta)
-        made["struts"] = figures.struts(env)
+        made["struts"] = figures.struts(env, truck)
         per_g = rated / truck.tire.radial_stiffness if rated else None
         made["tires"] = figures.tires(env, rated, per_g)
         if env.oilsand:

@@ -493,12 +493,21 @@ def _no_data(ax, text: str) -> None:
 
 
 @_styled
-def struts(env) -> Figure:
+def struts(env, truck=None) -> Figure:
     """Strut pressure and available stroke of each position over the log: min–max bands
-    and means, the bottoming threshold, and the bins with bottoming seconds marked."""
+    and means, the bottoming threshold, and the bins with bottoming seconds marked.
+
+    With ``truck`` (the log's own gas charge) and the envelopes' stroke the gas law of
+    their pressure over the whole log (:func:`_gas_laws`), one panel a position: the
+    stroke is then one monotonic function of the pressure, so the pressure band reads as
+    the stroke band on the right axis (the highest pressure is the smallest stroke).
+    Otherwise (no truck, no gas law, a stroke that is not that one function) a column of
+    pressure and one of stroke."""
+    laws = _gas_laws(env, truck)
+    if laws is not None:
+        return _struts_one_scale(env, laws)
     fig, axes = _figure(10.5, 9.5, 4, 2, top=0.95, bottom=1.05, hspace=0.45, sharex=True)
     clock = _Clock(env.time_kind, env.first, env.last)
-    total = int(env.bottoming.sum())
     for k, p in enumerate(POSITIONS):
         ax_p, ax_s = axes[k]
         if env.empty or not env.samples[:, k].any():
@@ -508,22 +517,7 @@ def struts(env) -> Figure:
         _band(ax_p, clock, env, "pressure_kpa", k, scale=1e-3)
         _band(ax_s, clock, env, "stroke_m", k)
         ax_s.axhline(env.threshold_m, color=ALARM, ls="--", lw=1.0)
-        hit = env.bottoming[:, k] > 0
-        if hit.any():
-            centre = env.start[hit] + env.width_s / 2.0
-            ax_s.plot(
-                clock.x(centre),
-                env.stats["stroke_m"]["min"][hit, k],
-                ls="none",
-                marker="v",
-                ms=5,
-                color=ALARM,
-            )
-            seconds = int(env.bottoming[:, k].sum())
-            note = f"{seconds} s bottoming"
-        else:
-            note = "no bottoming"
-        ax_s.set_title(note, loc="right", fontsize=8, color=ALARM if hit.any() else "0.3")
+        _bottoming_marks(ax_s, clock, env, k, env.stats["stroke_m"]["min"][:, k])
         ax_p.set_ylabel(f"{p} pressure [MPa]")
         ax_s.set_ylabel(f"{p} stroke [m]")
         ax_s.set_ylim(bottom=0)
@@ -532,6 +526,25 @@ def struts(env) -> Figure:
     for ax in axes[-1]:
         clock.axis(ax)
     _title(fig, "Strut pressure and available stroke", env)
+    _struts_legend(fig, env)
+    return fig
+
+
+def _bottoming_marks(ax, clock, env, k: int, edge) -> None:
+    """The bins with bottoming seconds marked on ``edge`` (the bins' smallest stroke, or
+    their highest pressure), and the panel's count of them on its right."""
+    hit = env.bottoming[:, k] > 0
+    if hit.any():
+        centre = env.start[hit] + env.width_s / 2.0
+        ax.plot(clock.x(centre), edge[hit], ls="none", marker="v", ms=5, color=ALARM)
+        note = f"{int(env.bottoming[:, k].sum())} s bottoming"
+    else:
+        note = "no bottoming"
+    ax.set_title(note, loc="right", fontsize=8, color=ALARM if hit.any() else "0.3")
+
+
+def _struts_legend(fig: Figure, env) -> None:
+    total = int(env.bottoming.sum())
     handles = _position_handles() + [
         Line2D([], [], color=ALARM, ls="--", label=f"bottoming threshold {env.threshold_m:g} m"),
         Line2D(
@@ -545,6 +558,146 @@ def struts(env) -> Figure:
         _WORST_HANDLE,
     ]
     _legend(fig, handles, ncols=3)
+
+
+class _GasLaw:
+    """A strut's available stroke [m] at a pressure [MPa], thesis [3.3]
+    (:func:`haulcli.models.suspension.available_stroke`), as a secondary axis's
+    conversion; ``inverse``: the pressure at a stroke. A class, so a figure pickles."""
+
+    def __init__(self, strut, inverse: bool = False):
+        self.reference_mpa = strut.reference_pressure_kpa * 1e-3
+        self.reference_m = strut.reference_stroke_m
+        self.gamma = strut.gamma
+        self.full_m = strut.full_extension_stroke_m
+        self.inverse = inverse
+
+    def __call__(self, x):
+        x = np.asarray(x, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            if self.inverse:  # the pressure at a stroke; past full extension, the stop's
+                s = np.maximum(x, 1e-6)
+                if self.full_m is not None:
+                    s = np.minimum(s, self.full_m)
+                return self.reference_mpa * (self.reference_m / s) ** self.gamma
+            stroke = self.reference_m * (self.reference_mpa / np.maximum(x, 1e-6)) ** (
+                1 / self.gamma
+            )
+            return stroke if self.full_m is None else np.minimum(stroke, self.full_m)
+
+    def of(self) -> _GasLaw:
+        twin = _GasLaw.__new__(_GasLaw)
+        twin.__dict__.update(self.__dict__, inverse=not self.inverse)
+        return twin
+
+
+def _gas_laws(env, truck) -> dict | None:
+    """Each position's gas law (:class:`_GasLaw`) when the envelopes' stroke is that one
+    function of their pressure in every bin of the log: each bin's smallest stroke the
+    stroke at its highest pressure and its largest the one at its lowest (to 1e-6 of the
+    stroke). None without a truck, for a truck without a gas law (its stroke is NaN), or
+    when a bin's stroke is not the truck's gas law of its pressure (a charge other than
+    the one given)."""
+    if truck is None or not getattr(truck, "gas_law", False) or env.empty:
+        return None
+    from haulcli.models import suspension
+
+    laws = {}
+    pressure, stroke = env.stats["pressure_kpa"], env.stats["stroke_m"]
+    for k, p in enumerate(POSITIONS):
+        strut = truck.strut(p)
+        for high, low in (("max", "min"), ("min", "max")):
+            given = pressure[high][:, k]
+            drawn = stroke[low][:, k]
+            expected = suspension.available_stroke(
+                given,
+                strut.reference_pressure_kpa,
+                strut.reference_stroke_m,
+                strut.gamma,
+                strut.full_extension_stroke_m,
+            )
+            both = np.isfinite(expected) & np.isfinite(drawn)
+            if (np.isfinite(drawn) & ~both).any():
+                return None
+            if not np.allclose(drawn[both], expected[both], rtol=1e-6, atol=1e-9):
+                return None
+        laws[p] = _GasLaw(strut)
+    return laws
+
+
+def _stroke_ticks(ax, right, law: _GasLaw, count: int = 6, apart: float = 0.07) -> None:
+    """Round strokes on the right axis of a pressure panel, at most ``count``, spread
+    over the panel's height (the nearest round stroke to each of ``count`` heights
+    evenly apart) and at least ``apart`` of it from each other: the gas law crowds the
+    large strokes into the low pressures, where the round values of a linear locator
+    would overlap each other and leave the high pressures without one."""
+    bottom, top = ax.get_ylim()
+    low, high = sorted((float(law(top)), float(law(bottom))))
+    strokes = matplotlib.ticker.MaxNLocator(nbins=30, steps=Y_STEPS).tick_values(low, high)
+    if law.full_m is not None:
+        strokes = strokes[strokes <= law.full_m]
+    places = law.of()(strokes)
+    inside = (places >= bottom) & (places <= top)
+    strokes, places = strokes[inside], places[inside]
+    kept: list[float] = []
+    at: list[float] = []
+    for height in np.linspace(top, bottom, count):
+        if not strokes.size:
+            break
+        i = int(np.argmin(np.abs(places - height)))
+        if any(abs(places[i] - other) < apart * (top - bottom) for other in at):
+            continue
+        kept.append(float(strokes[i]))
+        at.append(float(places[i]))
+    right.set_yticks(sorted(kept))
+
+
+def _struts_one_scale(env, laws: dict) -> Figure:
+    """:func:`struts` on one scale a position: the pressure band, the stroke on the
+    right axis through the strut's gas law."""
+    fig, axes = _figure(
+        10.5, 7.4, 2, 2, top=0.95, bottom=1.05, right=0.75, hspace=0.3, wspace=0.42,
+        sharex=True,
+    )  # fmt: skip
+    clock = _Clock(env.time_kind, env.first, env.last)
+    rights = []
+    for k, p in enumerate(POSITIONS):
+        ax = axes.flat[k]
+        ax.set_title(f"{p} {NAMES[p]}", loc="left")
+        ax.set_ylabel(f"{p} pressure [MPa]")
+        law = laws[p]
+        right = ax.secondary_yaxis("right", functions=(law, law.of()))
+        right.set_ylabel(f"{p} stroke [m]")
+        rights.append(right)
+        if env.empty or not env.samples[:, k].any():
+            _no_data(ax, f"{p}: no usable seconds")
+            ax.set_title("no bottoming", loc="right", fontsize=8, color="0.3")
+            continue
+        _band(ax, clock, env, "pressure_kpa", k, scale=1e-3)
+        _bottoming_marks(ax, clock, env, k, env.stats["pressure_kpa"]["max"][:, k] * 1e-3)
+        _room_for_marks(ax)
+        at = float(law.of()(env.threshold_m))  # the pressure at the threshold [MPa]
+        bottom, top = ax.get_ylim()
+        if at <= top + 0.5 * (top - bottom):  # near enough to draw without losing the band
+            ax.axhline(at, color=ALARM, ls="--", lw=1.0)
+            ax.set_ylim(top=max(top, at + 0.04 * (at - bottom)))
+        else:
+            ax.text(
+                0.01, 0.97, f"threshold: {at:.3g} MPa, above", transform=ax.transAxes,
+                ha="left", va="top", fontsize=7, color=ALARM,
+            )  # fmt: skip
+    for ax, right in zip(axes.flat, rights, strict=True):
+        _stroke_ticks(ax, right, laws[right.get_ylabel().split()[0]])
+    for ax in axes[-1]:
+        clock.axis(ax)
+    _title(
+        fig,
+        "Strut pressure and available stroke",
+        env,
+        note=f"{_resolution(env.width_s)} · right axis: the stroke at the pressure, from "
+        "the strut's gas law (the highest pressure is the smallest stroke)",
+    )
+    _struts_legend(fig, env)
     return fig
 
 

@@ -3,6 +3,9 @@ drawn from envelopes at any log length; the same bytes on every run."""
 
 from __future__ import annotations
 
+import dataclasses
+import types
+
 import matplotlib as mpl
 import matplotlib.dates as mdates
 import numpy as np
@@ -72,6 +75,61 @@ def test_struts_panels_labels_threshold_and_time_axis(env):
     marks = [line for line in axes[3, 1].get_lines() if line.get_marker() == "v"]
     assert len(marks) == 1 and len(marks[0].get_xdata()) == 1  # the RR pothole's bin
     assert "1 s bottoming" in text and "no bottoming" in text  # RR hit, the others not
+
+
+def test_struts_on_one_scale_when_the_stroke_is_the_gas_law_of_the_pressure(env):
+    """Given the truck whose gas law made the stroke, one panel a position: the pressure
+    band, the stroke on the right axis through that law (each tick's stroke is the gas
+    law's at the tick's pressure), the bottoming marks at the bins' highest pressure and
+    the threshold at its pressure where it is near the band, named where it is not."""
+    fig = figures.struts(env, TRUCK)
+    assert len(fig.axes) == 4
+    for k, p in enumerate(POSITIONS):
+        ax = fig.axes[k]
+        (right,) = ax.child_axes
+        assert ax.get_ylabel() == f"{p} pressure [MPa]"
+        assert right.get_ylabel() == f"{p} stroke [m]"
+        strut = TRUCK.strut(p)
+        ticks = np.asarray(right.get_yticks(), float)
+        assert 3 <= len(ticks) <= 6
+        at = figures._GasLaw(strut).of()(ticks) * 1e3  # each tick's pressure [kPa]
+        bottom, top = ax.get_ylim()
+        assert ((at >= bottom * 1e3) & (at <= top * 1e3)).all()
+        stroke = chain.rigid_ground(at, strut, TRUCK)["stroke_m"]
+        np.testing.assert_allclose(stroke, ticks, rtol=1e-9)
+        # the pressure at the threshold, S_a = S_u (P_u / P)^(1/γ) solved for P [MPa]
+        ratio = strut.reference_stroke_m / TRUCK.bottoming_threshold_m
+        threshold = strut.reference_pressure_kpa * ratio**strut.gamma * 1e-3
+        lines = _hlines(ax, threshold)
+        texts = [t.get_text() for t in ax.texts if "threshold" in t.get_text()]
+        if threshold <= top:
+            assert len(lines) == 1 and not texts
+        else:
+            assert not lines and texts == [f"threshold: {threshold:.3g} MPa, above"]
+    marks = [line for line in fig.axes[3].get_lines() if line.get_marker() == "v"]
+    assert len(marks) == 1 and len(marks[0].get_xdata()) == 1  # the RR pothole's bin
+    peak = env.stats["pressure_kpa"]["max"][env.bottoming[:, 3] > 0, 3] * 1e-3
+    np.testing.assert_allclose(marks[0].get_ydata(), peak)
+    assert "1 s bottoming" in _texts(fig) and "bottoming threshold 0.025 m" in _texts(fig)
+    figures.save(fig)
+
+
+def test_struts_keep_two_columns_where_the_stroke_is_not_the_gas_law_given(env):
+    """A truck charged otherwise than the one that made the envelopes (a log's own
+    reference pressure not given), or a truck without a gas law: pressure and stroke
+    each in a column, as without a truck."""
+    other = dataclasses.replace(
+        TRUCK,
+        struts={
+            p: dataclasses.replace(s, reference_pressure_kpa=s.reference_pressure_kpa * 1.05)
+            for p, s in TRUCK.struts.items()
+        },
+    )
+    fluid = types.SimpleNamespace(gas_law=False, strut=TRUCK.strut)  # its stroke NaN
+    for truck in (other, fluid, None):
+        fig = figures.struts(env, truck)
+        assert len(fig.axes) == 8
+        assert fig.axes[1].get_ylabel() == "LF stroke [m]"
 
 
 def test_a_log_without_bottoming_says_so(calm):

@@ -65,8 +65,8 @@ def test_the_strut_figure_gives_each_position_s_bottoming_seconds(drawn, scenari
         seconds = int(table.loc[table["position"] == position, "bottoming_out"].sum())
         panel = fig.axes[k]
         said = panel.get_title(loc="right")
-        (stroke,) = panel.child_axes  # the right axis: the stroke at the pressure
-        assert position in stroke.get_ylabel() and "stroke" in stroke.get_ylabel()
+        (stroke,) = [t.get_text() for t in panel.texts if t.get_label() == "_stroke"]
+        assert position in stroke and "stroke" in stroke  # the right axis
         assert said == (f"{seconds} s bottoming" if seconds else "no bottoming"), position
     total = int(table["bottoming_out"].sum())
     assert f"bottoming ({total} s)" in _text(fig)

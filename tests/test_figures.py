@@ -86,17 +86,19 @@ def test_struts_on_one_scale_when_the_stroke_is_the_gas_law_of_the_pressure(env)
     assert len(fig.axes) == 4
     for k, p in enumerate(POSITIONS):
         ax = fig.axes[k]
-        (right,) = ax.child_axes
+        (right,) = [t.get_text() for t in ax.texts if t.get_label() == "_stroke"]
         assert ax.get_ylabel() == f"{p} pressure [MPa]"
-        assert right.get_ylabel() == f"{p} stroke [m]"
+        assert right == f"{p} stroke [m]"
         strut = TRUCK.strut(p)
-        ticks = np.asarray(right.get_yticks(), float)
-        assert 3 <= len(ticks) <= 6
-        at = figures._GasLaw(strut).of()(ticks) * 1e3  # each tick's pressure [kPa]
+        at = np.asarray(ax.yaxis.get_minorticklocs(), float)  # the right ticks [MPa]
+        assert 3 <= len(at) <= 6
+        said = [t.get_text() for t in ax.yaxis.get_ticklabels(minor=True)]
         bottom, top = ax.get_ylim()
-        assert ((at >= bottom * 1e3) & (at <= top * 1e3)).all()
-        stroke = chain.rigid_ground(at, strut, TRUCK)["stroke_m"]
-        np.testing.assert_allclose(stroke, ticks, rtol=1e-9)
+        assert ((at >= bottom) & (at <= top)).all()
+        stroke = chain.rigid_ground(at * 1e3, strut, TRUCK)["stroke_m"]
+        assert said == [f"{v:.{len(said[0].split('.')[1])}f}" for v in stroke]
+        # round strokes, each where the gas law puts it: its label is the stroke there
+        np.testing.assert_allclose(stroke, [float(v) for v in said], rtol=0, atol=1e-9)
         # the pressure at the threshold, S_a = S_u (P_u / P)^(1/γ) solved for P [MPa]
         ratio = strut.reference_stroke_m / TRUCK.bottoming_threshold_m
         threshold = strut.reference_pressure_kpa * ratio**strut.gamma * 1e-3

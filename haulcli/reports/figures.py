@@ -625,7 +625,7 @@ def _gas_laws(env, truck) -> dict | None:
     return laws
 
 
-def _stroke_ticks(ax, right, law: _GasLaw, count: int = 6, apart: float = 0.07) -> None:
+def _stroke_ticks(ax, law: _GasLaw, count: int = 6, apart: float = 0.07) -> None:
     """Round strokes on the right axis of a pressure panel, at most ``count``, spread
     over the panel's height (the nearest round stroke to each of ``count`` heights
     evenly apart) and at least ``apart`` of it from each other: the gas law crowds the
@@ -649,7 +649,26 @@ def _stroke_ticks(ax, right, law: _GasLaw, count: int = 6, apart: float = 0.07) 
             continue
         kept.append(float(strokes[i]))
         at.append(float(places[i]))
-    right.set_yticks(sorted(kept))
+    # On the right, as the panel's minor ticks: a second axis (an axes of its own, with
+    # its limits and ticks made again at each drawing) costs a quarter of the figure.
+    decimals = max((len(f"{v:.4f}".rstrip("0").split(".")[1]) for v in kept), default=0)
+    ax.yaxis.set_minor_locator(matplotlib.ticker.FixedLocator(sorted(at)))
+    ax.yaxis.set_minor_formatter(_StrokeLabel(law, max(decimals, 2)))
+    ax.tick_params(
+        axis="y", which="minor", left=False, right=True, labelleft=False, labelright=True,
+        length=3.5, width=0.8,
+    )  # fmt: skip
+
+
+class _StrokeLabel(matplotlib.ticker.Formatter):
+    """A pressure tick's label: the stroke there, ``decimals`` after the point."""
+
+    def __init__(self, law: _GasLaw, decimals: int):
+        self.law = law
+        self.decimals = decimals
+
+    def __call__(self, x, pos=None):
+        return f"{float(self.law(x)):.{self.decimals}f}"
 
 
 def _struts_one_scale(env, laws: dict) -> Figure:
@@ -660,15 +679,15 @@ def _struts_one_scale(env, laws: dict) -> Figure:
         sharex=True,
     )  # fmt: skip
     clock = _Clock(env.time_kind, env.first, env.last)
-    rights = []
     for k, p in enumerate(POSITIONS):
         ax = axes.flat[k]
         ax.set_title(f"{p} {NAMES[p]}", loc="left")
         ax.set_ylabel(f"{p} pressure [MPa]")
-        law = laws[p]
-        right = ax.secondary_yaxis("right", functions=(law, law.of()))
-        right.set_ylabel(f"{p} stroke [m]")
-        rights.append(right)
+        ax.annotate(
+            f"{p} stroke [m]", xy=(1, 0.5), xycoords="axes fraction", xytext=(40, 0),
+            textcoords="offset points", rotation=90, ha="center", va="center",
+            label="_stroke",
+        )  # fmt: skip
         if env.empty or not env.samples[:, k].any():
             _no_data(ax, f"{p}: no usable seconds")
             ax.set_title("no bottoming", loc="right", fontsize=8, color="0.3")
@@ -676,7 +695,7 @@ def _struts_one_scale(env, laws: dict) -> Figure:
         _band(ax, clock, env, "pressure_kpa", k, scale=1e-3)
         _bottoming_marks(ax, clock, env, k, env.stats["pressure_kpa"]["max"][:, k] * 1e-3)
         _room_for_marks(ax)
-        at = float(law.of()(env.threshold_m))  # the pressure at the threshold [MPa]
+        at = float(laws[p].of()(env.threshold_m))  # the pressure at the threshold [MPa]
         bottom, top = ax.get_ylim()
         if at <= top + 0.5 * (top - bottom):  # near enough to draw without losing the band
             ax.axhline(at, color=ALARM, ls="--", lw=1.0)
@@ -686,8 +705,8 @@ def _struts_one_scale(env, laws: dict) -> Figure:
                 0.01, 0.97, f"threshold: {at:.3g} MPa, above", transform=ax.transAxes,
                 ha="left", va="top", fontsize=7, color=ALARM,
             )  # fmt: skip
-    for ax, right in zip(axes.flat, rights, strict=True):
-        _stroke_ticks(ax, right, laws[right.get_ylabel().split()[0]])
+    for ax, p in zip(axes.flat, POSITIONS, strict=True):
+        _stroke_ticks(ax, laws[p])
     for ax in axes[-1]:
         clock.axis(ax)
     _title(

@@ -41,7 +41,8 @@ os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 #: 0.30/0.18, worst 0.11/0.09, stroke-deflection 0.21/0.15, cycles 0.17/0.13, rainflow
 #: 0.22/0.16. Then the struts figure on one scale a position (the stroke read on the right
 #: through the gas law, as the panel's right-hand ticks): struts 0.283/0.220 against this
-#: revision, 0.257/0.216 against the one before it (load 1). (The round before: 2.18 s a log to 1.56 s, from 609b8dec: the collector held
+#: revision, 0.257/0.216 against the one before it (load 1).
+#: (The round before: 2.18 s a log to 1.56 s, from 609b8dec: the collector held
 #: off while drawing, PNG level 3, plain log labels, fewer minor ticks.)
 BEFORE = "b0a0555ae65e394179cc81c172d31e4a64c9306f"
 SCENARIOS = ("field", "leak", "overload", "off-centre")

@@ -96,7 +96,9 @@ def test_result_plot_gives_matplotlib_figures():
     assert all(isinstance(f, Figure) for f in figures.values())
     assert list(result.plot("cycles")) == ["cycles"]
     axes = figures["struts"].axes
-    assert any("stroke" in (a.get_ylabel() or "").lower() for a in axes)
+    # the stroke is read on a panel's own axis or, on one scale, its right-hand ticks' label
+    labels = [a.get_ylabel() for a in axes] + [t.get_text() for a in axes for t in a.texts]
+    assert any("stroke [m]" in label for label in labels)
     with pytest.raises(ValueError, match="figure 'nope': expected one of struts"):
         result.plot("nope")
 

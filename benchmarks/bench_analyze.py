@@ -102,9 +102,9 @@ for batch in pq.ParquetFile(source).iter_batches(batch_size=1 << 16):
         bottom[p] += int((stroke < 0.025).sum())
 """
 
-# The console script's own entry (haulcli.__main__), as a user's ``haulcli`` runs it.
-ANALYZE = r"""
-import sys
+# The console script's own entry (haulcli.__main__), as a user's ``haulcli`` runs it
+# (``sys`` imported before it).
+ENTRY = r"""
 from haulcli.__main__ import main
 sys.argv[0] = "haulcli"
 try:
@@ -114,9 +114,12 @@ except SystemExit as done:
         raise
 """
 
+ANALYZE = "import sys\n" + ENTRY
+
 # The same, printing the CPU time the fatigue tally took on its thread (the compiled
 # count's loading included): what the rainflow count costs beside the rest.
-ANALYZE_FATIGUE = r"""
+ANALYZE_FATIGUE = (
+    r"""
 import json, sys, time
 from haulcli.pipeline import fatigue
 spent = [0.0]
@@ -131,15 +134,12 @@ def timed(function):
 tally = fatigue.FatigueTally
 tally.add, tally.take = timed(tally.add), timed(tally.take)
 tally.prepare = staticmethod(timed(tally.prepare))
-from haulcli.__main__ import main
-sys.argv[0] = "haulcli"
-try:
-    main()
-except SystemExit as done:
-    if done.code:
-        raise
+"""
+    + ENTRY
+    + r"""
 print(json.dumps({"fatigue_cpu_s": spent[0], "cpu_s": time.process_time()}))
 """
+)
 
 PEER = rf"""
 import sys

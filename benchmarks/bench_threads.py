@@ -28,10 +28,13 @@ import sys
 import time
 from pathlib import Path
 
+from bench_analyze import ENTRY  # the console script's own entry, as a user runs it
+
 ROOT = Path(__file__).resolve().parents[1]
 os.environ.pop("PYTHONDONTWRITEBYTECODE", None)  # timed with the bytecode caches
 
-ANALYZE = r"""
+ANALYZE = (
+    r"""
 import json, os, sys, threading, time
 if os.environ.get("HAULCLI_THREADS") == "1":
     import pyarrow as pa
@@ -48,16 +51,13 @@ def timed(self):
         name = self.name.split("-.")[0]
         spent[name] = spent.get(name, 0.0) + time.thread_time()
 threading.Thread.run = timed
-from haulcli.__main__ import main
-sys.argv[0] = "haulcli"
-try:
-    main()
-except SystemExit as done:
-    if done.code:
-        raise
+"""
+    + ENTRY
+    + r"""
 spent["main"] = time.thread_time()
 print(json.dumps(spent))
 """
+)
 
 
 def run(log: Path, out: Path, threads: int, extra: list[str]) -> tuple[float, float, dict]:
